@@ -162,6 +162,26 @@ impl FootTrack {
         self.segs.push(FootSeg::Plant(Plant { t0: t_td, t1: f32::INFINITY, ankle, yaw, heel_off: f32::INFINITY, max_pitch: 0.0 }));
     }
 
+    /// Cuts the track at time `t`: segments that start after `t` go, and a
+    /// swing in flight at `t` goes too, leaving the foot planted (open) where
+    /// it lifted off. Returns that swing's lift-off time, if one was cut.
+    pub fn truncate_after(&mut self, t: f32) -> Option<f32> {
+        self.segs.retain(|s| match s {
+            FootSeg::Plant(p) => p.t0 <= t,
+            FootSeg::Swing(sw) => sw.t0 <= t,
+        });
+        let mut cut = None;
+        if let Some(FootSeg::Swing(sw)) = self.segs.last() {
+            cut = Some(sw.t0);
+            self.segs.pop();
+        }
+        if let Some(FootSeg::Plant(p)) = self.segs.last_mut() {
+            p.t1 = f32::INFINITY;
+            p.heel_off = f32::INFINITY;
+        }
+        cut
+    }
+
     /// Inserts a waypoint into the swing that contains time `w.t`; returns false if none does.
     pub fn add_waypoint(&mut self, w: Waypoint) -> bool {
         for s in self.segs.iter_mut() {

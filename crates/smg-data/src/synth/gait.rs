@@ -118,11 +118,13 @@ pub fn plan(path: &[RootKey], style: &PlayerStyle, skel: &Skeleton, feet: &mut [
         }
         // Step early if the foot due next is being left behind (accelerating starts).
         let leg = skel.thigh() + skel.shank();
-        let trailing = feet[next_foot.index()].last_plant().map(|p| {
-            let r = root_at(path, t + 0.1);
-            glam::Vec2::new(p.ankle.x - r.position.x, p.ankle.z - r.position.y).length()
+        let rk = root_at(path, t + 0.1);
+        let fwd_now = Vec2::new(rk.yaw.sin(), rk.yaw.cos());
+        let trailing = feet[next_foot.index()].last_plant().filter(|p| p.t0 <= t).map(|p| {
+            let d = glam::Vec2::new(p.ankle.x - rk.position.x, p.ankle.z - rk.position.y);
+            (d.length(), d.dot(fwd_now))
         });
-        let left_behind = trailing.map(|d| d > 0.42 * leg).unwrap_or(false) && t > from + 0.04;
+        let left_behind = trailing.map(|(d, along)| d > 0.42 * leg && along < 0.0).unwrap_or(false) && t > from + 0.04;
         if t + 1e-5 < next_lo && !left_behind {
             i += 1;
             continue;
@@ -138,7 +140,8 @@ pub fn plan(path: &[RootKey], style: &PlayerStyle, skel: &Skeleton, feet: &mut [
             break;
         }
         let side = next_foot;
-        if feet[side.index()].last_plant().is_none() {
+        // A foot still in the air (its next plant not begun) cannot step.
+        if feet[side.index()].last_plant().map(|p| p.t0 > t).unwrap_or(true) {
             i += 1;
             continue;
         }

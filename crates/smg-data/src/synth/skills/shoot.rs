@@ -27,25 +27,26 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     let cmds = vec![
         Command { duration: approach * 0.6, velocity: dir2(shot_yaw + angle) * v, facing: None, halflife: 0.35 },
         Command { duration: approach * 0.4, velocity: dir2(shot_yaw + angle * 0.25) * v * 0.9, facing: None, halflife: 0.25 },
-        Command { duration: 0.6, velocity: dir2(shot_yaw) * v * 0.45, facing: Some(shot_yaw), halflife: 0.3 },
-        Command { duration: seconds, velocity: Vec2::ZERO, facing: Some(shot_yaw), halflife: 0.4 },
+        Command { duration: 0.3, velocity: dir2(shot_yaw) * v * 0.3, facing: Some(shot_yaw), halflife: 0.12 },
+        Command { duration: seconds, velocity: Vec2::ZERO, facing: Some(shot_yaw), halflife: 0.25 },
     ];
     let n = frames_for(seconds);
     let v0 = if ctx.rng.chance(0.5) { dir2(shot_yaw + angle) * v * 0.5 } else { Vec2::ZERO };
     let path = integrate(&cmds, n, start, shot_yaw + angle, v0, 0.12);
-    // Find the support foot's landing nearest the nominal strike time.
-    let mut probe = initial_feet(&path, ctx.style, ctx.skel);
-    plan_all(&path, ctx.style, ctx.skel, &mut probe);
+    // Plan the whole run-up, then take the support foot's landing nearest
+    // the nominal strike time as the plant beside the ball.
+    let mut feet = initial_feet(&path, ctx.style, ctx.skel);
+    plan_all(&path, ctx.style, ctx.skel, &mut feet);
     let nominal = approach - 0.1;
-    let t_td = probe[support.index()]
+    let t_td = feet[support.index()]
         .segs
         .iter()
         .filter_map(|s| if let FootSeg::Plant(p) = s { Some(p.t0) } else { None })
-        .filter(|t| *t > 0.5)
+        .filter(|t| *t > 0.6)
         .min_by(|a, b| (a - nominal).abs().total_cmp(&(b - nominal).abs()))
         .unwrap_or(nominal);
-    let mut feet = initial_feet(&path, ctx.style, ctx.skel);
-    plan(&path, ctx.style, ctx.skel, &mut feet, 0.0, t_td + 0.01);
+    feet[support.index()].truncate_after(t_td + 1e-3);
+    let kick_lift = feet[kick.index()].truncate_after(t_td + 1e-3);
     let plant = feet[support.index()].last_plant().copied();
     let plant_ankle = plant.map(|p| p.ankle).unwrap_or(Vec3::ZERO);
     let sdir = Vec3::new(shot_yaw.sin(), 0.0, shot_yaw.cos());
@@ -54,8 +55,8 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     let ball_pos = Vec3::new(plant_ankle.x, ctx.params.radius, plant_ankle.z) + to_kick_side * 0.24 + sdir * 0.06;
     let mut ball = BallTrack::new(ctx.params, BallState::resting(ball_pos.x, ball_pos.z, &ctx.params));
     // The kick.
-    let t_lo = snap(t_td + 1.0 / FPS);
     let t_s = snap(t_td + 0.2);
+    let t_lo = kick_lift.unwrap_or(t_td + 1.0 / FPS).min(t_s - 0.2);
     let t_land = t_s + 0.5;
     let r = ctx.params.radius;
     let track = &feet[kick.index()];
