@@ -1,1 +1,230 @@
-fn main() {}
+//! `smg`: the SMGDiff playground's command line.
+//!
+//! ```text
+//! smg data synth   --frames 320000 --seed 1 --out data/synth.safetensors
+//! smg data import  --soccer-x DIR --out data/soccer_x.safetensors
+//! smg data stats   data/synth.safetensors [--json]
+//! smg data preview data/synth.safetensors --clip 12 --out clip12.png
+//! ```
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use smg_data::dataset::Dataset;
+use smg_data::import::soccer_x::{clip_from_bytes, find_clips, player_of, ImportOptions};
+use smg_data::synth::{generate, plan_specs, SynthConfig};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "smg", version, about = "SMGDiff soccer-motion playground: data, training, rollout, evaluation")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Motion data: synthesise, import, inspect.
+    #[command(subcommand)]
+    Data(DataCommand),
+}
+
+#[derive(Subcommand)]
+enum DataCommand {
+    /// Generate a synthetic Soccer-X-compatible dataset.
+    Synth(SynthArgs),
+    /// Import real Soccer-X `.pt` clips.
+    Import(ImportArgs),
+    /// Print statistics of a dataset file (Markdown, or JSON with --json).
+    Stats(StatsArgs),
+    /// Render a preview PNG of one clip.
+    Preview(PreviewArgs),
+}
+
+#[derive(Args)]
+struct SynthArgs {
+    /// Frames to generate at least (30 Hz).
+    #[arg(long, default_value_t = 320_000)]
+    frames: usize,
+    /// Random seed; the same seed gives the same dataset.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Number of distinct players.
+    #[arg(long, default_value_t = 32)]
+    players: u32,
+    /// Output file (.safetensors).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(Args)]
+struct ImportArgs {
+    /// Folder holding Soccer-X `.pt` files (searched recursively).
+    #[arg(long = "soccer-x")]
+    soccer_x: PathBuf,
+    /// Output file (.safetensors).
+    #[arg(long)]
+    out: PathBuf,
+    /// Body height for the skeleton, m.
+    #[arg(long, default_value_t = 1.78)]
+    height: f32,
+    /// The files are Z-up.
+    #[arg(long)]
+    z_up: bool,
+    /// Skip files that fail to import (each is reported) instead of stopping.
+    #[arg(long)]
+    skip_bad: bool,
+    /// Seed of the train/test split.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+#[derive(Args)]
+struct StatsArgs {
+    /// Dataset file.
+    file: PathBuf,
+    /// Print JSON instead of Markdown.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct PreviewArgs {
+    /// Dataset file.
+    file: PathBuf,
+    /// Clip index, or a substring of its name (e.g. `roulette`).
+    #[arg(long)]
+    clip: String,
+    /// Output PNG.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({per_sec}, eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+fn synth(a: &SynthArgs) -> Result<(), String> {
+    let cfg = SynthConfig { frames: a.frames, seed: a.seed, players: a.players };
+    let specs = plan_specs(&cfg);
+    let pb = bar(specs.len() as u64, "generating clips");
+    let t0 = Instant::now();
+    let clips = generate(&cfg, &|_| pb.inc(1));
+    pb.finish_and_clear();
+    let gen_s = t0.elapsed().as_secs_f32();
+    let frames: usize = clips.iter().map(|c| c.len()).sum();
+    let source = format!("smg data synth --frames {} --seed {} --players {} (generator {})", a.frames, a.seed, a.players, env!("CARGO_PKG_VERSION"));
+    let ds = Dataset::build(clips, a.seed, source).map_err(|e| e.to_string())?;
+    ds.save(&a.out).map_err(|e| e.to_string())?;
+    let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
+    eprintln!(
+        "{} clips, {} frames in {:.1} s ({:.0} frames/s generation, {:.1} s total); wrote {} ({:.1} MB)",
+        ds.clips.len(),
+        frames,
+        gen_s,
+        frames as f32 / gen_s.max(1e-6),
+        t0.elapsed().as_secs_f32(),
+        a.out.display(),
+        size as f64 / 1e6
+    );
+    Ok(())
+}
+
+fn import(a: &ImportArgs) -> Result<(), String> {
+    let files = find_clips(&a.soccer_x).map_err(|e| e.to_string())?;
+    if files.is_empty() {
+        return Err(format!("no .pt files under {}", a.soccer_x.display()));
+    }
+    let opts = ImportOptions { height: a.height, z_up: a.z_up, ..Default::default() };
+    let pb = bar(files.len() as u64, "importing");
+    let mut folders = Vec::new();
+    let mut clips = Vec::new();
+    let mut failures = Vec::new();
+    for f in &files {
+        let name = f.display().to_string();
+        let player = player_of(f, &mut folders);
+        let r = std::fs::read(f).map_err(|e| format!("{name}: {e}")).and_then(|b| clip_from_bytes(&b, &name, player, &opts).map_err(|e| e.to_string()));
+        match r {
+            Ok(c) => clips.push(c),
+            Err(e) if a.skip_bad => failures.push(e),
+            Err(e) => return Err(format!("{e}\n(use --skip-bad to import the other files and list every failure)")),
+        }
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    for e in &failures {
+        eprintln!("skipped: {e}");
+    }
+    let n = clips.len();
+    let ds = Dataset::build(clips, a.seed, format!("smg data import --soccer-x {}", a.soccer_x.display())).map_err(|e| e.to_string())?;
+    ds.save(&a.out).map_err(|e| e.to_string())?;
+    eprintln!("imported {n} of {} files ({} frames), skipped {}; wrote {}", files.len(), ds.frames(), failures.len(), a.out.display());
+    Ok(())
+}
+
+fn stats(a: &StatsArgs) -> Result<(), String> {
+    let ds = Dataset::load(&a.file).map_err(|e| e.to_string())?;
+    let s = smg_data::stats::compute(&ds);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&s).map_err(|e| e.to_string())?);
+    } else {
+        println!("# {}\n\nsource: {}\n\n{}", a.file.display(), ds.source, s.markdown());
+    }
+    Ok(())
+}
+
+fn preview(a: &PreviewArgs) -> Result<(), String> {
+    let ds = Dataset::load(&a.file).map_err(|e| e.to_string())?;
+    let index = match a.clip.parse::<usize>() {
+        Ok(i) if i < ds.clips.len() => i,
+        Ok(i) => return Err(format!("clip {i} does not exist ({} clips)", ds.clips.len())),
+        Err(_) => ds.clips.iter().position(|c| c.name.contains(&a.clip)).ok_or_else(|| format!("no clip name contains {:?}", a.clip))?,
+    };
+    let clip = &ds.clips[index];
+    let q = smg_data::quality::measure(clip);
+    let lines = vec![
+        format!(
+            "FOOT SLIDING (PAPER) {:.3}  TOE SLIDE {:.2} CM/FRAME  MAX STANCE SLIDE {:.2} CM  PENETRATION {:.2} CM",
+            q.slide.value(),
+            q.slide.toe_cm_per_frame(),
+            q.max_stance_slide * 100.0,
+            q.penetration * 100.0
+        ),
+        format!(
+            "LABEL AGREEMENT {}  BALL TOUCH FRAMES {} ({} WITHIN 0.15 M)  UNEXPLAINED BALL CHANGES {}  SPLIT {:?}",
+            q.agreement.iter().map(|a| format!("{:.0}", a * 100.0)).collect::<Vec<_>>().join("/"),
+            q.ball_contact_frames,
+            q.ball_contacts_within_reach,
+            q.unexplained_ball_changes,
+            ds.split[index]
+        ),
+    ];
+    smg_data::preview::write_png(clip, &lines, &a.out).map_err(|e| e.to_string())?;
+    eprintln!("clip {index} ({}) -> {}", clip.name, a.out.display());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let r = match &cli.command {
+        Command::Data(DataCommand::Synth(a)) => synth(a),
+        Command::Data(DataCommand::Import(a)) => import(a),
+        Command::Data(DataCommand::Stats(a)) => stats(a),
+        Command::Data(DataCommand::Preview(a)) => preview(a),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

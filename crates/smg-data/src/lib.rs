@@ -1,9 +1,13 @@
 //! Soccer-X-compatible motion data for SMGDiff.
 
 pub mod clip;
+pub mod dataset;
+pub mod windows;
 pub mod font;
+pub mod import;
 pub mod preview;
 pub mod quality;
+pub mod stats;
 pub mod synth;
 
 pub use clip::Clip;

@@ -84,6 +84,10 @@ pub struct ClipQuality {
     pub slide: FootSlideSums,
     /// Largest displacement of a toe between two frames labelled in ground contact, m.
     pub max_stance_slide: f32,
+    /// Toe-contact frame pairs whose toe moves more than 1 cm.
+    pub stance_slips: usize,
+    /// Toe-contact frame pairs.
+    pub stance_pairs: usize,
     /// Mean displacement of toes labelled in ground contact, m per frame.
     pub mean_stance_slide: f32,
     /// Deepest joint below the ground (0 if none), m.
@@ -115,6 +119,8 @@ pub fn measure(clip: &Clip) -> ClipQuality {
         }
     }
     q.max_stance_slide = stance.iter().copied().fold(0.0, f32::max);
+    q.stance_slips = stance.iter().filter(|d| **d > 0.01).count();
+    q.stance_pairs = stance.len();
     q.mean_stance_slide = if stance.is_empty() { 0.0 } else { stance.iter().sum::<f32>() / stance.len() as f32 };
     q.penetration = pos.iter().flat_map(|p| p.iter()).map(|p| (-p.y).max(0.0)).fold(0.0, f32::max);
     let has_ball = clip.skill.has_ball();
@@ -160,7 +166,10 @@ pub fn measure(clip: &Clip) -> ClipQuality {
         }
         let window = i.saturating_sub(1)..(i + 3).min(clip.len());
         let touched = window.clone().any(|k| clip.frames[k].contacts.any_ball());
-        let grounded = window.clone().any(|k| clip.frames[k].ball_position.y <= BALL_RADIUS + 0.02) && !on_ground;
+        // Landing: the ground's normal and friction impulses (and the slip
+        // after a bounce, whose spin the frames do not store) act for a while.
+        let landing = (i.saturating_sub(15)..(i + 3).min(clip.len())).any(|k| clip.frames[k].ball_position.y > BALL_RADIUS + 0.02);
+        let grounded = landing && window.clone().any(|k| clip.frames[k].ball_position.y <= BALL_RADIUS + 0.02);
         if !touched && !grounded {
             q.unexplained_ball_changes += 1;
         }
