@@ -207,15 +207,28 @@ pub fn assign_split(clips: &[Clip], seed: u64) -> Vec<Split> {
 pub fn compute_norm(clips: &[Clip], split: &[Split], file: &str) -> Result<DatasetNorm, DatasetError> {
     let mut motion: Vec<[f32; FRAME_DIM]> = Vec::new();
     let mut traj: Vec<[f32; TRAJ_DIM]> = Vec::new();
-    for (c, s) in clips.iter().zip(split) {
-        if *s != Split::Train {
-            continue;
-        }
-        for start in window_starts(c, 5) {
-            if let Some(w) = window(c, start) {
+    // Training clips first; a tiny dataset with no full training window
+    // falls back to every clip, then to clips shorter than a window
+    // (relative to their tenth frame).
+    for pass in 0..3 {
+        for (c, s) in clips.iter().zip(split) {
+            if pass == 0 && *s != Split::Train {
+                continue;
+            }
+            if pass < 2 {
+                for start in window_starts(c, 5) {
+                    if let Some(w) = window(c, start) {
+                        motion.extend(w.motion);
+                        traj.extend(w.trajectory);
+                    }
+                }
+            } else if let Some(w) = crate::windows::short_window(c) {
                 motion.extend(w.motion);
                 traj.extend(w.trajectory);
             }
+        }
+        if !motion.is_empty() {
+            break;
         }
     }
     let m = NormStats::compute(FRAME_DIM, motion.iter().map(|v| v.as_slice())).map_err(|source| DatasetError::Norm { file: file.into(), source })?;

@@ -47,3 +47,19 @@ pub fn window_starts(clip: &Clip, stride: usize) -> impl Iterator<Item = usize> 
     let n = clip.len();
     (0..n.saturating_sub(WINDOW - 1)).step_by(stride.max(1))
 }
+
+/// The whole of a clip shorter than a window, relative to its tenth frame
+/// (or its last, if shorter): for statistics of tiny imported sets.
+pub fn short_window(clip: &Clip) -> Option<Window> {
+    if clip.is_empty() {
+        return None;
+    }
+    let reference = ground_frame(clip, (PAST_FRAMES - 1).min(clip.len() - 1));
+    let has_ball = clip.skill.has_ball();
+    Some(Window {
+        skill: clip.skill.index(),
+        reference,
+        motion: clip.frames.iter().map(|f| encode(f, &reference, has_ball)).collect(),
+        trajectory: (0..clip.len()).map(|i| TrajSample::from_frame(&reference.to_local_frame(&ground_frame(clip, i))).encode()).collect(),
+    })
+}

@@ -37,7 +37,7 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     // the nominal strike time as the plant beside the ball.
     let mut feet = initial_feet(&path, ctx.style, ctx.skel);
     plan_all(&path, ctx.style, ctx.skel, &mut feet);
-    let nominal = approach - 0.1;
+    let nominal = approach + 0.05;
     let t_td = feet[support.index()]
         .segs
         .iter()

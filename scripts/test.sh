@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Runs every test of the project. Used by CI (.ci/run) and by developers.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo test --workspace --release --locked
+cargo build --release --locked -p smg-cli
+# The representation and physics crates must build for the browser.
+if rustup target list --installed 2>/dev/null | grep -q wasm32-unknown-unknown; then
+  cargo build --release --locked --target wasm32-unknown-unknown -p smg-core -p smg-physics
+else
+  echo "note: wasm32-unknown-unknown not installed; skipping the wasm build check (rustup target add wasm32-unknown-unknown)"
+fi
+# A smoke run of the data pipeline through the command line.
+tmp=$(mktemp -d)
+./target/release/smg data synth --frames 6000 --seed 7 --out "$tmp/smoke.safetensors"
+./target/release/smg data stats "$tmp/smoke.safetensors" > "$tmp/stats.md"
+grep -q "| all |" "$tmp/stats.md"
+./target/release/smg data preview "$tmp/smoke.safetensors" --clip 0 --out "$tmp/clip0.png"
+./target/release/smg data import --soccer-x tests/fixtures/soccer_x/good --out "$tmp/imported.safetensors"
+if ./target/release/smg data import --soccer-x tests/fixtures/soccer_x/bad --out "$tmp/bad.safetensors" 2>"$tmp/err"; then
+  echo "importing the bad fixtures should fail"; exit 1
+fi
+rm -rf "$tmp"
+echo "all tests passed"
