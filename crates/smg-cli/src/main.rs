@@ -7,6 +7,9 @@
 //! smg data preview data/synth.safetensors --clip 12 --out clip12.png
 //! ```
 
+mod backend;
+mod train_cmd;
+
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use smg_data::dataset::Dataset;
@@ -28,6 +31,38 @@ enum Command {
     /// Motion data: synthesise, import, inspect.
     #[command(subcommand)]
     Data(DataCommand),
+    /// Train a network: `smg train tgm` or `smg train mdm`.
+    Train(TrainCli),
+}
+
+#[derive(Args)]
+struct TrainCli {
+    /// Which network: tgm or mdm.
+    model: String,
+    /// Dataset file.
+    #[arg(long, default_value = "data/synth.safetensors")]
+    data: PathBuf,
+    /// Configuration file (default: configs/<model>.json).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Where the weights, manifest and loss curve go.
+    #[arg(long, default_value = "weights")]
+    out: PathBuf,
+    /// Checkpoint folder (one subfolder per model).
+    #[arg(long, default_value = "checkpoints")]
+    checkpoints: PathBuf,
+    /// Continue from the last checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// Use the paper's full schedule from the config (for a GPU).
+    #[arg(long)]
+    full: bool,
+    /// Override the number of steps (for smoke runs).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Backend: flex (CPU).
+    #[arg(long, default_value = "flex")]
+    backend: String,
 }
 
 #[derive(Subcommand)]
@@ -219,6 +254,17 @@ fn main() -> ExitCode {
         Command::Data(DataCommand::Import(a)) => import(a),
         Command::Data(DataCommand::Stats(a)) => stats(a),
         Command::Data(DataCommand::Preview(a)) => preview(a),
+        Command::Train(t) => train_cmd::run(&train_cmd::TrainArgs {
+            config: t.config.clone().unwrap_or_else(|| PathBuf::from(format!("configs/{}.json", t.model))),
+            model: t.model.clone(),
+            data: t.data.clone(),
+            out: t.out.clone(),
+            checkpoints: t.checkpoints.clone(),
+            resume: t.resume,
+            full: t.full,
+            steps: t.steps,
+            backend: t.backend.clone(),
+        }),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,190 @@
+//! `smg train tgm|mdm`: configuration files, progress bar, checkpoints,
+//! resume, the loss-curve plot and the weights manifest.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use smg_data::dataset::Dataset;
+use smg_model::losses::MdmLossWeights;
+use smg_model::train::{train_mdm, train_tgm, LogPoint, MdmTrainConfig, Progress, Resume, Schedule2, TgmTrainConfig, TrainObserver};
+use smg_model::weights::{save, sha256_hex, ModelKind, Precision, WeightsMeta};
+use smg_model::{MdmConfig, TgmConfig};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Deserialize)]
+struct ConfigFile<M> {
+    model: M,
+    optim: Schedule2,
+    paper_schedule: Option<Schedule2>,
+    loss: Option<MdmLossWeights>,
+}
+
+/// Options of a training run.
+pub struct TrainArgs {
+    pub model: String,
+    pub data: PathBuf,
+    pub config: PathBuf,
+    pub out: PathBuf,
+    pub checkpoints: PathBuf,
+    pub resume: bool,
+    pub full: bool,
+    pub steps: Option<usize>,
+    pub backend: String,
+}
+
+struct Observer {
+    bar: ProgressBar,
+    dir: PathBuf,
+    log: std::fs::File,
+}
+
+impl TrainObserver for Observer {
+    fn log(&mut self, p: &LogPoint, total: usize) {
+        use std::io::Write;
+        self.bar.set_length(total as u64);
+        self.bar.set_position(p.step as u64);
+        let held = p.held_out.map(|h| format!(" held-out {h:.4}")).unwrap_or_default();
+        self.bar.set_message(format!("loss {:.4}{held} | {:.1} samples/s | lr {:.2e}", p.train, p.samples_per_s, p.lr));
+        if p.held_out.is_some() {
+            self.bar.println(format!("step {}: train {:.4}, held-out {:.4}, {:.1} samples/s", p.step, p.train, p.held_out.unwrap_or(f32::NAN), p.samples_per_s));
+        }
+        let _ = writeln!(self.log, "{}", serde_json::to_string(p).unwrap_or_default());
+    }
+    fn checkpoint(&mut self, model: &[u8], ema: &[u8], progress: &Progress) {
+        let _ = std::fs::create_dir_all(&self.dir);
+        let _ = std::fs::write(self.dir.join("model.safetensors"), model);
+        let _ = std::fs::write(self.dir.join("ema.safetensors"), ema);
+        let _ = std::fs::write(self.dir.join("progress.json"), serde_json::to_string_pretty(progress).unwrap_or_default());
+    }
+}
+
+/// An SVG line plot of training and held-out losses (log scale).
+pub fn loss_svg(history: &[LogPoint], title: &str) -> String {
+    let (w, h, pad) = (760.0f32, 420.0f32, 60.0f32);
+    let pts: Vec<(usize, f32)> = history.iter().filter(|p| p.train.is_finite() && p.train > 0.0).map(|p| (p.step, p.train)).collect();
+    let held: Vec<(usize, f32)> = history.iter().filter_map(|p| p.held_out.filter(|h| h.is_finite() && *h > 0.0).map(|h| (p.step, h))).collect();
+    let all: Vec<f32> = pts.iter().chain(&held).map(|p| p.1).collect();
+    let (lo, hi) = all.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    let (lo, hi) = if lo.is_finite() && hi > lo { (lo.ln(), hi.ln()) } else { (0.0, 1.0) };
+    let max_step = history.last().map(|p| p.step).unwrap_or(1).max(1) as f32;
+    let x = |s: usize| pad + (w - 2.0 * pad) * s as f32 / max_step;
+    let y = |v: f32| h - pad - (h - 2.0 * pad) * (v.ln() - lo) / (hi - lo).max(1e-6);
+    let line = |p: &[(usize, f32)]| p.iter().map(|(s, v)| format!("{:.1},{:.1}", x(*s), y(*v))).collect::<Vec<_>>().join(" ");
+    let mut svg = format!("<svg xmlns='http://www.w3.org/2000/svg' width='{w}' height='{h}' font-family='sans-serif' font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n<text x='{pad}' y='24' font-size='15'>{title}</text>\n");
+    svg += &format!("<line x1='{pad}' y1='{}' x2='{}' y2='{}' stroke='#888'/><line x1='{pad}' y1='{pad}' x2='{pad}' y2='{}' stroke='#888'/>\n", h - pad, w - pad, h - pad, h - pad);
+    for k in 0..=4 {
+        let v = (lo + (hi - lo) * k as f32 / 4.0).exp();
+        svg += &format!("<text x='4' y='{:.1}'>{v:.3}</text>\n", y(v) + 4.0);
+    }
+    svg += &format!("<text x='{:.1}' y='{}'>step {}</text>\n", w - pad - 60.0, h - pad + 30.0, max_step as usize);
+    svg += &format!("<polyline fill='none' stroke='#2a5bd7' stroke-width='1.5' points='{}'/>\n", line(&pts));
+    svg += &format!("<polyline fill='none' stroke='#e07b00' stroke-width='2.5' points='{}'/>\n", line(&held));
+    svg += &format!("<text x='{}' y='{}' fill='#2a5bd7'>train (mean per 10 steps)</text><text x='{}' y='{}' fill='#e07b00'>held-out (EMA-free model, fixed windows)</text>\n</svg>\n", w - 320.0, pad, w - 320.0, pad + 16.0);
+    svg
+}
+
+#[derive(Serialize)]
+struct Manifest<'a, M: Serialize> {
+    file: String,
+    sha256: String,
+    bytes: usize,
+    model: &'a str,
+    precision: &'a str,
+    config: &'a M,
+    schedule: &'a Schedule2,
+    loss: Option<&'a MdmLossWeights>,
+    data: String,
+    data_source: String,
+    data_frames: usize,
+    data_clips: usize,
+    steps: usize,
+    wall_s: f64,
+    final_train_loss: Option<f32>,
+    final_held_out_loss: Option<f32>,
+    backend: &'a str,
+    command: String,
+}
+
+fn read_resume(dir: &Path) -> Result<(Vec<u8>, Vec<u8>, Progress), String> {
+    let m = std::fs::read(dir.join("model.safetensors")).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let e = std::fs::read(dir.join("ema.safetensors")).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let p: Progress = serde_json::from_slice(&std::fs::read(dir.join("progress.json")).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    Ok((m, e, p))
+}
+
+/// Runs `smg train`.
+pub fn run(a: &TrainArgs) -> Result<(), String> {
+    let device = crate::backend::device(&a.backend)?;
+    let ds = Dataset::load(&a.data).map_err(|e| e.to_string())?;
+    let text = std::fs::read_to_string(&a.config).map_err(|e| format!("{}: {e}", a.config.display()))?;
+    let kind = match a.model.as_str() {
+        "tgm" => ModelKind::Tgm,
+        "mdm" => ModelKind::Mdm,
+        other => return Err(format!("unknown model {other:?} (tgm or mdm)")),
+    };
+    let ckpt = a.checkpoints.join(kind.name());
+    let resume_bytes = if a.resume { Some(read_resume(&ckpt)?) } else { None };
+    let bar = ProgressBar::new(1);
+    bar.set_style(ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} steps, eta {eta} | {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> "));
+    std::fs::create_dir_all(&ckpt).map_err(|e| e.to_string())?;
+    let log = std::fs::OpenOptions::new().create(true).append(true).open(ckpt.join("log.jsonl")).map_err(|e| e.to_string())?;
+    let mut obs = Observer { bar: bar.clone(), dir: ckpt.clone(), log };
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let t0 = Instant::now();
+    std::fs::create_dir_all(&a.out).map_err(|e| e.to_string())?;
+    let resume = resume_bytes.as_ref().map(|(m, e, p)| Resume { model: m, ema: e, progress: p.clone() });
+    let provenance = format!("{command} (data {})", a.data.display());
+    let pick = |cf_optim: Schedule2, paper: Option<Schedule2>| -> Schedule2 {
+        let mut o = if a.full { paper.unwrap_or(cf_optim) } else { cf_optim };
+        if let Some(s) = a.steps {
+            o.steps = s;
+            o.warmup = o.warmup.min(s / 4 + 1);
+            o.epoch_steps = o.epoch_steps.min(s.max(1));
+        }
+        o
+    };
+    let (bytes, history, schedule_used, config_json, loss_used, wall): (Vec<u8>, Vec<LogPoint>, Schedule2, serde_json::Value, Option<MdmLossWeights>, f64) = match kind {
+        ModelKind::Tgm => {
+            let cf: ConfigFile<TgmConfig> = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", a.config.display()))?;
+            let cfg = TgmTrainConfig { model: cf.model, optim: pick(cf.optim, cf.paper_schedule) };
+            let (model, progress) = train_tgm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()).map_err(|e| e.to_string())?;
+            let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
+            (save(&model, kind, &meta, Precision::F16).map_err(|e| e.to_string())?, progress.history, cfg.optim, serde_json::to_value(&cfg.model).unwrap_or_default(), None, progress.wall_s)
+        }
+        ModelKind::Mdm => {
+            let cf: ConfigFile<MdmConfig> = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", a.config.display()))?;
+            let cfg = MdmTrainConfig { model: cf.model, optim: pick(cf.optim, cf.paper_schedule), loss: cf.loss.unwrap_or_default() };
+            let (model, progress) = train_mdm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()).map_err(|e| e.to_string())?;
+            let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
+            (save(&model, kind, &meta, Precision::F16).map_err(|e| e.to_string())?, progress.history, cfg.optim, serde_json::to_value(&cfg.model).unwrap_or_default(), Some(cfg.loss), progress.wall_s)
+        }
+    };
+    bar.finish_and_clear();
+    let file = a.out.join(format!("{}.safetensors", kind.name()));
+    std::fs::write(&file, &bytes).map_err(|e| e.to_string())?;
+    let svg = loss_svg(&history, &format!("{} loss ({} steps, batch {})", kind.name().to_uppercase(), schedule_used.steps, schedule_used.batch_size));
+    std::fs::write(a.out.join(format!("{}_loss.svg", kind.name())), svg).map_err(|e| e.to_string())?;
+    let manifest = Manifest {
+        file: file.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
+        sha256: sha256_hex(&bytes),
+        bytes: bytes.len(),
+        model: kind.name(),
+        precision: "f16",
+        config: &config_json,
+        schedule: &schedule_used,
+        loss: loss_used.as_ref(),
+        data: a.data.display().to_string(),
+        data_source: ds.source.clone(),
+        data_frames: ds.frames(),
+        data_clips: ds.clips.len(),
+        steps: history.last().map(|p| p.step).unwrap_or(0),
+        wall_s: wall,
+        final_train_loss: history.iter().rev().find(|p| p.train.is_finite()).map(|p| p.train),
+        final_held_out_loss: history.iter().rev().find_map(|p| p.held_out),
+        backend: &a.backend,
+        command,
+    };
+    std::fs::write(a.out.join(format!("{}.manifest.json", kind.name())), serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    eprintln!("wrote {} ({:.1} MB, sha256 {}) in {:.0} s", file.display(), bytes.len() as f64 / 1e6, manifest.sha256, t0.elapsed().as_secs_f64());
+    Ok(())
+}

@@ -1,0 +1,112 @@
+//! Training batches: windows of the dataset, normalised, on the host.
+
+use smg_core::frame::{FRAME_DIM, NET_FRAME_DIM};
+use smg_core::trajectory::TRAJ_DIM;
+use smg_core::{NormStats, Rng, FUTURE_FRAMES, PAST_FRAMES};
+use smg_data::dataset::{Dataset, Split};
+use smg_data::windows::{window, window_starts};
+
+/// Which windows a split offers: (clip index, start frame).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindowIndex {
+    /// (clip, start) pairs.
+    pub entries: Vec<(usize, usize)>,
+}
+
+impl WindowIndex {
+    /// Windows of `split` with `stride` frames between starts.
+    pub fn new(ds: &Dataset, split: Split, stride: usize) -> Self {
+        let mut entries = Vec::new();
+        for (k, (c, s)) in ds.clips.iter().zip(&ds.split).enumerate() {
+            if *s == split {
+                entries.extend(window_starts(c, stride).map(|st| (k, st)));
+            }
+        }
+        WindowIndex { entries }
+    }
+
+    /// Number of windows.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// `n` windows drawn uniformly with replacement.
+    pub fn sample(&self, rng: &mut Rng, n: usize) -> Vec<(usize, usize)> {
+        (0..n).map(|_| self.entries[rng.below(self.entries.len())]).collect()
+    }
+
+    /// `n` windows spread evenly over the index (a fixed evaluation set).
+    pub fn spread(&self, n: usize) -> Vec<(usize, usize)> {
+        let n = n.min(self.entries.len()).max(1);
+        (0..n).map(|i| self.entries[i * self.entries.len() / n]).collect()
+    }
+}
+
+/// A normalised batch in row-major host memory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HostBatch {
+    /// Batch size.
+    pub size: usize,
+    /// Skill index per window.
+    pub skill: Vec<usize>,
+    /// Past trajectory `[b, 10, 8]`.
+    pub past_traj: Vec<f32>,
+    /// Future trajectory `[b, 45, 8]`.
+    pub future_traj: Vec<f32>,
+    /// Target point G `[b, 8]` (the last future sample, as in the official code).
+    pub goal: Vec<f32>,
+    /// Past motion `[b, 10, 168]`.
+    pub past_motion: Vec<f32>,
+    /// Future motion `[b, 45, 168]`.
+    pub future_motion: Vec<f32>,
+    /// Ground-truth contacts of the future `[b, 45, 6]` (0/1).
+    pub contacts: Vec<f32>,
+}
+
+/// Builds a batch of the given windows, normalised with the dataset's statistics.
+pub fn make_batch(ds: &Dataset, windows: &[(usize, usize)]) -> HostBatch {
+    let motion = &ds.norm.motion;
+    let traj = &ds.norm.trajectory;
+    let mut b = HostBatch {
+        size: windows.len(),
+        skill: Vec::with_capacity(windows.len()),
+        past_traj: Vec::new(),
+        future_traj: Vec::new(),
+        goal: Vec::new(),
+        past_motion: Vec::new(),
+        future_motion: Vec::new(),
+        contacts: Vec::new(),
+    };
+    let norm = |v: &[f32], s: &NormStats, out: &mut Vec<f32>| {
+        for (k, x) in v.iter().enumerate() {
+            out.push((x - s.mean[k]) / s.std[k]);
+        }
+    };
+    for &(c, start) in windows {
+        let Some(w) = window(&ds.clips[c], start) else { continue };
+        b.skill.push(w.skill);
+        for (i, t) in w.trajectory.iter().enumerate() {
+            if i < PAST_FRAMES {
+                norm(t, traj, &mut b.past_traj);
+            } else {
+                norm(t, traj, &mut b.future_traj);
+            }
+        }
+        norm(&w.trajectory[PAST_FRAMES + FUTURE_FRAMES - 1], traj, &mut b.goal);
+        for (i, m) in w.motion.iter().enumerate() {
+            let dst = if i < PAST_FRAMES { &mut b.past_motion } else { &mut b.future_motion };
+            norm(&m[..NET_FRAME_DIM], motion, dst);
+            if i >= PAST_FRAMES {
+                b.contacts.extend_from_slice(&m[NET_FRAME_DIM..FRAME_DIM]);
+            }
+        }
+    }
+    b.size = b.skill.len();
+    debug_assert_eq!(b.past_traj.len(), b.size * PAST_FRAMES * TRAJ_DIM);
+    b
+}

@@ -1,0 +1,94 @@
+//! Differentiable forward kinematics in burn, on the skeleton of `smg-core`.
+
+use burn::tensor::{Device, Tensor, TensorData};
+use smg_core::frame::ROOT_POS;
+use smg_core::skeleton::{Skeleton, JOINT_COUNT, PARENTS};
+
+/// Rotation matrices (rows b1, b2, b3) from 6D, `[n, 6] → [n, 3, 3]`.
+pub fn rot6d_to_matrix(d: Tensor<2>) -> Tensor<3> {
+    let n = d.dims()[0];
+    let a1 = d.clone().slice([0..n, 0..3]);
+    let a2 = d.slice([0..n, 3..6]);
+    let normalize = |v: Tensor<2>| {
+        let len = v.clone().powf_scalar(2.0).sum_dim(1).add_scalar(1e-8).sqrt();
+        v / len
+    };
+    let b1 = normalize(a1);
+    let dot = (b1.clone() * a2.clone()).sum_dim(1);
+    let b2 = normalize(a2 - b1.clone() * dot);
+    let b3 = cross(b1.clone(), b2.clone());
+    Tensor::stack(vec![b1, b2, b3], 1)
+}
+
+/// Row-wise cross product of `[n, 3]` tensors.
+pub fn cross(a: Tensor<2>, b: Tensor<2>) -> Tensor<2> {
+    let n = a.dims()[0];
+    let c = |t: &Tensor<2>, k: usize| t.clone().slice([0..n, k..k + 1]);
+    let x = c(&a, 1) * c(&b, 2) - c(&a, 2) * c(&b, 1);
+    let y = c(&a, 2) * c(&b, 0) - c(&a, 0) * c(&b, 2);
+    let z = c(&a, 0) * c(&b, 1) - c(&a, 1) * c(&b, 0);
+    Tensor::cat(vec![x, y, z], 1)
+}
+
+/// Forward kinematics of denormalised frames `[b, f, ≥147]` (6D joint
+/// rotations in slots 0–23, root position in slot 24): joint positions
+/// `[b, f, 24, 3]` in the frames' reference coordinates.
+pub fn forward_kinematics(frames: Tensor<3>, skeleton: &Skeleton, device: &Device) -> Tensor<4> {
+    let [b, f, w] = frames.dims();
+    let n = b * f;
+    let flat = frames.reshape([n, w]);
+    let rots = rot6d_to_matrix(flat.clone().slice([0..n, 0..JOINT_COUNT * 6]).reshape([n * JOINT_COUNT, 6])).reshape([n, JOINT_COUNT, 3, 3]);
+    let root = flat.slice([0..n, ROOT_POS..ROOT_POS + 3]);
+    let mut globals: Vec<Tensor<3>> = Vec::with_capacity(JOINT_COUNT);
+    let mut positions: Vec<Tensor<2>> = Vec::with_capacity(JOINT_COUNT);
+    for j in 0..JOINT_COUNT {
+        let local = rots.clone().slice([0..n, j..j + 1, 0..3, 0..3]).reshape([n, 3, 3]);
+        if PARENTS[j] < 0 {
+            globals.push(local);
+            positions.push(root.clone());
+            continue;
+        }
+        let p = PARENTS[j] as usize;
+        let o = skeleton.offsets[j];
+        let offset = Tensor::<3>::from_data(TensorData::new(vec![o.x, o.y, o.z], [1, 1, 3]), device);
+        let rotated = (globals[p].clone() * offset).sum_dim(2).reshape([n, 3]);
+        positions.push(positions[p].clone() + rotated);
+        globals.push(globals[p].clone().matmul(local));
+    }
+    Tensor::stack::<3>(positions, 1).reshape([b, f, JOINT_COUNT, 3])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{Quat, Vec3};
+    use smg_core::fk::{forward_kinematics as fk_ref, Pose};
+    use smg_core::frame::{encode, FRAME_DIM};
+    use smg_core::{FrameState, GroundFrame, Rng};
+
+    #[test]
+    fn matches_the_reference_fk() {
+        let device = Device::flex();
+        let skel = Skeleton::reference();
+        let mut rng = Rng::new(3);
+        let mut rows = Vec::new();
+        let mut want = Vec::new();
+        for _ in 0..4 {
+            let mut pose = Pose::rest(Vec3::new(rng.normal(), 0.9, rng.normal()));
+            for r in pose.rotations.iter_mut() {
+                *r = Quat::from_scaled_axis(Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.5);
+            }
+            let f = FrameState { pose: pose.clone(), ball_position: Vec3::ZERO, ball_velocity: Vec3::ZERO, ball_rotation: Quat::IDENTITY, contacts: Default::default() };
+            rows.extend(encode(&f, &GroundFrame::WORLD, true));
+            want.push(fk_ref(&skel, &pose).positions);
+        }
+        let t = Tensor::<3>::from_data(TensorData::new(rows, [2, 2, FRAME_DIM]), &device);
+        let got = forward_kinematics(t, &skel, &device).into_data().try_to_vec::<f32>().unwrap();
+        for (i, w) in want.iter().enumerate() {
+            for j in 0..JOINT_COUNT {
+                let g = Vec3::new(got[(i * 24 + j) * 3], got[(i * 24 + j) * 3 + 1], got[(i * 24 + j) * 3 + 2]);
+                assert!((g - w[j]).length() < 1e-4, "frame {i} joint {j}: {g:?} vs {:?}", w[j]);
+            }
+        }
+    }
+}

@@ -1,0 +1,18 @@
+//! SMGDiff's networks in burn 0.22 (device-agnostic: the same code runs on
+//! the CPU backends, on wgpu natively and on WebGPU in wasm).
+
+pub mod batch;
+pub mod config;
+pub mod losses;
+pub mod fk;
+pub mod mdm;
+pub mod schedule;
+pub mod tgm;
+pub mod tokens;
+pub mod train;
+pub mod weights;
+
+pub use config::{MdmConfig, TgmConfig};
+pub use mdm::{Mdm, MdmCondition};
+pub use schedule::Schedule;
+pub use tgm::{Tgm, TgmInput};

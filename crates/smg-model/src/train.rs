@@ -1,0 +1,380 @@
+//! Training of both networks: AdamW, linear warm-up then cosine decay, EMA
+//! weights that are saved and used, a fixed held-out set evaluated every
+//! epoch, checkpoints and resume.
+
+use crate::batch::{make_batch, HostBatch, WindowIndex};
+use crate::losses::{mdm_loss, norm_tensors, tgm_loss, MdmLossWeights};
+use crate::tokens::{one_hot, tensor2, tensor3};
+use crate::weights::{assign, parameters, save, ModelKind, Precision, WeightsMeta};
+use crate::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
+use burn::module::Module;
+use burn::optim::{AdamWConfig, GradientsParams};
+use burn::optim::grad_clipping::GradientClippingConfig;
+use burn::tensor::{Device, Tensor};
+use serde::{Deserialize, Serialize};
+use smg_core::frame::NET_FRAME_DIM;
+use smg_core::trajectory::TRAJ_DIM;
+use smg_core::{Rng, Skeleton, Skill, FUTURE_FRAMES, PAST_FRAMES};
+use smg_data::dataset::{Dataset, Split};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Optimisation settings shared by both models.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Schedule2 {
+    /// Optimiser steps.
+    pub steps: usize,
+    /// Windows per step.
+    pub batch_size: usize,
+    /// Peak learning rate.
+    pub lr: f64,
+    /// AdamW weight decay.
+    pub weight_decay: f32,
+    /// Linear warm-up steps.
+    pub warmup: usize,
+    /// EMA decay per step.
+    pub ema_decay: f32,
+    /// Steps per "epoch": held-out loss and a checkpoint after each.
+    pub epoch_steps: usize,
+    /// Held-out windows evaluated each epoch.
+    pub eval_windows: usize,
+    /// Frames between window starts.
+    pub stride: usize,
+    /// Seed of batches, noise and initialisation.
+    pub seed: u64,
+    /// Gradient-norm clip.
+    pub grad_clip: f32,
+}
+
+/// Training configuration of the trajectory model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TgmTrainConfig {
+    /// Network.
+    pub model: TgmConfig,
+    /// Optimisation.
+    pub optim: Schedule2,
+}
+
+/// Training configuration of the motion model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MdmTrainConfig {
+    /// Network.
+    pub model: MdmConfig,
+    /// Optimisation.
+    pub optim: Schedule2,
+    /// Loss weights.
+    pub loss: MdmLossWeights,
+}
+
+/// One logged point.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LogPoint {
+    /// Step (1-based).
+    pub step: usize,
+    /// Training loss (mean since the previous point).
+    pub train: f32,
+    /// Held-out loss, at epoch ends.
+    pub held_out: Option<f32>,
+    /// Learning rate.
+    pub lr: f64,
+    /// Windows per second.
+    pub samples_per_s: f32,
+    /// Named loss terms at this step.
+    pub terms: Vec<(String, f32)>,
+}
+
+/// The state written beside a checkpoint.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Steps done.
+    pub step: usize,
+    /// Log so far.
+    pub history: Vec<LogPoint>,
+    /// Wall seconds so far.
+    pub wall_s: f64,
+}
+
+/// What a caller sees during training.
+pub trait TrainObserver {
+    /// Every few steps (and at epoch ends, with the held-out loss).
+    fn log(&mut self, point: &LogPoint, total_steps: usize);
+    /// After each epoch: the current (f32) and EMA weights, and the progress.
+    fn checkpoint(&mut self, model_f32: &[u8], ema: &[u8], progress: &Progress);
+}
+
+fn lr_at(o: &Schedule2, step: usize) -> f64 {
+    if step < o.warmup {
+        return o.lr * (step + 1) as f64 / o.warmup as f64;
+    }
+    let u = (step - o.warmup) as f64 / (o.steps.saturating_sub(o.warmup)).max(1) as f64;
+    o.lr * (0.1 + 0.9 * 0.5 * (1.0 + (std::f64::consts::PI * u.min(1.0)).cos()))
+}
+
+/// Exponential moving average of parameters, kept on the host.
+pub struct Ema {
+    decay: f32,
+    params: HashMap<String, (Vec<usize>, Vec<f32>)>,
+}
+
+impl Ema {
+    /// Starts from a module's parameters.
+    pub fn new<M: Module>(module: &M, decay: f32) -> Self {
+        Ema { decay, params: parameters(module).into_iter().map(|(p, s, d)| (p, (s, d))).collect() }
+    }
+    /// From saved parameters.
+    pub fn from_params(params: HashMap<String, (Vec<usize>, Vec<f32>)>, decay: f32) -> Self {
+        Ema { decay, params }
+    }
+    /// Folds in the module's current parameters as `every` steps' worth of decay.
+    pub fn update<M: Module>(&mut self, module: &M, every: usize) {
+        let d = self.decay.powi(every as i32);
+        for (p, _, data) in parameters(module) {
+            if let Some((_, e)) = self.params.get_mut(&p) {
+                for (a, b) in e.iter_mut().zip(&data) {
+                    *a = d * *a + (1.0 - d) * b;
+                }
+            }
+        }
+    }
+    /// The EMA parameters applied to a module.
+    pub fn apply<M: Module>(&self, module: M, device: &Device) -> M {
+        assign(module.clone(), self.params.clone(), device).unwrap_or(module)
+    }
+}
+
+fn skills_tensor(b: &HostBatch, device: &Device) -> Tensor<2> {
+    tensor2(one_hot(&b.skill, Skill::COUNT), b.size, Skill::COUNT, device)
+}
+
+fn gaussian(rng: &mut Rng, n: usize) -> Vec<f32> {
+    (0..n).map(|_| rng.normal()).collect()
+}
+
+/// One TGM loss on a host batch (noise from `rng`).
+pub fn tgm_batch_loss(model: &Tgm, b: &HostBatch, rng: &mut Rng, device: &Device) -> (Tensor<1>, Vec<(&'static str, Tensor<1>)>) {
+    let noise = tensor3(gaussian(rng, b.size * FUTURE_FRAMES * TRAJ_DIM), b.size, FUTURE_FRAMES, TRAJ_DIM, device);
+    let pred = model.forward(TgmInput {
+        skill: skills_tensor(b, device),
+        past: tensor3(b.past_traj.clone(), b.size, PAST_FRAMES, TRAJ_DIM, device),
+        goal: tensor2(b.goal.clone(), b.size, TRAJ_DIM, device),
+        noise,
+    });
+    let target = tensor3(b.future_traj.clone(), b.size, FUTURE_FRAMES, TRAJ_DIM, device);
+    let (total, recon, vel) = tgm_loss(pred, target);
+    (total, vec![("recon", recon), ("vel", vel)])
+}
+
+/// The conditions of a host batch (`drop_past[i]` zeroes window i's past motion).
+pub fn mdm_condition(b: &HostBatch, drop_past: &[bool], device: &Device) -> MdmCondition {
+    let mut past = b.past_motion.clone();
+    let w = PAST_FRAMES * NET_FRAME_DIM;
+    for (i, d) in drop_past.iter().enumerate() {
+        if *d {
+            past[i * w..(i + 1) * w].iter_mut().for_each(|x| *x = 0.0);
+        }
+    }
+    MdmCondition {
+        skill: skills_tensor(b, device),
+        trajectory: tensor3(b.future_traj.clone(), b.size, FUTURE_FRAMES, TRAJ_DIM, device),
+        past: tensor3(past, b.size, PAST_FRAMES, NET_FRAME_DIM, device),
+    }
+}
+
+/// One MDM loss on a host batch: t uniform, x_t by q(x_t | x_0), past dropped
+/// with the configured probability (none when `train` is false).
+#[allow(clippy::too_many_arguments)]
+pub fn mdm_batch_loss(
+    model: &Mdm,
+    cfg: &MdmTrainConfig,
+    schedule: &Schedule,
+    norm: &(Tensor<3>, Tensor<3>),
+    skeleton: &Skeleton,
+    b: &HostBatch,
+    rng: &mut Rng,
+    train: bool,
+    fixed_t: Option<usize>,
+    device: &Device,
+) -> (Tensor<1>, Vec<(&'static str, Tensor<1>)>) {
+    let n = b.size;
+    let per = FUTURE_FRAMES * NET_FRAME_DIM;
+    let ts: Vec<usize> = (0..n).map(|i| fixed_t.map(|t| (t + i) % schedule.steps).unwrap_or_else(|| rng.below(schedule.steps))).collect();
+    let noise = gaussian(rng, n * per);
+    let mut x_t = vec![0.0f32; n * per];
+    for i in 0..n {
+        let (a, s) = (schedule.sqrt_alphas_cumprod[ts[i]] as f32, schedule.sqrt_one_minus_alphas_cumprod[ts[i]] as f32);
+        for k in i * per..(i + 1) * per {
+            x_t[k] = a * b.future_motion[k] + s * noise[k];
+        }
+    }
+    let drop: Vec<bool> = (0..n).map(|_| train && rng.chance(cfg.model.past_dropout)).collect();
+    let cond = mdm_condition(b, &drop, device);
+    let time = model.time_features(&ts, device);
+    let pred = model.forward(tensor3(x_t, n, FUTURE_FRAMES, NET_FRAME_DIM, device), time, &cond);
+    let target = tensor3(b.future_motion.clone(), n, FUTURE_FRAMES, NET_FRAME_DIM, device);
+    let contacts = tensor3(b.contacts.clone(), n, FUTURE_FRAMES, 6, device);
+    mdm_loss(pred, target, contacts, norm, skeleton, &cfg.loss, device)
+}
+
+fn scalar(t: Tensor<1>) -> f32 {
+    t.into_data().convert::<f32>().try_to_vec::<f32>().ok().and_then(|v| v.first().copied()).unwrap_or(f32::NAN)
+}
+
+/// Errors of training.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// The dataset has no training or held-out windows.
+    #[error("the dataset has no {0} windows of 55 frames")]
+    NoWindows(&'static str),
+    /// A checkpoint could not be used.
+    #[error("checkpoint: {0}")]
+    Checkpoint(#[from] crate::weights::WeightsError),
+    /// The loss became NaN.
+    #[error("the training loss became non-finite at step {0}")]
+    Diverged(usize),
+}
+
+/// A resumable starting point: f32 model weights, EMA weights and progress.
+pub struct Resume<'a> {
+    /// Current weights (F32 file).
+    pub model: &'a [u8],
+    /// EMA weights (F32 file).
+    pub ema: &'a [u8],
+    /// Progress.
+    pub progress: Progress,
+}
+
+macro_rules! training_loop {
+    ($model:ident, $ds:ident, $opt:expr, $device:ident, $observer:ident, $progress:ident, $ema:ident, $kind:expr, $meta:expr, $loss:expr, $eval:expr, $fresh:expr) => {{
+        let o: &Schedule2 = $opt;
+        let ad = $device.clone().autodiff();
+        let train_idx = WindowIndex::new($ds, Split::Train, o.stride);
+        let test_idx = WindowIndex::new($ds, Split::Test, o.stride.max(5));
+        if train_idx.is_empty() {
+            return Err(TrainError::NoWindows("training"));
+        }
+        let eval_windows = if test_idx.is_empty() { train_idx.spread(o.eval_windows) } else { test_idx.spread(o.eval_windows) };
+        let eval_batch = make_batch($ds, &eval_windows);
+        let mut optim = AdamWConfig::new().with_weight_decay(o.weight_decay).with_grad_clipping(Some(GradientClippingConfig::Norm(o.grad_clip))).init();
+        let start = Instant::now();
+        let wall0 = $progress.wall_s;
+        let mut last_log = Instant::now();
+        let (mut acc, mut acc_n, mut samples) = (0.0f64, 0usize, 0usize);
+        let ema_every = 5;
+        while $progress.step < o.steps {
+            let step = $progress.step;
+            let mut rng = Rng::derive(o.seed, step as u64 + 1);
+            let windows = train_idx.sample(&mut rng, o.batch_size);
+            let batch = make_batch($ds, &windows);
+            let (loss, terms) = $loss(&$model, &batch, &mut rng, &ad, true);
+            let lr = lr_at(o, step);
+            let log_now = (step + 1) % 10 == 0 || step + 1 == o.steps;
+            let term_values: Vec<(String, f32)> = if log_now { terms.into_iter().map(|(n, t)| (n.to_string(), scalar(t))).collect() } else { Vec::new() };
+            let lv = scalar(loss.clone());
+            if !lv.is_finite() {
+                return Err(TrainError::Diverged(step + 1));
+            }
+            let grads = GradientsParams::from_grads(loss.backward(), &$model);
+            $model = optim.step(lr, $model, grads);
+            $progress.step += 1;
+            acc += lv as f64;
+            acc_n += 1;
+            samples += batch.size;
+            if $progress.step % ema_every == 0 {
+                $ema.update(&$model, ema_every);
+            }
+            let epoch_end = $progress.step % o.epoch_steps == 0 || $progress.step == o.steps;
+            if log_now || epoch_end {
+                let mut point = LogPoint {
+                    step: $progress.step,
+                    train: (acc / acc_n.max(1) as f64) as f32,
+                    held_out: None,
+                    lr,
+                    samples_per_s: samples as f32 / last_log.elapsed().as_secs_f32().max(1e-6),
+                    terms: term_values,
+                };
+                if epoch_end {
+                    let valid = $model.valid();
+                    let mut erng = Rng::derive(o.seed ^ 0xE7A1, 0);
+                    point.held_out = Some($eval(&valid, &eval_batch, &mut erng, &ad));
+                }
+                $progress.wall_s = wall0 + start.elapsed().as_secs_f64();
+                $progress.history.push(point.clone());
+                $observer.log(&point, o.steps);
+                acc = 0.0;
+                acc_n = 0;
+                samples = 0;
+                last_log = Instant::now();
+                if epoch_end {
+                    let valid = $model.valid();
+                    let cur = save(&valid, $kind, $meta, Precision::F32)?;
+                    let ema_model = $ema.apply($fresh, $device);
+                    let e = save(&ema_model, $kind, $meta, Precision::F32)?;
+                    $observer.checkpoint(&cur, &e, &$progress);
+                }
+            }
+        }
+        let ema_model = $ema.apply($fresh, $device);
+        Ok((ema_model, $progress))
+    }};
+}
+
+/// Trains the trajectory model; returns its EMA weights and the progress.
+pub fn train_tgm(
+    ds: &Dataset,
+    cfg: &TgmTrainConfig,
+    device: &Device,
+    resume: Option<Resume>,
+    observer: &mut dyn TrainObserver,
+    provenance: String,
+) -> Result<(Tgm, Progress), TrainError> {
+    let ad = device.clone().autodiff();
+    ad.seed(cfg.optim.seed);
+    let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
+    let (mut model, mut ema, mut progress) = match resume {
+        Some(r) => {
+            let (m, _) = crate::weights::load_tgm(r.model, None, &ad)?;
+            let parsed: crate::weights::Parsed<TgmConfig> = crate::weights::parse(r.ema, ModelKind::Tgm, None)?;
+            (m, Ema::from_params(parsed.params, cfg.optim.ema_decay), r.progress)
+        }
+        None => {
+            let m = cfg.model.init(&ad);
+            let e = Ema::new(&m, cfg.optim.ema_decay);
+            (m, e, Progress::default())
+        }
+    };
+    let loss = |m: &Tgm, b: &HostBatch, rng: &mut Rng, dev: &Device, _train: bool| tgm_batch_loss(m, b, rng, dev);
+    let eval = |m: &Tgm, b: &HostBatch, rng: &mut Rng, dev: &Device| scalar(tgm_batch_loss(m, b, rng, dev).0);
+    training_loop!(model, ds, &cfg.optim, device, observer, progress, ema, ModelKind::Tgm, &meta, loss, eval, cfg.model.init(device))
+}
+
+/// Trains the motion diffusion model; returns its EMA weights and the progress.
+pub fn train_mdm(
+    ds: &Dataset,
+    cfg: &MdmTrainConfig,
+    device: &Device,
+    resume: Option<Resume>,
+    observer: &mut dyn TrainObserver,
+    provenance: String,
+) -> Result<(Mdm, Progress), TrainError> {
+    let ad = device.clone().autodiff();
+    ad.seed(cfg.optim.seed);
+    let schedule = Schedule::cosine(cfg.model.steps).map_err(|e| TrainError::Checkpoint(crate::weights::WeightsError::Config(e.to_string())))?;
+    let skeleton = Skeleton::reference();
+    let norm_ad = norm_tensors(&ds.norm.motion, NET_FRAME_DIM, &ad);
+    let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
+    let (mut model, mut ema, mut progress) = match resume {
+        Some(r) => {
+            let (m, _) = crate::weights::load_mdm(r.model, None, &ad)?;
+            let parsed: crate::weights::Parsed<MdmConfig> = crate::weights::parse(r.ema, ModelKind::Mdm, None)?;
+            (m, Ema::from_params(parsed.params, cfg.optim.ema_decay), r.progress)
+        }
+        None => {
+            let m = cfg.model.init(&ad);
+            let e = Ema::new(&m, cfg.optim.ema_decay);
+            (m, e, Progress::default())
+        }
+    };
+    let loss = |m: &Mdm, b: &HostBatch, rng: &mut Rng, dev: &Device, train: bool| mdm_batch_loss(m, cfg, &schedule, &norm_ad, &skeleton, b, rng, train, None, dev);
+    let eval = |m: &Mdm, b: &HostBatch, rng: &mut Rng, dev: &Device| scalar(mdm_batch_loss(m, cfg, &schedule, &norm_ad, &skeleton, b, rng, false, Some(0), dev).0);
+    training_loop!(model, ds, &cfg.optim, device, observer, progress, ema, ModelKind::Mdm, &meta, loss, eval, cfg.model.init(device))
+}
