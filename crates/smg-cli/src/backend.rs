@@ -2,10 +2,16 @@
 
 use burn::tensor::Device;
 
-/// The device for a backend name: `flex` (the CPU default) or `wgpu` where built in.
+/// The device for a backend name: `flex` (the CPU default), or `wgpu` in a
+/// build with `--features wgpu` (a GPU through Vulkan/Metal/DX12, or lavapipe).
 pub fn device(name: &str) -> Result<Device, String> {
     match name {
         "flex" | "cpu" => Ok(Device::flex()),
-        other => Err(format!("unknown backend {other:?}; this build offers: flex")),
+        #[cfg(feature = "wgpu")]
+        "wgpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+        other => Err(format!(
+            "unknown backend {other:?}; this build offers: flex{}",
+            if cfg!(feature = "wgpu") { ", wgpu" } else { " (rebuild with `--features wgpu` for the GPU backend)" }
+        )),
     }
 }

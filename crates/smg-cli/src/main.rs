@@ -8,6 +8,7 @@
 //! ```
 
 mod backend;
+mod bench;
 mod train_cmd;
 
 use clap::{Args, Parser, Subcommand};
@@ -33,6 +34,20 @@ enum Command {
     Data(DataCommand),
     /// Train a network: `smg train tgm` or `smg train mdm`.
     Train(TrainCli),
+    /// Benchmarks: `smg bench models`.
+    Bench(BenchCli),
+}
+
+#[derive(Args)]
+struct BenchCli {
+    /// What to measure: models.
+    what: String,
+    /// Backends to measure.
+    #[arg(long, default_value = "flex")]
+    backends: Vec<String>,
+    /// Timed repetitions.
+    #[arg(long, default_value_t = 10)]
+    reps: usize,
 }
 
 #[derive(Args)]
@@ -254,6 +269,8 @@ fn main() -> ExitCode {
         Command::Data(DataCommand::Import(a)) => import(a),
         Command::Data(DataCommand::Stats(a)) => stats(a),
         Command::Data(DataCommand::Preview(a)) => preview(a),
+        Command::Bench(b) if b.what == "models" => bench::run(&b.backends, b.reps),
+        Command::Bench(b) => Err(format!("unknown benchmark {:?} (models)", b.what)),
         Command::Train(t) => train_cmd::run(&train_cmd::TrainArgs {
             config: t.config.clone().unwrap_or_else(|| PathBuf::from(format!("configs/{}.json", t.model))),
             model: t.model.clone(),

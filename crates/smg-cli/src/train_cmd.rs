@@ -45,8 +45,14 @@ impl TrainObserver for Observer {
         self.bar.set_position(p.step as u64);
         let held = p.held_out.map(|h| format!(" held-out {h:.4}")).unwrap_or_default();
         self.bar.set_message(format!("loss {:.4}{held} | {:.1} samples/s | lr {:.2e}", p.train, p.samples_per_s, p.lr));
-        if p.held_out.is_some() {
-            self.bar.println(format!("step {}: train {:.4}, held-out {:.4}, {:.1} samples/s", p.step, p.train, p.held_out.unwrap_or(f32::NAN), p.samples_per_s));
+        let line = format!("step {}/{total}: train {:.4}{held}, {:.1} samples/s", p.step, p.train, p.samples_per_s);
+        if self.bar.is_hidden() {
+            // No terminal (a log file): a plain line every 50 steps and at epoch ends.
+            if p.held_out.is_some() || p.step % 50 == 0 {
+                eprintln!("{line}");
+            }
+        } else if p.held_out.is_some() {
+            self.bar.println(line);
         }
         let _ = writeln!(self.log, "{}", serde_json::to_string(p).unwrap_or_default());
     }

@@ -1,0 +1,71 @@
+//! `smg bench models`: forward milliseconds per call (batch 1) and training
+//! samples per second of both networks on each backend built in.
+
+use burn::tensor::{Device, Tensor};
+use smg_model::tokens::{one_hot, tensor2};
+use smg_model::{MdmCondition, MdmConfig, TgmConfig, TgmInput};
+use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> (f64, f64) {
+    v.sort_by(|a, b| a.total_cmp(b));
+    (v[v.len() / 2], v[(v.len() * 9 / 10).min(v.len() - 1)])
+}
+
+/// Runs the benchmark on the named backends, printing a Markdown table.
+pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
+    println!("| backend | TGM forward ms (median / p90) | MDM forward ms (median / p90) | TGM train samples/s | MDM train samples/s |");
+    println!("|---|---|---|---|---|");
+    for name in backends {
+        let dev: Device = crate::backend::device(name)?;
+        let tgm = TgmConfig::default().init(&dev);
+        let mdm = MdmConfig::default().init(&dev);
+        let tin = || TgmInput {
+            skill: tensor2(one_hot(&[0], 6), 1, 6, &dev),
+            past: Tensor::zeros([1, 10, 8], &dev),
+            goal: Tensor::zeros([1, 8], &dev),
+            noise: Tensor::ones([1, 45, 8], &dev),
+        };
+        let cond = MdmCondition { skill: tensor2(one_hot(&[0], 6), 1, 6, &dev), trajectory: Tensor::zeros([1, 45, 8], &dev), past: Tensor::zeros([1, 10, 168], &dev) };
+        let mut tt = Vec::new();
+        let mut mt = Vec::new();
+        for i in 0..reps + 2 {
+            let t0 = Instant::now();
+            let _ = tgm.forward(tin()).into_data();
+            let a = t0.elapsed().as_secs_f64() * 1e3;
+            let t1 = Instant::now();
+            let _ = mdm.forward(Tensor::zeros([1, 45, 168], &dev), mdm.time_features(&[3], &dev), &cond).into_data();
+            let b = t1.elapsed().as_secs_f64() * 1e3;
+            if i >= 2 {
+                tt.push(a);
+                mt.push(b);
+            }
+        }
+        let ((tm, tp), (mm, mp)) = (median(tt), median(mt));
+        let ad = dev.clone().autodiff();
+        let train_rate = |f: &dyn Fn() -> ()| {
+            let t0 = Instant::now();
+            for _ in 0..2 {
+                f();
+            }
+            2.0 * 16.0 / t0.elapsed().as_secs_f64()
+        };
+        let tgm_ad = TgmConfig::default().init(&ad);
+        let tr = train_rate(&|| {
+            let x = TgmInput {
+                skill: tensor2(one_hot(&[0; 16], 6), 16, 6, &ad),
+                past: Tensor::zeros([16, 10, 8], &ad),
+                goal: Tensor::zeros([16, 8], &ad),
+                noise: Tensor::ones([16, 45, 8], &ad),
+            };
+            let _ = tgm_ad.forward(x).powf_scalar(2.0).mean().backward();
+        });
+        let mdm_ad = MdmConfig::default().init(&ad);
+        let c16 = MdmCondition { skill: tensor2(one_hot(&[0; 16], 6), 16, 6, &ad), trajectory: Tensor::zeros([16, 45, 8], &ad), past: Tensor::zeros([16, 10, 168], &ad) };
+        let mr = train_rate(&|| {
+            let _ = mdm_ad.forward(Tensor::ones([16, 45, 168], &ad), mdm_ad.time_features(&[3; 16], &ad), &c16).powf_scalar(2.0).mean().backward();
+        });
+        println!("| {name} | {tm:.1} / {tp:.1} | {mm:.1} / {mp:.1} | {tr:.1} | {mr:.1} |");
+    }
+    println!("\n(training rates: forward + backward of the paper-sized networks, batch 16, no optimiser or FK loss)");
+    Ok(())
+}
