@@ -9,8 +9,12 @@ pub fn device(name: &str) -> Result<Device, String> {
         "flex" | "cpu" => Ok(Device::flex()),
         #[cfg(feature = "wgpu")]
         "wgpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+        #[cfg(feature = "ndarray")]
+        #[allow(deprecated)]
+        "ndarray" => Ok(Device::ndarray()),
         other => Err(format!(
-            "unknown backend {other:?}; this build offers: flex{}",
+            "unknown backend {other:?}; this build offers: flex{}{}",
+            if cfg!(feature = "ndarray") { ", ndarray" } else { "" },
             if cfg!(feature = "wgpu") { ", wgpu" } else { " (rebuild with `--features wgpu` for the GPU backend)" }
         )),
     }
