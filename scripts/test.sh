@@ -20,5 +20,11 @@ grep -q "| all |" "$tmp/stats.md"
 if ./target/release/smg data import --soccer-x tests/fixtures/soccer_x/bad --out "$tmp/bad.safetensors" 2>"$tmp/err"; then
   echo "importing the bad fixtures should fail"; exit 1
 fi
+# A smoke run of training (2 steps each of the paper-sized networks) and its outputs.
+./target/release/smg train tgm --steps 2 --data "$tmp/smoke.safetensors" --out "$tmp/w" --checkpoints "$tmp/ck"
+./target/release/smg train mdm --steps 2 --data "$tmp/smoke.safetensors" --out "$tmp/w" --checkpoints "$tmp/ck"
+for f in tgm.safetensors tgm.manifest.json tgm_loss.svg mdm.safetensors mdm.manifest.json mdm_loss.svg; do
+  [ -s "$tmp/w/$f" ] || { echo "training did not write $f"; exit 1; }
+done
 rm -rf "$tmp"
 echo "all tests passed"
