@@ -5,7 +5,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use smg_data::dataset::Dataset;
 use smg_model::losses::MdmLossWeights;
-use smg_model::train::{train_mdm, train_tgm, LogPoint, MdmTrainConfig, Progress, Resume, Schedule2, TgmTrainConfig, TrainObserver};
+use smg_model::train::{train_mdm, train_tgm, LogPoint, MdmTrainConfig, Progress, Resume, OptimSchedule, TgmTrainConfig, TrainObserver};
 use smg_model::weights::{save, sha256_hex, ModelKind, Precision, WeightsMeta};
 use smg_model::{MdmConfig, TgmConfig};
 use std::path::{Path, PathBuf};
@@ -14,8 +14,8 @@ use std::time::Instant;
 #[derive(Deserialize)]
 struct ConfigFile<M> {
     model: M,
-    optim: Schedule2,
-    paper_schedule: Option<Schedule2>,
+    optim: OptimSchedule,
+    paper_schedule: Option<OptimSchedule>,
     loss: Option<MdmLossWeights>,
 }
 
@@ -97,7 +97,7 @@ struct Manifest<'a, M: Serialize> {
     model: &'a str,
     precision: &'a str,
     config: &'a M,
-    schedule: &'a Schedule2,
+    schedule: &'a OptimSchedule,
     loss: Option<&'a MdmLossWeights>,
     data: String,
     data_source: String,
@@ -140,7 +140,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
     std::fs::create_dir_all(&a.out).map_err(|e| e.to_string())?;
     let resume = resume_bytes.as_ref().map(|(m, e, p)| Resume { model: m, ema: e, progress: p.clone() });
     let provenance = format!("{command} (data {})", a.data.display());
-    let pick = |cf_optim: Schedule2, paper: Option<Schedule2>| -> Schedule2 {
+    let pick = |cf_optim: OptimSchedule, paper: Option<OptimSchedule>| -> OptimSchedule {
         let mut o = if a.full { paper.unwrap_or(cf_optim) } else { cf_optim };
         if let Some(s) = a.steps {
             o.steps = s;
@@ -149,7 +149,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         }
         o
     };
-    let (bytes, history, schedule_used, config_json, loss_used, wall): (Vec<u8>, Vec<LogPoint>, Schedule2, serde_json::Value, Option<MdmLossWeights>, f64) = match kind {
+    let (bytes, history, schedule_used, config_json, loss_used, wall): (Vec<u8>, Vec<LogPoint>, OptimSchedule, serde_json::Value, Option<MdmLossWeights>, f64) = match kind {
         ModelKind::Tgm => {
             let cf: ConfigFile<TgmConfig> = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", a.config.display()))?;
             let cfg = TgmTrainConfig { model: cf.model, optim: pick(cf.optim, cf.paper_schedule) };

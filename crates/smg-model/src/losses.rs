@@ -13,7 +13,7 @@
 use crate::fk::forward_kinematics;
 use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
-use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, ROOT_POS};
+use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, ROOT_POS};
 use smg_core::{NormStats, Skeleton};
 
 /// Loss weights of the motion model.
@@ -134,6 +134,5 @@ pub fn mdm_loss(
         + vel.clone().mul_scalar(w.velocity)
         + foot.clone().mul_scalar(w.foot)
         + ball_acc.clone().mul_scalar(w.ball_acceleration);
-    let _ = NET_FRAME_DIM;
     (total, vec![("simple", simple), ("data_vel", data_vel), ("fk_pos", pos), ("fk_vel", vel), ("foot", foot), ("ball_acc", ball_acc)])
 }

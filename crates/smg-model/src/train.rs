@@ -21,7 +21,7 @@ use std::time::Instant;
 
 /// Optimisation settings shared by both models.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Schedule2 {
+pub struct OptimSchedule {
     /// Optimiser steps.
     pub steps: usize,
     /// Windows per step.
@@ -52,7 +52,7 @@ pub struct TgmTrainConfig {
     /// Network.
     pub model: TgmConfig,
     /// Optimisation.
-    pub optim: Schedule2,
+    pub optim: OptimSchedule,
 }
 
 /// Training configuration of the motion model.
@@ -61,7 +61,7 @@ pub struct MdmTrainConfig {
     /// Network.
     pub model: MdmConfig,
     /// Optimisation.
-    pub optim: Schedule2,
+    pub optim: OptimSchedule,
     /// Loss weights.
     pub loss: MdmLossWeights,
 }
@@ -102,7 +102,7 @@ pub trait TrainObserver {
     fn checkpoint(&mut self, model_f32: &[u8], ema: &[u8], progress: &Progress);
 }
 
-fn lr_at(o: &Schedule2, step: usize) -> f64 {
+fn lr_at(o: &OptimSchedule, step: usize) -> f64 {
     if step < o.warmup {
         return o.lr * (step + 1) as f64 / o.warmup as f64;
     }
@@ -245,7 +245,7 @@ pub struct Resume<'a> {
 
 macro_rules! training_loop {
     ($model:ident, $ds:ident, $opt:expr, $device:ident, $observer:ident, $progress:ident, $ema:ident, $kind:expr, $meta:expr, $loss:expr, $eval:expr, $fresh:expr) => {{
-        let o: &Schedule2 = $opt;
+        let o: &OptimSchedule = $opt;
         let ad = $device.clone().autodiff();
         let train_idx = WindowIndex::new($ds, Split::Train, o.stride);
         let test_idx = WindowIndex::new($ds, Split::Test, o.stride.max(5));

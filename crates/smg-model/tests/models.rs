@@ -58,8 +58,8 @@ impl TrainObserver for Quiet {
     fn checkpoint(&mut self, _: &[u8], _: &[u8], _: &Progress) {}
 }
 
-fn schedule(steps: usize) -> Schedule2 {
-    Schedule2 { steps, batch_size: 16, lr: 3e-3, weight_decay: 0.0, warmup: 5, ema_decay: 0.9, epoch_steps: steps, eval_windows: 16, stride: 4, seed: 5, grad_clip: 1.0 }
+fn schedule(steps: usize) -> OptimSchedule {
+    OptimSchedule { steps, batch_size: 16, lr: 3e-3, weight_decay: 0.0, warmup: 5, ema_decay: 0.9, epoch_steps: steps, eval_windows: 16, stride: 4, seed: 5, grad_clip: 1.0 }
 }
 
 #[test]
@@ -155,7 +155,6 @@ fn x0_fk_error(model: &Mdm, cfg: &MdmConfig, ds: &Dataset, norm: &smg_core::Norm
     };
     renorm(&mut b.past_motion, 168);
     renorm(&mut b.future_motion, 168);
-    let schedule = Schedule::cosine(cfg.steps).unwrap();
     let t = cfg.steps - 1;
     let mut rng = Rng::new(77);
     let noise: Vec<f32> = (0..b.size * 45 * 168).map(|_| rng.normal()).collect();
@@ -167,7 +166,6 @@ fn x0_fk_error(model: &Mdm, cfg: &MdmConfig, ds: &Dataset, norm: &smg_core::Norm
     let skel = smg_core::Skeleton::reference();
     let p = smg_model::fk::forward_kinematics(den(pred), &skel, dev);
     let g = smg_model::fk::forward_kinematics(den(target), &skel, dev);
-    let _ = schedule;
     (p - g).powf_scalar(2.0).sum_dim(3).sqrt().mean().into_scalar::<f32>()
 }
 
@@ -249,7 +247,7 @@ fn training_resumes_from_a_checkpoint() {
     let cfg = TgmTrainConfig { model: small_tgm(), optim: o.clone() };
     // A run stopped after its first epoch…
     let mut first = Keep(None);
-    let short = TgmTrainConfig { optim: Schedule2 { steps: 10, ..o.clone() }, ..cfg.clone() };
+    let short = TgmTrainConfig { optim: OptimSchedule { steps: 10, ..o.clone() }, ..cfg.clone() };
     train_tgm(ds, &short, &Device::flex(), None, &mut first, String::new()).unwrap();
     let (m, e, p) = first.0.expect("a checkpoint after the first epoch");
     assert_eq!(p.step, 10);

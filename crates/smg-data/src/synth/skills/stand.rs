@@ -4,10 +4,9 @@
 use super::common::*;
 use crate::synth::assemble::ClipPlan;
 use crate::synth::ball::BallTrack;
-use crate::synth::feet::Side;
 use crate::synth::gait::{default_step, initial_feet, natural_ankle, plan, root_at, half_width};
 use crate::synth::path::{integrate, spring_step, Command};
-use glam::{Quat, Vec2, Vec3};
+use glam::{Vec2, Vec3};
 use smg_core::{Skill, FPS};
 use smg_physics::BallState;
 
@@ -107,8 +106,6 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
         samples.push((t3, Vec3::new(end.x, ctx.params.radius, end.z)));
         ball.hold(side, samples);
         from = tb;
-        let _ = Quat::IDENTITY;
-        let _ = Side::Left;
     }
     plan(&path, ctx.style, ctx.skel, &mut feet, from, f32::INFINITY);
     let mut plan = ClipPlan::new(ctx.style.clone(), Skill::Stand, None, path, feet, ball);

@@ -8,7 +8,7 @@ use crate::synth::ball::BallTrack;
 use crate::synth::feet::{FootTrack, Side};
 use crate::synth::gait::{default_step, half_width, initial_feet, natural_ankle, plan, root_at};
 use crate::synth::path::{integrate, Command, RootKey};
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use smg_core::{Skill, Trick, FPS};
 use smg_physics::BallState;
 
@@ -245,6 +245,5 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
             plan.overrides[i].pelvis_dy += dy * w;
         }
     }
-    let _ = Vec2::ZERO;
     plan
 }
