@@ -318,6 +318,23 @@ macro_rules! training_loop {
     }};
 }
 
+/// The model, EMA and progress to start from: fresh, or a checkpoint's
+/// (weights and EMA checked against `fresh`'s parameters and `kind`).
+fn start<M: Module, C: serde::de::DeserializeOwned>(fresh: M, kind: ModelKind, resume: Option<Resume>, decay: f32, device: &Device) -> Result<(M, Ema, Progress), TrainError> {
+    match resume {
+        Some(r) => {
+            let current: crate::weights::Parsed<C> = crate::weights::parse(r.model, kind, None)?;
+            let ema: crate::weights::Parsed<C> = crate::weights::parse(r.ema, kind, None)?;
+            let model = assign(fresh, current.params, device)?;
+            Ok((model, Ema::from_params(ema.params, decay), r.progress))
+        }
+        None => {
+            let ema = Ema::new(&fresh, decay);
+            Ok((fresh, ema, Progress::default()))
+        }
+    }
+}
+
 /// Trains the trajectory model; returns its EMA weights and the progress.
 pub fn train_tgm(
     ds: &Dataset,
@@ -330,18 +347,7 @@ pub fn train_tgm(
     let ad = device.clone().autodiff();
     ad.seed(cfg.optim.seed);
     let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
-    let (mut model, mut ema, mut progress) = match resume {
-        Some(r) => {
-            let (m, _) = crate::weights::load_tgm(r.model, None, &ad)?;
-            let parsed: crate::weights::Parsed<TgmConfig> = crate::weights::parse(r.ema, ModelKind::Tgm, None)?;
-            (m, Ema::from_params(parsed.params, cfg.optim.ema_decay), r.progress)
-        }
-        None => {
-            let m = cfg.model.init(&ad);
-            let e = Ema::new(&m, cfg.optim.ema_decay);
-            (m, e, Progress::default())
-        }
-    };
+    let (mut model, mut ema, mut progress) = start::<_, TgmConfig>(cfg.model.init(&ad), ModelKind::Tgm, resume, cfg.optim.ema_decay, &ad)?;
     let loss = |m: &Tgm, b: &HostBatch, rng: &mut Rng, dev: &Device, _train: bool| tgm_batch_loss(m, b, rng, dev);
     let eval = |m: &Tgm, b: &HostBatch, rng: &mut Rng, dev: &Device| scalar(tgm_batch_loss(m, b, rng, dev).0);
     training_loop!(model, ds, &cfg.optim, device, observer, progress, ema, ModelKind::Tgm, &meta, loss, eval, cfg.model.init(device))
@@ -362,18 +368,7 @@ pub fn train_mdm(
     let skeleton = Skeleton::reference();
     let norm_ad = norm_tensors(&ds.norm.motion, NET_FRAME_DIM, &ad);
     let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
-    let (mut model, mut ema, mut progress) = match resume {
-        Some(r) => {
-            let (m, _) = crate::weights::load_mdm(r.model, None, &ad)?;
-            let parsed: crate::weights::Parsed<MdmConfig> = crate::weights::parse(r.ema, ModelKind::Mdm, None)?;
-            (m, Ema::from_params(parsed.params, cfg.optim.ema_decay), r.progress)
-        }
-        None => {
-            let m = cfg.model.init(&ad);
-            let e = Ema::new(&m, cfg.optim.ema_decay);
-            (m, e, Progress::default())
-        }
-    };
+    let (mut model, mut ema, mut progress) = start::<_, MdmConfig>(cfg.model.init(&ad), ModelKind::Mdm, resume, cfg.optim.ema_decay, &ad)?;
     let loss = |m: &Mdm, b: &HostBatch, rng: &mut Rng, dev: &Device, train: bool| mdm_batch_loss(m, cfg, &schedule, &norm_ad, &skeleton, b, rng, train, None, dev);
     let eval = |m: &Mdm, b: &HostBatch, rng: &mut Rng, dev: &Device| scalar(mdm_batch_loss(m, cfg, &schedule, &norm_ad, &skeleton, b, rng, false, Some(0), dev).0);
     training_loop!(model, ds, &cfg.optim, device, observer, progress, ema, ModelKind::Mdm, &meta, loss, eval, cfg.model.init(device))
