@@ -26,5 +26,15 @@ fi
 for f in tgm.safetensors tgm.manifest.json tgm_loss.svg mdm.safetensors mdm.manifest.json mdm_loss.svg; do
   [ -s "$tmp/w/$f" ] || { echo "training did not write $f"; exit 1; }
 done
+# A rollout with the committed weights: BVH and JSON written, a bad script refused.
+mkdir -p tests/fixtures/rollout
+./target/release/smg rollout --script tests/fixtures/rollout/dribble_turn_shoot.json --seconds 3 --out "$tmp/r.bvh" --json "$tmp/r.json"
+head -1 "$tmp/r.bvh" | grep -q HIERARCHY
+grep -q "Frames: 90" "$tmp/r.bvh"
+echo '{"events":[{"t":0,"skill":"juggle"}]}' > "$tmp/bad.json"
+if ./target/release/smg rollout --script "$tmp/bad.json" --seconds 1 --out "$tmp/bad.bvh" 2>"$tmp/err"; then
+  echo "a bad input script should be refused"; exit 1
+fi
+grep -q juggle "$tmp/err"
 rm -rf "$tmp"
 echo "all tests passed"

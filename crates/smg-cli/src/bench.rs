@@ -69,3 +69,48 @@ pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
     println!("\n(training rates: forward + backward of the paper-sized networks, batch 16, no optimiser or FK loss)");
     Ok(())
 }
+
+/// `smg bench replan`: milliseconds per replan with the committed weights
+/// (TGM + HFTE + every denoising step, the last two guided by default), with
+/// the breakdown, on each backend; also the unguided replan for the ratio.
+pub fn replan(backends: &[String], reps: usize, weights: &std::path::Path, steps: Option<usize>) -> Result<(), String> {
+    use smg_runtime::{Controller, ControllerOptions, ControlInput, Direction8, GuidanceSchedule, StartMotion};
+    println!("| backend | guidance | replan ms (median / p90) | upload | TGM | HFTE | MDM steps (median each; * = guided) | read |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for name in backends {
+        let dev: Device = crate::backend::device(name)?;
+        for schedule in [GuidanceSchedule::END2, GuidanceSchedule::NONE] {
+            let mut opts = crate::rollout_cmd::planner_options(false, false, steps, None, None)?;
+            opts.guidance.schedule = schedule;
+            let planner = crate::rollout_cmd::load_planner(weights, &dev, opts)?;
+            let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions::default());
+            ctl.set_input(ControlInput { direction: Some(Direction8::Right), skill: smg_core::Skill::Dribble });
+            for _ in 0..5 {
+                ctl.advance();
+            }
+            let mut runs = Vec::new();
+            for i in 0..reps + 2 {
+                let mut req = ctl.plan_request();
+                req.seed = i as u64;
+                let plan = planner.plan_blocking(&req).map_err(|e| e.to_string())?;
+                if i >= 2 {
+                    runs.push(plan.timings);
+                }
+            }
+            let pick = |f: &dyn Fn(&smg_runtime::plan::PlanTimings) -> f64| median(runs.iter().map(f).collect());
+            let (tm, tp) = pick(&|t| t.total_ms);
+            let per_step: Vec<String> = (0..runs[0].mdm_steps_ms.len())
+                .map(|k| format!("{:.1}{}", pick(&|t| t.mdm_steps_ms[k]).0, if runs[0].guided[k] { "*" } else { "" }))
+                .collect();
+            println!(
+                "| {name} | {schedule} | {tm:.1} / {tp:.1} | {:.2} | {:.1} | {:.2} | {} | {:.2} |",
+                pick(&|t| t.upload_ms).0,
+                pick(&|t| t.tgm_ms).0,
+                pick(&|t| t.hfte_ms).0,
+                per_step.join(" "),
+                pick(&|t| t.read_ms).0
+            );
+        }
+    }
+    Ok(())
+}

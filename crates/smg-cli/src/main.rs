@@ -5,10 +5,14 @@
 //! smg data import  --soccer-x DIR --out data/soccer_x.safetensors
 //! smg data stats   data/synth.safetensors [--json]
 //! smg data preview data/synth.safetensors --clip 12 --out clip12.png
+//! smg data start-motion --out weights/start.json
+//! smg rollout --script inputs.json --seconds 10 --out clip.bvh [--json frames.json]
+//! smg bench replan [--backends flex]
 //! ```
 
 mod backend;
 mod bench;
+mod rollout_cmd;
 mod train_cmd;
 
 use clap::{Args, Parser, Subcommand};
@@ -34,8 +38,53 @@ enum Command {
     Data(DataCommand),
     /// Train a network: `smg train tgm` or `smg train mdm`.
     Train(TrainCli),
-    /// Benchmarks: `smg bench models`.
+    /// Benchmarks: `smg bench models`, `smg bench replan`.
     Bench(BenchCli),
+    /// Drive the controller headlessly with a timed input script; write BVH (and JSON).
+    Rollout(RolloutCli),
+}
+
+#[derive(Args)]
+struct RolloutCli {
+    /// Input script (JSON: {"events": [{"t": 0, "skill": "dribble", "direction": "right"}, ...]}).
+    #[arg(long)]
+    script: PathBuf,
+    /// Seconds to play.
+    #[arg(long, default_value_t = 10.0)]
+    seconds: f32,
+    /// BVH output.
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the played frames as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Weights folder (tgm.safetensors, mdm.safetensors and manifests).
+    #[arg(long, default_value = "weights")]
+    weights: PathBuf,
+    /// Seed; the same seed and script give the same motion.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Ablation: a straight-line trajectory from the input instead of the trajectory model.
+    #[arg(long)]
+    no_tgm: bool,
+    /// Ablation: no contact guidance.
+    #[arg(long)]
+    no_guidance: bool,
+    /// Denoising steps (at most the model's; fewer are respaced).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Guided steps: none, end2 (default), start1, start2, end1, start1+end1, ...
+    #[arg(long)]
+    guidance_schedule: Option<String>,
+    /// Gradient for guidance: x0 (w.r.t. the predicted motion, default) or xt (through the network).
+    #[arg(long)]
+    gradient: Option<String>,
+    /// Frames played from each plan before the next replan.
+    #[arg(long, default_value_t = 15)]
+    replan_every: usize,
+    /// Backend: flex (CPU).
+    #[arg(long, default_value = "flex")]
+    backend: String,
 }
 
 #[derive(Args)]
@@ -48,6 +97,12 @@ struct BenchCli {
     /// Timed repetitions.
     #[arg(long, default_value_t = 10)]
     reps: usize,
+    /// Weights folder (for `replan`).
+    #[arg(long, default_value = "weights")]
+    weights: PathBuf,
+    /// Denoising steps (for `replan`; default: the model's).
+    #[arg(long)]
+    steps: Option<usize>,
 }
 
 #[derive(Args)]
@@ -90,6 +145,18 @@ enum DataCommand {
     Stats(StatsArgs),
     /// Render a preview PNG of one clip.
     Preview(PreviewArgs),
+    /// Write the controller's start motion (ten standing frames) as JSON.
+    StartMotion(StartMotionArgs),
+}
+
+#[derive(Args)]
+struct StartMotionArgs {
+    /// Output JSON.
+    #[arg(long, default_value = "weights/start.json")]
+    out: PathBuf,
+    /// Generator seed.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
 }
 
 #[derive(Args)]
@@ -269,8 +336,25 @@ fn main() -> ExitCode {
         Command::Data(DataCommand::Import(a)) => import(a),
         Command::Data(DataCommand::Stats(a)) => stats(a),
         Command::Data(DataCommand::Preview(a)) => preview(a),
+        Command::Data(DataCommand::StartMotion(a)) => rollout_cmd::start_motion(&a.out, a.seed),
         Command::Bench(b) if b.what == "models" => bench::run(&b.backends, b.reps),
-        Command::Bench(b) => Err(format!("unknown benchmark {:?} (models)", b.what)),
+        Command::Bench(b) if b.what == "replan" => bench::replan(&b.backends, b.reps, &b.weights, b.steps),
+        Command::Bench(b) => Err(format!("unknown benchmark {:?} (models, replan)", b.what)),
+        Command::Rollout(r) => rollout_cmd::run(&rollout_cmd::RolloutArgs {
+            script: r.script.clone(),
+            seconds: r.seconds,
+            out: r.out.clone(),
+            json: r.json.clone(),
+            weights: r.weights.clone(),
+            seed: r.seed,
+            no_tgm: r.no_tgm,
+            no_guidance: r.no_guidance,
+            steps: r.steps,
+            guidance_schedule: r.guidance_schedule.clone(),
+            gradient: r.gradient.clone(),
+            replan_every: r.replan_every,
+            backend: r.backend.clone(),
+        }),
         Command::Train(t) => train_cmd::run(&train_cmd::TrainArgs {
             config: t.config.clone().unwrap_or_else(|| PathBuf::from(format!("configs/{}.json", t.model))),
             model: t.model.clone(),

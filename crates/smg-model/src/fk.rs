@@ -30,10 +30,34 @@ pub fn cross(a: Tensor<2>, b: Tensor<2>) -> Tensor<2> {
     Tensor::cat(vec![x, y, z], 1)
 }
 
+/// The skeleton's bone offsets as one device tensor `[24, 3]`, built once
+/// and reused by every forward-kinematics call (no upload per call).
+#[derive(Clone, Debug)]
+pub struct SkeletonOffsets {
+    offsets: Tensor<2>,
+}
+
+impl SkeletonOffsets {
+    /// Uploads the offsets of `skeleton` to `device`.
+    pub fn new(skeleton: &Skeleton, device: &Device) -> Self {
+        let data: Vec<f32> = skeleton.offsets.iter().flat_map(|o| [o.x, o.y, o.z]).collect();
+        SkeletonOffsets { offsets: Tensor::<2>::from_data(TensorData::new(data, [JOINT_COUNT, 3]), device) }
+    }
+
+    fn joint(&self, j: usize) -> Tensor<3> {
+        self.offsets.clone().slice([j..j + 1, 0..3]).reshape([1, 1, 3])
+    }
+}
+
 /// Forward kinematics of denormalised frames `[b, f, ≥147]` (6D joint
 /// rotations in slots 0–23, root position in slot 24): joint positions
 /// `[b, f, 24, 3]` in the frames' reference coordinates.
 pub fn forward_kinematics(frames: Tensor<3>, skeleton: &Skeleton, device: &Device) -> Tensor<4> {
+    forward_kinematics_with(frames, &SkeletonOffsets::new(skeleton, device))
+}
+
+/// [`forward_kinematics`] with offsets already on the device.
+pub fn forward_kinematics_with(frames: Tensor<3>, offsets: &SkeletonOffsets) -> Tensor<4> {
     let [b, f, w] = frames.dims();
     let n = b * f;
     let flat = frames.reshape([n, w]);
@@ -49,9 +73,7 @@ pub fn forward_kinematics(frames: Tensor<3>, skeleton: &Skeleton, device: &Devic
             continue;
         }
         let p = PARENTS[j] as usize;
-        let o = skeleton.offsets[j];
-        let offset = Tensor::<3>::from_data(TensorData::new(vec![o.x, o.y, o.z], [1, 1, 3]), device);
-        let rotated = (globals[p].clone() * offset).sum_dim(2).reshape([n, 3]);
+        let rotated = (globals[p].clone() * offsets.joint(j)).sum_dim(2).reshape([n, 3]);
         positions.push(positions[p].clone() + rotated);
         globals.push(globals[p].clone().matmul(local));
     }

@@ -14,5 +14,5 @@ pub mod weights;
 
 pub use config::{MdmConfig, TgmConfig};
 pub use mdm::{Mdm, MdmCondition};
-pub use schedule::Schedule;
+pub use schedule::{SamplingSchedule, Schedule};
 pub use tgm::{Tgm, TgmInput};

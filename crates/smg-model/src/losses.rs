@@ -8,6 +8,7 @@
 //! | FK velocity | 1 | 2 |
 //! | foot contact | 1 | 1 |
 //! | ball acceleration without a touch (mean \|a\| in m/s², scaled by 0.1) | – | 0.1 |
+//! | ball slots x̂_0 MSE (this project's fine-tune, `configs/mdm_finetune.json`) | – | 0 (20 in the fine-tune) |
 //! | TGM reconstruction, velocity | 1, 1 | 1, 1 |
 
 use crate::fk::forward_kinematics;
@@ -31,16 +32,20 @@ pub struct MdmLossWeights {
     pub foot: f32,
     /// Horizontal ball acceleration in frames no foot touches it.
     pub ball_acceleration: f32,
+    /// Extra x̂_0 MSE on the ball slots (position relative to the root, and
+    /// the control weight), which the other terms barely see: 4 of 168 numbers.
+    #[serde(default)]
+    pub ball: f32,
 }
 
 impl MdmLossWeights {
     /// The official code's weights.
     pub fn official() -> Self {
-        MdmLossWeights { simple: 5.0, data_velocity: 10.0, position: 1.0, velocity: 2.0, foot: 1.0, ball_acceleration: 0.1 }
+        MdmLossWeights { simple: 5.0, data_velocity: 10.0, position: 1.0, velocity: 2.0, foot: 1.0, ball_acceleration: 0.1, ball: 0.0 }
     }
     /// The paper's weights.
     pub fn paper() -> Self {
-        MdmLossWeights { simple: 1.0, data_velocity: 0.0, position: 1.0, velocity: 1.0, foot: 1.0, ball_acceleration: 0.0 }
+        MdmLossWeights { simple: 1.0, data_velocity: 0.0, position: 1.0, velocity: 1.0, foot: 1.0, ball_acceleration: 0.0, ball: 0.0 }
     }
 }
 
@@ -101,6 +106,8 @@ pub fn mdm_loss(
 ) -> (Tensor<1>, Vec<(&'static str, Tensor<1>)>) {
     let [b, f, _] = pred.dims();
     let simple = mse(pred.clone(), target.clone());
+    let ball_slots = |x: &Tensor<3>| Tensor::cat(vec![x.clone().slice([0..b, 0..f, BALL_REL..BALL_REL + 3]), x.clone().slice([0..b, 0..f, CONTROL_WEIGHT..CONTROL_WEIGHT + 1])], 2);
+    let ball_data = mse(ball_slots(&pred), ball_slots(&target));
     let data_vel = mse(diff_time(pred.clone()), diff_time(target.clone()));
     let den_p = pred * norm.1.clone() + norm.0.clone();
     let den_t = target * norm.1.clone() + norm.0.clone();
@@ -133,6 +140,7 @@ pub fn mdm_loss(
         + pos.clone().mul_scalar(w.position)
         + vel.clone().mul_scalar(w.velocity)
         + foot.clone().mul_scalar(w.foot)
-        + ball_acc.clone().mul_scalar(w.ball_acceleration);
-    (total, vec![("simple", simple), ("data_vel", data_vel), ("fk_pos", pos), ("fk_vel", vel), ("foot", foot), ("ball_acc", ball_acc)])
+        + ball_acc.clone().mul_scalar(w.ball_acceleration)
+        + ball_data.clone().mul_scalar(w.ball);
+    (total, vec![("simple", simple), ("data_vel", data_vel), ("fk_pos", pos), ("fk_vel", vel), ("foot", foot), ("ball_acc", ball_acc), ("ball", ball_data)])
 }

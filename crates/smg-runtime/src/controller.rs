@@ -1,0 +1,425 @@
+//! The real-time controller: plays planned frames at 30 Hz, asks for a new
+//! plan every k frames, blends each new plan in by inertialization, hands
+//! the ball to the simulator when the model lets go of it, and keeps world
+//! precision over long sessions by recentring.
+//!
+//! The controller itself never runs a network: [`Controller::plan_request`]
+//! gives what a replan needs and [`Controller::accept`] takes the result, so
+//! a replan can run synchronously ([`Controller::step_blocking`]), as an
+//! async task, or in a Web Worker while frames keep playing.
+
+use crate::inertialize::{BlendState, Decay3, Inertializer, BLEND_TIME_S};
+use crate::input::{ControlInput, InputState};
+use crate::plan::{Plan, PlanRejection, PlannedFrame};
+use crate::planner::{PlanRequest, Planner, PlannerError};
+use crate::start::StartMotion;
+use glam::{DVec2, Quat, Vec2, Vec3};
+use serde::{Deserialize, Serialize};
+use smg_core::contact::ContactThresholds;
+use smg_core::fk::forward_kinematics;
+use smg_core::frame::BallEstimate;
+use smg_core::{FrameState, Skeleton, Skill, BALL_RADIUS, CONTROL_RADIUS, FPS, JOINT_COUNT, PAST_FRAMES};
+use smg_physics::{rolling_spin, BallParams, BallSim, BallState};
+use std::collections::VecDeque;
+
+/// Frame time, seconds.
+pub const DT: f32 = 1.0 / FPS;
+
+/// Controller settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerOptions {
+    /// Frames played from each plan before the next replan (k; CAMDM: 15, range 4–30).
+    pub replan_every: usize,
+    /// Seed of every plan's noise.
+    pub seed: u64,
+    /// Ball simulator parameters.
+    pub ball: BallParams,
+    /// Distance from the local origin at which play coordinates are recentred, metres.
+    pub recentre_radius: f32,
+    /// Seconds of played frames kept for export.
+    pub record_seconds: f32,
+    /// A ball skill with the ball free and out of reach for this long brings the ball back, seconds.
+    pub ball_return_s: f32,
+}
+
+impl Default for ControllerOptions {
+    fn default() -> Self {
+        ControllerOptions { replan_every: 15, seed: 0, ball: BallParams::grass(), recentre_radius: 32.0, record_seconds: 120.0, ball_return_s: 2.5 }
+    }
+}
+
+/// Running counts of what the controller did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Counters {
+    /// Frames played.
+    pub frames: u64,
+    /// Plans requested.
+    pub requested: u64,
+    /// Plans accepted.
+    pub accepted: u64,
+    /// Plans discarded by the safety check (NaN/Inf, exploding values) or as stale.
+    pub rejected: u64,
+    /// The last reason a plan was discarded.
+    pub last_rejection: Option<String>,
+    /// Frames played with no plan frame left (the last pose held).
+    pub starved: u64,
+    /// Times the ball was brought back to the player.
+    pub ball_returns: u64,
+    /// Times play coordinates were recentred.
+    pub recentred: u64,
+}
+
+/// One played frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlayedFrame {
+    /// Frame number since the start.
+    pub index: u64,
+    /// Pose, ball and contacts in play coordinates (world = play + origin).
+    pub state: FrameState,
+    /// Joint positions, play coordinates.
+    pub joints: Vec<Vec3>,
+    /// World position of the play origin (x, z), metres, f64.
+    pub origin: DVec2,
+    /// Whether the model drives the ball this frame (else the simulator).
+    pub ball_controlled: bool,
+    /// The skill being played.
+    pub skill: Skill,
+}
+
+impl PlayedFrame {
+    /// The root in world coordinates, f64.
+    pub fn world_root(&self) -> glam::DVec3 {
+        let r = self.state.pose.root.as_dvec3();
+        glam::DVec3::new(r.x + self.origin.x, r.y, r.z + self.origin.y)
+    }
+
+    /// The ball centre in world coordinates, f64.
+    pub fn world_ball(&self) -> glam::DVec3 {
+        let b = self.state.ball_position.as_dvec3();
+        glam::DVec3::new(b.x + self.origin.x, b.y, b.z + self.origin.y)
+    }
+}
+
+struct ActivePlan {
+    plan: Plan,
+}
+
+impl ActivePlan {
+    fn frame(&self, index: u64) -> Option<&PlannedFrame> {
+        index.checked_sub(self.plan.first_frame).and_then(|i| self.plan.frames.get(i as usize))
+    }
+}
+
+/// The controller.
+pub struct Controller {
+    options: ControllerOptions,
+    skeleton: Skeleton,
+    input: InputState,
+    control: ControlInput,
+    history: VecDeque<FrameState>,
+    joints: [Vec3; JOINT_COUNT],
+    record: VecDeque<PlayedFrame>,
+    plan: Option<ActivePlan>,
+    inertia: Inertializer,
+    ball_jump: Option<(Decay3, f32)>,
+    ball: BallSim,
+    ball_controlled: bool,
+    ball_free_s: f32,
+    origin: DVec2,
+    frame: u64,
+    counters: Counters,
+}
+
+fn blend_state(pose: &smg_core::Pose, ball: Vec3) -> BlendState {
+    BlendState { pose: pose.clone(), ball }
+}
+
+impl Controller {
+    /// A controller starting from `start` (its last frame becomes frame 0's past).
+    pub fn new(start: &StartMotion, skeleton: Skeleton, options: ControllerOptions) -> Self {
+        let mut history: VecDeque<FrameState> = start.frames.iter().rev().take(PAST_FRAMES).rev().cloned().collect();
+        let last = history.back().cloned().unwrap_or_else(|| FrameState {
+            pose: smg_core::Pose::rest(Vec3::new(0.0, 0.9, 0.0)),
+            ball_position: Vec3::new(0.0, BALL_RADIUS, 0.3),
+            ball_velocity: Vec3::ZERO,
+            ball_rotation: Quat::IDENTITY,
+            contacts: Default::default(),
+        });
+        while history.len() < PAST_FRAMES {
+            history.push_front(last.clone());
+        }
+        let joints = forward_kinematics(&skeleton, &last.pose).positions;
+        let ball = BallSim::new(options.ball, BallState { position: last.ball_position, velocity: last.ball_velocity, spin: rolling_spin(last.ball_velocity, options.ball.radius), rotation: last.ball_rotation });
+        Controller {
+            options,
+            skeleton,
+            input: InputState::default(),
+            control: ControlInput::default(),
+            history,
+            joints,
+            record: VecDeque::new(),
+            plan: None,
+            inertia: Inertializer::default(),
+            ball_jump: None,
+            ball,
+            ball_controlled: true,
+            ball_free_s: 0.0,
+            origin: DVec2::ZERO,
+            frame: 0,
+            counters: Counters::default(),
+        }
+    }
+
+    /// The options.
+    pub fn options(&self) -> &ControllerOptions {
+        &self.options
+    }
+
+    /// Sets what the user holds and selects (applies from the next frame).
+    pub fn set_input(&mut self, input: ControlInput) {
+        self.control = input;
+    }
+
+    /// The input in use.
+    pub fn input(&self) -> &ControlInput {
+        &self.control
+    }
+
+    /// The smoothed target velocity and the commanded one, world (x, z).
+    pub fn velocities(&self) -> (Vec2, Vec2) {
+        (self.input.velocity(), self.input.command())
+    }
+
+    /// Counts so far.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// The world position of the play origin.
+    pub fn origin(&self) -> DVec2 {
+        self.origin
+    }
+
+    /// The index of the next frame to play.
+    pub fn next_frame(&self) -> u64 {
+        self.frame
+    }
+
+    /// The current plan's trajectory condition (play coordinates), if any.
+    pub fn planned_trajectory(&self) -> Option<&[smg_core::TrajSample]> {
+        self.plan.as_ref().map(|p| p.plan.trajectory.as_slice())
+    }
+
+    /// The played frames kept for export, oldest first.
+    pub fn recording(&self) -> impl Iterator<Item = &PlayedFrame> {
+        self.record.iter()
+    }
+
+    /// Whether a new plan is due: none yet, or k frames played from the current one.
+    pub fn needs_plan(&self) -> bool {
+        match &self.plan {
+            None => true,
+            Some(p) => self.frame >= p.plan.first_frame + self.options.replan_every as u64,
+        }
+    }
+
+    /// What the next replan needs (call when [`Controller::needs_plan`]).
+    pub fn plan_request(&mut self) -> PlanRequest {
+        self.counters.requested += 1;
+        let seed = self.options.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ self.counters.requested.wrapping_mul(0xD1B5_4A32_D192_ED03);
+        PlanRequest {
+            skill: self.control.skill,
+            past: self.history.iter().cloned().collect(),
+            target_velocity: self.input.velocity(),
+            command_velocity: self.input.command(),
+            seed,
+            first_frame: self.frame,
+        }
+    }
+
+    /// Takes a finished plan. A plan with NaN/Inf or exploding values, or one
+    /// that no longer reaches the next frame, is discarded (counted) and the
+    /// current plan plays on.
+    pub fn accept(&mut self, plan: Plan) -> Result<(), PlanRejection> {
+        let last = self.history.back().map(|f| f.pose.root).unwrap_or(Vec3::ZERO);
+        let check = plan.validate(last).and_then(|_| {
+            if self.frame >= plan.first_frame + plan.frames.len() as u64 {
+                Err(PlanRejection::TooShort(0))
+            } else {
+                Ok(())
+            }
+        });
+        if let Err(e) = check {
+            self.counters.rejected += 1;
+            self.counters.last_rejection = Some(e.to_string());
+            return Err(e);
+        }
+        let i = (self.frame - plan.first_frame) as usize;
+        let played = self.history.back().cloned();
+        if let Some(played) = played {
+            let source_prev = blend_state(&played.pose, played.ball_position);
+            let source = match self.current_target() {
+                Some(t) => self.inertia.peek(&t),
+                None => source_prev.clone(),
+            };
+            let target = self.target_of(&plan.frames[i]);
+            let target_prev = if i > 0 { self.target_of(&plan.frames[i - 1]) } else { source_prev.clone() };
+            self.inertia = Inertializer::start(&source, &source_prev, &target, &target_prev, DT, BLEND_TIME_S);
+        }
+        self.counters.accepted += 1;
+        self.plan = Some(ActivePlan { plan });
+        Ok(())
+    }
+
+    fn target_of(&self, f: &PlannedFrame) -> BlendState {
+        let ball = match f.ball {
+            BallEstimate::Controlled { position } if f.control_weight > 0.0 => position,
+            _ => self.ball.state.position,
+        };
+        blend_state(&f.pose, ball)
+    }
+
+    fn current_target(&self) -> Option<BlendState> {
+        self.plan.as_ref().and_then(|p| p.frame(self.frame)).map(|f| self.target_of(f))
+    }
+
+    /// Plays one frame (1/30 s).
+    pub fn advance(&mut self) -> PlayedFrame {
+        self.input.update(&self.control, DT);
+        let skill = self.control.skill;
+        let planned = self.plan.as_ref().and_then(|p| p.frame(self.frame)).cloned();
+        let last = self.history.back().cloned();
+        let (target, model_ball, model_ball_velocity) = match &planned {
+            Some(f) => {
+                let controlled = matches!(f.ball, BallEstimate::Controlled { .. }) && f.control_weight > 0.0 && skill.has_ball();
+                (self.target_of(f), controlled, f.ball_velocity)
+            }
+            None => {
+                self.counters.starved += 1;
+                let l = last.clone().expect("history is never empty");
+                (blend_state(&l.pose, self.ball.state.position), false, Vec3::ZERO)
+            }
+        };
+        let blended = self.inertia.apply(&target, DT);
+        let pose = blended.pose;
+
+        // The ball: the model's while it controls it, the simulator's otherwise.
+        let prev_ball = self.ball.state.position;
+        if model_ball {
+            let mut p = blended.ball;
+            if self.ball_controlled != model_ball {
+                self.ball_jump = Some((Decay3::new(prev_ball - p, Vec3::ZERO, BLEND_TIME_S), 0.0));
+            }
+            if let Some((d, t)) = &mut self.ball_jump {
+                p += d.at(*t);
+                *t += DT;
+            }
+            p.y = p.y.max(self.options.ball.radius);
+            let v = (p - prev_ball) / DT;
+            self.ball.state.position = p;
+            self.ball.state.velocity = v;
+            self.ball.state.spin = rolling_spin(v, self.options.ball.radius);
+            self.ball_free_s = 0.0;
+        } else {
+            if self.ball_controlled && planned.is_some() {
+                // Released this frame: keep the faster of the played and the predicted velocity (a strike).
+                let played_v = self.ball.state.velocity;
+                let v = if model_ball_velocity.length() > played_v.length() && skill.has_ball() { model_ball_velocity } else { played_v };
+                self.ball.kick(v, rolling_spin(v, self.options.ball.radius));
+            }
+            self.ball.advance(DT);
+            self.ball_jump = None;
+            self.ball_free_s += DT;
+            let far = Vec2::new(self.ball.state.position.x - pose.root.x, self.ball.state.position.z - pose.root.z).length() > CONTROL_RADIUS;
+            if skill.has_ball() && far && self.ball_free_s > self.options.ball_return_s {
+                let fwd = pose.rotations[0] * Vec3::Z;
+                let fwd = Vec3::new(fwd.x, 0.0, fwd.z).try_normalize().unwrap_or(Vec3::Z);
+                self.ball.state = BallState { position: pose.root * Vec3::new(1.0, 0.0, 1.0) + fwd * 0.35 + Vec3::Y * self.options.ball.radius, velocity: Vec3::ZERO, spin: Vec3::ZERO, rotation: self.ball.state.rotation };
+                self.ball_free_s = 0.0;
+                self.counters.ball_returns += 1;
+            }
+        }
+        self.ball_controlled = model_ball;
+        let spin = self.ball.state.spin;
+        self.ball.state.rotation = (Quat::from_scaled_axis(spin * DT) * self.ball.state.rotation).normalize();
+
+        let joints = forward_kinematics(&self.skeleton, &pose).positions;
+        let ball_pos = self.ball.state.position;
+        let contacts = ContactThresholds::default().label(&joints, &self.joints, skill.has_ball().then_some(ball_pos));
+        let state = FrameState { pose, ball_position: ball_pos, ball_velocity: self.ball.state.velocity, ball_rotation: self.ball.state.rotation, contacts };
+        self.joints = joints;
+        self.history.push_back(state.clone());
+        while self.history.len() > PAST_FRAMES {
+            self.history.pop_front();
+        }
+        let played = PlayedFrame { index: self.frame, state, joints: joints.to_vec(), origin: self.origin, ball_controlled: model_ball, skill };
+        self.record.push_back(played.clone());
+        let keep = (self.options.record_seconds * FPS).max(1.0) as usize;
+        while self.record.len() > keep {
+            self.record.pop_front();
+        }
+        self.frame += 1;
+        self.counters.frames += 1;
+        self.maybe_recentre();
+        played
+    }
+
+    /// Shifts play coordinates by whole metres when the player is far from
+    /// the origin, so f32 positions stay small however long the session.
+    fn maybe_recentre(&mut self) {
+        let Some(root) = self.history.back().map(|f| f.pose.root) else { return };
+        if Vec2::new(root.x, root.z).length() <= self.options.recentre_radius {
+            return;
+        }
+        let shift = Vec3::new(root.x.round(), 0.0, root.z.round());
+        for f in self.history.iter_mut() {
+            f.pose.root -= shift;
+            f.ball_position -= shift;
+        }
+        for j in self.joints.iter_mut() {
+            *j -= shift;
+        }
+        self.ball.state.position -= shift;
+        if let Some(p) = &mut self.plan {
+            for f in p.plan.frames.iter_mut() {
+                f.pose.root -= shift;
+                if let BallEstimate::Controlled { position } = &mut f.ball {
+                    *position -= shift;
+                }
+            }
+            for t in p.plan.trajectory.iter_mut() {
+                t.position -= Vec2::new(shift.x, shift.z);
+            }
+        }
+        self.origin += DVec2::new(shift.x as f64, shift.z as f64);
+        self.counters.recentred += 1;
+    }
+
+    /// Shifts a plan made before a recentre into the current coordinates.
+    pub fn rebase(&self, plan: &mut Plan, origin_then: DVec2) {
+        let d = self.origin - origin_then;
+        if d == DVec2::ZERO {
+            return;
+        }
+        let shift = Vec3::new(d.x as f32, 0.0, d.y as f32);
+        for f in plan.frames.iter_mut() {
+            f.pose.root -= shift;
+            if let BallEstimate::Controlled { position } = &mut f.ball {
+                *position -= shift;
+            }
+        }
+        for t in plan.trajectory.iter_mut() {
+            t.position -= Vec2::new(shift.x, shift.z);
+        }
+    }
+
+    /// Replans synchronously when due, then plays one frame.
+    pub fn step_blocking(&mut self, planner: &Planner) -> Result<PlayedFrame, PlannerError> {
+        if self.needs_plan() {
+            let req = self.plan_request();
+            let plan = planner.plan_blocking(&req)?;
+            let _ = self.accept(plan);
+        }
+        Ok(self.advance())
+    }
+}

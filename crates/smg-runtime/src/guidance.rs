@@ -1,0 +1,225 @@
+//! Contact guidance (paper §3.3): the contact loss on a predicted motion and
+//! the DSG step, both as tensor operations on the model's device (no read
+//! back to the CPU inside a replan).
+//!
+//! Contact loss of a predicted future x̂0 (45 frames, reference coordinates):
+//! * ball position b from the inverse of the control-weight encoding,
+//!   b = root + b′ / w_b, on frames where w_b ≥ 0.05 (else not used);
+//! * ĉ_b = 𝟙(‖b_a‖ > τ_a), b_a the second difference of b × 30² (m/s²);
+//! * per foot joint j (ankles and toes), d_j = ‖f_j − b‖ · (1 + (w_d − 1)·c_g^j),
+//!   c_g^j the official ground-contact rule, so a lifted foot is preferred;
+//! * d = min_j d_j; L = Σ_i d^i · 𝟙(d^i > τ_d) · ĉ_b^i.
+//!   (The paper's 𝟙/(𝟙 + δ) factor is this indicator up to δ.)
+
+use burn::tensor::{Device, Tensor, TensorData};
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+use smg_core::contact::ContactThresholds;
+use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, ROOT_POS};
+use smg_core::skeleton::{joint, JOINT_COUNT};
+use smg_core::FPS;
+use smg_model::fk::{forward_kinematics_with, SkeletonOffsets};
+
+/// The foot joints that may touch the ball, with their ground-height limits.
+pub const FOOT_JOINTS: [(usize, f32); 4] = [(joint::L_ANKLE, 0.10), (joint::R_ANKLE, 0.10), (joint::L_FOOT, 0.05), (joint::R_FOOT, 0.05)];
+
+/// Which gradient drives the guided step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GradientVariant {
+    /// ∇ of L(x̂0(x_t)) with respect to x_t, through the network (the paper's text).
+    ThroughNetwork,
+    /// ∇ of L(x̂0) with respect to x̂0: FK and the loss only (the official code).
+    PredictedX0,
+}
+
+impl std::str::FromStr for GradientVariant {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "xt" | "through-network" => Ok(GradientVariant::ThroughNetwork),
+            "x0" | "predicted-x0" => Ok(GradientVariant::PredictedX0),
+            _ => Err(format!("unknown gradient variant {s:?} (expected \"xt\" or \"x0\")")),
+        }
+    }
+}
+
+/// The contact-guidance constants of the paper.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactLossParams {
+    /// τ_a, m/s² (2).
+    pub accel_threshold: f32,
+    /// τ_d, m (0.1).
+    pub contact_distance: f32,
+    /// w_d (2): a grounded joint's distance counts this many times.
+    pub lifted_preference: f32,
+}
+
+impl Default for ContactLossParams {
+    fn default() -> Self {
+        ContactLossParams { accel_threshold: 2.0, contact_distance: 0.1, lifted_preference: 2.0 }
+    }
+}
+
+/// Constant tensors the loss needs, built once per device.
+#[derive(Clone, Debug)]
+pub struct LossTensors {
+    /// Motion mean `[1, 1, 168]`.
+    pub mean: Tensor<3>,
+    /// Motion std `[1, 1, 168]`.
+    pub std: Tensor<3>,
+    /// Skeleton offsets.
+    pub offsets: SkeletonOffsets,
+    /// Ground-height limits of the foot joints `[1, 1, 4]`.
+    heights: Tensor<3>,
+}
+
+impl LossTensors {
+    /// Uploads the normalisation statistics (first 168 of the 174 numbers) and the skeleton.
+    pub fn new(mean: &[f32], std: &[f32], skeleton: &smg_core::Skeleton, device: &Device) -> Self {
+        let up = |v: &[f32]| Tensor::<3>::from_data(TensorData::new(v[..NET_FRAME_DIM].to_vec(), [1, 1, NET_FRAME_DIM]), device);
+        let heights: Vec<f32> = FOOT_JOINTS.iter().map(|(_, h)| *h).collect();
+        LossTensors { mean: up(mean), std: up(std), offsets: SkeletonOffsets::new(skeleton, device), heights: Tensor::from_data(TensorData::new(heights, [1, 1, 4]), device) }
+    }
+}
+
+fn slice3(t: &Tensor<3>, from: usize, to: usize) -> Tensor<3> {
+    let [b, f, _] = t.dims();
+    t.clone().slice([0..b, 0..f, from..to])
+}
+
+/// Per-sample contact loss `[b]` of normalised predictions `[b, 45, 168]`.
+/// Differentiable in `x0_normalised`; the indicators are computed on
+/// detached values.
+pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossParams) -> Tensor<1> {
+    let [b, f, _] = x0_normalised.dims();
+    let x = x0_normalised * k.std.clone() + k.mean.clone();
+    let joints = forward_kinematics_with(x.clone(), &k.offsets); // [b, f, 24, 3]
+    let root = slice3(&x, ROOT_POS, ROOT_POS + 3);
+    let rel = slice3(&x, BALL_REL, BALL_REL + 3);
+    let w = slice3(&x, CONTROL_WEIGHT, CONTROL_WEIGHT + 1);
+    let reliable = w.clone().detach().greater_elem(RELIABLE_WEIGHT).float();
+    let ball = root + rel / w.clamp_min(RELIABLE_WEIGHT); // [b, f, 3]
+
+    // ĉ_b from the ball's second difference (frames 1..f−1), zero at the ends.
+    let bd = ball.clone().detach();
+    let acc = (bd.clone().slice([0..b, 2..f, 0..3]) - bd.clone().slice([0..b, 1..f - 1, 0..3]) * 2.0 + bd.slice([0..b, 0..f - 2, 0..3])) * (FPS * FPS);
+    let acc_norm = acc.powf_scalar(2.0).sum_dim(2).sqrt(); // [b, f−2, 1]
+    let edge = Tensor::<3>::zeros([b, 1, 1], &x.device());
+    let hit = Tensor::cat(vec![edge.clone(), acc_norm.greater_elem(p.accel_threshold).float(), edge], 1);
+    let ball_contact = hit * reliable; // [b, f, 1]
+
+    // Foot joints and their ground contact (official rule) on detached values.
+    let feet = Tensor::cat(FOOT_JOINTS.iter().map(|(j, _)| joints.clone().slice([0..b, 0..f, *j..*j + 1, 0..3])).collect(), 2); // [b, f, 4, 3]
+    let fd = feet.clone().detach();
+    let height = fd.clone().slice([0..b, 0..f, 0..4, 1..2]).reshape([b, f, 4]);
+    let step = fd.clone().slice([0..b, 1..f, 0..4, 0..3]) - fd.clone().slice([0..b, 0..f - 1, 0..4, 0..3]);
+    let speed = step.powf_scalar(2.0).sum_dim(3).sqrt().reshape([b, f - 1, 4]);
+    let speed = Tensor::cat(vec![speed.clone().slice([0..b, 0..1, 0..4]), speed], 1);
+    let thresholds = ContactThresholds::default();
+    let grounded = height.lower(k.heights.clone()).float() * speed.lower_elem(thresholds.speed_per_frame).float(); // [b, f, 4]
+
+    let diff = feet - ball.unsqueeze_dim::<4>(2);
+    let dist = diff.powf_scalar(2.0).sum_dim(3).add_scalar(1e-8).sqrt().reshape([b, f, 4]);
+    let weighted = dist * (grounded * (p.lifted_preference - 1.0)).add_scalar(1.0);
+    let d = weighted.min_dim(2); // [b, f, 1]
+    let far = d.clone().detach().greater_elem(p.contact_distance).float();
+    (d * far * ball_contact).sum_dim(2).sum_dim(1).reshape([b])
+}
+
+/// The same loss on host data, for measurement: joint positions and ball
+/// centres per frame (`None` where the ball is not controlled).
+pub fn contact_loss_host(joints: &[[Vec3; JOINT_COUNT]], balls: &[Option<Vec3>], p: &ContactLossParams) -> f32 {
+    let n = joints.len();
+    let thresholds = ContactThresholds::default();
+    let mut total = 0.0;
+    for i in 1..n.saturating_sub(1) {
+        let (Some(a), Some(b0), Some(c)) = (balls[i - 1], balls[i], balls[i + 1]) else { continue };
+        if ((c - b0 * 2.0 + a) * FPS * FPS).length() <= p.accel_threshold {
+            continue;
+        }
+        let d = FOOT_JOINTS
+            .iter()
+            .map(|&(j, h)| {
+                let grounded = joints[i][j].y < h && (joints[i][j] - joints[i - 1][j]).length() < thresholds.speed_per_frame;
+                (joints[i][j] - b0).length() * if grounded { p.lifted_preference } else { 1.0 }
+            })
+            .fold(f32::INFINITY, f32::min);
+        if d > p.contact_distance {
+            total += d;
+        }
+    }
+    total
+}
+
+/// The DSG step: with g the loss gradient, r = √n·σ,
+/// d* = −r·g/‖g‖, d_sample = σ·z, d = d_sample + w_r·(d* − d_sample) and
+/// x_{t−1} = mean + r·d/‖d‖ (norms per sample). With `noise == None` (the
+/// last step, which adds no noise) d_sample = 0. A zero gradient leaves the
+/// plain step: mean + σ·z.
+pub fn dsg_step(mean: Tensor<3>, grad: Tensor<3>, noise: Option<Tensor<3>>, sigma: f32, rate: f32) -> Tensor<3> {
+    let [b, f, c] = mean.dims();
+    let n = (f * c) as f32;
+    let r = n.sqrt() * sigma;
+    let norm = |t: Tensor<3>| t.powf_scalar(2.0).sum_dim(2).sum_dim(1); // [b, 1, 1] of squared norms
+    let g_norm = norm(grad.clone()).sqrt();
+    let has_grad = g_norm.clone().greater_elem(1e-12).float();
+    let d_star = grad / g_norm.clamp_min(1e-12) * (-r);
+    let d_sample = match &noise {
+        Some(z) => z.clone() * sigma,
+        None => Tensor::zeros([b, f, c], &mean.device()),
+    };
+    let d = d_sample.clone() + (d_star - d_sample.clone()) * rate;
+    let d_norm = norm(d.clone()).sqrt().clamp_min(1e-12);
+    let guided = mean.clone() + d / d_norm * r;
+    let plain = mean + d_sample;
+    guided * has_grad.clone() + plain * (has_grad.neg().add_scalar(1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::tensor::Distribution;
+
+    fn vec(t: Tensor<3>) -> Vec<f32> {
+        t.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
+    }
+
+    #[test]
+    fn dsg_keeps_the_step_on_the_sphere() {
+        let dev = Device::flex();
+        let mean = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
+        let grad = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
+        let z = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
+        for (sigma, noise) in [(0.3f32, Some(z.clone())), (0.05, Some(z.clone())), (0.2, None)] {
+            let x = dsg_step(mean.clone(), grad.clone(), noise, sigma, 0.5);
+            let d: f32 = vec(x - mean.clone()).iter().map(|v| v * v).sum::<f32>().sqrt();
+            let want = (45.0f32 * 168.0).sqrt() * sigma;
+            assert!((d - want).abs() < 1e-3 * want, "‖x − mean‖ = {d}, √n·σ = {want}");
+        }
+    }
+
+    #[test]
+    fn dsg_moves_against_the_gradient() {
+        let dev = Device::flex();
+        let mean = Tensor::<3>::zeros([1, 45, 168], &dev);
+        let grad = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
+        let x = dsg_step(mean, grad.clone(), None, 0.1, 0.5);
+        let dot: f32 = vec(x).iter().zip(vec(grad)).map(|(a, b)| a * b).sum();
+        assert!(dot < 0.0);
+    }
+
+    #[test]
+    fn zero_gradient_is_the_plain_step() {
+        let dev = Device::flex();
+        let mean = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
+        let z = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
+        let x = dsg_step(mean.clone(), Tensor::zeros([1, 45, 168], &dev), Some(z.clone()), 0.3, 0.5);
+        let want = mean.clone() + z * 0.3;
+        let e = vec(x).iter().zip(vec(want)).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        assert!(e < 1e-5);
+        let last = dsg_step(mean.clone(), Tensor::zeros([1, 45, 168], &dev), None, 0.3, 0.5);
+        let e = vec(last).iter().zip(vec(mean)).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        assert!(e < 1e-6, "the last step without a gradient is the mean");
+    }
+}

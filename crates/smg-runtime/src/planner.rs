@@ -1,0 +1,392 @@
+//! One replan: the trajectory model (with HFTE) and the guided diffusion
+//! sampler, on any burn device.
+//!
+//! Host ↔ device traffic per replan: one upload of the conditions and all
+//! the noise, one read of the trajectory model's 45 × 8 output (HFTE runs on
+//! the host), one upload of the blended trajectory, and one read of the
+//! final 45 × 168 motion. Guidance (FK, contact loss, gradient, DSG) stays
+//! on the device. Reads are `async` (`into_data_async`), so on WebGPU a
+//! replan is a future that never blocks the thread.
+
+use crate::guidance::{contact_loss, dsg_step, ContactLossParams, GradientVariant, LossTensors};
+use crate::hfte::{blend, continue_from_past, straight_line, target_yaw, HfteParams};
+use crate::plan::{Plan, PlanTimings, PlannedFrame};
+use crate::schedule::GuidanceSchedule;
+use burn::tensor::{Device, Tensor, TensorData};
+use glam::{Vec2, Vec3};
+use serde::{Deserialize, Serialize};
+use smg_core::frame::{decode, encode, FRAME_DIM, NET_FRAME_DIM};
+use smg_core::trajectory::{TrajSample, TRAJ_DIM};
+use smg_core::{FrameState, GroundFrame, NormStats, Rng, Skeleton, Skill, FPS, FUTURE_FRAMES, PAST_FRAMES};
+use smg_model::schedule::{SamplingError, SamplingSchedule};
+use smg_model::tokens::one_hot;
+use smg_model::weights::{load_mdm, load_tgm, WeightsError, WeightsMeta};
+use smg_model::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
+use web_time::Instant;
+
+/// Horizon of the target point G: G = position + velocity × 1.5 s (45 frames).
+pub const GOAL_HORIZON_S: f32 = FUTURE_FRAMES as f32 / FPS;
+
+/// Contact-guidance options.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GuidanceOptions {
+    /// Which steps are guided.
+    pub schedule: GuidanceSchedule,
+    /// Which gradient drives the step.
+    pub variant: GradientVariant,
+    /// DSG guidance rate w_r (0.5).
+    pub rate: f32,
+    /// Loss constants.
+    pub loss: ContactLossParams,
+}
+
+impl Default for GuidanceOptions {
+    fn default() -> Self {
+        GuidanceOptions { schedule: GuidanceSchedule::END2, variant: GradientVariant::PredictedX0, rate: 0.5, loss: ContactLossParams::default() }
+    }
+}
+
+/// Options of a planner.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerOptions {
+    /// Denoising steps (≤ the model's training steps; fewer are respaced). `None`: the model's.
+    pub steps: Option<usize>,
+    /// Contact guidance.
+    pub guidance: GuidanceOptions,
+    /// Use the trajectory model (false: a straight line from the input, the "w/o TGM" ablation).
+    pub use_tgm: bool,
+    /// HFTE blending.
+    pub hfte: HfteParams,
+    /// Correct the predicted path so it continues the past ([`continue_from_past`]).
+    pub continuity: bool,
+    /// Smooth the planned motion over time ([`smooth_motion`]).
+    pub smoothing: bool,
+}
+
+impl Default for PlannerOptions {
+    fn default() -> Self {
+        PlannerOptions { steps: None, guidance: GuidanceOptions::default(), use_tgm: true, hfte: HfteParams::default(), continuity: true, smoothing: true }
+    }
+}
+
+/// What a replan needs from the controller.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanRequest {
+    /// The selected skill.
+    pub skill: Skill,
+    /// The last played frames (at least 10; the last 10 are used), play coordinates.
+    pub past: Vec<FrameState>,
+    /// Smoothed target velocity (x, z), m/s.
+    pub target_velocity: Vec2,
+    /// Commanded velocity (x, z), m/s: gives the target point G.
+    pub command_velocity: Vec2,
+    /// Seed of this plan's noise.
+    pub seed: u64,
+    /// Index of the frame the plan starts at (the one after the last past frame).
+    pub first_frame: u64,
+}
+
+/// Errors of the planner.
+#[derive(Debug, thiserror::Error)]
+pub enum PlannerError {
+    /// A weights file was refused.
+    #[error("{model} weights: {source}")]
+    Weights {
+        /// Which model.
+        model: &'static str,
+        /// Why.
+        #[source]
+        source: WeightsError,
+    },
+    /// The two files do not belong together.
+    #[error("the trajectory and motion weights were trained on different normalisation statistics")]
+    MismatchedWeights,
+    /// The step count cannot be sampled with this model.
+    #[error(transparent)]
+    Steps(#[from] SamplingError),
+    /// A bad request.
+    #[error("plan request: {0}")]
+    Request(String),
+    /// Reading a tensor back from the device failed.
+    #[error("reading from the device: {0}")]
+    Read(String),
+}
+
+/// The two models with everything a replan reuses, on one device.
+pub struct Planner {
+    tgm: Tgm,
+    mdm: Mdm,
+    device: Device,
+    skeleton: Skeleton,
+    motion_norm: NormStats,
+    traj_norm: NormStats,
+    sampling: SamplingSchedule,
+    time: Vec<Tensor<2>>,
+    loss: LossTensors,
+    options: PlannerOptions,
+    trained_steps: usize,
+}
+
+impl Planner {
+    /// Loads both models from weight-file bytes (optionally checked against
+    /// the manifests' SHA-256) onto `device`.
+    pub fn from_bytes(tgm: &[u8], mdm: &[u8], sha: (Option<&str>, Option<&str>), device: &Device, options: PlannerOptions) -> Result<Self, PlannerError> {
+        let (tgm_model, tgm_meta) = load_tgm(tgm, sha.0, device).map_err(|source| PlannerError::Weights { model: "trajectory (tgm)", source })?;
+        let (mdm_model, mdm_meta) = load_mdm(mdm, sha.1, device).map_err(|source| PlannerError::Weights { model: "motion (mdm)", source })?;
+        Planner::new(tgm_model, tgm_meta, mdm_model, mdm_meta, device, options)
+    }
+
+    /// Builds a planner from loaded models.
+    pub fn new(tgm: Tgm, tgm_meta: WeightsMeta<TgmConfig>, mdm: Mdm, mdm_meta: WeightsMeta<MdmConfig>, device: &Device, options: PlannerOptions) -> Result<Self, PlannerError> {
+        if tgm_meta.traj_norm != mdm_meta.traj_norm {
+            return Err(PlannerError::MismatchedWeights);
+        }
+        let trained = Schedule::cosine(mdm_meta.config.steps).map_err(|_| SamplingError::Zero)?;
+        let sampling = SamplingSchedule::respaced(&trained, options.steps.unwrap_or(trained.steps))?;
+        let time = (0..trained.steps).map(|t| mdm.time_features(&[t], device)).collect();
+        let skeleton = Skeleton::reference();
+        let loss = LossTensors::new(&mdm_meta.motion_norm.mean, &mdm_meta.motion_norm.std, &skeleton, device);
+        Ok(Planner {
+            tgm,
+            mdm,
+            device: device.clone(),
+            skeleton,
+            motion_norm: mdm_meta.motion_norm,
+            traj_norm: mdm_meta.traj_norm,
+            sampling,
+            time,
+            loss,
+            options,
+            trained_steps: trained.steps,
+        })
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &PlannerOptions {
+        &self.options
+    }
+
+    /// Denoising steps per replan.
+    pub fn steps(&self) -> usize {
+        self.sampling.len()
+    }
+
+    /// Steps the motion model was trained with.
+    pub fn trained_steps(&self) -> usize {
+        self.trained_steps
+    }
+
+    /// The skeleton poses are played on.
+    pub fn skeleton(&self) -> &Skeleton {
+        &self.skeleton
+    }
+
+    /// The device the models run on.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// Changes guidance, trajectory-model use or HFTE without reloading.
+    pub fn set_options(&mut self, options: PlannerOptions) -> Result<(), PlannerError> {
+        let trained = Schedule::cosine(self.trained_steps).map_err(|_| SamplingError::Zero)?;
+        self.sampling = SamplingSchedule::respaced(&trained, options.steps.unwrap_or(self.trained_steps))?;
+        self.options = options;
+        Ok(())
+    }
+
+    fn tensor3(&self, data: Vec<f32>, s: usize, n: usize) -> Tensor<3> {
+        Tensor::from_data(TensorData::new(data, [1, s, n]), &self.device)
+    }
+
+    async fn read(t: Tensor<3>) -> Result<Vec<f32>, PlannerError> {
+        let data = t.into_data_async().await.map_err(|e| PlannerError::Read(format!("{e:?}")))?;
+        data.convert::<f32>().try_to_vec::<f32>().map_err(|e| PlannerError::Read(format!("{e:?}")))
+    }
+
+    /// Runs one replan.
+    pub async fn plan(&self, req: &PlanRequest) -> Result<Plan, PlannerError> {
+        let t0 = Instant::now();
+        let mut timings = PlanTimings::default();
+        if req.past.len() < PAST_FRAMES {
+            return Err(PlannerError::Request(format!("{} past frames, {PAST_FRAMES} needed", req.past.len())));
+        }
+        let past = &req.past[req.past.len() - PAST_FRAMES..];
+        let last = &past[PAST_FRAMES - 1];
+        let reference = GroundFrame::from_root(last.pose.root, last.pose.rotations[0]);
+        let has_ball = req.skill.has_ball();
+        let local_v = |v: Vec2| {
+            let l = reference.to_local_vector(Vec3::new(v.x, 0.0, v.y));
+            if l.is_finite() {
+                Vec2::new(l.x, l.z)
+            } else {
+                Vec2::ZERO
+            }
+        };
+        let (velocity, command) = (local_v(req.target_velocity), local_v(req.command_velocity));
+
+        // Conditions and noise, normalised, uploaded once.
+        let mut past_traj = Vec::with_capacity(PAST_FRAMES * TRAJ_DIM);
+        let mut past_motion = Vec::with_capacity(PAST_FRAMES * NET_FRAME_DIM);
+        let mut past_rows = Vec::with_capacity(PAST_FRAMES);
+        let mut past_samples = Vec::with_capacity(PAST_FRAMES);
+        for f in past {
+            let g = reference.to_local_frame(&GroundFrame::from_root(f.pose.root, f.pose.rotations[0]));
+            past_samples.push(TrajSample::from_frame(&g));
+            past_rows.push(encode(f, &reference, has_ball));
+            let mut t = TrajSample::from_frame(&g).encode();
+            self.traj_norm.normalize(&mut t);
+            past_traj.extend_from_slice(&t);
+            let mut m = encode(f, &reference, has_ball);
+            self.motion_norm.normalize(&mut m);
+            past_motion.extend_from_slice(&m[..NET_FRAME_DIM]);
+        }
+        let mut goal = TrajSample { position: command * GOAL_HORIZON_S, yaw: target_yaw(command, 0.0) }.encode();
+        self.traj_norm.normalize(&mut goal);
+        let mut rng = Rng::new(req.seed);
+        let steps = self.sampling.len();
+        let traj_noise: Vec<f32> = (0..FUTURE_FRAMES * TRAJ_DIM).map(|_| rng.normal()).collect();
+        let motion_noise: Vec<f32> = (0..(steps + 1) * FUTURE_FRAMES * NET_FRAME_DIM).map(|_| rng.normal()).collect();
+        let skill = Tensor::<2>::from_data(TensorData::new(one_hot(&[req.skill.index()], Skill::COUNT), [1, Skill::COUNT]), &self.device);
+        let past_motion = self.tensor3(past_motion, PAST_FRAMES, NET_FRAME_DIM);
+        let noise = Tensor::<3>::from_data(TensorData::new(motion_noise, [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM]), &self.device);
+        timings.upload_ms = ms(t0);
+
+        // Stage 1: trajectory.
+        let t1 = Instant::now();
+        let predicted: Vec<TrajSample> = if self.options.use_tgm {
+            let out = self.tgm.forward(TgmInput {
+                skill: skill.clone(),
+                past: self.tensor3(past_traj, PAST_FRAMES, TRAJ_DIM),
+                goal: Tensor::from_data(TensorData::new(goal.to_vec(), [1, TRAJ_DIM]), &self.device),
+                noise: self.tensor3(traj_noise, FUTURE_FRAMES, TRAJ_DIM),
+            });
+            let raw = Self::read(out).await?;
+            raw.chunks_exact(TRAJ_DIM)
+                .map(|c| {
+                    let mut v = [0.0f32; TRAJ_DIM];
+                    v.copy_from_slice(c);
+                    self.traj_norm.denormalize(&mut v);
+                    TrajSample::decode(&v)
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        timings.tgm_ms = ms(t1);
+        let t2 = Instant::now();
+        let trajectory = if self.options.use_tgm {
+            let predicted = if self.options.continuity { continue_from_past(&predicted, past_samples[PAST_FRAMES - 2]) } else { predicted };
+            blend(&predicted, velocity, &self.options.hfte)
+        } else {
+            straight_line(velocity, FUTURE_FRAMES)
+        };
+        let mut traj_rows = Vec::with_capacity(FUTURE_FRAMES * TRAJ_DIM);
+        for s in &trajectory {
+            let mut v = if s.position.is_finite() && s.yaw.is_finite() { s.encode() } else { TrajSample { position: Vec2::ZERO, yaw: 0.0 }.encode() };
+            self.traj_norm.normalize(&mut v);
+            traj_rows.extend_from_slice(&v);
+        }
+        let cond = MdmCondition { skill, trajectory: self.tensor3(traj_rows, FUTURE_FRAMES, TRAJ_DIM), past: past_motion };
+        timings.hfte_ms = ms(t2);
+
+        // Stage 2: guided denoising.
+        let z = |k: usize| noise.clone().slice([k..k + 1, 0..FUTURE_FRAMES, 0..NET_FRAME_DIM]);
+        let mut x = z(0);
+        let g = &self.options.guidance;
+        for k in 0..steps {
+            let ts = Instant::now();
+            let t = self.sampling.timesteps[k];
+            let time = self.time[t].clone();
+            let (c1, c2, sigma) = (self.sampling.c1[k] as f32, self.sampling.c2[k] as f32, self.sampling.sigma[k] as f32);
+            let last_step = k + 1 == steps;
+            let guided = g.schedule.guided(k, steps);
+            let step_noise = if last_step { None } else { Some(z(k + 1)) };
+            x = if guided {
+                let (x0, grad) = match g.variant {
+                    GradientVariant::PredictedX0 => {
+                        let x0 = self.mdm.forward(x.clone(), time, &cond);
+                        let leaf = x0.clone().autodiff().require_grad();
+                        let grads = contact_loss(leaf.clone(), &self.loss, &g.loss).sum().backward();
+                        let grad = leaf.grad(&grads).unwrap_or_else(|| x0.zeros_like());
+                        (x0, grad)
+                    }
+                    GradientVariant::ThroughNetwork => {
+                        let leaf = x.clone().autodiff().require_grad();
+                        let x0 = self.mdm.forward(leaf.clone(), time, &cond);
+                        let grads = contact_loss(x0.clone(), &self.loss, &g.loss).sum().backward();
+                        let grad = leaf.grad(&grads).unwrap_or_else(|| x.zeros_like());
+                        (x0.inner(), grad)
+                    }
+                };
+                let mean = x0 * c1 + x.clone() * c2;
+                dsg_step(mean, grad, step_noise, sigma, g.rate)
+            } else {
+                let x0 = self.mdm.forward(x.clone(), time, &cond);
+                let mean = x0 * c1 + x.clone() * c2;
+                match step_noise {
+                    Some(n) => mean + n * sigma,
+                    None => mean,
+                }
+            };
+            timings.mdm_steps_ms.push(ms(ts));
+            timings.guided.push(guided);
+        }
+
+        // Read and decode.
+        let t3 = Instant::now();
+        let raw = Self::read(x).await?;
+        let mut rows: Vec<[f32; FRAME_DIM]> = raw
+            .chunks_exact(NET_FRAME_DIM)
+            .map(|c| {
+                let mut v = [0.0f32; FRAME_DIM];
+                v[..NET_FRAME_DIM].copy_from_slice(c);
+                self.motion_norm.denormalize(&mut v);
+                v[NET_FRAME_DIM..].fill(0.0);
+                v
+            })
+            .collect();
+        if self.options.smoothing {
+            smooth_motion(&mut rows, &past_rows[PAST_FRAMES - 2..]);
+        }
+        let frames = rows
+            .iter()
+            .map(|v| {
+                let d = decode(v, &reference);
+                PlannedFrame { pose: d.pose, ball: if has_ball { d.ball } else { smg_core::frame::BallEstimate::Free }, ball_velocity: d.ball_velocity, ball_rotation: d.ball_rotation, control_weight: if has_ball { d.control_weight } else { 0.0 } }
+            })
+            .collect();
+        timings.read_ms = ms(t3);
+        timings.total_ms = ms(t0);
+        let trajectory = trajectory.iter().map(|s| TrajSample::from_frame(&reference.to_world_frame(&s.frame()))).collect();
+        Ok(Plan { first_frame: req.first_frame, frames, trajectory, timings })
+    }
+
+    /// [`Planner::plan`] on the current thread (native backends).
+    pub fn plan_blocking(&self, req: &PlanRequest) -> Result<Plan, PlannerError> {
+        futures_lite::future::block_on(self.plan(req))
+    }
+}
+
+/// Temporal smoothing of planned frames (denormalised, reference
+/// coordinates): one pass of the binomial kernel [1, 4, 6, 4, 1] / 16 over
+/// the 168 network numbers, padded on the left by the last two played frames
+/// (so the plan stays attached to the past) and by reflection on the right.
+/// It removes the frame-to-frame jitter of a briefly trained model; switch it
+/// off with `PlannerOptions::smoothing`.
+pub fn smooth_motion(rows: &mut [[f32; FRAME_DIM]], past: &[[f32; FRAME_DIM]]) {
+    const K: [f32; 5] = [1.0 / 16.0, 4.0 / 16.0, 6.0 / 16.0, 4.0 / 16.0, 1.0 / 16.0];
+    let n = rows.len();
+    if n < 3 || past.len() < 2 {
+        return;
+    }
+    let padded: Vec<[f32; FRAME_DIM]> = past[past.len() - 2..].iter().copied().chain(rows.iter().copied()).chain([rows[n - 2], rows[n - 3]]).collect();
+    for (i, row) in rows.iter_mut().enumerate() {
+        for c in 0..NET_FRAME_DIM {
+            row[c] = (0..5).map(|k| K[k] * padded[i + k][c]).sum();
+        }
+    }
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1000.0
+}
