@@ -1,16 +1,10 @@
 #!/usr/bin/env bash
-# Sets up and serves the project on http://localhost:8080.
-# Provisional until the playground lands: builds the CLI, generates the
-# synthetic dataset and its preview images, and serves docs/ (index.html
-# shows every skill's preview).
+# Sets up and serves the playground on http://localhost:8080 with the committed weights.
+# Needs: rustup (wasm32 target), wasm-bindgen-cli 0.2.130, node/npm. Installs what is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PORT="${PORT:-8080}"
-cargo build --release --locked -p smg-cli
-./target/release/smg data synth --frames 320000 --seed 1 --out data/synth.safetensors
-./target/release/smg data stats data/synth.safetensors > docs/data/stats.md
-for k in _dribble_ _move_ _stand_ _shoot_ _celebrate_ step_over drag_back cruyff elastico roulette; do
-  ./target/release/smg data preview data/synth.safetensors --clip "$k" --out "docs/data/previews/$(echo "$k" | tr -d _).png"
-done
-echo "serving docs/ on http://localhost:$PORT"
-exec python3 -m http.server "$PORT" --directory docs
+rustup target list --installed | grep -q wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+command -v wasm-bindgen >/dev/null && wasm-bindgen --version | grep -q 0.2.130 || cargo install wasm-bindgen-cli --version 0.2.130
+./scripts/build-web.sh
+echo "serving web/dist on http://localhost:${PORT:-8080} (Ctrl-C to stop)"
+cd web/dist && exec python3 -m http.server "${PORT:-8080}" --bind 127.0.0.1

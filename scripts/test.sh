@@ -36,5 +36,18 @@ if ./target/release/smg rollout --script "$tmp/bad.json" --seconds 1 --out "$tmp
   echo "a bad input script should be refused"; exit 1
 fi
 grep -q juggle "$tmp/err"
+# The evaluation, small: every table, the baseline and the classifier on the smoke data.
+./target/release/smg eval --quick --data "$tmp/smoke.safetensors" --out "$tmp/results.md" > /dev/null
+grep -q "Table 4" "$tmp/results.md"
 rm -rf "$tmp"
+# The browser: wasm build, wasm-bindgen tests in headless Chromium, the page and its end-to-end tests.
+if command -v wasm-bindgen >/dev/null && command -v chromedriver >/dev/null && command -v npm >/dev/null; then
+  ./scripts/build-web.sh
+  ./scripts/test-wasm.sh
+  (cd web && npm run typecheck)
+  SOAK_SECONDS=${SOAK_SECONDS:-600} node tests/e2e/playground.mjs
+else
+  echo "note: wasm-bindgen, chromedriver or npm missing; browser tests skipped (.ci/run installs them)"
+  [ -z "${CI:-}" ] || exit 1
+fi
 echo "all tests passed"

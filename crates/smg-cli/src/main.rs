@@ -12,6 +12,7 @@
 
 mod backend;
 mod bench;
+mod eval_cmd;
 mod rollout_cmd;
 mod train_cmd;
 
@@ -36,12 +37,39 @@ enum Command {
     /// Motion data: synthesise, import, inspect.
     #[command(subcommand)]
     Data(DataCommand),
-    /// Train a network: `smg train tgm` or `smg train mdm`.
+    /// Train a network: `smg train tgm`, `smg train mdm` or `smg train classifier`.
     Train(TrainCli),
     /// Benchmarks: `smg bench models`, `smg bench replan`.
     Bench(BenchCli),
+    /// The paper's Tables 1–4 on the held-out split (writes docs/results.md with --out).
+    Eval(EvalCli),
     /// Drive the controller headlessly with a timed input script; write BVH (and JSON).
     Rollout(RolloutCli),
+}
+
+#[derive(Args)]
+struct EvalCli {
+    /// Dataset file.
+    #[arg(long, default_value = "data/synth.safetensors")]
+    data: PathBuf,
+    /// Weights folder (tgm, mdm, classifier).
+    #[arg(long, default_value = "weights")]
+    weights: PathBuf,
+    /// Write the Markdown here (and results_steps.svg beside it).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// A small, fast run (2 clips × 2.5 s, 2 seeds) for CI.
+    #[arg(long)]
+    quick: bool,
+    /// Held-out clips.
+    #[arg(long, default_value_t = 12)]
+    clips: usize,
+    /// Seconds per clip.
+    #[arg(long, default_value_t = 4.0)]
+    seconds: f32,
+    /// Seeds per clip (for diversity).
+    #[arg(long, default_value_t = 2)]
+    seeds: usize,
 }
 
 #[derive(Args)]
@@ -355,6 +383,8 @@ fn main() -> ExitCode {
             replan_every: r.replan_every,
             backend: r.backend.clone(),
         }),
+        Command::Eval(e) => eval_cmd::run(&eval_cmd::EvalArgs { data: e.data.clone(), weights: e.weights.clone(), out: e.out.clone(), quick: e.quick, clips: e.clips, seconds: e.seconds, seeds: e.seeds }),
+        Command::Train(t) if t.model == "classifier" => eval_cmd::train_classifier(&t.data, &t.out, t.steps.unwrap_or(400)),
         Command::Train(t) => train_cmd::run(&train_cmd::TrainArgs {
             config: t.config.clone().unwrap_or_else(|| PathBuf::from(format!("configs/{}.json", t.model))),
             model: t.model.clone(),

@@ -1,14 +1,17 @@
 //! SMGDiff's networks in burn 0.22 (device-agnostic: the same code runs on
 //! the CPU backends, on wgpu natively and on WebGPU in wasm).
 
+#[cfg(feature = "train")]
 pub mod batch;
 pub mod config;
+#[cfg(feature = "train")]
 pub mod losses;
 pub mod fk;
 pub mod mdm;
 pub mod schedule;
 pub mod tgm;
 pub mod tokens;
+#[cfg(feature = "train")]
 pub mod train;
 pub mod weights;
 

@@ -12,7 +12,7 @@ use smg_runtime::{PlanRequest, Planner, PlannerOptions};
 fn main() {
     let dev = Device::flex();
     let tgm = std::fs::read("weights/tgm.safetensors").expect("run from the repository root");
-    let mdm = std::fs::read("weights/mdm.safetensors").expect("run from the repository root");
+    let mdm = std::fs::read(std::env::var("MDM").unwrap_or("weights/mdm.safetensors".into())).expect("run from the repository root");
     let schedule: smg_runtime::GuidanceSchedule = std::env::args().nth(1).unwrap_or("end2".into()).parse().unwrap();
     let mut opts = PlannerOptions::default();
     opts.guidance.schedule = schedule;

@@ -128,6 +128,7 @@ pub struct Controller {
     origin: DVec2,
     frame: u64,
     counters: Counters,
+    velocity_override: Option<Vec2>,
 }
 
 fn blend_state(pose: &smg_core::Pose, ball: Vec3) -> BlendState {
@@ -167,6 +168,7 @@ impl Controller {
             origin: DVec2::ZERO,
             frame: 0,
             counters: Counters::default(),
+            velocity_override: None,
         }
     }
 
@@ -178,6 +180,13 @@ impl Controller {
     /// Sets what the user holds and selects (applies from the next frame).
     pub fn set_input(&mut self, input: ControlInput) {
         self.control = input;
+    }
+
+    /// Drives the trajectory with an exact target velocity (world x, z) instead
+    /// of the arrows' speed curve: the evaluation replays held-out control
+    /// signals this way. `None` returns to the arrows.
+    pub fn set_velocity_override(&mut self, velocity: Option<Vec2>) {
+        self.velocity_override = velocity.filter(|v| v.is_finite());
     }
 
     /// The input in use.
@@ -230,8 +239,8 @@ impl Controller {
         PlanRequest {
             skill: self.control.skill,
             past: self.history.iter().cloned().collect(),
-            target_velocity: self.input.velocity(),
-            command_velocity: self.input.command(),
+            target_velocity: self.velocity_override.unwrap_or(self.input.velocity()),
+            command_velocity: self.velocity_override.unwrap_or(self.input.command()),
             seed,
             first_frame: self.frame,
         }

@@ -1,0 +1,198 @@
+//! `smg eval`: the paper's Tables 1–4 on the held-out split, and
+//! `smg train classifier`: the skill classifier they use.
+
+use burn::tensor::Device;
+use smg_core::{Skill, PAST_FRAMES};
+use smg_data::clip::Clip;
+use smg_data::dataset::{Dataset, Split};
+use smg_eval::evaluate::{evaluate, table, window_features, Reference, Row};
+use smg_eval::frechet::Gaussian;
+use smg_eval::mm::MotionMatcher;
+use smg_eval::runner::{Method, Sequence};
+use smg_runtime::{GuidanceSchedule, PlannerOptions};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of `smg eval`.
+pub struct EvalArgs {
+    /// Dataset.
+    pub data: PathBuf,
+    /// Weights folder (tgm, mdm, classifier).
+    pub weights: PathBuf,
+    /// Markdown output.
+    pub out: Option<PathBuf>,
+    /// Small and fast (CI).
+    pub quick: bool,
+    /// Held-out clips.
+    pub clips: usize,
+    /// Seconds per clip.
+    pub seconds: f32,
+    /// Seeds per clip (diversity).
+    pub seeds: usize,
+}
+
+fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
+    let mut by_skill: BTreeMap<usize, Vec<&Clip>> = BTreeMap::new();
+    for (c, clip) in ds.clips.iter().enumerate() {
+        if ds.split[c] == Split::Test && clip.len() >= PAST_FRAMES + frames {
+            by_skill.entry(clip.skill.index()).or_default().push(clip);
+        }
+    }
+    let mut out = Vec::new();
+    let mut round = 0;
+    while out.len() < n && by_skill.values().any(|v| v.len() > round) {
+        for v in by_skill.values() {
+            if let Some(c) = v.get(round) {
+                if out.len() < n {
+                    out.push(*c);
+                }
+            }
+        }
+        round += 1;
+    }
+    out
+}
+
+/// Runs the evaluation and writes the Markdown.
+pub fn run(a: &EvalArgs) -> Result<(), String> {
+    let t0 = Instant::now();
+    let (clips_n, seconds, seeds) = if a.quick { (2, 2.5, 2) } else { (a.clips, a.seconds, a.seeds) };
+    let frames = (seconds * smg_core::FPS) as usize;
+    let ds = Dataset::load(&a.data).map_err(|e| e.to_string())?;
+    let device = Device::flex();
+    let bytes = std::fs::read(a.weights.join("classifier.safetensors")).map_err(|e| format!("{}: {e} (make it with `smg train classifier`)", a.weights.join("classifier.safetensors").display()))?;
+    let classifier = smg_eval::classifier_file::load(&bytes, &device).map_err(|e| e.to_string())?;
+    let clips = pick_clips(&ds, clips_n, frames);
+    if clips.is_empty() {
+        return Err(format!("the held-out split has no clip of {} frames", PAST_FRAMES + frames));
+    }
+    // Reference statistics: classifier features of training windows per skill.
+    let mut feats = BTreeMap::new();
+    let mut labels = Vec::new();
+    for (c, clip) in ds.clips.iter().enumerate() {
+        if ds.split[c] != Split::Train || clip.len() < 60 || c % if a.quick { 8 } else { 2 } != 0 {
+            continue;
+        }
+        let seq: Sequence = smg_eval::runner::ground_truth(clip, clip.len() - PAST_FRAMES);
+        window_features(&classifier, &seq, clip.skill, &device, &mut feats, &mut labels);
+    }
+    let reference: Reference = feats.iter().filter_map(|(k, f)| Gaussian::fit(f).map(|g| (*k, g))).collect();
+    eprintln!("reference: {} training windows; {} held-out clips × {seconds} s × {seeds} seeds", labels.len(), clips.len());
+
+    let planner = |o: PlannerOptions| crate::rollout_cmd::load_planner(&a.weights, &device, o);
+    let base = PlannerOptions::default();
+    let mut no_cgm = base;
+    no_cgm.guidance.schedule = GuidanceSchedule::NONE;
+    let mut no_tgm = base;
+    no_tgm.use_tgm = false;
+    let row = |name: &str, o: PlannerOptions| -> Result<Row, String> {
+        let p = planner(o)?;
+        let t = Instant::now();
+        let r = evaluate(name, Some(&Method::Diffusion(&p)), &clips, frames, seeds, &classifier, &reference, &device);
+        eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
+        Ok(r)
+    };
+    let gt = evaluate("ground truth (held-out)", None, &clips, frames, 1, &classifier, &reference, &device);
+    let ours = row("SMGDiff (ours: TGM + MDM, end2 guidance)", base)?;
+    let train: Vec<Clip> = ds.clips.iter().enumerate().filter(|(c, _)| ds.split[*c] == Split::Train).map(|(_, c)| c.clone()).collect();
+    let mm = MotionMatcher::new(train);
+    let t = Instant::now();
+    let mm_row = evaluate("motion matching (Holden-style)", Some(&Method::MotionMatching(&mm)), &clips, frames, seeds, &classifier, &reference, &device);
+    eprintln!("  motion matching over {} frames: {:.0} s", mm.len(), t.elapsed().as_secs_f32());
+    let wo_tgm = row("w/o TGM (straight-line trajectory)", no_tgm)?;
+    let wo_cgm = row("w/o CGM (no contact guidance)", no_cgm)?;
+    let mut steps_rows = Vec::new();
+    for s in [2usize, 4] {
+        let mut o = base;
+        o.steps = Some(s);
+        o.guidance.schedule = if s >= 2 { GuidanceSchedule::END2 } else { GuidanceSchedule { start: 0, end: 1 } };
+        steps_rows.push(row(&format!("{s} steps (respaced from the T = 8 model)"), o)?);
+    }
+    let mut eight = ours.clone();
+    eight.name = "8 steps (the trained schedule)".into();
+    steps_rows.push(eight);
+    let mut sched_rows = Vec::new();
+    for s in ["start1", "end1", "start2", "end2", "start1+end1"] {
+        if s == "end2" {
+            let mut r = ours.clone();
+            r.name = "End 2".into();
+            sched_rows.push(r);
+            continue;
+        }
+        let mut o = base;
+        o.guidance.schedule = s.parse().map_err(|e: String| e)?;
+        let label = s.replace("start", "Start ").replace("end", "End ").replace('+', " + ");
+        sched_rows.push(row(&label, o)?);
+    }
+    let mode = if a.quick { " --quick" } else { "" };
+    let md = format!(
+        "# Evaluation: the paper's Tables 1–4 on this project's held-out data\n\n\
+Made by `smg eval --data {data}{mode}` ({n} held-out clips of unseen players, {seconds} s each after a 10-frame ground-truth start, {seeds} seeds per clip; {secs:.0} s on this machine). \
+Each method replays the clip's skill and, per frame, its future root velocity over the next 0.5 s as the target velocity; diffusion replans every 15 frames, motion matching every 3 (0.1 s). \
+FID compares skill-classifier features (512-d, per skill, divided by the dimension) with those of training windows. \
+Foot sliding is CAMDM's ratio (toe slide per contact frame / root motion per frame; toe cm per frame in brackets); acceleration is the mean joint acceleration; diversity the variance across seeds; trajectory/orientation errors are absolute wrapped angles.\n\n\
+## Table 1: ground truth vs ours vs motion matching\n\n{t1}\n\
+## Table 2: ablations\n\n{t2}\n\
+## Table 3: denoising steps\n\n{t3}\n16 steps: not run — it needs a model trained with T = 16 (`configs/mdm.json` with `\"steps\": 16`, ≈ 40 min of CPU training); the shipped model has T = 8 and fewer steps are respaced from it.\n\n\
+## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n",
+        data = a.data.display(),
+        n = clips.len(),
+        secs = t0.elapsed().as_secs_f32(),
+        t1 = table(&[gt, ours.clone(), mm_row]),
+        t2 = table(&[ours.clone(), wo_tgm, wo_cgm]),
+        t3 = table(&steps_rows),
+        t4 = table(&sched_rows),
+    );
+    println!("{md}");
+    if let Some(out) = &a.out {
+        std::fs::write(out, &md).map_err(|e| format!("{}: {e}", out.display()))?;
+        let svg = steps_svg(&steps_rows);
+        let svg_path = out.with_file_name("results_steps.svg");
+        std::fs::write(&svg_path, svg).map_err(|e| format!("{}: {e}", svg_path.display()))?;
+    }
+    Ok(())
+}
+
+fn steps_svg(rows: &[Row]) -> String {
+    let (w, h, pad) = (520.0f32, 260.0f32, 46.0f32);
+    let steps = [2.0f32, 4.0, 8.0];
+    let series: [(&str, &str, Vec<f32>); 2] = [("FID", "#2a5bd7", rows.iter().map(|r| r.fid as f32).collect()), ("ms / replan", "#e07b00", rows.iter().map(|r| r.ms_per_replan.unwrap_or(0.0) as f32).collect())];
+    let mut s = format!("<svg xmlns='http://www.w3.org/2000/svg' width='{w}' height='{h}' font-family='sans-serif' font-size='12'><rect width='100%' height='100%' fill='white'/><text x='{pad}' y='18'>metric vs denoising steps (each curve scaled to its maximum)</text>");
+    for (k, (name, colour, v)) in series.iter().enumerate() {
+        let max = v.iter().copied().fold(1e-6f32, f32::max);
+        let pts: Vec<String> = v.iter().zip(steps).map(|(y, x)| format!("{:.1},{:.1}", pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad), h - pad - y / max * (h - 2.0 * pad))).collect();
+        s += &format!("<polyline fill='none' stroke='{colour}' stroke-width='2' points='{}'/><text x='{}' y='{}' fill='{colour}'>{name} (max {max:.2})</text>", pts.join(" "), w - 190.0, 40.0 + k as f32 * 16.0);
+    }
+    for x in steps {
+        s += &format!("<text x='{:.1}' y='{}'>{x}</text>", pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad) - 4.0, h - pad + 18.0);
+    }
+    s + "</svg>\n"
+}
+
+/// `smg train classifier`.
+pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> Result<(), String> {
+    let ds = Dataset::load(data).map_err(|e| e.to_string())?;
+    let t0 = Instant::now();
+    let (model, log) = smg_eval::train_classifier::train(&ds, steps, 1, &Device::flex());
+    let acc = log.last().map(|l| l.2).unwrap_or(0.0);
+    let bytes = smg_eval::classifier_file::save(&model, &[("held_out_accuracy", format!("{acc:.4}")), ("steps", steps.to_string()), ("data", ds.source.clone())]).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
+    std::fs::write(out.join("classifier.safetensors"), &bytes).map_err(|e| e.to_string())?;
+    let manifest = serde_json::json!({
+        "model": "skill classifier (CAMDM evaluator: 2 × Conv1d(k5, 128) + max-pool → 1024 → 512 features → 6)",
+        "data": ds.source,
+        "steps": steps, "batch_size": 64, "lr": "1e-3 cosine", "seed": 1,
+        "windows": "60 frames, stride 10 (train) / 15 (held-out), root-relative and facing-aligned joint positions",
+        "log": log.iter().map(|(s, l, a)| serde_json::json!({"step": s, "train_loss": l, "held_out_accuracy": a})).collect::<Vec<_>>(),
+        "held_out_accuracy": acc,
+        "chance": 1.0 / Skill::COUNT as f32,
+        "wall_s": t0.elapsed().as_secs_f32(),
+        "precision": "f16",
+        "sha256": smg_model::weights::sha256_hex(&bytes),
+        "command": format!("smg train classifier --data {} --steps {steps}", data.display()),
+    });
+    std::fs::write(out.join("classifier.manifest.json"), serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    eprintln!("classifier: held-out accuracy {:.1} % (chance {:.1} %) after {steps} steps in {:.0} s; wrote {}", acc * 100.0, 100.0 / 6.0, t0.elapsed().as_secs_f32(), out.join("classifier.safetensors").display());
+    Ok(())
+}

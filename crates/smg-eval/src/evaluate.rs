@@ -1,0 +1,150 @@
+//! One evaluation row: a method replayed on held-out clips, all metrics.
+
+use crate::classifier::{batch, window_input, SkillClassifier, WINDOW};
+use crate::frechet::{frechet_distance, Gaussian};
+use crate::metrics::{acceleration, diversity, foot_sliding, missed_contact_rate, orientation_error, trajectory_error, Joints};
+use crate::runner::{controls, ground_truth, rollout, Method, Sequence};
+use burn::tensor::Device;
+use serde::Serialize;
+use smg_core::{GroundFrame, Skill, PAST_FRAMES};
+use smg_data::clip::Clip;
+use std::collections::BTreeMap;
+
+/// The metrics of one method (the paper's Table 1 columns plus two).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Row {
+    /// Method name.
+    pub name: String,
+    /// FID on classifier features, per skill, divided by the dimension, averaged over skills.
+    pub fid: f64,
+    /// Foot sliding (toe displacement per contact frame / root displacement per frame).
+    pub foot_sliding: f32,
+    /// Toe slide, cm per contact frame.
+    pub toe_slide_cm: f32,
+    /// Mean joint acceleration, m/s².
+    pub acceleration: f32,
+    /// Diversity across seeds, m² (None for the ground truth).
+    pub diversity: Option<f32>,
+    /// Trajectory error, degrees.
+    pub trajectory_error: f32,
+    /// Orientation error, degrees.
+    pub orientation_error: f32,
+    /// Skill accuracy of the classifier on the generated windows.
+    pub skill_accuracy: f32,
+    /// Missed-contact rate.
+    pub missed_contacts: f32,
+    /// Median ms per replan (diffusion).
+    pub ms_per_replan: Option<f64>,
+}
+
+/// Classifier features of 60-frame windows of a sequence (stride 30), with their skill.
+pub fn window_features(model: &SkillClassifier, seq: &Sequence, skill: Skill, device: &Device, out: &mut BTreeMap<usize, Vec<Vec<f32>>>, labels: &mut Vec<(usize, Vec<f32>)>) {
+    let mut inputs = Vec::new();
+    let n = seq.joints.len();
+    if n < WINDOW {
+        return;
+    }
+    for s in (0..=n - WINDOW).step_by(30) {
+        let r = seq.joints[s][0];
+        let g = GroundFrame { origin: glam::Vec2::new(r.x, r.z), yaw: seq.yaws[s] };
+        inputs.push(window_input(&seq.joints[s..s + WINDOW], &g));
+    }
+    let feats = model.features(batch(&inputs, device)).into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
+    let logits = model.forward(batch(&inputs, device)).into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
+    for (k, f) in feats.chunks_exact(crate::classifier::FEATURES).enumerate() {
+        out.entry(skill.index()).or_default().push(f.to_vec());
+        labels.push((skill.index(), logits[k * Skill::COUNT..(k + 1) * Skill::COUNT].to_vec()));
+    }
+}
+
+/// Reference feature statistics per skill (from training windows).
+pub type Reference = BTreeMap<usize, Gaussian>;
+
+fn mean(v: &[f32]) -> f32 {
+    if v.is_empty() { 0.0 } else { v.iter().sum::<f32>() / v.len() as f32 }
+}
+
+/// Evaluates one method (or the ground truth with `method == None`).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(name: &str, method: Option<&Method>, clips: &[&Clip], frames: usize, seeds: usize, classifier: &SkillClassifier, reference: &Reference, device: &Device) -> Row {
+    let (mut fs, mut toe, mut acc, mut div, mut te, mut oe, mut missed) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut feats = BTreeMap::new();
+    let mut labels = Vec::new();
+    let mut ms = Vec::new();
+    for clip in clips {
+        let (velocity, yaws) = controls(clip);
+        let runs: Vec<Sequence> = match method {
+            None => vec![ground_truth(clip, frames)],
+            Some(m) => (0..seeds.max(1)).map(|s| rollout(m, clip, frames, 1000 + s as u64)).collect(),
+        };
+        let seq = &runs[0];
+        if seq.joints.len() < 3 {
+            continue;
+        }
+        ms.extend(seq.plan_ms.iter().copied());
+        let (r, cm) = foot_sliding(&seq.joints);
+        fs.push(r);
+        toe.push(cm);
+        acc.push(acceleration(&seq.joints) / 100.0);
+        if runs.len() > 1 {
+            let js: Vec<Vec<Joints>> = runs.iter().map(|r| r.joints.clone()).collect();
+            div.push(diversity(&js));
+        }
+        let roots: Vec<_> = seq.joints.iter().map(|j| j[0]).collect();
+        let cmds: Vec<_> = (0..roots.len()).map(|t| velocity[(PAST_FRAMES + t).min(velocity.len() - 1)]).collect();
+        if let Some(e) = trajectory_error(&roots, &cmds, 0.5, 3) {
+            te.push(e);
+        }
+        let cy: Vec<_> = (0..seq.yaws.len()).map(|t| yaws[(PAST_FRAMES + t).min(yaws.len() - 1)]).collect();
+        if let Some(e) = orientation_error(&seq.yaws, &cy) {
+            oe.push(e);
+        }
+        if clip.skill.has_ball() {
+            missed.push(missed_contact_rate(&seq.joints, &seq.balls).0);
+        }
+        window_features(classifier, seq, clip.skill, device, &mut feats, &mut labels);
+    }
+    let mut fids = Vec::new();
+    for (skill, f) in &feats {
+        if let (Some(g), Some(r)) = (Gaussian::fit(f), reference.get(skill)) {
+            fids.push(frechet_distance(&g, r));
+        }
+    }
+    let right = labels.iter().filter(|(s, l)| l.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i) == Some(*s)).count();
+    ms.sort_by(|a, b| a.total_cmp(b));
+    Row {
+        name: name.into(),
+        fid: if fids.is_empty() { f64::NAN } else { fids.iter().sum::<f64>() / fids.len() as f64 },
+        foot_sliding: mean(&fs),
+        toe_slide_cm: mean(&toe),
+        acceleration: mean(&acc),
+        diversity: (!div.is_empty()).then(|| mean(&div)),
+        trajectory_error: mean(&te),
+        orientation_error: mean(&oe),
+        skill_accuracy: right as f32 / labels.len().max(1) as f32,
+        missed_contacts: mean(&missed),
+        ms_per_replan: ms.get(ms.len() / 2).copied(),
+    }
+}
+
+/// Markdown table of rows.
+pub fn table(rows: &[Row]) -> String {
+    let mut s = String::from("| method | FID ↓ | foot sliding ↓ (toe cm/frame) | accel. m/s² | diversity m² ↑ | traj. err. ° ↓ | orient. err. ° ↓ | skill acc. ↑ | missed contacts ↓ | ms / replan |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        s += &format!(
+            "| {} | {} | {:.3} ({:.2}) | {:.2} | {} | {:.1} | {:.1} | {:.0} % | {:.1} % | {} |\n",
+            r.name,
+            if r.fid.is_finite() { format!("{:.3}", r.fid) } else { "– (too few windows)".into() },
+            r.foot_sliding,
+            r.toe_slide_cm,
+            r.acceleration,
+            r.diversity.map(|d| format!("{d:.4}")).unwrap_or("–".into()),
+            r.trajectory_error,
+            r.orientation_error,
+            r.skill_accuracy * 100.0,
+            r.missed_contacts * 100.0,
+            r.ms_per_replan.map(|m| format!("{m:.0}")).unwrap_or("–".into())
+        );
+    }
+    s
+}

@@ -1,0 +1,100 @@
+//! Replays held-out clips' control signals through a method: the same
+//! controller drives the diffusion planner or the motion matcher, starting
+//! from the clip's first ten frames, with the clip's skill and, per frame,
+//! its future root velocity (over the next 0.5 s) as the target velocity.
+
+use crate::metrics::Joints;
+use crate::mm::MotionMatcher;
+use glam::{Vec2, Vec3};
+use smg_core::rotation::yaw_of;
+use smg_core::{forward_kinematics, FPS, PAST_FRAMES};
+use smg_data::clip::Clip;
+use smg_runtime::input::ControlInput;
+use smg_runtime::{Controller, ControllerOptions, Planner, StartMotion};
+
+/// What generates the motion.
+pub enum Method<'a> {
+    /// SMGDiff: TGM + guided MDM.
+    Diffusion(&'a Planner),
+    /// The motion-matching baseline.
+    MotionMatching(&'a MotionMatcher),
+}
+
+/// A generated (or ground-truth) sequence, world coordinates.
+#[derive(Clone, Debug, Default)]
+pub struct Sequence {
+    /// Joint positions per frame.
+    pub joints: Vec<Joints>,
+    /// Ball centre per frame when there is a ball.
+    pub balls: Vec<Option<Vec3>>,
+    /// Facing yaw per frame.
+    pub yaws: Vec<f32>,
+    /// Milliseconds per replan (diffusion only).
+    pub plan_ms: Vec<f64>,
+}
+
+/// Look-ahead of the target velocity, frames.
+pub const LOOKAHEAD: usize = 15;
+
+/// Per-frame target velocity (world x, z) and facing of a clip.
+pub fn controls(clip: &Clip) -> (Vec<Vec2>, Vec<f32>) {
+    let n = clip.len();
+    let root = |i: usize| {
+        let r = clip.frames[i.min(n - 1)].pose.root;
+        Vec2::new(r.x, r.z)
+    };
+    let v = (0..n).map(|t| (root(t + LOOKAHEAD) - root(t)) * FPS / LOOKAHEAD as f32).collect();
+    let y = clip.frames.iter().map(|f| yaw_of(f.pose.rotations[0])).collect();
+    (v, y)
+}
+
+/// The ground truth of frames `PAST_FRAMES..PAST_FRAMES + frames`.
+pub fn ground_truth(clip: &Clip, frames: usize) -> Sequence {
+    let skel = &clip.skeleton;
+    let range = PAST_FRAMES..(PAST_FRAMES + frames).min(clip.len());
+    Sequence {
+        joints: clip.frames[range.clone()].iter().map(|f| forward_kinematics(skel, &f.pose).positions).collect(),
+        balls: clip.frames[range.clone()].iter().map(|f| clip.skill.has_ball().then_some(f.ball_position)).collect(),
+        yaws: clip.frames[range].iter().map(|f| yaw_of(f.pose.rotations[0])).collect(),
+        plan_ms: Vec::new(),
+    }
+}
+
+/// Plays `frames` frames of a clip's controls with `method` and `seed`.
+pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequence {
+    let (velocity, _) = controls(clip);
+    let start = StartMotion { source: clip.name.clone(), frames: clip.frames[..PAST_FRAMES].to_vec() };
+    let (skeleton, k) = match method {
+        Method::Diffusion(p) => (p.skeleton().clone(), 15),
+        Method::MotionMatching(m) => (m.skeleton().clone(), 3),
+    };
+    let mut c = Controller::new(&start, skeleton, ControllerOptions { seed, replan_every: k, record_seconds: 1.0, ..Default::default() });
+    let mut out = Sequence::default();
+    for t in 0..frames.min(clip.len().saturating_sub(PAST_FRAMES)) {
+        c.set_input(ControlInput { direction: None, skill: clip.skill });
+        c.set_velocity_override(Some(velocity[PAST_FRAMES + t - 1]));
+        if c.needs_plan() {
+            let req = c.plan_request();
+            let plan = match method {
+                Method::Diffusion(p) => p.plan_blocking(&req).ok(),
+                Method::MotionMatching(m) => m.plan(&req),
+            };
+            if let Some(plan) = plan {
+                out.plan_ms.push(plan.timings.total_ms);
+                let _ = c.accept(plan);
+            }
+        }
+        let f = c.advance();
+        let o = f.origin;
+        let shift = Vec3::new(o.x as f32, 0.0, o.y as f32);
+        let mut j = [Vec3::ZERO; 24];
+        for (k, p) in f.joints.iter().enumerate() {
+            j[k] = *p + shift;
+        }
+        out.joints.push(j);
+        out.balls.push(clip.skill.has_ball().then_some(f.state.ball_position + shift));
+        out.yaws.push(yaw_of(f.state.pose.rotations[0]));
+    }
+    out
+}
+

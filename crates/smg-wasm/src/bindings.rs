@@ -1,0 +1,64 @@
+//! wasm-bindgen bindings: `Playground.create(tgm, mdm, backend, options)`,
+//! `setInput`, `advance`, `stats`, `exportBvh`.
+
+use crate::session::{Session, SessionOptions};
+use burn::tensor::Device;
+use wasm_bindgen::prelude::*;
+
+/// Installs the panic hook (panics show in the console with a message).
+#[wasm_bindgen(start)]
+pub fn start() {
+    console_error_panic_hook::set_once();
+}
+
+/// The playground as JavaScript sees it.
+#[wasm_bindgen]
+pub struct Playground {
+    session: Session,
+}
+
+async fn device_for(backend: &str) -> Result<(Device, String), JsError> {
+    match backend {
+        "cpu" => Ok((Device::flex(), "cpu".into())),
+        "webgpu" => {
+            let dev = Device::wgpu_options().init_async().await.map_err(|e| JsError::new(&format!("WebGPU is not available here ({e:?}); use the CPU backend")))?;
+            Ok((dev, "webgpu".into()))
+        }
+        other => Err(JsError::new(&format!("unknown backend {other:?} (cpu or webgpu)"))),
+    }
+}
+
+#[wasm_bindgen]
+impl Playground {
+    /// Loads the weights onto `backend` ("cpu" or "webgpu") with options
+    /// `{ seed, replanEvery, steps, guidance, gradient, noTgm, tgmSha256, mdmSha256 }`.
+    pub async fn create(tgm: Vec<u8>, mdm: Vec<u8>, backend: String, options: JsValue) -> Result<Playground, JsError> {
+        let opts: SessionOptions = if options.is_undefined() || options.is_null() { SessionOptions::default() } else { serde_wasm_bindgen::from_value(options).map_err(|e| JsError::new(&format!("options: {e}")))? };
+        let (device, name) = device_for(&backend).await?;
+        let session = Session::new(&tgm, &mdm, &opts, &device, &name).map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(Playground { session })
+    }
+
+    /// Sets the held direction ("up", "up-right", …, or "" for none) and the skill name.
+    #[wasm_bindgen(js_name = setInput)]
+    pub fn set_input(&mut self, direction: String, skill: String) -> Result<(), JsError> {
+        self.session.set_input(&direction, &skill).map_err(|e| JsError::new(&e))
+    }
+
+    /// Plays `n` frames (replanning when due) and returns them as an array of objects.
+    pub async fn advance(&mut self, n: u32) -> Result<JsValue, JsError> {
+        let frames = self.session.advance(n.min(300) as usize).await.map_err(|e| JsError::new(&e.to_string()))?;
+        serde_wasm_bindgen::to_value(&frames).map_err(|e| JsError::new(&e.to_string()))
+    }
+
+    /// Backend, counters, last replan timings, median ms per replan, speed, skill.
+    pub fn stats(&self) -> Result<JsValue, JsError> {
+        serde_wasm_bindgen::to_value(&self.session.stats()).map_err(|e| JsError::new(&e.to_string()))
+    }
+
+    /// The last `seconds` of play as BVH text.
+    #[wasm_bindgen(js_name = exportBvh)]
+    pub fn export_bvh(&self, seconds: f32) -> String {
+        self.session.export_bvh(seconds)
+    }
+}

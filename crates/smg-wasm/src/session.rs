@@ -1,0 +1,192 @@
+//! A playground session independent of JavaScript: weights in, frames out.
+//! The wasm bindings ([`crate::bindings`]) wrap it; native tests drive it
+//! directly, so the page and the command line play the same way.
+
+use burn::tensor::Device;
+use serde::{Deserialize, Serialize};
+use smg_core::{Skill, JOINT_COUNT};
+use smg_runtime::bvh::write_bvh;
+use smg_runtime::input::{ControlInput, Direction8};
+use smg_runtime::plan::PlanTimings;
+use smg_runtime::planner::GuidanceOptions;
+use smg_runtime::{Controller, ControllerOptions, Counters, GuidanceSchedule, Planner, PlannerError, PlannerOptions, StartMotion};
+
+/// Options a page passes when it creates a session (all optional).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "camelCase")]
+pub struct SessionOptions {
+    /// Seed of the plans' noise.
+    pub seed: u64,
+    /// Frames per plan (k); default 15.
+    pub replan_every: Option<usize>,
+    /// Denoising steps; default the model's (8).
+    pub steps: Option<usize>,
+    /// Guidance schedule: "end2" (default), "none", "start1+end1", ...
+    pub guidance: Option<String>,
+    /// Gradient variant: "x0" (default) or "xt".
+    pub gradient: Option<String>,
+    /// Skip the trajectory model (straight-line trajectories).
+    pub no_tgm: bool,
+    /// Expected SHA-256 of the trajectory weights (from the manifest).
+    pub tgm_sha256: Option<String>,
+    /// Expected SHA-256 of the motion weights.
+    pub mdm_sha256: Option<String>,
+}
+
+/// Errors of a session.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// Bad options.
+    #[error("options: {0}")]
+    Options(String),
+    /// The planner failed (weights refused, device read failed).
+    #[error(transparent)]
+    Planner(#[from] PlannerError),
+}
+
+/// One frame as the page draws it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct FrameOut {
+    /// Frame number.
+    pub index: u64,
+    /// 24 joint positions, x y z each (world, metres, relative to `origin`).
+    pub joints: Vec<f32>,
+    /// 24 global joint rotations as quaternions x y z w.
+    pub rotations: Vec<f32>,
+    /// Ball centre.
+    pub ball: [f32; 3],
+    /// Ball orientation quaternion x y z w.
+    pub ball_rotation: [f32; 4],
+    /// Ball velocity, m/s.
+    pub ball_velocity: [f32; 3],
+    /// Contact bits: l/r ankle, l/r foot on the ground, l/r foot on the ball.
+    pub contacts: u8,
+    /// World offset of the play origin (x, z).
+    pub origin: [f64; 2],
+    /// Skill name.
+    pub skill: String,
+    /// Whether the model drives the ball this frame.
+    pub ball_controlled: bool,
+}
+
+/// Figures the HUD shows.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct SessionStats {
+    /// Backend name.
+    pub backend: String,
+    /// Counters of the controller.
+    pub counters: Counters,
+    /// The last replan's timings.
+    pub last_plan: Option<PlanTimings>,
+    /// Median of the last 20 replans, ms.
+    pub median_plan_ms: f64,
+    /// Current speed command, m/s.
+    pub speed: f32,
+    /// Current skill.
+    pub skill: String,
+}
+
+/// A playground session.
+pub struct Session {
+    planner: Planner,
+    controller: Controller,
+    backend: String,
+    last_plan: Option<PlanTimings>,
+    recent_ms: Vec<f64>,
+}
+
+/// Parses a direction name (`up`, `up-right`, …) or an empty string/`none`.
+pub fn parse_direction(name: &str) -> Result<Option<Direction8>, String> {
+    let n = name.trim().to_ascii_lowercase();
+    if n.is_empty() || n == "none" {
+        return Ok(None);
+    }
+    serde_json::from_value(serde_json::Value::String(n.clone())).map(Some).map_err(|_| format!("unknown direction {name:?} (up, up-right, right, down-right, down, down-left, left, up-left)"))
+}
+
+impl Session {
+    /// Loads both weight files onto `device` and starts from the standing motion.
+    pub fn new(tgm: &[u8], mdm: &[u8], options: &SessionOptions, device: &Device, backend: &str) -> Result<Self, SessionError> {
+        let mut g = GuidanceOptions::default();
+        if let Some(s) = &options.guidance {
+            g.schedule = s.parse::<GuidanceSchedule>().map_err(SessionError::Options)?;
+        }
+        if let Some(v) = &options.gradient {
+            g.variant = v.parse().map_err(SessionError::Options)?;
+        }
+        let popts = PlannerOptions { steps: options.steps, guidance: g, use_tgm: !options.no_tgm, ..Default::default() };
+        let planner = Planner::from_bytes(tgm, mdm, (options.tgm_sha256.as_deref(), options.mdm_sha256.as_deref()), device, popts)?;
+        let k = options.replan_every.unwrap_or(15);
+        if !(1..=45).contains(&k) {
+            return Err(SessionError::Options(format!("replanEvery must be 1–45 frames, got {k}")));
+        }
+        let controller = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions { replan_every: k, seed: options.seed, ..Default::default() });
+        Ok(Session { planner, controller, backend: backend.to_string(), last_plan: None, recent_ms: Vec::new() })
+    }
+
+    /// Sets the held direction (or none) and the skill by name.
+    pub fn set_input(&mut self, direction: &str, skill: &str) -> Result<(), String> {
+        let direction = parse_direction(direction)?;
+        let skill: Skill = skill.parse().map_err(|e: smg_core::skill::UnknownLabel| e.to_string())?;
+        self.controller.set_input(ControlInput { direction, skill });
+        Ok(())
+    }
+
+    /// Plays `n` frames, replanning whenever one is due (awaiting the device).
+    pub async fn advance(&mut self, n: usize) -> Result<Vec<FrameOut>, SessionError> {
+        let mut out = Vec::with_capacity(n);
+        for _ in 0..n {
+            if self.controller.needs_plan() {
+                let req = self.controller.plan_request();
+                let plan = self.planner.plan(&req).await?;
+                self.recent_ms.push(plan.timings.total_ms);
+                if self.recent_ms.len() > 20 {
+                    self.recent_ms.remove(0);
+                }
+                self.last_plan = Some(plan.timings.clone());
+                let _ = self.controller.accept(plan);
+            }
+            let f = self.controller.advance();
+            let globals = smg_core::forward_kinematics(self.planner.skeleton(), &f.state.pose);
+            out.push(FrameOut {
+                index: f.index,
+                joints: f.joints.iter().flat_map(|j| j.to_array()).collect(),
+                rotations: globals.rotations.iter().flat_map(|q| q.to_array()).collect(),
+                ball: f.state.ball_position.to_array(),
+                ball_rotation: f.state.ball_rotation.to_array(),
+                ball_velocity: f.state.ball_velocity.to_array(),
+                contacts: f.state.contacts.to_bits(),
+                origin: [f.origin.x, f.origin.y],
+                skill: f.skill.name().to_string(),
+                ball_controlled: f.ball_controlled,
+            });
+        }
+        Ok(out)
+    }
+
+    /// The HUD's figures.
+    pub fn stats(&self) -> SessionStats {
+        let mut s = self.recent_ms.clone();
+        s.sort_by(|a, b| a.total_cmp(b));
+        SessionStats {
+            backend: self.backend.clone(),
+            counters: self.controller.counters().clone(),
+            last_plan: self.last_plan.clone(),
+            median_plan_ms: s.get(s.len() / 2).copied().unwrap_or(0.0),
+            speed: self.controller.velocities().0.length(),
+            skill: self.controller.input().skill.name().to_string(),
+        }
+    }
+
+    /// The last `seconds` of play as BVH text.
+    pub fn export_bvh(&self, seconds: f32) -> String {
+        let frames: Vec<_> = self.controller.recording().cloned().collect();
+        let keep = ((seconds.max(0.0) * smg_core::FPS) as usize).min(frames.len());
+        write_bvh(self.planner.skeleton(), &frames[frames.len() - keep..])
+    }
+}
+
+/// Joints per frame in [`FrameOut::joints`].
+pub const JOINTS: usize = JOINT_COUNT;

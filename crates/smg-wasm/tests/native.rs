@@ -1,0 +1,55 @@
+//! The browser session on the native CPU backend: the golden run the wasm
+//! tests compare against, input errors, corrupt weights.
+
+use burn::tensor::Device;
+use smg_wasm::golden::{self, Golden};
+use smg_wasm::{Session, SessionOptions};
+
+fn weights(name: &str) -> Vec<u8> {
+    std::fs::read(format!("{}/../../weights/{name}", env!("CARGO_MANIFEST_DIR"))).expect("committed weights")
+}
+
+fn golden_path() -> String {
+    format!("{}/../../tests/fixtures/golden/session_cpu.json", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_golden_session_is_reproduced() {
+    let mut s = Session::new(&weights("tgm.safetensors"), &weights("mdm.safetensors"), &golden::options(), &Device::flex(), "cpu").unwrap();
+    s.set_input("right", "dribble").unwrap();
+    let frames = futures_lite::future::block_on(s.advance(golden::FRAMES)).unwrap();
+    let got = Golden::from_frames(&frames);
+    if std::env::var("SMG_UPDATE_GOLDEN").is_ok() {
+        std::fs::write(golden_path(), serde_json::to_string(&got).unwrap()).unwrap();
+    }
+    let want: Golden = serde_json::from_str(&std::fs::read_to_string(golden_path()).expect("golden file (SMG_UPDATE_GOLDEN=1 to write it)")).unwrap();
+    assert_eq!(got.max_difference(&want), 0.0, "the native CPU run must match its golden file exactly");
+}
+
+#[test]
+fn bad_input_and_bad_weights_give_clear_errors() {
+    let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+    let mut s = Session::new(&t, &m, &SessionOptions::default(), &Device::flex(), "cpu").unwrap();
+    assert!(s.set_input("sideways", "dribble").unwrap_err().contains("unknown direction"));
+    assert!(s.set_input("up", "juggle").unwrap_err().contains("juggle"));
+    let truncated = &t[..t.len() / 2];
+    let e = Session::new(truncated, &m, &SessionOptions::default(), &Device::flex(), "cpu").err().expect("truncated weights refused").to_string();
+    assert!(e.contains("trajectory"), "{e}");
+    let e = Session::new(&m, &t, &SessionOptions::default(), &Device::flex(), "cpu").err().expect("swapped files refused").to_string();
+    assert!(e.contains("weights"), "{e}");
+    let wrong_sha = SessionOptions { mdm_sha256: Some("00".repeat(32)), ..Default::default() };
+    let e = Session::new(&t, &m, &wrong_sha, &Device::flex(), "cpu").err().expect("sha mismatch refused").to_string();
+    assert!(e.to_lowercase().contains("sha"), "{e}");
+    let bad_opts = SessionOptions { guidance: Some("middle".into()), ..Default::default() };
+    assert!(Session::new(&t, &m, &bad_opts, &Device::flex(), "cpu").is_err());
+}
+
+#[test]
+fn bvh_export_has_the_requested_length() {
+    let mut s = Session::new(&weights("tgm.safetensors"), &weights("mdm.safetensors"), &golden::options(), &Device::flex(), "cpu").unwrap();
+    s.set_input("up", "move").unwrap();
+    futures_lite::future::block_on(s.advance(45)).unwrap();
+    let bvh = s.export_bvh(1.0);
+    assert!(bvh.starts_with("HIERARCHY") && bvh.contains("Frames: 30"));
+    assert!(s.stats().counters.accepted >= 1);
+}

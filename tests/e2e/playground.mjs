@@ -1,0 +1,164 @@
+// End-to-end tests of the built page (web/dist) in headless Debian Chromium,
+// driven by playwright-core. Run: `node tests/e2e/playground.mjs` after
+// `./scripts/build-web.sh`. Env: SOAK_SECONDS (default 600; 0 skips the soak),
+// CHROMIUM (default /usr/bin/chromium).
+import { createServer } from 'node:http';
+import { readFile, mkdtemp, writeFile, mkdir } from 'node:fs/promises';
+import { existsSync } from 'node:fs';
+import { join, extname, resolve, dirname } from 'node:path';
+import { tmpdir } from 'node:os';
+import { fileURLToPath } from 'node:url';
+import { createRequire } from 'node:module';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const repo = resolve(here, '../..');
+const require = createRequire(join(repo, 'web', 'package.json'));
+const { chromium } = require('playwright-core');
+const dist = join(repo, 'web', 'dist');
+const MIME = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.json': 'application/json', '.css': 'text/css', '.safetensors': 'application/octet-stream', '.png': 'image/png' };
+const results = [];
+let failures = 0;
+
+function check(name, ok, detail) {
+  results.push({ name, ok, detail });
+  if (!ok) failures++;
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${name}${detail ? ` — ${detail}` : ''}`);
+}
+
+async function serve() {
+  const server = createServer(async (req, res) => {
+    const url = new URL(req.url, 'http://x');
+    let path = decodeURIComponent(url.pathname);
+    if (path.startsWith('/bad/')) {
+      // A wrong weights file: the first 4 KB of the real one (truncated).
+      const real = await readFile(join(dist, 'weights', path.slice(5)));
+      const body = path.endsWith('tgm.safetensors') ? real.subarray(0, 4096) : real;
+      res.writeHead(200, { 'content-type': MIME[extname(path)] ?? 'application/octet-stream', 'content-length': body.length });
+      return res.end(body);
+    }
+    if (path.endsWith('/')) path += 'index.html';
+    const file = join(dist, path);
+    if (!file.startsWith(dist) || !existsSync(file)) { res.writeHead(404); return res.end('not found'); }
+    const body = await readFile(file);
+    res.writeHead(200, { 'content-type': MIME[extname(file)] ?? 'application/octet-stream', 'content-length': body.length });
+    res.end(body);
+  });
+  await new Promise((r) => server.listen(0, '127.0.0.1', r));
+  return { server, base: `http://127.0.0.1:${server.address().port}` };
+}
+
+async function launch() {
+  const userDataDir = await mkdtemp(join(tmpdir(), 'smg-chromium-'));
+  return chromium.launchPersistentContext(userDataDir, {
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    headless: true,
+    viewport: { width: 1280, height: 720 },
+    args: ['--no-sandbox', '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run', '--enable-unsafe-webgpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  });
+}
+
+const state = (page) => page.evaluate(() => document.querySelector('smg-playground').debugState());
+
+async function waitReady(page, timeoutMs = 120000) {
+  const t0 = Date.now();
+  for (;;) {
+    const s = await state(page);
+    if (s.errors.length) return s;
+    if (s.ready && s.frames >= 0) return s;
+    if (Date.now() - t0 > timeoutMs) return s;
+    await page.waitForTimeout(100);
+  }
+}
+
+async function main() {
+  if (!existsSync(join(dist, 'index.html'))) throw new Error('web/dist is missing: run ./scripts/build-web.sh first');
+  const { server, base } = await serve();
+  const ctx = await launch();
+  const page = await ctx.newPage();
+  const consoleErrors = [];
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('pageerror', (e) => consoleErrors.push(String(e)));
+
+  // 1. Start-up and holding ArrowRight for 3 s.
+  const t0 = Date.now();
+  await page.goto(`${base}/index.html?seed=1`);
+  let s = await waitReady(page);
+  check('the page loads the weights and generates frames', s.ready && s.frames >= 0 && !s.errors.length, `first frame after ${Math.round(s.firstFrameMs)} ms in the page (${Date.now() - t0} ms from navigation); backend ${s.stats?.backend}; errors ${JSON.stringify(s.errors)}`);
+  await page.waitForTimeout(1000);
+  const before = await state(page);
+  await page.keyboard.down('ArrowRight');
+  await page.waitForTimeout(3000);
+  const during = await state(page);
+  await page.waitForTimeout(600);
+  await page.keyboard.up('ArrowRight');
+  const after = await state(page);
+  const dx = after.root[0] - before.root[0];
+  const ballDist = Math.hypot(after.ball[0] - after.root[0], after.ball[1] - after.root[1]);
+  check('holding ArrowRight for 3 s moves the player ≥ 2 m along +x', dx >= 2, `moved ${dx.toFixed(2)} m in x, ${(after.root[1] - before.root[1]).toFixed(2)} m in z; replan median ${during.stats?.medianPlanMs?.toFixed(0)} ms`);
+  check('the ball stays within 2 m', ballDist <= 2, `ball ${ballDist.toFixed(2)} m from the root`);
+  await mkdir(join(repo, 'docs', 'screenshots'), { recursive: true });
+  await page.screenshot({ path: join(repo, 'docs', 'screenshots', 'playground.png') });
+  check('screenshot saved', true, 'docs/screenshots/playground.png');
+
+  // 2. The shoot key.
+  await page.keyboard.down('ArrowUp');
+  await page.waitForTimeout(1200);
+  await page.keyboard.press('Space');
+  let fastest = 0;
+  for (let i = 0; i < 40; i++) {
+    await page.waitForTimeout(100);
+    const x = await state(page);
+    fastest = Math.max(fastest, x.ballSpeed);
+  }
+  await page.keyboard.up('ArrowUp');
+  check('the shoot key sends the ball off faster than 10 m/s', fastest > 10, `fastest ball ${fastest.toFixed(1)} m/s within 4 s`);
+  await page.screenshot({ path: join(repo, 'docs', 'screenshots', 'playground-shot.png') });
+
+  // 3. Soak: random input, no NaN, no render gap over 100 ms, wasm memory that stops growing.
+  const soak = Number(process.env.SOAK_SECONDS ?? 600);
+  if (soak > 0) {
+    await page.evaluate(() => document.querySelector('smg-playground').resetGaps());
+    const keys = ['ArrowUp', 'ArrowDown', 'ArrowLeft', 'ArrowRight'];
+    const mem = [];
+    let bad = null;
+    const start = Date.now();
+    let seed = 12345;
+    const rand = () => ((seed = (seed * 1103515245 + 12345) % 2147483648) / 2147483648);
+    while (Date.now() - start < soak * 1000) {
+      const k = keys[Math.floor(rand() * 4)];
+      if (rand() < 0.15) await page.keyboard.press(String(1 + Math.floor(rand() * 6)));
+      await page.keyboard.down(k);
+      await page.waitForTimeout(500 + rand() * 2500);
+      await page.keyboard.up(k);
+      const x = await state(page);
+      if (!x.finite) bad = `non-finite frame at ${Math.round((Date.now() - start) / 1000)} s`;
+      if (x.errors.length) bad = `error: ${x.errors[0]}`;
+      const m = await page.evaluate(() => (performance.memory ? performance.memory.usedJSHeapSize : 0));
+      mem.push(m);
+    }
+    const end = await state(page);
+    const third = Math.max(1, Math.floor(mem.length / 3));
+    const avg = (a) => a.reduce((p, c) => p + c, 0) / a.length;
+    const growth = (avg(mem.slice(-third)) - avg(mem.slice(third, 2 * third))) / Math.max(1, avg(mem.slice(third, 2 * third)));
+    check(`soak ${soak} s: frames stay finite, no errors`, !bad, bad ?? `${end.frames} frames, ${end.stats?.counters.accepted} plans, ${end.stats?.counters.rejected} discarded`);
+    check(`soak ${soak} s: no render-loop gap over 100 ms`, end.maxFrameGapMs <= 100, `largest gap ${end.maxFrameGapMs.toFixed(1)} ms`);
+    check(`soak ${soak} s: memory stops growing`, growth < 0.25, `JS heap last third vs middle third: ${(growth * 100).toFixed(1)} %`);
+  }
+  check('no console errors', consoleErrors.length === 0, consoleErrors.slice(0, 3).join(' | '));
+
+  // 4. A wrong weights file shows the error message.
+  const bad = await ctx.newPage();
+  await bad.goto(`${base}/index.html?weights=${encodeURIComponent(base + '/bad')}`);
+  const b = await waitReady(bad, 60000);
+  const text = await bad.evaluate(() => document.querySelector('smg-playground').shadowRoot.querySelector('.status').textContent);
+  check('a wrong weights file shows a clear message', b.errors.length > 0 && /could not start/.test(text) && /trajectory|sha|weights/i.test(text), text.slice(0, 200));
+  await bad.screenshot({ path: join(repo, 'docs', 'screenshots', 'bad-weights.png') });
+
+  await writeFile(join(repo, 'docs', 'screenshots', 'e2e-report.json'), JSON.stringify({ date: new Date().toISOString(), results }, null, 2));
+  await ctx.close();
+  server.close();
+  console.log(failures ? `${failures} e2e check(s) failed` : 'all e2e checks passed');
+  process.exit(failures ? 1 : 0);
+}
+
+main().catch((e) => { console.error(e); process.exit(1); });

@@ -1,0 +1,40 @@
+// Messages between the page and the inference worker.
+
+/** One frame from the Rust side (see crates/smg-wasm/src/session.rs FrameOut). */
+export interface Frame {
+  index: number;
+  joints: number[]; // 24 × xyz, play coordinates
+  rotations: number[]; // 24 × xyzw, global
+  ball: [number, number, number];
+  ballRotation: [number, number, number, number];
+  ballVelocity: [number, number, number];
+  contacts: number;
+  origin: [number, number];
+  skill: string;
+  ballControlled: boolean;
+}
+
+export interface Stats {
+  backend: string;
+  counters: { frames: number; accepted: number; rejected: number; starved: number; ball_returns: number; recentred: number; last_rejection?: string | null };
+  lastPlan?: { total_ms: number; tgm_ms: number; mdm_steps_ms: number[] } | null;
+  medianPlanMs: number;
+  speed: number;
+  skill: string;
+}
+
+export type ToWorker =
+  | { type: 'init'; weightsBase: string; backend: 'auto' | 'cpu' | 'webgpu'; options: Record<string, unknown> }
+  | { type: 'input'; direction: string; skill: string }
+  | { type: 'need'; count: number }
+  | { type: 'bvh'; seconds: number };
+
+export type FromWorker =
+  | { type: 'progress'; file: string; loaded: number; total: number }
+  | { type: 'ready'; backend: string; note: string }
+  | { type: 'frames'; frames: Frame[]; stats: Stats }
+  | { type: 'bvh'; text: string }
+  | { type: 'error'; message: string };
+
+export const SKILLS = ['dribble', 'trick', 'shoot', 'stand', 'celebrate', 'move'] as const;
+export type Skill = (typeof SKILLS)[number];

@@ -1,0 +1,166 @@
+// The three.js scene: a pitch with markings, the skeleton as capsule bones
+// with joints and a head, a spinning ball, shadows, a following orbit camera.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import type { Frame } from './protocol';
+
+// SMPL-24 parents (crates/smg-core/src/skeleton.rs).
+const PARENTS = [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21];
+const HEAD = 15;
+const CONTACT_JOINTS = [7, 8, 10, 11];
+
+function pitchTexture(): THREE.CanvasTexture {
+  const c = document.createElement('canvas');
+  c.width = 1024; c.height = 1536;
+  const g = c.getContext('2d')!;
+  for (let i = 0; i < 12; i++) { g.fillStyle = i % 2 ? '#2f7d3a' : '#358a41'; g.fillRect(0, (i * c.height) / 12, c.width, c.height / 12); }
+  g.strokeStyle = 'rgba(255,255,255,0.9)'; g.lineWidth = 6;
+  const s = c.width / 68; // px per metre (68 × 105 m pitch)
+  g.strokeRect(3, 3, c.width - 6, c.height - 6);
+  g.beginPath(); g.moveTo(0, c.height / 2); g.lineTo(c.width, c.height / 2); g.stroke();
+  g.beginPath(); g.arc(c.width / 2, c.height / 2, 9.15 * s, 0, Math.PI * 2); g.stroke();
+  for (const y of [0, c.height]) {
+    const dir = y === 0 ? 1 : -1;
+    g.strokeRect(c.width / 2 - 20.16 * s, y, 40.32 * s, dir * 16.5 * s);
+    g.strokeRect(c.width / 2 - 9.16 * s, y, 18.32 * s, dir * 5.5 * s);
+  }
+  const t = new THREE.CanvasTexture(c);
+  t.colorSpace = THREE.SRGBColorSpace;
+  t.anisotropy = 4;
+  return t;
+}
+
+function ballTexture(): THREE.CanvasTexture {
+  const c = document.createElement('canvas');
+  c.width = 256; c.height = 128;
+  const g = c.getContext('2d')!;
+  g.fillStyle = '#f4f4f4'; g.fillRect(0, 0, 256, 128);
+  g.fillStyle = '#111';
+  for (let i = 0; i < 6; i++) for (let j = 0; j < 3; j++) {
+    g.beginPath(); g.arc(20 + i * 43 + (j % 2) * 21, 20 + j * 44, 11, 0, Math.PI * 2); g.fill();
+  }
+  const t = new THREE.CanvasTexture(c);
+  t.colorSpace = THREE.SRGBColorSpace;
+  return t;
+}
+
+export class PlayScene {
+  readonly renderer: THREE.WebGLRenderer;
+  readonly scene = new THREE.Scene();
+  readonly camera = new THREE.PerspectiveCamera(50, 1, 0.05, 300);
+  readonly controls: OrbitControls;
+  private joints: THREE.Mesh[] = [];
+  private bones: THREE.Mesh[] = [];
+  private head: THREE.Mesh;
+  private ball: THREE.Mesh;
+  private pitch: THREE.Mesh;
+  private light: THREE.DirectionalLight;
+  private target = new THREE.Vector3(0, 0.9, 0);
+
+  constructor(private host: HTMLElement) {
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    this.renderer.shadowMap.enabled = true;
+    this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
+    host.appendChild(this.renderer.domElement);
+    this.scene.background = new THREE.Color('#9cc7e6');
+    this.scene.fog = new THREE.Fog('#9cc7e6', 40, 120);
+    this.scene.add(new THREE.HemisphereLight('#dfefff', '#2b4a2b', 1.2));
+    this.light = new THREE.DirectionalLight('#ffffff', 2.2);
+    this.light.position.set(6, 12, 8);
+    this.light.castShadow = true;
+    this.light.shadow.mapSize.set(2048, 2048);
+    const sc = this.light.shadow.camera as THREE.OrthographicCamera;
+    sc.left = -8; sc.right = 8; sc.top = 8; sc.bottom = -8; sc.near = 1; sc.far = 40;
+    this.scene.add(this.light, this.light.target);
+
+    this.pitch = new THREE.Mesh(new THREE.PlaneGeometry(68, 105), new THREE.MeshStandardMaterial({ map: pitchTexture(), roughness: 0.95 }));
+    this.pitch.rotation.x = -Math.PI / 2;
+    this.pitch.receiveShadow = true;
+    this.scene.add(this.pitch);
+
+    const skin = new THREE.MeshStandardMaterial({ color: '#e0b089', roughness: 0.6 });
+    const kit = new THREE.MeshStandardMaterial({ color: '#c8102e', roughness: 0.5 });
+    const jointGeo = new THREE.SphereGeometry(0.035, 12, 8);
+    for (let j = 0; j < 24; j++) {
+      const m = new THREE.Mesh(jointGeo, new THREE.MeshStandardMaterial({ color: '#222', roughness: 0.4 }));
+      m.castShadow = true;
+      this.joints.push(m); this.scene.add(m);
+      if (PARENTS[j] >= 0) {
+        const bone = new THREE.Mesh(new THREE.CapsuleGeometry(j >= 16 || j === 15 ? 0.035 : 0.05, 1, 4, 10), j >= 18 ? skin : kit);
+        bone.castShadow = true;
+        this.bones.push(bone); this.scene.add(bone);
+      }
+    }
+    this.head = new THREE.Mesh(new THREE.SphereGeometry(0.11, 20, 14), skin);
+    this.head.castShadow = true;
+    this.scene.add(this.head);
+    this.ball = new THREE.Mesh(new THREE.SphereGeometry(0.11, 24, 16), new THREE.MeshStandardMaterial({ map: ballTexture(), roughness: 0.4 }));
+    this.ball.castShadow = true;
+    this.scene.add(this.ball);
+
+    this.camera.position.set(0, 3.2, 6.5);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.enableDamping = true;
+    this.controls.maxPolarAngle = Math.PI * 0.48;
+    this.controls.minDistance = 2; this.controls.maxDistance = 30;
+    this.resize();
+  }
+
+  resize() {
+    const w = this.host.clientWidth || 640, h = this.host.clientHeight || 360;
+    this.renderer.setSize(w, h, false);
+    this.renderer.domElement.style.width = '100%';
+    this.renderer.domElement.style.height = '100%';
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+  }
+
+  /** Shows a frame (play coordinates + origin = world; the pitch repeats every 105 m). */
+  show(f: Frame) {
+    const [ox, oz] = f.origin;
+    const p = (j: number) => new THREE.Vector3(f.joints[j * 3] + ox, f.joints[j * 3 + 1], f.joints[j * 3 + 2] + oz);
+    const up = new THREE.Vector3(0, 1, 0);
+    let b = 0;
+    for (let j = 0; j < 24; j++) {
+      const pj = p(j);
+      this.joints[j].position.copy(pj);
+      const contact = CONTACT_JOINTS.indexOf(j);
+      (this.joints[j].material as THREE.MeshStandardMaterial).color.set(contact >= 0 && (f.contacts >> contact) & 1 ? '#ffd400' : '#222');
+      if (PARENTS[j] >= 0) {
+        const pp = p(PARENTS[j]);
+        const bone = this.bones[b++];
+        const d = pj.clone().sub(pp);
+        const len = Math.max(d.length(), 1e-4);
+        bone.position.copy(pp).addScaledVector(d, 0.5);
+        bone.quaternion.setFromUnitVectors(up, d.clone().divideScalar(len));
+        const r = (bone.geometry as THREE.CapsuleGeometry).parameters.radius;
+        bone.scale.set(1, Math.max(len - 2 * r, 0.001), 1);
+      }
+    }
+    const h = p(HEAD);
+    const q = new THREE.Quaternion(f.rotations[HEAD * 4], f.rotations[HEAD * 4 + 1], f.rotations[HEAD * 4 + 2], f.rotations[HEAD * 4 + 3]);
+    this.head.position.copy(h).add(new THREE.Vector3(0, 0.09, 0.02).applyQuaternion(q));
+    this.ball.position.set(f.ball[0] + ox, f.ball[1], f.ball[2] + oz);
+    this.ball.quaternion.set(f.ballRotation[0], f.ballRotation[1], f.ballRotation[2], f.ballRotation[3]);
+    // Follow the player; keep the pitch under them (it tiles every 105 m).
+    const root = p(0);
+    const shift = root.clone().sub(this.target).setY(0);
+    this.target.lerp(new THREE.Vector3(root.x, 0.9, root.z), 0.15);
+    this.camera.position.add(shift.multiplyScalar(0.15));
+    this.controls.target.copy(this.target);
+    this.pitch.position.set(Math.round(root.x / 68) * 68, 0, Math.round(root.z / 105) * 105);
+    this.light.position.set(root.x + 6, 12, root.z + 8);
+    this.light.target.position.set(root.x, 0, root.z);
+  }
+
+  render() {
+    this.controls.update();
+    this.renderer.render(this.scene, this.camera);
+  }
+
+  dispose() {
+    this.renderer.dispose();
+    this.renderer.domElement.remove();
+  }
+}

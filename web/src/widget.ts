@@ -1,0 +1,244 @@
+// <smg-playground>: the playground as a custom element (shadow DOM).
+// Attributes: skill, autoplay, height, controls (on/off), backend
+// (auto/cpu/webgpu), weights (base URL), seed, global-keys.
+import { PlayScene } from './scene';
+import { Controls } from './input';
+import { SKILLS, type Frame, type FromWorker, type Skill, type Stats, type ToWorker } from './protocol';
+
+const STYLE = `
+:host { display: block; position: relative; height: 480px; background: #0e1a12; color: #f2f2f2; font: 13px system-ui, sans-serif; outline: none; }
+.view { position: absolute; inset: 0; }
+.hud { position: absolute; left: 8px; top: 8px; background: rgba(0,0,0,0.55); padding: 6px 9px; border-radius: 6px; line-height: 1.45; pointer-events: none; white-space: pre; font-variant-numeric: tabular-nums; }
+.bar { position: absolute; right: 8px; top: 8px; display: flex; gap: 6px; }
+button { background: rgba(0,0,0,0.6); color: #fff; border: 1px solid #777; border-radius: 5px; padding: 4px 8px; cursor: pointer; font: inherit; }
+.help { position: absolute; inset: 12% 15%; background: rgba(0,0,0,0.85); border-radius: 10px; padding: 16px 22px; line-height: 1.7; display: none; }
+.help.show { display: block; }
+.status { position: absolute; inset: 0; display: flex; align-items: center; justify-content: center; text-align: center; padding: 24px; background: rgba(8,16,10,0.92); font-size: 15px; }
+.status.hidden { display: none; }
+.status.error { color: #ffb3b3; }
+.note { position: absolute; left: 8px; bottom: 8px; background: rgba(0,0,0,0.55); padding: 4px 8px; border-radius: 5px; font-size: 12px; }
+kbd { border: 1px solid #aaa; border-radius: 3px; padding: 0 4px; }
+`;
+
+const HELP = `<b>SMGDiff playground</b><br>
+<kbd>←</kbd><kbd>↑</kbd><kbd>→</kbd><kbd>↓</kbd> move (hold longer = faster, up to a sprint) ·
+<kbd>1</kbd> dribble <kbd>2</kbd> trick <kbd>3</kbd> shoot <kbd>4</kbd> stand <kbd>5</kbd> celebrate <kbd>6</kbd> move without the ball ·
+<kbd>Space</kbd> shoot now · <kbd>H</kbd> this help · drag to orbit, wheel to zoom · a gamepad works too (stick + A).<br>
+Every frame is generated live: a trajectory diffusion model and an 8-step motion diffusion model with contact guidance, in Rust compiled to WebAssembly.`;
+
+export class SmgPlayground extends HTMLElement {
+  static observedAttributes = ['skill', 'height', 'controls'];
+  private root: ShadowRoot;
+  private scene?: PlayScene;
+  private worker?: Worker;
+  private controls?: Controls;
+  private queue: Frame[] = [];
+  private pending = false;
+  private last?: Frame;
+  private stats?: Stats;
+  private ready = false;
+  private raf = 0;
+  private lastFrameTime = 0;
+  private fps = 0;
+  private frameGaps: number[] = [];
+  private startedAt = performance.now();
+  private firstFrameMs = 0;
+  private errors: string[] = [];
+  private autoplayT = 0;
+  private hud!: HTMLDivElement;
+  private status!: HTMLDivElement;
+  private note!: HTMLDivElement;
+  private help!: HTMLDivElement;
+  private onWindowKey = (e: KeyboardEvent) => this.onKey(e, e.type === 'keydown');
+
+  constructor() {
+    super();
+    this.root = this.attachShadow({ mode: 'open' });
+  }
+
+  connectedCallback() {
+    this.style.height = this.getAttribute('height') ?? '';
+    this.root.innerHTML = `<style>${STYLE}</style><div class="view"></div><div class="hud"></div>
+      <div class="bar"><button class="bvh" title="Download the last 10 s as BVH">BVH</button><button class="helpbtn">?</button></div>
+      <div class="help">${HELP}</div><div class="note"></div><div class="status">Loading the playground…</div>`;
+    this.hud = this.root.querySelector('.hud')!;
+    this.status = this.root.querySelector('.status')!;
+    this.note = this.root.querySelector('.note')!;
+    this.help = this.root.querySelector('.help')!;
+    const view = this.root.querySelector('.view') as HTMLDivElement;
+    try {
+      this.scene = new PlayScene(view);
+    } catch (e) {
+      return this.fail(`WebGL is not available for rendering: ${e instanceof Error ? e.message : e}`);
+    }
+    const skill = (SKILLS as readonly string[]).includes(this.getAttribute('skill') ?? '') ? (this.getAttribute('skill') as Skill) : 'dribble';
+    this.controls = new Controls(skill);
+    this.controls.onChange = () => this.sendInput();
+    this.root.querySelector('.helpbtn')!.addEventListener('click', () => this.help.classList.toggle('show'));
+    this.root.querySelector('.bvh')!.addEventListener('click', () => this.post({ type: 'bvh', seconds: 10 }));
+    if (this.controlsOn()) {
+      this.tabIndex = 0;
+      if (this.hasAttribute('global-keys')) {
+        window.addEventListener('keydown', this.onWindowKey);
+        window.addEventListener('keyup', this.onWindowKey);
+      } else {
+        this.addEventListener('keydown', (e) => this.onKey(e, true));
+        this.addEventListener('keyup', (e) => this.onKey(e, false));
+        this.addEventListener('blur', () => this.controls?.releaseAll());
+      }
+    }
+    new ResizeObserver(() => this.scene?.resize()).observe(this);
+    this.startWorker();
+    this.raf = requestAnimationFrame((t) => this.loop(t));
+  }
+
+  disconnectedCallback() {
+    cancelAnimationFrame(this.raf);
+    this.worker?.terminate();
+    this.scene?.dispose();
+    window.removeEventListener('keydown', this.onWindowKey);
+    window.removeEventListener('keyup', this.onWindowKey);
+  }
+
+  attributeChangedCallback(name: string, _old: string | null, value: string | null) {
+    if (name === 'height') this.style.height = value ?? '';
+    if (name === 'skill' && value && this.controls && (SKILLS as readonly string[]).includes(value)) this.controls.setSkill(value as Skill);
+  }
+
+  private controlsOn() { return (this.getAttribute('controls') ?? 'on') !== 'off'; }
+
+  private post(m: ToWorker) { this.worker?.postMessage(m); }
+
+  private startWorker() {
+    const worker = new Worker(new URL('./worker.ts', import.meta.url), { type: 'module' });
+    this.worker = worker;
+    worker.onerror = (e) => this.fail(`the inference worker failed to start: ${e.message || 'unknown error'}`);
+    worker.onmessage = (e: MessageEvent<FromWorker>) => this.onMessage(e.data);
+    const params = new URLSearchParams(location.search);
+    const base = this.getAttribute('weights') ?? params.get('weights') ?? new URL('./weights', document.baseURI).href.replace(/\/$/, '');
+    const backend = (this.getAttribute('backend') ?? params.get('backend') ?? 'auto') as 'auto' | 'cpu' | 'webgpu';
+    const seed = Number(this.getAttribute('seed') ?? params.get('seed') ?? 0) || 0;
+    this.post({ type: 'init', weightsBase: base, backend, options: { seed } });
+  }
+
+  private onMessage(m: FromWorker) {
+    switch (m.type) {
+      case 'progress':
+        if (!this.ready) this.status.textContent = `Loading ${m.file}: ${(m.loaded / 1e6).toFixed(1)}${m.total ? ` / ${(m.total / 1e6).toFixed(1)}` : ''} MB`;
+        break;
+      case 'ready':
+        this.ready = true;
+        this.note.textContent = m.note;
+        this.status.textContent = 'Generating the first frames…';
+        this.sendInput();
+        this.request();
+        break;
+      case 'frames':
+        this.pending = false;
+        this.queue.push(...m.frames);
+        this.stats = m.stats;
+        if (!this.firstFrameMs) {
+          this.firstFrameMs = performance.now() - this.startedAt;
+          this.status.classList.add('hidden');
+        }
+        break;
+      case 'bvh': {
+        const a = document.createElement('a');
+        a.href = URL.createObjectURL(new Blob([m.text], { type: 'text/plain' }));
+        a.download = 'smgdiff-playground.bvh';
+        a.click();
+        break;
+      }
+      case 'error':
+        this.fail(m.message);
+        break;
+    }
+  }
+
+  private fail(message: string) {
+    this.errors.push(message);
+    this.status.classList.remove('hidden');
+    this.status.classList.add('error');
+    this.status.textContent = `The playground could not start: ${message}`;
+    this.dispatchEvent(new CustomEvent('smg-error', { detail: message }));
+  }
+
+  private onKey(e: KeyboardEvent, down: boolean) {
+    if (down && (e.key === 'h' || e.key === 'H' || e.key === '?')) { this.help.classList.toggle('show'); return; }
+    if (this.controls?.key(e, down)) e.preventDefault();
+  }
+
+  private sendInput() {
+    if (!this.ready || !this.controls) return;
+    this.post({ type: 'input', direction: this.controls.direction(), skill: this.controls.skill });
+  }
+
+  /** Keeps about half a second of frames queued: enough to hide a replan. */
+  private request() {
+    if (!this.ready || this.pending || this.queue.length > 12) return;
+    this.pending = true;
+    this.post({ type: 'need', count: 15 });
+  }
+
+  private autoplay(dt: number) {
+    if (!this.hasAttribute('autoplay') || !this.controls) return;
+    this.autoplayT += dt;
+    const dirs = ['right', 'up-right', 'up', 'left', 'down', ''];
+    const d = dirs[Math.floor(this.autoplayT / 2.5) % dirs.length];
+    if (d !== (this as any)._lastAuto) { (this as any)._lastAuto = d; this.post({ type: 'input', direction: d, skill: this.controls.skill }); }
+  }
+
+  private loop(t: number) {
+    this.raf = requestAnimationFrame((x) => this.loop(x));
+    const dt = this.lastFrameTime ? (t - this.lastFrameTime) / 1000 : 0;
+    if (this.lastFrameTime) {
+      this.frameGaps.push(t - this.lastFrameTime);
+      if (this.frameGaps.length > 600) this.frameGaps.shift();
+      this.fps = this.fps * 0.95 + (dt > 0 ? 1 / dt : 0) * 0.05;
+    }
+    this.lastFrameTime = t;
+    this.controls?.tick();
+    this.autoplay(dt);
+    // Play queued frames at 30 Hz.
+    (this as any)._acc = ((this as any)._acc ?? 0) + dt;
+    while ((this as any)._acc >= 1 / 30 && this.queue.length) {
+      (this as any)._acc -= 1 / 30;
+      this.last = this.queue.shift();
+    }
+    if ((this as any)._acc > 0.2) (this as any)._acc = 0.2;
+    this.request();
+    if (this.last && this.scene) this.scene.show(this.last);
+    this.scene?.render();
+    if (this.stats && this.last) {
+      const s = this.stats;
+      this.hud.textContent =
+        `skill ${this.controls?.skill ?? s.skill}   speed ${s.speed.toFixed(1)} m/s\n` +
+        `backend ${s.backend}   replan ${s.medianPlanMs.toFixed(0)} ms   fps ${this.fps.toFixed(0)}\n` +
+        `plans ${s.counters.accepted} (discarded ${s.counters.rejected})   buffer ${this.queue.length}`;
+    }
+  }
+
+  /** State for tests and tools: the last shown frame, figures, errors. */
+  debugState() {
+    const f = this.last;
+    const world = (x: number, z: number) => (f ? [x + f.origin[0], z + f.origin[1]] : [0, 0]);
+    return {
+      ready: this.ready,
+      frames: f?.index ?? -1,
+      root: f ? [...world(f.joints[0], f.joints[2]), f.joints[1]] : null,
+      ball: f ? [...world(f.ball[0], f.ball[2]), f.ball[1]] : null,
+      ballSpeed: f ? Math.hypot(...f.ballVelocity) : 0,
+      ballControlled: f?.ballControlled ?? false,
+      finite: f ? f.joints.every(Number.isFinite) && f.ball.every(Number.isFinite) : true,
+      stats: this.stats ?? null,
+      firstFrameMs: this.firstFrameMs,
+      maxFrameGapMs: this.frameGaps.length ? Math.max(...this.frameGaps) : 0,
+      errors: [...this.errors],
+    };
+  }
+
+  /** Clears the frame-gap record (for soak tests). */
+  resetGaps() { this.frameGaps = []; }
+}
+
+if (!customElements.get('smg-playground')) customElements.define('smg-playground', SmgPlayground);

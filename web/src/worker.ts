@@ -1,0 +1,106 @@
+// The inference worker: loads the wasm module and the weights, picks the
+// backend, and plays frames on request so the page never waits for a replan.
+import init, { Playground } from '../../pkg/smg_wasm.js';
+import type { FromWorker, ToWorker } from './protocol';
+
+let pg: Playground | null = null;
+let busy = false;
+const queue: ToWorker[] = [];
+const post = (m: FromWorker) => (self as unknown as Worker).postMessage(m);
+
+async function fetchWithProgress(url: string, file: string): Promise<Uint8Array> {
+  const res = await fetch(url);
+  if (!res.ok) throw new Error(`could not load ${file}: HTTP ${res.status} (${url})`);
+  const total = Number(res.headers.get('content-length') ?? 0);
+  if (!res.body) return new Uint8Array(await res.arrayBuffer());
+  const reader = res.body.getReader();
+  const parts: Uint8Array[] = [];
+  let loaded = 0;
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    parts.push(value);
+    loaded += value.length;
+    post({ type: 'progress', file, loaded, total });
+  }
+  const out = new Uint8Array(loaded);
+  let o = 0;
+  for (const p of parts) { out.set(p, o); o += p.length; }
+  return out;
+}
+
+async function manifestSha(base: string, model: string): Promise<string | undefined> {
+  try {
+    const r = await fetch(`${base}/${model}.manifest.json`);
+    if (!r.ok) return undefined;
+    return (await r.json()).sha256 as string | undefined;
+  } catch { return undefined; }
+}
+
+/** 'auto': WebGPU on a hardware adapter; the CPU backend when there is none or it is a software fallback. */
+async function chooseBackend(wanted: 'auto' | 'cpu' | 'webgpu'): Promise<{ backend: 'cpu' | 'webgpu'; note: string }> {
+  const gpu = (navigator as unknown as { gpu?: { requestAdapter(): Promise<any> } }).gpu;
+  if (wanted === 'cpu') return { backend: 'cpu', note: 'CPU backend (chosen)' };
+  if (!gpu) {
+    if (wanted === 'webgpu') throw new Error('this browser has no WebGPU (navigator.gpu is missing); remove backend=webgpu to use the CPU backend');
+    return { backend: 'cpu', note: 'CPU backend: this browser has no WebGPU' };
+  }
+  const adapter = await gpu.requestAdapter();
+  if (!adapter) {
+    if (wanted === 'webgpu') throw new Error('WebGPU has no adapter here; remove backend=webgpu to use the CPU backend');
+    return { backend: 'cpu', note: 'CPU backend: no WebGPU adapter' };
+  }
+  const fallback = Boolean(adapter.info?.isFallbackAdapter ?? adapter.isFallbackAdapter);
+  if (wanted === 'webgpu') return { backend: 'webgpu', note: fallback ? 'WebGPU on a software adapter (slow; chosen)' : 'WebGPU' };
+  if (fallback) return { backend: 'cpu', note: 'CPU backend: the WebGPU adapter is a software fallback, which is slower here' };
+  return { backend: 'webgpu', note: 'WebGPU' };
+}
+
+async function handle(m: ToWorker) {
+  switch (m.type) {
+    case 'init': {
+      await init();
+      const [tgmSha256, mdmSha256] = await Promise.all([manifestSha(m.weightsBase, 'tgm'), manifestSha(m.weightsBase, 'mdm')]);
+      const [tgm, mdm] = await Promise.all([
+        fetchWithProgress(`${m.weightsBase}/tgm.safetensors`, 'tgm.safetensors'),
+        fetchWithProgress(`${m.weightsBase}/mdm.safetensors`, 'mdm.safetensors'),
+      ]);
+      const { backend, note } = await chooseBackend(m.backend);
+      pg = await Playground.create(tgm, mdm, backend, { ...m.options, tgmSha256, mdmSha256 });
+      post({ type: 'ready', backend, note });
+      break;
+    }
+    case 'input':
+      pg?.setInput(m.direction, m.skill);
+      break;
+    case 'need': {
+      if (!pg) return;
+      const frames = await pg.advance(m.count);
+      post({ type: 'frames', frames, stats: pg.stats() });
+      break;
+    }
+    case 'bvh':
+      if (pg) post({ type: 'bvh', text: pg.exportBvh(m.seconds) });
+      break;
+  }
+}
+
+async function pump() {
+  if (busy) return;
+  busy = true;
+  while (queue.length) {
+    const m = queue.shift()!;
+    try {
+      await handle(m);
+    } catch (e) {
+      post({ type: 'error', message: e instanceof Error ? e.message : String(e) });
+    }
+  }
+  busy = false;
+}
+
+self.onmessage = (e: MessageEvent<ToWorker>) => {
+  // Inputs jump the queue so a held key takes effect at the next replan.
+  if (e.data.type === 'input') queue.unshift(e.data); else queue.push(e.data);
+  void pump();
+};
