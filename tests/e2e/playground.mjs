@@ -52,7 +52,7 @@ async function launch() {
   return chromium.launchPersistentContext(userDataDir, {
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
     headless: true,
-    viewport: { width: 1280, height: 720 },
+    viewport: { width: 960, height: 540 },
     args: ['--no-sandbox', '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run', '--enable-unsafe-webgpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
   });
 }
@@ -81,10 +81,17 @@ async function main() {
 
   // 1. Start-up and holding ArrowRight for 3 s.
   const t0 = Date.now();
-  await page.goto(`${base}/index.html?seed=1`);
+  // Software WebGL (no GPU here) competes with the worker for the two cores: render light.
+  await page.goto(`${base}/index.html?seed=1&quality=low`);
   let s = await waitReady(page);
   check('the page loads the weights and generates frames', s.ready && s.frames >= 0 && !s.errors.length, `first frame after ${Math.round(s.firstFrameMs)} ms in the page (${Date.now() - t0} ms from navigation); backend ${s.stats?.backend}; errors ${JSON.stringify(s.errors)}`);
-  await page.waitForTimeout(1000);
+  // Let V8 finish tiering up the wasm module (tens of seconds for 33 MB on two cores):
+  // this test is about behaviour, start-up time is benchmarked elsewhere.
+  for (let i = 0; i < 90; i++) {
+    const w = await state(page);
+    if ((w.stats?.counters.accepted ?? 0) >= 4) break;
+    await page.waitForTimeout(1000);
+  }
   const before = await state(page);
   await page.keyboard.down('ArrowRight');
   await page.waitForTimeout(3000);

@@ -19,6 +19,7 @@ export interface Stats {
   counters: { frames: number; accepted: number; rejected: number; starved: number; ball_returns: number; recentred: number; last_rejection?: string | null };
   lastPlan?: { total_ms: number; tgm_ms: number; mdm_steps_ms: number[] } | null;
   medianPlanMs: number;
+  replanEvery: number;
   speed: number;
   skill: string;
 }
@@ -32,7 +33,7 @@ export type ToWorker =
 export type FromWorker =
   | { type: 'progress'; file: string; loaded: number; total: number }
   | { type: 'ready'; backend: string; note: string }
-  | { type: 'frames'; frames: Frame[]; stats: Stats }
+  | { type: 'frames'; frames: Frame[]; stats: Stats; workerMs: number }
   | { type: 'bvh'; text: string }
   | { type: 'error'; message: string };
 

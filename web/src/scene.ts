@@ -57,10 +57,10 @@ export class PlayScene {
   private light: THREE.DirectionalLight;
   private target = new THREE.Vector3(0, 0.9, 0);
 
-  constructor(private host: HTMLElement) {
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
-    this.renderer.shadowMap.enabled = true;
+  constructor(private host: HTMLElement, low = false) {
+    this.renderer = new THREE.WebGLRenderer({ antialias: !low, preserveDrawingBuffer: true, powerPreference: 'high-performance' });
+    this.renderer.setPixelRatio(low ? 1 : Math.min(window.devicePixelRatio, 1.5));
+    this.renderer.shadowMap.enabled = !low;
     this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
     host.appendChild(this.renderer.domElement);
     this.scene.background = new THREE.Color('#9cc7e6');
@@ -69,7 +69,7 @@ export class PlayScene {
     this.light = new THREE.DirectionalLight('#ffffff', 2.2);
     this.light.position.set(6, 12, 8);
     this.light.castShadow = true;
-    this.light.shadow.mapSize.set(2048, 2048);
+    this.light.shadow.mapSize.set(1024, 1024);
     const sc = this.light.shadow.camera as THREE.OrthographicCamera;
     sc.left = -8; sc.right = 8; sc.top = 8; sc.bottom = -8; sc.near = 1; sc.far = 40;
     this.scene.add(this.light, this.light.target);

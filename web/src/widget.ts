@@ -44,6 +44,7 @@ export class SmgPlayground extends HTMLElement {
   private startedAt = performance.now();
   private firstFrameMs = 0;
   private errors: string[] = [];
+  private workerMs = 0;
   private autoplayT = 0;
   private hud!: HTMLDivElement;
   private status!: HTMLDivElement;
@@ -67,7 +68,8 @@ export class SmgPlayground extends HTMLElement {
     this.help = this.root.querySelector('.help')!;
     const view = this.root.querySelector('.view') as HTMLDivElement;
     try {
-      this.scene = new PlayScene(view);
+      const quality = this.getAttribute('quality') ?? new URLSearchParams(location.search).get('quality') ?? 'high';
+      this.scene = new PlayScene(view, quality === 'low');
     } catch (e) {
       return this.fail(`WebGL is not available for rendering: ${e instanceof Error ? e.message : e}`);
     }
@@ -118,7 +120,7 @@ export class SmgPlayground extends HTMLElement {
     const base = this.getAttribute('weights') ?? params.get('weights') ?? new URL('./weights', document.baseURI).href.replace(/\/$/, '');
     const backend = (this.getAttribute('backend') ?? params.get('backend') ?? 'auto') as 'auto' | 'cpu' | 'webgpu';
     const seed = Number(this.getAttribute('seed') ?? params.get('seed') ?? 0) || 0;
-    this.post({ type: 'init', weightsBase: base, backend, options: { seed } });
+    this.post({ type: 'init', weightsBase: base, backend, options: { seed, adaptiveReplan: true } });
   }
 
   private onMessage(m: FromWorker) {
@@ -135,6 +137,7 @@ export class SmgPlayground extends HTMLElement {
         break;
       case 'frames':
         this.pending = false;
+        this.workerMs = m.workerMs;
         this.queue.push(...m.frames);
         this.stats = m.stats;
         if (!this.firstFrameMs) {
@@ -175,9 +178,9 @@ export class SmgPlayground extends HTMLElement {
 
   /** Keeps about half a second of frames queued: enough to hide a replan. */
   private request() {
-    if (!this.ready || this.pending || this.queue.length > 12) return;
+    if (!this.ready || this.pending || this.queue.length > 20) return;
     this.pending = true;
-    this.post({ type: 'need', count: 15 });
+    this.post({ type: 'need', count: 10 });
   }
 
   private autoplay(dt: number) {
@@ -205,7 +208,8 @@ export class SmgPlayground extends HTMLElement {
       (this as any)._acc -= 1 / 30;
       this.last = this.queue.shift();
     }
-    if ((this as any)._acc > 0.2) (this as any)._acc = 0.2;
+    // More than a second behind (a stalled tab): drop the backlog instead of fast-forwarding.
+    if ((this as any)._acc > 1.0) (this as any)._acc = 0;
     this.request();
     if (this.last && this.scene) this.scene.show(this.last);
     this.scene?.render();
@@ -213,7 +217,7 @@ export class SmgPlayground extends HTMLElement {
       const s = this.stats;
       this.hud.textContent =
         `skill ${this.controls?.skill ?? s.skill}   speed ${s.speed.toFixed(1)} m/s\n` +
-        `backend ${s.backend}   replan ${s.medianPlanMs.toFixed(0)} ms   fps ${this.fps.toFixed(0)}\n` +
+        `backend ${s.backend}   replan ${s.medianPlanMs.toFixed(0)} ms every ${s.replanEvery} frames   fps ${this.fps.toFixed(0)}\n` +
         `plans ${s.counters.accepted} (discarded ${s.counters.rejected})   buffer ${this.queue.length}`;
     }
   }
@@ -233,6 +237,9 @@ export class SmgPlayground extends HTMLElement {
       stats: this.stats ?? null,
       firstFrameMs: this.firstFrameMs,
       maxFrameGapMs: this.frameGaps.length ? Math.max(...this.frameGaps) : 0,
+      fps: this.fps,
+      workerMs: this.workerMs,
+      queued: this.queue.length,
       errors: [...this.errors],
     };
   }

@@ -1,12 +1,28 @@
 // The inference worker: loads the wasm module and the weights, picks the
 // backend, and plays frames on request so the page never waits for a replan.
 import init, { Playground } from '../../pkg/smg_wasm.js';
-import type { FromWorker, ToWorker } from './protocol';
+import { SKILLS, type Frame, type FromWorker, type Stats, type ToWorker } from './protocol';
 
 let pg: Playground | null = null;
 let busy = false;
 const queue: ToWorker[] = [];
 const post = (m: FromWorker) => (self as unknown as Worker).postMessage(m);
+
+/** Frames from the packed Float64Array (crates/smg-wasm/src/session.rs pack_frames). */
+function unpack(a: Float64Array, stride: number): Frame[] {
+  const out: Frame[] = [];
+  for (let o = 0; o + stride <= a.length; o += stride) {
+    const s = (k: number, n: number) => Array.from(a.subarray(o + k, o + k + n));
+    out.push({
+      index: a[o], origin: [a[o + 1], a[o + 2]],
+      joints: s(3, 72), rotations: s(75, 96),
+      ball: s(171, 3) as [number, number, number], ballRotation: s(174, 4) as [number, number, number, number],
+      ballVelocity: s(178, 3) as [number, number, number],
+      contacts: a[o + 181], ballControlled: a[o + 182] > 0.5, skill: SKILLS[a[o + 183]] ?? 'dribble',
+    });
+  }
+  return out;
+}
 
 async function fetchWithProgress(url: string, file: string): Promise<Uint8Array> {
   const res = await fetch(url);
@@ -75,8 +91,11 @@ async function handle(m: ToWorker) {
       break;
     case 'need': {
       if (!pg) return;
-      const frames = await pg.advance(m.count);
-      post({ type: 'frames', frames, stats: pg.stats() });
+      const t0 = performance.now();
+      const packed = await pg.advance(m.count);
+      const frames = unpack(packed, Playground.frameStride());
+      const stats = JSON.parse(pg.stats()) as Stats;
+      post({ type: 'frames', frames, stats, workerMs: performance.now() - t0 });
       break;
     }
     case 'bvh':

@@ -40,11 +40,20 @@ pub struct ControllerOptions {
     pub record_seconds: f32,
     /// A ball skill with the ball free and out of reach for this long brings the ball back, seconds.
     pub ball_return_s: f32,
+    /// While the model controls the ball, keep it on the ground (the shipped
+    /// model's ball height is unreliable: 0.5–0.8 m for a rolling ball); its
+    /// horizontal position still comes from the model. Lifts come from strikes.
+    pub ball_on_ground: bool,
+    /// In the shoot skill, a foot faster than this (m/s) within `strike_reach`
+    /// of the ball strikes it: the simulator takes over at shot speed.
+    pub strike_foot_speed: f32,
+    /// Strike reach, metres (foot joint to ball centre).
+    pub strike_reach: f32,
 }
 
 impl Default for ControllerOptions {
     fn default() -> Self {
-        ControllerOptions { replan_every: 15, seed: 0, ball: BallParams::grass(), recentre_radius: 32.0, record_seconds: 120.0, ball_return_s: 2.5 }
+        ControllerOptions { replan_every: 15, seed: 0, ball: BallParams::grass(), recentre_radius: 32.0, record_seconds: 120.0, ball_return_s: 2.5, ball_on_ground: true, strike_foot_speed: 3.0, strike_reach: 0.25 }
     }
 }
 
@@ -67,6 +76,8 @@ pub struct Counters {
     pub ball_returns: u64,
     /// Times play coordinates were recentred.
     pub recentred: u64,
+    /// Shots struck (the ball handed to the simulator at shot speed).
+    pub shots: u64,
 }
 
 /// One played frame.
@@ -129,6 +140,9 @@ pub struct Controller {
     frame: u64,
     counters: Counters,
     velocity_override: Option<Vec2>,
+    replan_on_change: bool,
+    replan_now: bool,
+    shot_flight_s: f32,
 }
 
 fn blend_state(pose: &smg_core::Pose, ball: Vec3) -> BlendState {
@@ -169,6 +183,9 @@ impl Controller {
             frame: 0,
             counters: Counters::default(),
             velocity_override: None,
+            replan_on_change: false,
+            replan_now: false,
+            shot_flight_s: 0.0,
         }
     }
 
@@ -177,9 +194,23 @@ impl Controller {
         &self.options
     }
 
+    /// Changes k, the frames played from each plan before the next replan (1–45).
+    pub fn set_replan_every(&mut self, k: usize) {
+        self.options.replan_every = k.clamp(1, 45);
+    }
+
     /// Sets what the user holds and selects (applies from the next frame).
     pub fn set_input(&mut self, input: ControlInput) {
+        if self.replan_on_change && input != self.control {
+            self.replan_now = true;
+        }
         self.control = input;
+    }
+
+    /// Replan at the next frame whenever the input changes, rather than at
+    /// the next k-frame boundary (lower latency when replans are slow and k is large).
+    pub fn set_replan_on_change(&mut self, on: bool) {
+        self.replan_on_change = on;
     }
 
     /// Drives the trajectory with an exact target velocity (world x, z) instead
@@ -228,13 +259,14 @@ impl Controller {
     pub fn needs_plan(&self) -> bool {
         match &self.plan {
             None => true,
-            Some(p) => self.frame >= p.plan.first_frame + self.options.replan_every as u64,
+            Some(p) => self.replan_now || self.frame >= p.plan.first_frame + self.options.replan_every as u64,
         }
     }
 
     /// What the next replan needs (call when [`Controller::needs_plan`]).
     pub fn plan_request(&mut self) -> PlanRequest {
         self.counters.requested += 1;
+        self.replan_now = false;
         let seed = self.options.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ self.counters.requested.wrapping_mul(0xD1B5_4A32_D192_ED03);
         PlanRequest {
             skill: self.control.skill,
@@ -298,9 +330,11 @@ impl Controller {
         let skill = self.control.skill;
         let planned = self.plan.as_ref().and_then(|p| p.frame(self.frame)).cloned();
         let last = self.history.back().cloned();
+        self.shot_flight_s = (self.shot_flight_s - DT).max(0.0);
+        let in_flight = self.shot_flight_s > 0.0;
         let (target, model_ball, model_ball_velocity) = match &planned {
             Some(f) => {
-                let controlled = matches!(f.ball, BallEstimate::Controlled { .. }) && f.control_weight > 0.0 && skill.has_ball();
+                let controlled = matches!(f.ball, BallEstimate::Controlled { .. }) && f.control_weight > 0.0 && skill.has_ball() && !in_flight;
                 (self.target_of(f), controlled, f.ball_velocity)
             }
             None => {
@@ -323,7 +357,7 @@ impl Controller {
                 p += d.at(*t);
                 *t += DT;
             }
-            p.y = p.y.max(self.options.ball.radius);
+            p.y = if self.options.ball_on_ground { self.options.ball.radius } else { p.y.max(self.options.ball.radius) };
             let v = (p - prev_ball) / DT;
             self.ball.state.position = p;
             self.ball.state.velocity = v;
@@ -353,6 +387,9 @@ impl Controller {
         self.ball.state.rotation = (Quat::from_scaled_axis(spin * DT) * self.ball.state.rotation).normalize();
 
         let joints = forward_kinematics(&self.skeleton, &pose).positions;
+        if skill == Skill::Shoot && !in_flight {
+            self.try_strike(&joints, &pose);
+        }
         let ball_pos = self.ball.state.position;
         let contacts = ContactThresholds::default().label(&joints, &self.joints, skill.has_ball().then_some(ball_pos));
         let state = FrameState { pose, ball_position: ball_pos, ball_velocity: self.ball.state.velocity, ball_rotation: self.ball.state.rotation, contacts };
@@ -371,6 +408,36 @@ impl Controller {
         self.counters.frames += 1;
         self.maybe_recentre();
         played
+    }
+
+    /// A strike: the fastest foot joint within reach of the ball, moving faster
+    /// than the threshold, launches it at 6 × its speed (15–32 m/s) along the
+    /// foot's horizontal direction (the facing if that points backwards), 10°
+    /// up, with backspin; the simulator flies it for 3 s before the model may
+    /// take the ball again.
+    fn try_strike(&mut self, joints: &[Vec3; JOINT_COUNT], pose: &smg_core::Pose) {
+        use smg_core::skeleton::joint;
+        let ball = self.ball.state.position;
+        let mut best: Option<(f32, Vec3)> = None;
+        for j in [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT] {
+            let v = (joints[j] - self.joints[j]) / DT;
+            let speed = v.length();
+            if (joints[j] - ball).length() < self.options.strike_reach && speed > self.options.strike_foot_speed && best.is_none_or(|(s, _)| speed > s) {
+                best = Some((speed, v));
+            }
+        }
+        let Some((speed, v)) = best else { return };
+        let facing = pose.rotations[0] * Vec3::Z;
+        let facing = Vec3::new(facing.x, 0.0, facing.z).try_normalize().unwrap_or(Vec3::Z);
+        let h = Vec3::new(v.x, 0.0, v.z).try_normalize().filter(|d| d.dot(facing) > 0.3).unwrap_or(facing);
+        let ball_speed = (6.0 * speed).clamp(15.0, 32.0);
+        let elevation = 10f32.to_radians();
+        let velocity = h * ball_speed * elevation.cos() + Vec3::Y * ball_speed * elevation.sin();
+        let backspin = Vec3::Y.cross(h) * (-ball_speed / self.options.ball.radius * 0.1);
+        self.ball.kick(velocity, backspin);
+        self.ball_controlled = false;
+        self.shot_flight_s = 3.0;
+        self.counters.shots += 1;
     }
 
     /// Shifts play coordinates by whole metres when the player is far from

@@ -45,15 +45,22 @@ impl Playground {
         self.session.set_input(&direction, &skill).map_err(|e| JsError::new(&e))
     }
 
-    /// Plays `n` frames (replanning when due) and returns them as an array of objects.
-    pub async fn advance(&mut self, n: u32) -> Result<JsValue, JsError> {
+    /// Plays `n` frames (replanning when due) and returns them packed in one
+    /// `Float64Array` of `n × frameStride()` numbers (layout: `session::pack_frames`).
+    pub async fn advance(&mut self, n: u32) -> Result<js_sys::Float64Array, JsError> {
         let frames = self.session.advance(n.min(300) as usize).await.map_err(|e| JsError::new(&e.to_string()))?;
-        serde_wasm_bindgen::to_value(&frames).map_err(|e| JsError::new(&e.to_string()))
+        Ok(js_sys::Float64Array::from(crate::session::pack_frames(&frames).as_slice()))
     }
 
-    /// Backend, counters, last replan timings, median ms per replan, speed, skill.
-    pub fn stats(&self) -> Result<JsValue, JsError> {
-        serde_wasm_bindgen::to_value(&self.session.stats()).map_err(|e| JsError::new(&e.to_string()))
+    /// Numbers per packed frame.
+    #[wasm_bindgen(js_name = frameStride)]
+    pub fn frame_stride() -> u32 {
+        crate::session::PACKED_FRAME as u32
+    }
+
+    /// Backend, counters, last replan timings, median ms per replan, speed, skill, k — as JSON text.
+    pub fn stats(&self) -> Result<String, JsError> {
+        serde_json::to_string(&self.session.stats()).map_err(|e| JsError::new(&e.to_string()))
     }
 
     /// The last `seconds` of play as BVH text.

@@ -19,6 +19,9 @@ pub struct SessionOptions {
     pub seed: u64,
     /// Frames per plan (k); default 15.
     pub replan_every: Option<usize>,
+    /// Grow k when replans are slow: k = clamp(⌈1.25 × median replan ms / 33.3⌉, k, 40),
+    /// so a replan always fits in the frames its predecessor covers (the page turns this on).
+    pub adaptive_replan: bool,
     /// Denoising steps; default the model's (8).
     pub steps: Option<usize>,
     /// Guidance schedule: "end2" (default), "none", "start1+end1", ...
@@ -70,6 +73,27 @@ pub struct FrameOut {
     pub ball_controlled: bool,
 }
 
+/// Numbers per frame in [`pack_frames`]: index, origin x, origin z, 24 × 3
+/// joints, 24 × 4 rotations, ball 3, ball rotation 4, ball velocity 3,
+/// contact bits, ball controlled, skill index.
+pub const PACKED_FRAME: usize = 3 + 72 + 96 + 3 + 4 + 3 + 3;
+
+/// Frames as one flat f64 array (what crosses into JavaScript: one typed array per batch).
+pub fn pack_frames(frames: &[FrameOut]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(frames.len() * PACKED_FRAME);
+    for f in frames {
+        out.extend([f.index as f64, f.origin[0], f.origin[1]]);
+        out.extend(f.joints.iter().map(|v| *v as f64));
+        out.extend(f.rotations.iter().map(|v| *v as f64));
+        out.extend(f.ball.iter().map(|v| *v as f64));
+        out.extend(f.ball_rotation.iter().map(|v| *v as f64));
+        out.extend(f.ball_velocity.iter().map(|v| *v as f64));
+        let skill = f.skill.parse::<Skill>().map(|s| s.index()).unwrap_or(0);
+        out.extend([f.contacts as f64, f.ball_controlled as u8 as f64, skill as f64]);
+    }
+    out
+}
+
 /// Figures the HUD shows.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
@@ -86,12 +110,16 @@ pub struct SessionStats {
     pub speed: f32,
     /// Current skill.
     pub skill: String,
+    /// Frames per plan now (k).
+    pub replan_every: usize,
 }
 
 /// A playground session.
 pub struct Session {
     planner: Planner,
     controller: Controller,
+    base_k: usize,
+    adaptive: bool,
     backend: String,
     last_plan: Option<PlanTimings>,
     recent_ms: Vec<f64>,
@@ -122,8 +150,9 @@ impl Session {
         if !(1..=45).contains(&k) {
             return Err(SessionError::Options(format!("replanEvery must be 1–45 frames, got {k}")));
         }
-        let controller = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions { replan_every: k, seed: options.seed, ..Default::default() });
-        Ok(Session { planner, controller, backend: backend.to_string(), last_plan: None, recent_ms: Vec::new() })
+        let mut controller = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions { replan_every: k, seed: options.seed, ..Default::default() });
+        controller.set_replan_on_change(options.adaptive_replan);
+        Ok(Session { planner, controller, base_k: k, adaptive: options.adaptive_replan, backend: backend.to_string(), last_plan: None, recent_ms: Vec::new() })
     }
 
     /// Sets the held direction (or none) and the skill by name.
@@ -147,6 +176,13 @@ impl Session {
                 }
                 self.last_plan = Some(plan.timings.clone());
                 let _ = self.controller.accept(plan);
+                if self.adaptive {
+                    let mut s = self.recent_ms.clone();
+                    s.sort_by(|a, b| a.total_cmp(b));
+                    let median = s[s.len() / 2];
+                    let k = ((1.25 * median / (1000.0 / smg_core::FPS as f64)).ceil() as usize).clamp(self.base_k, 40);
+                    self.controller.set_replan_every(k);
+                }
             }
             let f = self.controller.advance();
             let globals = smg_core::forward_kinematics(self.planner.skeleton(), &f.state.pose);
@@ -177,6 +213,7 @@ impl Session {
             median_plan_ms: s.get(s.len() / 2).copied().unwrap_or(0.0),
             speed: self.controller.velocities().0.length(),
             skill: self.controller.input().skill.name().to_string(),
+            replan_every: self.controller.options().replan_every,
         }
     }
 

@@ -43,3 +43,17 @@ async fn webgpu_backend_matches_native() {
     console_log!("webgpu vs native: max joint/ball difference {d:.2e} m");
     assert!(d < 1e-2, "WebGPU differs from native by {d} m");
 }
+
+#[wasm_bindgen_test]
+async fn cpu_frames_between_replans_are_cheap() {
+    let mut s = Session::new(TGM, MDM, &golden::options(), &Device::flex(), "cpu").expect("weights load");
+    s.set_input("right", "dribble").unwrap();
+    let perf = || js_sys::Date::now();
+    let t0 = perf();
+    s.advance(1).await.unwrap();
+    let t1 = perf();
+    s.advance(10).await.unwrap();
+    let t2 = perf();
+    console_log!("first frame (with a replan): {:.0} ms; next 10 frames (no replan): {:.0} ms", t1 - t0, t2 - t1);
+    assert!(s.stats().counters.accepted == 1);
+}
