@@ -45,7 +45,8 @@ if command -v wasm-bindgen >/dev/null && command -v chromedriver >/dev/null && c
   ./scripts/build-web.sh
   ./scripts/test-wasm.sh
   (cd web && npm run typecheck)
-  SOAK_SECONDS=${SOAK_SECONDS:-600} node tests/e2e/playground.mjs
+  # CI soaks 3 minutes to stay inside its time budget; SOAK_SECONDS=600 runs the full 10-minute soak.
+  SOAK_SECONDS=${SOAK_SECONDS:-180} node tests/e2e/playground.mjs
 else
   echo "note: wasm-bindgen, chromedriver or npm missing; browser tests skipped (.ci/run installs them)"
   [ -z "${CI:-}" ] || exit 1

@@ -37,8 +37,8 @@ export class Controls {
 
   setSkill(s: Skill) { this.skill = s; this.baseSkill = s; this.shootUntil = 0; this.onChange(); }
 
-  /** The shoot key: shoot for 1.5 s, then back to the selected skill. */
-  shoot() { this.skill = 'shoot'; this.shootUntil = performance.now() + 1500; this.onChange(); }
+  /** The shoot key: shoot for 2.5 s, then back to the selected skill. */
+  shoot() { this.skill = 'shoot'; this.shootUntil = performance.now() + 2500; this.onChange(); }
 
   releaseAll() { this.held.clear(); this.onChange(); }
 

@@ -41,6 +41,9 @@ export class SmgPlayground extends HTMLElement {
   private lastFrameTime = 0;
   private fps = 0;
   private frameGaps: number[] = [];
+  private gapCount = 0;
+  private slowGaps = 0;
+  private maxGap = 0;
   private startedAt = performance.now();
   private firstFrameMs = 0;
   private errors: string[] = [];
@@ -196,7 +199,10 @@ export class SmgPlayground extends HTMLElement {
     const dt = this.lastFrameTime ? (t - this.lastFrameTime) / 1000 : 0;
     if (this.lastFrameTime) {
       this.frameGaps.push(t - this.lastFrameTime);
+      this.gapCount++;
+      if (t - this.lastFrameTime > 100) this.slowGaps++;
       if (this.frameGaps.length > 600) this.frameGaps.shift();
+      this.maxGap = Math.max(this.maxGap, t - this.lastFrameTime);
       this.fps = this.fps * 0.95 + (dt > 0 ? 1 / dt : 0) * 0.05;
     }
     this.lastFrameTime = t;
@@ -236,7 +242,9 @@ export class SmgPlayground extends HTMLElement {
       finite: f ? f.joints.every(Number.isFinite) && f.ball.every(Number.isFinite) : true,
       stats: this.stats ?? null,
       firstFrameMs: this.firstFrameMs,
-      maxFrameGapMs: this.frameGaps.length ? Math.max(...this.frameGaps) : 0,
+      maxFrameGapMs: this.maxGap,
+      renderFrames: this.gapCount,
+      slowFrames: this.slowGaps,
       fps: this.fps,
       workerMs: this.workerMs,
       queued: this.queue.length,
@@ -245,7 +253,7 @@ export class SmgPlayground extends HTMLElement {
   }
 
   /** Clears the frame-gap record (for soak tests). */
-  resetGaps() { this.frameGaps = []; }
+  resetGaps() { this.frameGaps = []; this.gapCount = 0; this.slowGaps = 0; this.maxGap = 0; }
 }
 
 if (!customElements.get('smg-playground')) customElements.define('smg-playground', SmgPlayground);

@@ -125,7 +125,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         let label = s.replace("start", "Start ").replace("end", "End ").replace('+', " + ");
         sched_rows.push(row(&label, o)?);
     }
-    let mode = if a.quick { " --quick" } else { "" };
+    let mode = if a.quick { " --quick".to_string() } else { format!(" --clips {} --seconds {} --seeds {}", a.clips, a.seconds, a.seeds) };
     let md = format!(
         "# Evaluation: the paper's Tables 1–4 on this project's held-out data\n\n\
 Made by `smg eval --data {data}{mode}` ({n} held-out clips of unseen players, {seconds} s each after a 10-frame ground-truth start, {seeds} seeds per clip; {secs:.0} s on this machine). \

@@ -22,6 +22,9 @@ use smg_core::{FrameState, Skeleton, Skill, BALL_RADIUS, CONTROL_RADIUS, FPS, JO
 use smg_physics::{rolling_spin, BallParams, BallSim, BallState};
 use std::collections::VecDeque;
 
+/// Frames to wait after a discarded plan before asking again.
+pub const RETRY_FRAMES: u64 = 5;
+
 /// Frame time, seconds.
 pub const DT: f32 = 1.0 / FPS;
 
@@ -53,7 +56,7 @@ pub struct ControllerOptions {
 
 impl Default for ControllerOptions {
     fn default() -> Self {
-        ControllerOptions { replan_every: 15, seed: 0, ball: BallParams::grass(), recentre_radius: 32.0, record_seconds: 120.0, ball_return_s: 2.5, ball_on_ground: true, strike_foot_speed: 3.0, strike_reach: 0.25 }
+        ControllerOptions { replan_every: 15, seed: 0, ball: BallParams::grass(), recentre_radius: 32.0, record_seconds: 120.0, ball_return_s: 2.5, ball_on_ground: true, strike_foot_speed: 2.5, strike_reach: 0.3 }
     }
 }
 
@@ -143,6 +146,7 @@ pub struct Controller {
     replan_on_change: bool,
     replan_now: bool,
     shot_flight_s: f32,
+    retry_at: u64,
 }
 
 fn blend_state(pose: &smg_core::Pose, ball: Vec3) -> BlendState {
@@ -186,6 +190,7 @@ impl Controller {
             replan_on_change: false,
             replan_now: false,
             shot_flight_s: 0.0,
+            retry_at: 0,
         }
     }
 
@@ -257,6 +262,9 @@ impl Controller {
 
     /// Whether a new plan is due: none yet, or k frames played from the current one.
     pub fn needs_plan(&self) -> bool {
+        if self.frame < self.retry_at {
+            return false;
+        }
         match &self.plan {
             None => true,
             Some(p) => self.replan_now || self.frame >= p.plan.first_frame + self.options.replan_every as u64,
@@ -291,6 +299,8 @@ impl Controller {
             }
         });
         if let Err(e) = check {
+            // Try again in a few frames rather than on every frame.
+            self.retry_at = self.frame + RETRY_FRAMES;
             self.counters.rejected += 1;
             self.counters.last_rejection = Some(e.to_string());
             return Err(e);

@@ -75,6 +75,8 @@ pub enum PlanRejection {
 
 /// Limits on a plausible plan.
 pub const MAX_ROOT_STEP_M: f32 = 0.5;
+/// Largest distance of the first planned root from the played one, metres.
+pub const MAX_START_OFFSET_M: f32 = 1.0;
 /// Highest plausible pelvis, metres.
 pub const MAX_ROOT_HEIGHT_M: f32 = 2.5;
 /// Farthest a raw output number may be from zero in normalised units.
@@ -82,8 +84,10 @@ pub const MAX_NORMALISED: f32 = 1.0e3;
 
 impl Plan {
     /// Checks the plan against NaN/Inf and exploding values: a root that
-    /// jumps more than 0.5 m in one frame (15 m/s), a pelvis below the ground
-    /// or above 2.5 m, or a root more than 30 m from where the plan starts.
+    /// jumps more than 0.5 m between planned frames (15 m/s) or starts more
+    /// than [`MAX_START_OFFSET_M`] from the played root (smaller offsets are
+    /// what inertialization hides), a pelvis below the ground or above 2.5 m,
+    /// or a root more than 30 m from where the plan starts.
     pub fn validate(&self, start_root: Vec3) -> Result<(), PlanRejection> {
         if self.frames.len() < 2 {
             return Err(PlanRejection::TooShort(self.frames.len()));
@@ -103,7 +107,8 @@ impl Plan {
                 return Err(PlanRejection::NonFinite(i));
             }
             let step = (f.pose.root - prev).length();
-            if step > MAX_ROOT_STEP_M {
+            let limit = if i == 0 { MAX_START_OFFSET_M } else { MAX_ROOT_STEP_M };
+            if step > limit {
                 return Err(PlanRejection::Exploding { frame: i, what: format!("root moves {step:.2} m in one frame") });
             }
             if f.pose.root.y < 0.0 || f.pose.root.y > MAX_ROOT_HEIGHT_M {

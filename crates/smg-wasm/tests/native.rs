@@ -23,7 +23,11 @@ fn the_golden_session_is_reproduced() {
         std::fs::write(golden_path(), serde_json::to_string(&got).unwrap()).unwrap();
     }
     let want: Golden = serde_json::from_str(&std::fs::read_to_string(golden_path()).expect("golden file (SMG_UPDATE_GOLDEN=1 to write it)")).unwrap();
-    assert_eq!(got.max_difference(&want), 0.0, "the native CPU run must match its golden file exactly");
+    // Bit-exact within one build; across builds the CPU kernels differ (with or
+    // without burn's rayon/SIMD features, which workspace feature unification
+    // turns on) by ~1e-7 m.
+    let d = got.max_difference(&want);
+    assert!(d < 1e-4, "the native CPU run differs from its golden file by {d} m");
 }
 
 #[test]
