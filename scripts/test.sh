@@ -27,7 +27,6 @@ for f in tgm.safetensors tgm.manifest.json tgm_loss.svg mdm.safetensors mdm.mani
   [ -s "$tmp/w/$f" ] || { echo "training did not write $f"; exit 1; }
 done
 # A rollout with the committed weights: BVH and JSON written, a bad script refused.
-mkdir -p tests/fixtures/rollout
 ./target/release/smg rollout --script tests/fixtures/rollout/dribble_turn_shoot.json --seconds 3 --out "$tmp/r.bvh" --json "$tmp/r.json"
 head -1 "$tmp/r.bvh" | grep -q HIERARCHY
 grep -q "Frames: 90" "$tmp/r.bvh"

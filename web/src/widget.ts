@@ -49,6 +49,8 @@ export class SmgPlayground extends HTMLElement {
   private errors: string[] = [];
   private workerMs = 0;
   private autoplayT = 0;
+  private autoplayDirection?: string;
+  private playClock = 0;
   private hud!: HTMLDivElement;
   private status!: HTMLDivElement;
   private note!: HTMLDivElement;
@@ -191,7 +193,7 @@ export class SmgPlayground extends HTMLElement {
     this.autoplayT += dt;
     const dirs = ['right', 'up-right', 'up', 'left', 'down', ''];
     const d = dirs[Math.floor(this.autoplayT / 2.5) % dirs.length];
-    if (d !== (this as any)._lastAuto) { (this as any)._lastAuto = d; this.post({ type: 'input', direction: d, skill: this.controls.skill }); }
+    if (d !== this.autoplayDirection) { this.autoplayDirection = d; this.post({ type: 'input', direction: d, skill: this.controls.skill }); }
   }
 
   private loop(t: number) {
@@ -209,13 +211,13 @@ export class SmgPlayground extends HTMLElement {
     this.controls?.tick();
     this.autoplay(dt);
     // Play queued frames at 30 Hz.
-    (this as any)._acc = ((this as any)._acc ?? 0) + dt;
-    while ((this as any)._acc >= 1 / 30 && this.queue.length) {
-      (this as any)._acc -= 1 / 30;
+    this.playClock += dt;
+    while (this.playClock >= 1 / 30 && this.queue.length) {
+      this.playClock -= 1 / 30;
       this.last = this.queue.shift();
     }
     // More than a second behind (a stalled tab): drop the backlog instead of fast-forwarding.
-    if ((this as any)._acc > 1.0) (this as any)._acc = 0;
+    if (this.playClock > 1.0) this.playClock = 0;
     this.request();
     if (this.last && this.scene) this.scene.show(this.last);
     this.scene?.render();

@@ -106,7 +106,6 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     for s in [2usize, 4] {
         let mut o = base;
         o.steps = Some(s);
-        o.guidance.schedule = if s >= 2 { GuidanceSchedule::END2 } else { GuidanceSchedule { start: 0, end: 1 } };
         steps_rows.push(row(&format!("{s} steps (respaced from the T = 8 model)"), o)?);
     }
     let mut eight = ours.clone();

@@ -167,7 +167,7 @@ impl MotionMatcher {
 
     /// A plan: the frames after the best match, moved so the match lies on the last played frame.
     pub fn plan(&self, req: &PlanRequest) -> Option<Plan> {
-        let t0 = web_time_now();
+        let t0 = std::time::Instant::now();
         let q = self.query(req);
         let e = &self.entries[self.search(&q, req.skill)?];
         let clip = &self.clips[e.clip];
@@ -187,13 +187,7 @@ impl MotionMatcher {
             })
             .collect();
         let trajectory = frames.iter().map(|f| TrajSample::from_frame(&GroundFrame::from_root(f.pose.root, f.pose.rotations[0]))).collect();
-        let ms = web_time_now() - t0;
+        let ms = t0.elapsed().as_secs_f64() * 1000.0;
         Some(Plan { first_frame: req.first_frame, frames, trajectory, timings: PlanTimings { total_ms: ms, ..Default::default() } })
     }
-}
-
-fn web_time_now() -> f64 {
-    use std::sync::OnceLock;
-    static START: OnceLock<std::time::Instant> = OnceLock::new();
-    START.get_or_init(std::time::Instant::now).elapsed().as_secs_f64() * 1000.0
 }

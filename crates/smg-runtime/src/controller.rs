@@ -149,6 +149,19 @@ pub struct Controller {
     retry_at: u64,
 }
 
+/// Moves a plan's frames and trajectory by `-shift` (a recentre).
+fn shift_plan(plan: &mut Plan, shift: Vec3) {
+    for f in plan.frames.iter_mut() {
+        f.pose.root -= shift;
+        if let BallEstimate::Controlled { position } = &mut f.ball {
+            *position -= shift;
+        }
+    }
+    for t in plan.trajectory.iter_mut() {
+        t.position -= Vec2::new(shift.x, shift.z);
+    }
+}
+
 fn blend_state(pose: &smg_core::Pose, ball: Vec3) -> BlendState {
     BlendState { pose: pose.clone(), ball }
 }
@@ -467,36 +480,10 @@ impl Controller {
         }
         self.ball.state.position -= shift;
         if let Some(p) = &mut self.plan {
-            for f in p.plan.frames.iter_mut() {
-                f.pose.root -= shift;
-                if let BallEstimate::Controlled { position } = &mut f.ball {
-                    *position -= shift;
-                }
-            }
-            for t in p.plan.trajectory.iter_mut() {
-                t.position -= Vec2::new(shift.x, shift.z);
-            }
+            shift_plan(&mut p.plan, shift);
         }
         self.origin += DVec2::new(shift.x as f64, shift.z as f64);
         self.counters.recentred += 1;
-    }
-
-    /// Shifts a plan made before a recentre into the current coordinates.
-    pub fn rebase(&self, plan: &mut Plan, origin_then: DVec2) {
-        let d = self.origin - origin_then;
-        if d == DVec2::ZERO {
-            return;
-        }
-        let shift = Vec3::new(d.x as f32, 0.0, d.y as f32);
-        for f in plan.frames.iter_mut() {
-            f.pose.root -= shift;
-            if let BallEstimate::Controlled { position } = &mut f.ball {
-                *position -= shift;
-            }
-        }
-        for t in plan.trajectory.iter_mut() {
-            t.position -= Vec2::new(shift.x, shift.z);
-        }
     }
 
     /// Replans synchronously when due, then plays one frame.

@@ -231,9 +231,10 @@ impl Planner {
         let mut past_samples = Vec::with_capacity(PAST_FRAMES);
         for f in past {
             let g = reference.to_local_frame(&GroundFrame::from_root(f.pose.root, f.pose.rotations[0]));
-            past_samples.push(TrajSample::from_frame(&g));
+            let sample = TrajSample::from_frame(&g);
+            past_samples.push(sample);
             past_rows.push(encode(f, &reference, has_ball));
-            let mut t = TrajSample::from_frame(&g).encode();
+            let mut t = sample.encode();
             self.traj_norm.normalize(&mut t);
             past_traj.extend_from_slice(&t);
             let mut m = encode(f, &reference, has_ball);

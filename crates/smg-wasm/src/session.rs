@@ -177,10 +177,7 @@ impl Session {
                 self.last_plan = Some(plan.timings.clone());
                 let _ = self.controller.accept(plan);
                 if self.adaptive {
-                    let mut s = self.recent_ms.clone();
-                    s.sort_by(|a, b| a.total_cmp(b));
-                    let median = s[s.len() / 2];
-                    let k = ((1.25 * median / (1000.0 / smg_core::FPS as f64)).ceil() as usize).clamp(self.base_k, 40);
+                    let k = ((1.25 * self.median_plan_ms() / (1000.0 / smg_core::FPS as f64)).ceil() as usize).clamp(self.base_k, 40);
                     self.controller.set_replan_every(k);
                 }
             }
@@ -202,15 +199,20 @@ impl Session {
         Ok(out)
     }
 
-    /// The HUD's figures.
-    pub fn stats(&self) -> SessionStats {
+    /// Median of the recent replans, ms (0 before the first).
+    fn median_plan_ms(&self) -> f64 {
         let mut s = self.recent_ms.clone();
         s.sort_by(|a, b| a.total_cmp(b));
+        s.get(s.len() / 2).copied().unwrap_or(0.0)
+    }
+
+    /// The HUD's figures.
+    pub fn stats(&self) -> SessionStats {
         SessionStats {
             backend: self.backend.clone(),
             counters: self.controller.counters().clone(),
             last_plan: self.last_plan.clone(),
-            median_plan_ms: s.get(s.len() / 2).copied().unwrap_or(0.0),
+            median_plan_ms: self.median_plan_ms(),
             speed: self.controller.velocities().0.length(),
             skill: self.controller.input().skill.name().to_string(),
             replan_every: self.controller.options().replan_every,
