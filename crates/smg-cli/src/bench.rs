@@ -66,7 +66,42 @@ pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
         });
         println!("| {name} | {tm:.1} / {tp:.1} | {mm:.1} / {mp:.1} | {tr:.1} | {mr:.1} |");
     }
+    fast_models(reps)?;
     println!("\n(training rates: forward + backward of the paper-sized networks, batch 16, no optimiser or FK loss)");
+    Ok(())
+}
+
+/// Rows of `bench models` for the packed CPU engine, one per kernel this CPU has.
+fn fast_models(reps: usize) -> Result<(), String> {
+    let dev = Device::flex();
+    let (tgm, mdm) = (TgmConfig::default().init(&dev), MdmConfig::default().init(&dev));
+    for kernel in smg_fast::Kernel::available() {
+        let ft = tgm.to_fast(kernel).map_err(|e| e.to_string())?;
+        let fm = mdm.to_fast(kernel).map_err(|e| e.to_string())?;
+        let prepared = fm.prepare(&one_hot(&[0], 6), &[0.0; 45 * 8], &[0.0; 10 * 168]).map_err(|e| e.to_string())?;
+        let time = smg_model::tokens::sinusoid(3.0, 256);
+        let (mut tt, mut mt) = (Vec::new(), Vec::new());
+        for i in 0..reps + 2 {
+            let t0 = Instant::now();
+            ft.forward(&one_hot(&[0], 6), &[0.0; 80], &[0.0; 8], &[1.0; 360]).map_err(|e| e.to_string())?;
+            let a = t0.elapsed().as_secs_f64() * 1e3;
+            let t1 = Instant::now();
+            fm.forward(&[0.0; 45 * 168], &time, &prepared).map_err(|e| e.to_string())?;
+            let b = t1.elapsed().as_secs_f64() * 1e3;
+            if i >= 2 {
+                tt.push(a);
+                mt.push(b);
+            }
+        }
+        let ((tm, tp), (mm, mp)) = (median(tt), median(mt));
+        let gflops = |macs: usize, ms: f64| 2.0 * macs as f64 / ms / 1e6;
+        println!(
+            "| fast-{} ({:.0} / {:.0} GFLOP/s) | {tm:.1} / {tp:.1} | {mm:.1} / {mp:.1} | – | – |",
+            kernel.name(),
+            gflops(ft.macs(), tm),
+            gflops(fm.macs(), mm)
+        );
+    }
     Ok(())
 }
 
@@ -79,10 +114,16 @@ pub fn replan(backends: &[String], reps: usize, weights: &std::path::Path, steps
     println!("|---|---|---|---|---|---|---|---|");
     for name in backends {
         let dev: Device = crate::backend::device(name)?;
-        for schedule in [GuidanceSchedule::END2, GuidanceSchedule::NONE] {
+        let engines: &[bool] = if dev == Device::flex() { &[true, false] } else { &[false] };
+        for (&packed, schedule) in engines.iter().flat_map(|p| [(p, GuidanceSchedule::END2), (p, GuidanceSchedule::NONE)]) {
             let mut opts = crate::rollout_cmd::planner_options(false, false, steps, None, None)?;
             opts.guidance.schedule = schedule;
+            opts.packed_cpu = packed;
             let planner = crate::rollout_cmd::load_planner(weights, &dev, opts)?;
+            let label = match planner.packed_kernel() {
+                Some(k) => format!("{name} + packed {} ×{}", k.name(), rayon_threads()),
+                None => format!("{name} (burn kernels)"),
+            };
             let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions::default());
             ctl.set_input(ControlInput { direction: Some(Direction8::Right), skill: smg_core::Skill::Dribble });
             for _ in 0..5 {
@@ -103,7 +144,7 @@ pub fn replan(backends: &[String], reps: usize, weights: &std::path::Path, steps
                 .map(|k| format!("{:.1}{}", pick(&|t| t.mdm_steps_ms[k]).0, if runs[0].guided[k] { "*" } else { "" }))
                 .collect();
             println!(
-                "| {name} | {schedule} | {tm:.1} / {tp:.1} | {:.2} | {:.1} | {:.2} | {} | {:.2} |",
+                "| {label} | {schedule} | {tm:.1} / {tp:.1} | {:.2} | {:.1} | {:.2} | {} | {:.2} |",
                 pick(&|t| t.upload_ms).0,
                 pick(&|t| t.tgm_ms).0,
                 pick(&|t| t.hfte_ms).0,
@@ -113,4 +154,9 @@ pub fn replan(backends: &[String], reps: usize, weights: &std::path::Path, steps
         }
     }
     Ok(())
+}
+
+/// Threads of the pool the packed engine splits its products over.
+fn rayon_threads() -> usize {
+    std::env::var("RAYON_NUM_THREADS").ok().and_then(|v| v.parse().ok()).filter(|&n| n > 0).unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }

@@ -4,6 +4,7 @@
 #[cfg(feature = "train")]
 pub mod batch;
 pub mod config;
+pub mod fast;
 #[cfg(feature = "train")]
 pub mod losses;
 pub mod fk;

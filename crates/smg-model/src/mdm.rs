@@ -20,15 +20,15 @@ use smg_core::{Skill, FUTURE_FRAMES, PAST_FRAMES};
 /// The motion diffusion model.
 #[derive(Module, Debug)]
 pub struct Mdm {
-    time_in: Linear,
-    time_out: Linear,
-    skill: Linear,
-    trajectory: Linear,
-    past: Linear,
-    noisy: Linear,
-    position: PositionalEncoding,
-    encoder: TransformerEncoder,
-    out: Linear,
+    pub(crate) time_in: Linear,
+    pub(crate) time_out: Linear,
+    pub(crate) skill: Linear,
+    pub(crate) trajectory: Linear,
+    pub(crate) past: Linear,
+    pub(crate) noisy: Linear,
+    pub(crate) position: PositionalEncoding,
+    pub(crate) encoder: TransformerEncoder,
+    pub(crate) out: Linear,
 }
 
 /// Conditions of the motion model (normalised), fixed over the denoising steps.

@@ -16,13 +16,13 @@ use smg_core::{Skill, FUTURE_FRAMES, PAST_FRAMES};
 /// The trajectory model.
 #[derive(Module, Debug)]
 pub struct Tgm {
-    skill: Linear,
-    past: Linear,
-    goal: Linear,
-    noise: Linear,
-    position: PositionalEncoding,
-    encoder: TransformerEncoder,
-    out: Linear,
+    pub(crate) skill: Linear,
+    pub(crate) past: Linear,
+    pub(crate) goal: Linear,
+    pub(crate) noise: Linear,
+    pub(crate) position: PositionalEncoding,
+    pub(crate) encoder: TransformerEncoder,
+    pub(crate) out: Linear,
 }
 
 /// Inputs of one TGM call (normalised trajectories).

@@ -286,9 +286,16 @@ impl Controller {
 
     /// What the next replan needs (call when [`Controller::needs_plan`]).
     pub fn plan_request(&mut self) -> PlanRequest {
+        let req = self.preview_request();
         self.counters.requested += 1;
         self.replan_now = false;
-        let seed = self.options.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ self.counters.requested.wrapping_mul(0xD1B5_4A32_D192_ED03);
+        req
+    }
+
+    /// The request [`Controller::plan_request`] would make now, without
+    /// counting it (benchmarks replan from it and leave the session as it was).
+    pub fn preview_request(&self) -> PlanRequest {
+        let seed = self.options.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (self.counters.requested + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
         PlanRequest {
             skill: self.control.skill,
             past: self.history.iter().cloned().collect(),

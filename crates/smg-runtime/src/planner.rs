@@ -19,7 +19,8 @@ use smg_core::frame::{decode, encode, FRAME_DIM, NET_FRAME_DIM};
 use smg_core::trajectory::{TrajSample, TRAJ_DIM};
 use smg_core::{FrameState, GroundFrame, NormStats, Rng, Skeleton, Skill, FPS, FUTURE_FRAMES, PAST_FRAMES};
 use smg_model::schedule::{SamplingError, SamplingSchedule};
-use smg_model::tokens::one_hot;
+use smg_fast::{FastMdm, FastTgm, Kernel, MdmPrepared};
+use smg_model::tokens::{one_hot, sinusoid};
 use smg_model::weights::{load_mdm, load_tgm, WeightsError, WeightsMeta};
 use smg_model::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
 use web_time::Instant;
@@ -61,11 +62,20 @@ pub struct PlannerOptions {
     pub continuity: bool,
     /// Smooth the planned motion over time ([`smooth_motion`]).
     pub smoothing: bool,
+    /// On the CPU (burn's flex device), run both networks on the packed
+    /// engine of `smg-fast` instead of burn's generic kernels (same weights,
+    /// 2.5–3× faster; guidance still runs in burn). Ignored on other devices.
+    #[serde(default = "default_true")]
+    pub packed_cpu: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        PlannerOptions { steps: None, guidance: GuidanceOptions::default(), use_tgm: true, hfte: HfteParams::default(), continuity: true, smoothing: true }
+        PlannerOptions { steps: None, guidance: GuidanceOptions::default(), use_tgm: true, hfte: HfteParams::default(), continuity: true, smoothing: true, packed_cpu: true }
     }
 }
 
@@ -110,6 +120,16 @@ pub enum PlannerError {
     /// Reading a tensor back from the device failed.
     #[error("reading from the device: {0}")]
     Read(String),
+    /// The packed CPU engine refused the weights or an input.
+    #[error("packed CPU engine: {0}")]
+    Packed(#[from] smg_fast::FastError),
+}
+
+/// The two networks on the packed CPU engine, with the timestep features.
+struct PackedModels {
+    tgm: FastTgm,
+    mdm: FastMdm,
+    time: Vec<Vec<f32>>,
 }
 
 /// The two models with everything a replan reuses, on one device.
@@ -125,6 +145,7 @@ pub struct Planner {
     loss: LossTensors,
     options: PlannerOptions,
     trained_steps: usize,
+    packed: Option<PackedModels>,
 }
 
 impl Planner {
@@ -146,7 +167,15 @@ impl Planner {
         let time = (0..trained.steps).map(|t| mdm.time_features(&[t], device)).collect();
         let skeleton = Skeleton::reference();
         let loss = LossTensors::new(&mdm_meta.motion_norm.mean, &mdm_meta.motion_norm.std, &skeleton, device);
+        let packed = if options.packed_cpu && *device == Device::flex() {
+            let kernel = Kernel::detect();
+            let d = mdm_meta.config.d_model;
+            Some(PackedModels { tgm: tgm.to_fast(kernel)?, mdm: mdm.to_fast(kernel)?, time: (0..trained.steps).map(|t| sinusoid(t as f32, d)).collect() })
+        } else {
+            None
+        };
         Ok(Planner {
+            packed,
             tgm,
             mdm,
             device: device.clone(),
@@ -179,6 +208,11 @@ impl Planner {
     /// The skeleton poses are played on.
     pub fn skeleton(&self) -> &Skeleton {
         &self.skeleton
+    }
+
+    /// The CPU kernel of the packed engine, when the networks run on it.
+    pub fn packed_kernel(&self) -> Option<Kernel> {
+        self.packed.as_ref().map(|p| p.mdm.kernel())
     }
 
     /// The device the models run on.
@@ -247,21 +281,27 @@ impl Planner {
         let steps = self.sampling.len();
         let traj_noise: Vec<f32> = (0..FUTURE_FRAMES * TRAJ_DIM).map(|_| rng.normal()).collect();
         let motion_noise: Vec<f32> = (0..(steps + 1) * FUTURE_FRAMES * NET_FRAME_DIM).map(|_| rng.normal()).collect();
-        let skill = Tensor::<2>::from_data(TensorData::new(one_hot(&[req.skill.index()], Skill::COUNT), [1, Skill::COUNT]), &self.device);
+        let skill_host = one_hot(&[req.skill.index()], Skill::COUNT);
+        let skill = Tensor::<2>::from_data(TensorData::new(skill_host.clone(), [1, Skill::COUNT]), &self.device);
+        let past_host = past_motion.clone();
         let past_motion = self.tensor3(past_motion, PAST_FRAMES, NET_FRAME_DIM);
-        let noise = Tensor::<3>::from_data(TensorData::new(motion_noise, [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM]), &self.device);
         timings.upload_ms = ms(t0);
 
         // Stage 1: trajectory.
         let t1 = Instant::now();
         let predicted: Vec<TrajSample> = if self.options.use_tgm {
-            let out = self.tgm.forward(TgmInput {
-                skill: skill.clone(),
-                past: self.tensor3(past_traj, PAST_FRAMES, TRAJ_DIM),
-                goal: Tensor::from_data(TensorData::new(goal.to_vec(), [1, TRAJ_DIM]), &self.device),
-                noise: self.tensor3(traj_noise, FUTURE_FRAMES, TRAJ_DIM),
-            });
-            let raw = Self::read(out).await?;
+            let raw = match &self.packed {
+                Some(p) => p.tgm.forward(&skill_host, &past_traj, &goal, &traj_noise)?,
+                None => {
+                    let out = self.tgm.forward(TgmInput {
+                        skill: skill.clone(),
+                        past: self.tensor3(past_traj, PAST_FRAMES, TRAJ_DIM),
+                        goal: Tensor::from_data(TensorData::new(goal.to_vec(), [1, TRAJ_DIM]), &self.device),
+                        noise: self.tensor3(traj_noise, FUTURE_FRAMES, TRAJ_DIM),
+                    });
+                    Self::read(out).await?
+                }
+            };
             raw.chunks_exact(TRAJ_DIM)
                 .map(|c| {
                     let mut v = [0.0f32; TRAJ_DIM];
@@ -287,55 +327,25 @@ impl Planner {
             self.traj_norm.normalize(&mut v);
             traj_rows.extend_from_slice(&v);
         }
-        let cond = MdmCondition { skill, trajectory: self.tensor3(traj_rows, FUTURE_FRAMES, TRAJ_DIM), past: past_motion };
         timings.hfte_ms = ms(t2);
 
         // Stage 2: guided denoising.
-        let z = |k: usize| noise.clone().slice([k..k + 1, 0..FUTURE_FRAMES, 0..NET_FRAME_DIM]);
-        let mut x = z(0);
-        let g = &self.options.guidance;
-        for k in 0..steps {
-            let ts = Instant::now();
-            let t = self.sampling.timesteps[k];
-            let time = self.time[t].clone();
-            let (c1, c2, sigma) = (self.sampling.c1[k] as f32, self.sampling.c2[k] as f32, self.sampling.sigma[k] as f32);
-            let last_step = k + 1 == steps;
-            let guided = g.schedule.guided(k, steps);
-            let step_noise = if last_step { None } else { Some(z(k + 1)) };
-            x = if guided {
-                let (x0, grad) = match g.variant {
-                    GradientVariant::PredictedX0 => {
-                        let x0 = self.mdm.forward(x.clone(), time, &cond);
-                        let leaf = x0.clone().autodiff().require_grad();
-                        let grads = contact_loss(leaf.clone(), &self.loss, &g.loss).sum().backward();
-                        let grad = leaf.grad(&grads).unwrap_or_else(|| x0.zeros_like());
-                        (x0, grad)
-                    }
-                    GradientVariant::ThroughNetwork => {
-                        let leaf = x.clone().autodiff().require_grad();
-                        let x0 = self.mdm.forward(leaf.clone(), time, &cond);
-                        let grads = contact_loss(x0.clone(), &self.loss, &g.loss).sum().backward();
-                        let grad = leaf.grad(&grads).unwrap_or_else(|| x.zeros_like());
-                        (x0.inner(), grad)
-                    }
-                };
-                let mean = x0 * c1 + x.clone() * c2;
-                dsg_step(mean, grad, step_noise, sigma, g.rate)
-            } else {
-                let x0 = self.mdm.forward(x.clone(), time, &cond);
-                let mean = x0 * c1 + x.clone() * c2;
-                match step_noise {
-                    Some(n) => mean + n * sigma,
-                    None => mean,
-                }
-            };
-            timings.mdm_steps_ms.push(ms(ts));
-            timings.guided.push(guided);
-        }
+        let prepared = match &self.packed {
+            Some(p) => Some(p.mdm.prepare(&skill_host, &traj_rows, &past_host)?),
+            None => None,
+        };
+        let cond = MdmCondition { skill, trajectory: self.tensor3(traj_rows, FUTURE_FRAMES, TRAJ_DIM), past: past_motion };
+        let raw = match (&self.packed, &prepared) {
+            (Some(p), Some(prepared)) => self.denoise_packed(p, prepared, &cond, &motion_noise, &mut timings)?,
+            _ => {
+                let noise = Tensor::<3>::from_data(TensorData::new(motion_noise, [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM]), &self.device);
+                let x = self.denoise_burn(&cond, &noise, &mut timings);
+                Self::read(x).await?
+            }
+        };
 
-        // Read and decode.
+        // Decode.
         let t3 = Instant::now();
-        let raw = Self::read(x).await?;
         let mut rows: Vec<[f32; FRAME_DIM]> = raw
             .chunks_exact(NET_FRAME_DIM)
             .map(|c| {
@@ -360,6 +370,105 @@ impl Planner {
         timings.total_ms = ms(t0);
         let trajectory = trajectory.iter().map(|s| TrajSample::from_frame(&reference.to_world_frame(&s.frame()))).collect();
         Ok(Plan { first_frame: req.first_frame, frames, trajectory, timings })
+    }
+
+    /// The denoising loop with burn's networks, all on the device.
+    fn denoise_burn(&self, cond: &MdmCondition, noise: &Tensor<3>, timings: &mut PlanTimings) -> Tensor<3> {
+        let steps = self.sampling.len();
+        let z = |k: usize| noise.clone().slice([k..k + 1, 0..FUTURE_FRAMES, 0..NET_FRAME_DIM]);
+        let mut x = z(0);
+        let g = &self.options.guidance;
+        for k in 0..steps {
+            let ts = Instant::now();
+            let t = self.sampling.timesteps[k];
+            let time = self.time[t].clone();
+            let (c1, c2, sigma) = (self.sampling.c1[k] as f32, self.sampling.c2[k] as f32, self.sampling.sigma[k] as f32);
+            let last_step = k + 1 == steps;
+            let guided = g.schedule.guided(k, steps);
+            let step_noise = if last_step { None } else { Some(z(k + 1)) };
+            x = if guided {
+                let (x0, grad) = match g.variant {
+                    GradientVariant::PredictedX0 => {
+                        let x0 = self.mdm.forward(x.clone(), time, cond);
+                        let grad = self.loss_gradient(&x0);
+                        (x0, grad)
+                    }
+                    GradientVariant::ThroughNetwork => self.through_network(&x, time, cond),
+                };
+                let mean = x0 * c1 + x.clone() * c2;
+                dsg_step(mean, grad, step_noise, sigma, g.rate)
+            } else {
+                let x0 = self.mdm.forward(x.clone(), time, cond);
+                let mean = x0 * c1 + x.clone() * c2;
+                match step_noise {
+                    Some(n) => mean + n * sigma,
+                    None => mean,
+                }
+            };
+            timings.mdm_steps_ms.push(ms(ts));
+            timings.guided.push(guided);
+        }
+        x
+    }
+
+    /// The denoising loop on the packed CPU engine: the network and the
+    /// plain steps on the host, a guided step's loss gradient and DSG in burn.
+    fn denoise_packed(&self, p: &PackedModels, prepared: &MdmPrepared, cond: &MdmCondition, noise: &[f32], timings: &mut PlanTimings) -> Result<Vec<f32>, PlannerError> {
+        let steps = self.sampling.len();
+        let n = FUTURE_FRAMES * NET_FRAME_DIM;
+        let z = |k: usize| &noise[k * n..(k + 1) * n];
+        let mut x = z(0).to_vec();
+        let g = &self.options.guidance;
+        for k in 0..steps {
+            let ts = Instant::now();
+            let t = self.sampling.timesteps[k];
+            let (c1, c2, sigma) = (self.sampling.c1[k] as f32, self.sampling.c2[k] as f32, self.sampling.sigma[k] as f32);
+            let last_step = k + 1 == steps;
+            let guided = g.schedule.guided(k, steps);
+            x = if guided {
+                let x_t = self.tensor3(x.clone(), FUTURE_FRAMES, NET_FRAME_DIM);
+                let (x0, grad) = match g.variant {
+                    GradientVariant::PredictedX0 => {
+                        let x0 = self.tensor3(p.mdm.forward(&x, &p.time[t], prepared)?, FUTURE_FRAMES, NET_FRAME_DIM);
+                        let grad = self.loss_gradient(&x0);
+                        (x0, grad)
+                    }
+                    GradientVariant::ThroughNetwork => self.through_network(&x_t, self.time[t].clone(), cond),
+                };
+                let mean = x0 * c1 + x_t * c2;
+                let step_noise = if last_step { None } else { Some(self.tensor3(z(k + 1).to_vec(), FUTURE_FRAMES, NET_FRAME_DIM)) };
+                let out = dsg_step(mean, grad, step_noise, sigma, g.rate);
+                out.into_data().convert::<f32>().try_to_vec::<f32>().map_err(|e| PlannerError::Read(format!("{e:?}")))?
+            } else {
+                let x0 = p.mdm.forward(&x, &p.time[t], prepared)?;
+                let mut next: Vec<f32> = x0.iter().zip(&x).map(|(a, b)| a * c1 + b * c2).collect();
+                if !last_step {
+                    for (v, e) in next.iter_mut().zip(z(k + 1)) {
+                        *v += e * sigma;
+                    }
+                }
+                next
+            };
+            timings.mdm_steps_ms.push(ms(ts));
+            timings.guided.push(guided);
+        }
+        Ok(x)
+    }
+
+    /// ∇ of the contact loss with respect to x̂₀ (the official code's variant).
+    fn loss_gradient(&self, x0: &Tensor<3>) -> Tensor<3> {
+        let leaf = x0.clone().autodiff().require_grad();
+        let grads = contact_loss(leaf.clone(), &self.loss, &self.options.guidance.loss).sum().backward();
+        leaf.grad(&grads).unwrap_or_else(|| x0.zeros_like())
+    }
+
+    /// x̂₀ and ∇ of the contact loss with respect to x_t, through burn's network.
+    fn through_network(&self, x: &Tensor<3>, time: Tensor<2>, cond: &MdmCondition) -> (Tensor<3>, Tensor<3>) {
+        let leaf = x.clone().autodiff().require_grad();
+        let x0 = self.mdm.forward(leaf.clone(), time, cond);
+        let grads = contact_loss(x0.clone(), &self.loss, &self.options.guidance.loss).sum().backward();
+        let grad = leaf.grad(&grads).unwrap_or_else(|| x.zeros_like());
+        (x0.inner(), grad)
     }
 
     /// [`Planner::plan`] on the current thread (native backends).

@@ -5,6 +5,7 @@
 use burn::tensor::{Device, Tensor, TensorData};
 use glam::Vec2;
 use smg_core::frame::{BallEstimate, NET_FRAME_DIM};
+use smg_core::fk::forward_kinematics;
 use smg_core::{Rng, Skill, FPS};
 use smg_runtime::guidance::{contact_loss, contact_loss_host, ContactLossParams, LossTensors};
 use smg_runtime::input::{ControlInput, Direction8};
@@ -233,4 +234,31 @@ fn ten_minutes_of_random_input_stays_finite_grounded_and_follows_the_arrows() {
     assert!(c.recording().count() <= 301, "the export buffer is bounded");
     assert!(c.counters().recentred > 0 || c.origin() == glam::DVec2::ZERO);
     eprintln!("10 min: mean cos {mean_cos:.2}, counters {:?}", c.counters());
+}
+
+#[test]
+fn the_packed_cpu_engine_plans_what_burn_plans() {
+    let packed = planner(PlannerOptions::default());
+    let burn = planner(PlannerOptions { packed_cpu: false, ..Default::default() });
+    assert!(packed.packed_kernel().is_some() && burn.packed_kernel().is_none());
+    let mut c = Controller::new(&StartMotion::standing(), packed.skeleton().clone(), ControllerOptions { seed: 9, ..Default::default() });
+    c.set_input(ControlInput { direction: Some(Direction8::Right), skill: Skill::Dribble });
+    for _ in 0..5 {
+        c.advance();
+    }
+    let req = c.plan_request();
+    let (a, b) = (packed.plan_blocking(&req).unwrap(), burn.plan_blocking(&req).unwrap());
+    let worst = a
+        .frames
+        .iter()
+        .zip(&b.frames)
+        .flat_map(|(x, y)| {
+            let (px, py) = (forward_kinematics(packed.skeleton(), &x.pose), forward_kinematics(packed.skeleton(), &y.pose));
+            px.positions.into_iter().zip(py.positions).map(|(p, q)| (p - q).length()).collect::<Vec<_>>()
+        })
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "the packed engine's plan is {worst} m from burn's (8 steps, the last two guided)");
+    eprintln!("packed vs burn: largest joint difference {worst:e} m over {} frames", a.frames.len());
+    let again = packed.plan_blocking(&req).unwrap();
+    assert_eq!(a.frames, again.frames, "the packed engine must repeat itself bit for bit");
 }

@@ -63,6 +63,15 @@ impl Playground {
         serde_json::to_string(&self.session.stats()).map_err(|e| JsError::new(&e.to_string()))
     }
 
+    /// Times `reps` replans from the current state (the motion is not
+    /// changed), with or without the guided steps; JSON text of
+    /// `{ reps, guided, engine, medianMs, p90Ms, tgmMs, stepsMs, readMs }`.
+    #[wasm_bindgen(js_name = benchReplan)]
+    pub async fn bench_replan(&mut self, reps: u32, guided: bool) -> Result<String, JsError> {
+        let report = self.session.bench_replans(reps as usize, guided).await.map_err(|e| JsError::new(&e.to_string()))?;
+        serde_json::to_string(&report).map_err(|e| JsError::new(&e.to_string()))
+    }
+
     /// The last `seconds` of play as BVH text.
     #[wasm_bindgen(js_name = exportBvh)]
     pub fn export_bvh(&self, seconds: f32) -> String {

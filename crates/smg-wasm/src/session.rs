@@ -112,6 +112,38 @@ pub struct SessionStats {
     pub skill: String,
     /// Frames per plan now (k).
     pub replan_every: usize,
+    /// What runs the networks: `packed <kernel>` (the CPU engine) or `burn`.
+    pub engine: String,
+}
+
+/// Timings of [`Session::bench_replans`], ms.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct BenchReport {
+    /// Replans timed.
+    pub reps: usize,
+    /// Whether the guided steps ran.
+    pub guided: bool,
+    /// What runs the networks.
+    pub engine: String,
+    /// Median and 90th percentile of a whole replan.
+    pub median_ms: f64,
+    /// 90th percentile of a whole replan.
+    pub p90_ms: f64,
+    /// Median of the trajectory model (with its read).
+    pub tgm_ms: f64,
+    /// Median of each denoising step, in order.
+    pub steps_ms: Vec<f64>,
+    /// Median of the final read and decode.
+    pub read_ms: f64,
+}
+
+fn median_p90(mut v: Vec<f64>) -> (f64, f64) {
+    v.sort_by(|a, b| a.total_cmp(b));
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    (v[v.len() / 2], v[(v.len() * 9 / 10).min(v.len() - 1)])
 }
 
 /// A playground session.
@@ -216,7 +248,57 @@ impl Session {
             speed: self.controller.velocities().0.length(),
             skill: self.controller.input().skill.name().to_string(),
             replan_every: self.controller.options().replan_every,
+            engine: self.engine(),
         }
+    }
+
+    /// What runs the networks: `packed <kernel>` or `burn`.
+    pub fn engine(&self) -> String {
+        match self.planner.packed_kernel() {
+            Some(k) => format!("packed {}", k.name()),
+            None => "burn".into(),
+        }
+    }
+
+    /// Times `reps` replans from the current state (after 2 untimed ones),
+    /// with or without the guided steps; the session's motion is not changed.
+    pub async fn bench_replans(&mut self, reps: usize, guided: bool) -> Result<BenchReport, SessionError> {
+        let saved = *self.planner.options();
+        let mut opts = saved;
+        if !guided {
+            opts.guidance.schedule = GuidanceSchedule::NONE;
+        }
+        self.planner.set_options(opts)?;
+        let mut runs = Vec::new();
+        let mut failure = None;
+        for i in 0..reps.clamp(1, 200) + 2 {
+            let mut req = self.controller.preview_request();
+            req.seed = i as u64;
+            match self.planner.plan(&req).await {
+                Ok(plan) if i >= 2 => runs.push(plan.timings),
+                Ok(_) => {}
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
+            }
+        }
+        self.planner.set_options(saved)?;
+        if let Some(e) = failure {
+            return Err(e.into());
+        }
+        let pick = |f: &dyn Fn(&PlanTimings) -> f64| median_p90(runs.iter().map(f).collect());
+        let steps = runs.first().map_or(0, |r| r.mdm_steps_ms.len());
+        Ok(BenchReport {
+            reps: runs.len(),
+            guided,
+            engine: self.engine(),
+            median_ms: pick(&|t| t.total_ms).0,
+            p90_ms: pick(&|t| t.total_ms).1,
+            tgm_ms: pick(&|t| t.tgm_ms).0,
+            steps_ms: (0..steps).map(|k| pick(&|t| t.mdm_steps_ms.get(k).copied().unwrap_or(0.0)).0).collect(),
+            read_ms: pick(&|t| t.read_ms).0,
+        })
     }
 
     /// The last `seconds` of play as BVH text.

@@ -57,3 +57,19 @@ fn bvh_export_has_the_requested_length() {
     assert!(bvh.starts_with("HIERARCHY") && bvh.contains("Frames: 30"));
     assert!(s.stats().counters.accepted >= 1);
 }
+
+#[test]
+fn the_replan_benchmark_reports_every_step_and_leaves_the_motion_alone() {
+    let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+    let opts = SessionOptions { steps: Some(2), ..golden::options() };
+    let mut a = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
+    let mut b = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
+    assert!(a.engine().starts_with("packed "), "the CPU session runs the packed engine, not {}", a.engine());
+    let report = futures_lite::future::block_on(a.bench_replans(3, true)).unwrap();
+    assert_eq!((report.reps, report.steps_ms.len()), (3, 2));
+    assert!(report.median_ms > 0.0 && report.p90_ms >= report.median_ms);
+    let unguided = futures_lite::future::block_on(a.bench_replans(1, false)).unwrap();
+    assert!(!unguided.guided);
+    let (fa, fb) = (futures_lite::future::block_on(a.advance(20)).unwrap(), futures_lite::future::block_on(b.advance(20)).unwrap());
+    assert_eq!(fa, fb, "benchmarking must not change what the session plays");
+}

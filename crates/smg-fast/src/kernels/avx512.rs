@@ -1,0 +1,29 @@
+//! AVX-512F micro-kernel: 12 rows × 32 columns (24 zmm accumulators).
+
+use std::arch::x86_64::*;
+
+/// See [`super::block`]; `MR` = 12, `NR` = 32.
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn block(rows: usize, k: usize, a: *const f32, b: *const f32, bias: *const f32, c: *mut f32, ldc: usize) {
+    const MR: usize = 12;
+    let z0 = _mm512_loadu_ps(bias);
+    let z1 = _mm512_loadu_ps(bias.add(16));
+    let mut lo = [z0; MR];
+    let mut hi = [z1; MR];
+    let (mut ap, mut bp) = (a, b);
+    for _ in 0..k {
+        let b0 = _mm512_loadu_ps(bp);
+        let b1 = _mm512_loadu_ps(bp.add(16));
+        for r in 0..MR {
+            let av = _mm512_set1_ps(*ap.add(r));
+            lo[r] = _mm512_fmadd_ps(av, b0, lo[r]);
+            hi[r] = _mm512_fmadd_ps(av, b1, hi[r]);
+        }
+        ap = ap.add(MR);
+        bp = bp.add(32);
+    }
+    for r in 0..rows.min(MR) {
+        _mm512_storeu_ps(c.add(r * ldc), lo[r]);
+        _mm512_storeu_ps(c.add(r * ldc + 16), hi[r]);
+    }
+}
