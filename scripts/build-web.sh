@@ -2,8 +2,10 @@
 # Builds the wasm module (pkg/) and the page (web/dist/), with the committed weights.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --locked --release --target wasm32-unknown-unknown --target-dir target/wasm -p smg-wasm
-wasm-bindgen --target web --out-dir pkg --out-name smg_wasm target/wasm/wasm32-unknown-unknown/release/smg_wasm.wasm
+# The wasm-release profile (Cargo.toml): opt-level "s" and whole-program LTO
+# for size, full optimisation for the numeric crates.
+cargo build --locked --profile wasm-release --target wasm32-unknown-unknown --target-dir target/wasm -p smg-wasm
+wasm-bindgen --target web --remove-name-section --remove-producers-section --out-dir pkg --out-name smg_wasm target/wasm/wasm32-unknown-unknown/wasm-release/smg_wasm.wasm
 (cd web && { [ -d node_modules ] || npm ci --no-audit --no-fund; } && npm run build)
 mkdir -p web/dist/weights
 cp weights/tgm.safetensors weights/mdm.safetensors weights/tgm.manifest.json weights/mdm.manifest.json web/dist/weights/

@@ -191,12 +191,12 @@ impl Encoder {
         let qkv: &[f32] = qkv;
         let head = |h: usize| -> Vec<f32> {
             let mut keys = PackedMatrix::empty(self.kernel);
-            keys.pack_with(dk, t, |kk, j| qkv[j * 3 * d + d + h * dk + kk]);
+            keys.pack_transposed_of(&qkv[d + h * dk..], 3 * d, dk, t);
             let mut scores = vec![0.0f32; t * t];
             matmul(&qkv[h * dk..], 3 * d, t, &keys, &mut scores, t);
             softmax_rows(&mut scores, t);
             let mut values = PackedMatrix::empty(self.kernel);
-            values.pack_with(t, dk, |j, kk| qkv[j * 3 * d + 2 * d + h * dk + kk]);
+            values.pack_rows_of(&qkv[2 * d + h * dk..], 3 * d, t, dk);
             let mut out = vec![0.0f32; t * dk];
             matmul(&scores, t, t, &values, &mut out, dk);
             out

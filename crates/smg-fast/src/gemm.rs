@@ -61,6 +61,47 @@ impl PackedMatrix {
         self.bias.resize(panels * nr, 0.0);
     }
 
+    /// Packs `k × n` values stored row-major at `src[row · ld + col]`
+    /// (a strided block of a larger matrix), reusing the buffers; bias zero.
+    pub fn pack_rows_of(&mut self, src: &[f32], ld: usize, k: usize, n: usize) {
+        self.reset(k, n);
+        let nr = self.kernel.nr();
+        for (p, panel) in self.panels.chunks_exact_mut(k * nr).enumerate() {
+            let (col, cols) = (p * nr, (n - p * nr).min(nr));
+            for (row, dst) in panel.chunks_exact_mut(nr).enumerate() {
+                dst[..cols].copy_from_slice(&src[row * ld + col..row * ld + col + cols]);
+            }
+        }
+    }
+
+    /// Packs the transpose of a block: value (row, col) = `src[col · ld + row]`
+    /// for a `k × n` result (the keys of attention, `Kᵀ`).
+    pub fn pack_transposed_of(&mut self, src: &[f32], ld: usize, k: usize, n: usize) {
+        self.reset(k, n);
+        let nr = self.kernel.nr();
+        for (p, panel) in self.panels.chunks_exact_mut(k * nr).enumerate() {
+            let (col, cols) = (p * nr, (n - p * nr).min(nr));
+            for j in 0..cols {
+                let from = &src[(col + j) * ld..(col + j) * ld + k];
+                for (row, v) in from.iter().enumerate() {
+                    panel[row * nr + j] = *v;
+                }
+            }
+        }
+    }
+
+    /// Zeroed buffers for a `k × n` matrix.
+    fn reset(&mut self, k: usize, n: usize) {
+        let nr = self.kernel.nr();
+        let panels = n.div_ceil(nr);
+        self.k = k;
+        self.n = n;
+        self.panels.clear();
+        self.panels.resize(panels * k * nr, 0.0);
+        self.bias.clear();
+        self.bias.resize(panels * nr, 0.0);
+    }
+
     /// Rows of the matrix (the inner dimension of a product).
     pub fn k(&self) -> usize {
         self.k
@@ -86,21 +127,15 @@ impl PackedMatrix {
     }
 }
 
-/// A raw pointer that may cross to the other worker: the two halves of a
-/// product write disjoint columns of C.
-#[derive(Clone, Copy)]
-struct SharedOut(*mut f32);
-unsafe impl Send for SharedOut {}
-unsafe impl Sync for SharedOut {}
-
 /// Products smaller than this many multiply-adds stay on one thread.
 pub const PARALLEL_MACS: usize = 1 << 20;
 
 /// `C[m × n] = bias + A[m × k] · B`, with A row-major at stride `lda` and C
-/// at stride `ldc`. A is first copied into blocks of `MR` interleaved rows
-/// (so the kernel reads it at constant offsets); large products are then
-/// split over two threads (feature `parallel`) by columns, so the result
-/// does not depend on the split.
+/// at stride `ldc`. A is first copied into blocks of interleaved rows (so
+/// the kernel reads it at constant offsets). Large products are split over
+/// two threads (feature `parallel`) by rows, at a block boundary, each
+/// thread packing its own rows; every element of C is computed the same way
+/// whatever the split, so the result does not depend on it.
 ///
 /// Panics if the slices are too short for the shapes.
 pub fn matmul(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], ldc: usize) {
@@ -111,61 +146,90 @@ pub fn matmul(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], 
     assert!(a.len() >= (m - 1) * lda + b.k, "A is too short for {m} rows");
     assert!(c.len() >= (m - 1) * ldc + b.n, "C is too short for {m} rows");
     assert!(b.kernel.is_available(), "kernel {} is not available here", b.kernel.name());
-    let packed_a = pack_rows(a, lda, m, b.k, b.kernel.mr());
-    let panels = b.panel_count();
-    let out = SharedOut(c.as_mut_ptr());
     #[cfg(feature = "parallel")]
-    if b.macs(m) >= PARALLEL_MACS && panels >= 2 && rayon::current_num_threads() > 1 {
-        let half = panels / 2;
-        rayon::join(
-            || unsafe { matmul_panels(&packed_a, m, b, out, ldc, 0..half) },
-            || unsafe { matmul_panels(&packed_a, m, b, out, ldc, half..panels) },
-        );
-        return;
-    }
-    // SAFETY: the shapes were checked above; one thread writes all of C.
-    unsafe { matmul_panels(&packed_a, m, b, out, ldc, 0..panels) }
-}
-
-/// A's rows in blocks of `mr`, each block k-major (`block[kk · mr + r]`),
-/// the last block zero-padded.
-fn pack_rows(a: &[f32], lda: usize, m: usize, k: usize, mr: usize) -> Vec<f32> {
-    let blocks = m.div_ceil(mr);
-    let mut out = vec![0.0f32; blocks * k * mr];
-    for (bi, block) in out.chunks_exact_mut(k * mr).enumerate() {
-        for r in 0..mr.min(m - bi * mr) {
-            let row = &a[(bi * mr + r) * lda..(bi * mr + r) * lda + k];
-            for (kk, v) in row.iter().enumerate() {
-                block[kk * mr + r] = *v;
-            }
+    if b.macs(m) >= PARALLEL_MACS && rayon::current_num_threads() > 1 {
+        if let Some(split) = row_split(m, b.kernel) {
+            let (top, bottom) = c.split_at_mut(split * ldc);
+            rayon::join(|| matmul_rows(&a[..(split - 1) * lda + b.k], lda, split, b, top, ldc), || matmul_rows(&a[split * lda..], lda, m - split, b, bottom, ldc));
+            return;
         }
     }
+    matmul_rows(a, lda, m, b, c, ldc);
+}
+
+/// Where to split `m` rows between two threads: a multiple of the short
+/// block (6 on AVX-512, else `mr`) near the middle, `None` if too few rows.
+#[cfg(feature = "parallel")]
+fn row_split(m: usize, kernel: Kernel) -> Option<usize> {
+    let unit = kernel.block_rows(0);
+    let split = ((m / 2 + unit / 2) / unit) * unit;
+    (split > 0 && split < m).then_some(split)
+}
+
+/// The whole product for `m` rows on the current thread.
+fn matmul_rows(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], ldc: usize) {
+    let packed_a = pack_rows(a, lda, m, b.k, b.kernel);
+    // SAFETY: the shapes were checked by `matmul`; `c` is this thread's own rows.
+    unsafe { matmul_panels(&packed_a, m, b, c.as_mut_ptr(), ldc) }
+}
+
+/// A's rows in blocks ([`Kernel::block_rows`] wide), each block k-major
+/// (`block[kk · w + r]`), the last block zero-padded.
+fn pack_rows(a: &[f32], lda: usize, m: usize, k: usize, kernel: Kernel) -> Vec<f32> {
+    let mut out = Vec::with_capacity(m.div_ceil(kernel.mr()) * kernel.mr() * k);
+    pack_rows_into(&mut out, a, lda, m, k, kernel);
     out
 }
 
-/// The product restricted to a range of panels (columns).
+crate::ops::multiversion! {
+    /// [`pack_rows`] into a buffer.
+    pub fn pack_rows_into(out: &mut Vec<f32>, a: &[f32], lda: usize, m: usize, k: usize, kernel: Kernel) {
+    let mut row = 0;
+    while row < m {
+        let w = kernel.block_rows(m - row);
+        let start = out.len();
+        out.resize(start + w * k, 0.0);
+        let block = &mut out[start..start + w * k];
+        for r in 0..w.min(m - row) {
+            let src = &a[(row + r) * lda..(row + r) * lda + k];
+            // SAFETY: block holds w × k values and kk < k, r < w.
+            let dst = block.as_mut_ptr();
+            for (kk, v) in src.iter().enumerate() {
+                unsafe { *dst.add(kk * w + r) = *v };
+            }
+        }
+        row += w;
+    }
+}
+}
+
+/// The product over every panel for `m` rows of packed A.
 ///
 /// # Safety
-/// Shapes as checked by [`matmul`]; no other thread may write these columns.
-unsafe fn matmul_panels(packed_a: &[f32], m: usize, b: &PackedMatrix, c: SharedOut, ldc: usize, panels: std::ops::Range<usize>) {
-    let (nr, mr, k) = (b.kernel.nr(), b.kernel.mr(), b.k);
+/// Shapes as checked by [`matmul`]; `c` must hold `m` rows at stride `ldc`.
+unsafe fn matmul_panels(packed_a: &[f32], m: usize, b: &PackedMatrix, c: *mut f32, ldc: usize) {
+    let (nr, k) = (b.kernel.nr(), b.k);
     let mut edge = [0.0f32; 12 * 32];
-    for p in panels {
+    for p in 0..b.panel_count() {
         let panel = b.panels.as_ptr().add(p * k * nr);
         let bias = b.bias.as_ptr().add(p * nr);
         let col = p * nr;
         let cols = (b.n - col).min(nr);
-        for (bi, row) in (0..m).step_by(mr).enumerate() {
-            let rows = (m - row).min(mr);
-            let a_block = packed_a.as_ptr().add(bi * k * mr);
+        let (mut row, mut offset) = (0, 0);
+        while row < m {
+            let w = b.kernel.block_rows(m - row);
+            let rows = (m - row).min(w);
+            let a_block = packed_a.as_ptr().add(offset);
             if cols == nr {
-                block(b.kernel, rows, k, a_block, panel, bias, c.0.add(row * ldc + col), ldc);
+                block(b.kernel, rows, k, a_block, panel, bias, c.add(row * ldc + col), ldc);
             } else {
                 block(b.kernel, rows, k, a_block, panel, bias, edge.as_mut_ptr(), nr);
                 for r in 0..rows {
-                    std::ptr::copy_nonoverlapping(edge.as_ptr().add(r * nr), c.0.add((row + r) * ldc + col), cols);
+                    std::ptr::copy_nonoverlapping(edge.as_ptr().add(r * nr), c.add((row + r) * ldc + col), cols);
                 }
             }
+            row += w;
+            offset += w * k;
         }
     }
 }
@@ -238,6 +302,22 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn strided_and_transposed_packing_agree_with_the_generic_one() {
+        let kernel = Kernel::detect();
+        let src = data(20 * 50, 9);
+        let (k, n) = (13, 37);
+        let mut generic = PackedMatrix::empty(kernel);
+        generic.pack_with(k, n, |r, c| src[r * 50 + 3 + c]);
+        let mut direct = PackedMatrix::empty(kernel);
+        direct.pack_rows_of(&src[3..], 50, k, n);
+        assert_eq!(generic.panels, direct.panels);
+        let (k, n) = (11, 19);
+        generic.pack_with(k, n, |r, c| src[c * 50 + 5 + r]);
+        direct.pack_transposed_of(&src[5..], 50, k, n);
+        assert_eq!(generic.panels, direct.panels);
     }
 
     #[test]

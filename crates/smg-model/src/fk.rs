@@ -56,28 +56,57 @@ pub fn forward_kinematics(frames: Tensor<3>, skeleton: &Skeleton, device: &Devic
     forward_kinematics_with(frames, &SkeletonOffsets::new(skeleton, device))
 }
 
-/// [`forward_kinematics`] with offsets already on the device.
+/// Forward kinematics of every joint, `[b, f, 24, 3]`: see [`joint_positions`].
 pub fn forward_kinematics_with(frames: Tensor<3>, offsets: &SkeletonOffsets) -> Tensor<4> {
+    let all: Vec<usize> = (0..JOINT_COUNT).collect();
+    joint_positions(frames, offsets, &all)
+}
+
+/// Positions of the `wanted` joints, `[b, f, wanted.len(), 3]`, from
+/// denormalised frames `[b, f, ≥ 147]` (6D rotations then the root
+/// position). Only the chains from the root to those joints are computed
+/// (the contact loss needs 4 foot joints: 7 rotations instead of 24).
+pub fn joint_positions(frames: Tensor<3>, offsets: &SkeletonOffsets, wanted: &[usize]) -> Tensor<4> {
     let [b, f, w] = frames.dims();
     let n = b * f;
+    // Which joints need a position (the wanted ones and their ancestors) and a
+    // global rotation (the ancestors only).
+    let mut needs_position = [false; JOINT_COUNT];
+    let mut needs_rotation = [false; JOINT_COUNT];
+    for &j in wanted {
+        needs_position[j] = true;
+        let mut a = PARENTS[j];
+        while a >= 0 {
+            needs_position[a as usize] = true;
+            needs_rotation[a as usize] = true;
+            a = PARENTS[a as usize];
+        }
+    }
+    let rotated: Vec<usize> = (0..JOINT_COUNT).filter(|&j| needs_rotation[j]).collect();
     let flat = frames.reshape([n, w]);
-    let rots = rot6d_to_matrix(flat.clone().slice([0..n, 0..JOINT_COUNT * 6]).reshape([n * JOINT_COUNT, 6])).reshape([n, JOINT_COUNT, 3, 3]);
+    let sixd = Tensor::cat(rotated.iter().map(|&j| flat.clone().slice([0..n, j * 6..j * 6 + 6])).collect(), 1);
+    let rots = rot6d_to_matrix(sixd.reshape([n * rotated.len(), 6])).reshape([n, rotated.len(), 3, 3]);
     let root = flat.slice([0..n, ROOT_POS..ROOT_POS + 3]);
-    let mut globals: Vec<Tensor<3>> = Vec::with_capacity(JOINT_COUNT);
-    let mut positions: Vec<Tensor<2>> = Vec::with_capacity(JOINT_COUNT);
+    let mut globals: Vec<Option<Tensor<3>>> = vec![None; JOINT_COUNT];
+    let mut positions: Vec<Option<Tensor<2>>> = vec![None; JOINT_COUNT];
     for j in 0..JOINT_COUNT {
-        let local = rots.clone().slice([0..n, j..j + 1, 0..3, 0..3]).reshape([n, 3, 3]);
+        if !needs_position[j] {
+            continue;
+        }
+        let local = rotated.iter().position(|&r| r == j).map(|i| rots.clone().slice([0..n, i..i + 1, 0..3, 0..3]).reshape([n, 3, 3]));
         if PARENTS[j] < 0 {
-            globals.push(local);
-            positions.push(root.clone());
+            positions[j] = Some(root.clone());
+            globals[j] = local;
             continue;
         }
         let p = PARENTS[j] as usize;
-        let rotated = (globals[p].clone() * offsets.joint(j)).sum_dim(2).reshape([n, 3]);
-        positions.push(positions[p].clone() + rotated);
-        globals.push(globals[p].clone().matmul(local));
+        let (Some(parent_rot), Some(parent_pos)) = (globals[p].clone(), positions[p].clone()) else { unreachable!("parents come before their children") };
+        let offset = (parent_rot.clone() * offsets.joint(j)).sum_dim(2).reshape([n, 3]);
+        positions[j] = Some(parent_pos + offset);
+        globals[j] = local.map(|l| parent_rot.matmul(l));
     }
-    Tensor::stack::<3>(positions, 1).reshape([b, f, JOINT_COUNT, 3])
+    let out: Vec<Tensor<2>> = wanted.iter().map(|&j| positions[j].clone().unwrap_or_else(|| unreachable!("every wanted joint was computed"))).collect();
+    Tensor::stack::<3>(out, 1).reshape([b, f, wanted.len(), 3])
 }
 
 #[cfg(test)]
@@ -104,12 +133,21 @@ mod tests {
             rows.extend(encode(&f, &GroundFrame::WORLD, true));
             want.push(fk_ref(&skel, &pose).positions);
         }
-        let t = Tensor::<3>::from_data(TensorData::new(rows, [2, 2, FRAME_DIM]), &device);
+        let t = Tensor::<3>::from_data(TensorData::new(rows.clone(), [2, 2, FRAME_DIM]), &device);
         let got = forward_kinematics(t, &skel, &device).into_data().try_to_vec::<f32>().unwrap();
         for (i, w) in want.iter().enumerate() {
             for j in 0..JOINT_COUNT {
                 let g = Vec3::new(got[(i * 24 + j) * 3], got[(i * 24 + j) * 3 + 1], got[(i * 24 + j) * 3 + 2]);
                 assert!((g - w[j]).length() < 1e-4, "frame {i} joint {j}: {g:?} vs {:?}", w[j]);
+            }
+        }
+        let feet = [7, 8, 10, 11];
+        let t = Tensor::<3>::from_data(TensorData::new(rows.clone(), [2, 2, FRAME_DIM]), &device);
+        let got = joint_positions(t, &SkeletonOffsets::new(&skel, &device), &feet).into_data().try_to_vec::<f32>().unwrap();
+        for (i, w) in want.iter().enumerate() {
+            for (k, &j) in feet.iter().enumerate() {
+                let g = Vec3::new(got[(i * 4 + k) * 3], got[(i * 4 + k) * 3 + 1], got[(i * 4 + k) * 3 + 2]);
+                assert!((g - w[j]).length() < 1e-4, "subset: frame {i} joint {j}: {g:?} vs {:?}", w[j]);
             }
         }
     }

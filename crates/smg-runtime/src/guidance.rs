@@ -18,7 +18,7 @@ use smg_core::contact::ContactThresholds;
 use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, ROOT_POS};
 use smg_core::skeleton::{joint, JOINT_COUNT};
 use smg_core::FPS;
-use smg_model::fk::{forward_kinematics_with, SkeletonOffsets};
+use smg_model::fk::{joint_positions, SkeletonOffsets};
 
 /// The foot joints that may touch the ball, with their ground-height limits.
 pub const FOOT_JOINTS: [(usize, f32); 4] = [(joint::L_ANKLE, 0.10), (joint::R_ANKLE, 0.10), (joint::L_FOOT, 0.05), (joint::R_FOOT, 0.05)];
@@ -94,7 +94,8 @@ fn slice3(t: &Tensor<3>, from: usize, to: usize) -> Tensor<3> {
 pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossParams) -> Tensor<1> {
     let [b, f, _] = x0_normalised.dims();
     let x = x0_normalised * k.std.clone() + k.mean.clone();
-    let joints = forward_kinematics_with(x.clone(), &k.offsets); // [b, f, 24, 3]
+    let foot_joints: Vec<usize> = FOOT_JOINTS.iter().map(|(j, _)| *j).collect();
+    let feet = joint_positions(x.clone(), &k.offsets, &foot_joints); // [b, f, 4, 3]
     let root = slice3(&x, ROOT_POS, ROOT_POS + 3);
     let rel = slice3(&x, BALL_REL, BALL_REL + 3);
     let w = slice3(&x, CONTROL_WEIGHT, CONTROL_WEIGHT + 1);
@@ -110,7 +111,6 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
     let ball_contact = hit * reliable; // [b, f, 1]
 
     // Foot joints and their ground contact (official rule) on detached values.
-    let feet = Tensor::cat(FOOT_JOINTS.iter().map(|(j, _)| joints.clone().slice([0..b, 0..f, *j..*j + 1, 0..3])).collect(), 2); // [b, f, 4, 3]
     let fd = feet.clone().detach();
     let height = fd.clone().slice([0..b, 0..f, 0..4, 1..2]).reshape([b, f, 4]);
     let step = fd.clone().slice([0..b, 1..f, 0..4, 0..3]) - fd.clone().slice([0..b, 0..f - 1, 0..4, 0..3]);

@@ -1,11 +1,20 @@
-//! AVX-512F micro-kernel: 12 rows × 32 columns (24 zmm accumulators).
+//! AVX-512F micro-kernel: 12 rows × 32 columns (24 zmm accumulators), and a
+//! 6-row variant for the last rows of a product.
 
 use std::arch::x86_64::*;
 
-/// See [`super::block`]; `MR` = 12, `NR` = 32.
-#[target_feature(enable = "avx512f")]
+/// See [`super::block`]; `MR` = 12 (6 when `rows` ≤ 6, matching
+/// [`super::Kernel::block_rows`]), `NR` = 32.
 pub(super) unsafe fn block(rows: usize, k: usize, a: *const f32, b: *const f32, bias: *const f32, c: *mut f32, ldc: usize) {
-    const MR: usize = 12;
+    if rows > 6 {
+        rows_of::<12>(rows, k, a, b, bias, c, ldc)
+    } else {
+        rows_of::<6>(rows, k, a, b, bias, c, ldc)
+    }
+}
+
+#[target_feature(enable = "avx512f")]
+unsafe fn rows_of<const MR: usize>(rows: usize, k: usize, a: *const f32, b: *const f32, bias: *const f32, c: *mut f32, ldc: usize) {
     let z0 = _mm512_loadu_ps(bias);
     let z1 = _mm512_loadu_ps(bias.add(16));
     let mut lo = [z0; MR];

@@ -74,6 +74,15 @@ impl Kernel {
         }
     }
 
+    /// Rows in the next block of A when `remaining` rows are left: `mr`, or
+    /// 6 for a short tail on AVX-512 (which has a 6-row variant).
+    pub fn block_rows(self, remaining: usize) -> usize {
+        match self {
+            Kernel::Avx512 if remaining <= 6 => 6,
+            k => k.mr(),
+        }
+    }
+
     /// A short name for reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -85,9 +94,10 @@ impl Kernel {
     }
 }
 
-/// One block: `C[rows × NR] = bias[NR] + A[MR × k] · B[k × NR]`, where A
-/// is packed MR-interleaved (`a[kk · MR + r]`, zero rows past the end) and
-/// only the first `rows` rows of C are written.
+/// One block: `C[rows × NR] = bias[NR] + A[w × k] · B[k × NR]`, where A is
+/// packed w-interleaved (`a[kk · w + r]`, zero rows past the end), w is
+/// [`Kernel::block_rows`] of the rows left, and only the first `rows` rows
+/// of C are written.
 ///
 /// # Safety
 /// `kernel` must be available on this CPU; `a` must hold `k × MR` values,
