@@ -13,6 +13,7 @@
 //! * [`start`]: the motion play starts from.
 
 pub mod bvh;
+pub mod contact_gradient;
 pub mod controller;
 pub mod guidance;
 pub mod hfte;

@@ -8,6 +8,7 @@
 //! on the device. Reads are `async` (`into_data_async`), so on WebGPU a
 //! replan is a future that never blocks the thread.
 
+use crate::contact_gradient::{dsg_step_host, HostLoss};
 use crate::guidance::{contact_loss, dsg_step, ContactLossParams, GradientVariant, LossTensors};
 use crate::hfte::{blend, continue_from_past, straight_line, target_yaw, HfteParams};
 use crate::plan::{Plan, PlanTimings, PlannedFrame};
@@ -130,6 +131,7 @@ struct PackedModels {
     tgm: FastTgm,
     mdm: FastMdm,
     time: Vec<Vec<f32>>,
+    loss: HostLoss,
 }
 
 /// The two models with everything a replan reuses, on one device.
@@ -170,7 +172,12 @@ impl Planner {
         let packed = if options.packed_cpu && *device == Device::flex() {
             let kernel = Kernel::detect();
             let d = mdm_meta.config.d_model;
-            Some(PackedModels { tgm: tgm.to_fast(kernel)?, mdm: mdm.to_fast(kernel)?, time: (0..trained.steps).map(|t| sinusoid(t as f32, d)).collect() })
+            Some(PackedModels {
+                tgm: tgm.to_fast(kernel)?,
+                mdm: mdm.to_fast(kernel)?,
+                time: (0..trained.steps).map(|t| sinusoid(t as f32, d)).collect(),
+                loss: HostLoss::new(&mdm_meta.motion_norm.mean, &mdm_meta.motion_norm.std, &skeleton),
+            })
         } else {
             None
         };
@@ -411,8 +418,10 @@ impl Planner {
         x
     }
 
-    /// The denoising loop on the packed CPU engine: the network and the
-    /// plain steps on the host, a guided step's loss gradient and DSG in burn.
+    /// The denoising loop on the packed CPU engine, all on the host: the
+    /// network, the plain steps, and a guided step's loss gradient and DSG
+    /// ([`HostLoss`]; the x_t variant, which differentiates through the
+    /// network, still runs burn's autodiff).
     fn denoise_packed(&self, p: &PackedModels, prepared: &MdmPrepared, cond: &MdmCondition, noise: &[f32], timings: &mut PlanTimings) -> Result<Vec<f32>, PlannerError> {
         let steps = self.sampling.len();
         let n = FUTURE_FRAMES * NET_FRAME_DIM;
@@ -425,25 +434,23 @@ impl Planner {
             let (c1, c2, sigma) = (self.sampling.c1[k] as f32, self.sampling.c2[k] as f32, self.sampling.sigma[k] as f32);
             let last_step = k + 1 == steps;
             let guided = g.schedule.guided(k, steps);
-            x = if guided {
+            let step_noise = if last_step { None } else { Some(z(k + 1)) };
+            x = if guided && g.variant == GradientVariant::PredictedX0 {
+                let x0 = p.mdm.forward(&x, &p.time[t], prepared)?;
+                let (_, grad) = p.loss.loss_and_gradient(&x0, &g.loss);
+                let mean: Vec<f32> = x0.iter().zip(&x).map(|(a, b)| a * c1 + b * c2).collect();
+                dsg_step_host(&mean, &grad, step_noise, sigma, g.rate)
+            } else if guided {
                 let x_t = self.tensor3(x.clone(), FUTURE_FRAMES, NET_FRAME_DIM);
-                let (x0, grad) = match g.variant {
-                    GradientVariant::PredictedX0 => {
-                        let x0 = self.tensor3(p.mdm.forward(&x, &p.time[t], prepared)?, FUTURE_FRAMES, NET_FRAME_DIM);
-                        let grad = self.loss_gradient(&x0);
-                        (x0, grad)
-                    }
-                    GradientVariant::ThroughNetwork => self.through_network(&x_t, self.time[t].clone(), cond),
-                };
+                let (x0, grad) = self.through_network(&x_t, self.time[t].clone(), cond);
                 let mean = x0 * c1 + x_t * c2;
-                let step_noise = if last_step { None } else { Some(self.tensor3(z(k + 1).to_vec(), FUTURE_FRAMES, NET_FRAME_DIM)) };
-                let out = dsg_step(mean, grad, step_noise, sigma, g.rate);
+                let out = dsg_step(mean, grad, step_noise.map(|z| self.tensor3(z.to_vec(), FUTURE_FRAMES, NET_FRAME_DIM)), sigma, g.rate);
                 out.into_data().convert::<f32>().try_to_vec::<f32>().map_err(|e| PlannerError::Read(format!("{e:?}")))?
             } else {
                 let x0 = p.mdm.forward(&x, &p.time[t], prepared)?;
                 let mut next: Vec<f32> = x0.iter().zip(&x).map(|(a, b)| a * c1 + b * c2).collect();
-                if !last_step {
-                    for (v, e) in next.iter_mut().zip(z(k + 1)) {
+                if let Some(noise) = step_noise {
+                    for (v, e) in next.iter_mut().zip(noise) {
                         *v += e * sigma;
                     }
                 }

@@ -1,0 +1,299 @@
+//! The contact loss of [`crate::guidance::contact_loss`] and its exact
+//! gradient with respect to the normalised x̂₀, computed on the host by a
+//! hand-written backward pass (forward kinematics of the two leg chains,
+//! Gram–Schmidt 6D rotations, the ball from the control-weight encoding),
+//! plus the DSG step on host vectors.
+//!
+//! On the CPU this replaces burn's autodiff graph of a few hundred small
+//! tensor operations (≈ 2 ms per guided step) with ≈ 0.1 ms of arithmetic;
+//! the tests check both against the device version.
+
+use crate::guidance::{ContactLossParams, FOOT_JOINTS};
+use glam::{Mat3, Vec3};
+use smg_core::contact::ContactThresholds;
+use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, ROOT_POS};
+use smg_core::skeleton::{Skeleton, JOINT_COUNT, PARENTS};
+use smg_core::FPS;
+
+/// What the loss needs besides x̂₀: the normalisation and the skeleton.
+#[derive(Clone, Debug)]
+pub struct HostLoss {
+    mean: Vec<f32>,
+    std: Vec<f32>,
+    offsets: [Vec3; JOINT_COUNT],
+    /// Joints whose global rotation a foot position depends on.
+    rotated: Vec<usize>,
+}
+
+/// A 6D rotation's matrix (rows b₁, b₂, b₃) with what its backward pass needs.
+#[derive(Clone, Copy)]
+struct Rot6 {
+    a1: Vec3,
+    a2: Vec3,
+    l1: f32,
+    u: Vec3,
+    l2: f32,
+    b1: Vec3,
+    b2: Vec3,
+    b3: Vec3,
+}
+
+impl Rot6 {
+    fn new(d: &[f32]) -> Rot6 {
+        let a1 = Vec3::new(d[0], d[1], d[2]);
+        let a2 = Vec3::new(d[3], d[4], d[5]);
+        let l1 = (a1.length_squared() + 1e-8).sqrt();
+        let b1 = a1 / l1;
+        let u = a2 - b1 * b1.dot(a2);
+        let l2 = (u.length_squared() + 1e-8).sqrt();
+        let b2 = u / l2;
+        Rot6 { a1, a2, l1, u, l2, b1, b2, b3: b1.cross(b2) }
+    }
+
+    /// The matrix with rows b₁, b₂, b₃.
+    fn matrix(&self) -> Mat3 {
+        Mat3::from_cols(self.b1, self.b2, self.b3).transpose()
+    }
+
+    /// ∂L/∂(a₁, a₂) from ∂L/∂R (R's rows b₁, b₂, b₃).
+    fn backward(&self, d_r: Mat3) -> [Vec3; 2] {
+        let d_rows = d_r.transpose(); // columns of the transpose = rows of dR
+        let (mut db1, mut db2, db3) = (d_rows.x_axis, d_rows.y_axis, d_rows.z_axis);
+        // b₃ = b₁ × b₂
+        db1 += self.b2.cross(db3);
+        db2 += db3.cross(self.b1);
+        // b₂ = u / l₂
+        let du = db2 / self.l2 - self.u * (self.u.dot(db2) / (self.l2 * self.l2 * self.l2));
+        // u = a₂ − b₁ (b₁·a₂)
+        let dot = self.b1.dot(self.a2);
+        let da2 = du - self.b1 * self.b1.dot(du);
+        db1 += -du * dot - self.a2 * self.b1.dot(du);
+        // b₁ = a₁ / l₁
+        let da1 = db1 / self.l1 - self.a1 * (self.a1.dot(db1) / (self.l1 * self.l1 * self.l1));
+        [da1, da2]
+    }
+}
+
+/// One frame's leg chains: rotations, global rotations and positions.
+struct LegFk {
+    local: [Option<Rot6>; JOINT_COUNT],
+    global: [Mat3; JOINT_COUNT],
+    position: [Vec3; JOINT_COUNT],
+}
+
+impl HostLoss {
+    /// From the motion normalisation (≥ 168 values each) and the skeleton.
+    pub fn new(mean: &[f32], std: &[f32], skeleton: &Skeleton) -> HostLoss {
+        let mut rotated = vec![false; JOINT_COUNT];
+        for (j, _) in FOOT_JOINTS {
+            let mut a = PARENTS[j];
+            while a >= 0 {
+                rotated[a as usize] = true;
+                a = PARENTS[a as usize];
+            }
+        }
+        HostLoss { mean: mean[..NET_FRAME_DIM].to_vec(), std: std[..NET_FRAME_DIM].to_vec(), offsets: skeleton.offsets, rotated: (0..JOINT_COUNT).filter(|&j| rotated[j]).collect() }
+    }
+
+    fn fk(&self, x: &[f32]) -> LegFk {
+        let mut fk = LegFk { local: [None; JOINT_COUNT], global: [Mat3::IDENTITY; JOINT_COUNT], position: [Vec3::ZERO; JOINT_COUNT] };
+        for &j in &self.rotated {
+            fk.local[j] = Some(Rot6::new(&x[j * 6..j * 6 + 6]));
+        }
+        let root = Vec3::new(x[ROOT_POS], x[ROOT_POS + 1], x[ROOT_POS + 2]);
+        for j in 0..JOINT_COUNT {
+            let p = PARENTS[j];
+            let needed = fk.local[j].is_some() || FOOT_JOINTS.iter().any(|(f, _)| *f == j);
+            if !needed {
+                continue;
+            }
+            let local = fk.local[j].map_or(Mat3::IDENTITY, |r| r.matrix());
+            if p < 0 {
+                fk.position[j] = root;
+                fk.global[j] = local;
+            } else {
+                let p = p as usize;
+                fk.position[j] = fk.position[p] + fk.global[p] * self.offsets[j];
+                fk.global[j] = fk.global[p] * local;
+            }
+        }
+        fk
+    }
+
+    /// The loss (as the device version computes it) and ∂L/∂x̂₀ for a
+    /// normalised prediction of `frames × 168` values.
+    pub fn loss_and_gradient(&self, x0_normalised: &[f32], p: &ContactLossParams) -> (f32, Vec<f32>) {
+        let n = NET_FRAME_DIM;
+        let frames = x0_normalised.len() / n;
+        let x: Vec<f32> = x0_normalised.chunks_exact(n).flat_map(|row| row.iter().zip(&self.std).zip(&self.mean).map(|((v, s), m)| v * s + m).collect::<Vec<_>>()).collect();
+        let fks: Vec<LegFk> = x.chunks_exact(n).map(|row| self.fk(row)).collect();
+        let balls: Vec<(Vec3, Vec3, f32, bool)> = x
+            .chunks_exact(n)
+            .map(|row| {
+                let root = Vec3::new(row[ROOT_POS], row[ROOT_POS + 1], row[ROOT_POS + 2]);
+                let rel = Vec3::new(row[BALL_REL], row[BALL_REL + 1], row[BALL_REL + 2]);
+                let w = row[CONTROL_WEIGHT];
+                (root + rel / w.max(RELIABLE_WEIGHT), rel, w, w > RELIABLE_WEIGHT)
+            })
+            .collect();
+        let speed_limit = ContactThresholds::default().speed_per_frame;
+        let mut loss = 0.0;
+        let mut grad = vec![0.0f32; x.len()];
+        for i in 1..frames.saturating_sub(1) {
+            let (ball, rel, w, reliable) = balls[i];
+            let acc = (balls[i + 1].0 - ball * 2.0 + balls[i - 1].0) * (FPS * FPS);
+            if !reliable || acc.length() <= p.accel_threshold {
+                continue;
+            }
+            // The nearest foot joint (lifted ones preferred), as min_dim picks it.
+            let mut best: Option<(f32, usize, f32)> = None;
+            for (k, &(j, height)) in FOOT_JOINTS.iter().enumerate() {
+                let pos = fks[i].position[j];
+                let prev = if i == 0 { fks[1].position[j] } else { fks[i - 1].position[j] };
+                let grounded = pos.y < height && (pos - prev).length() < speed_limit;
+                let weight = if grounded { p.lifted_preference } else { 1.0 };
+                let d = ((pos - ball).length_squared() + 1e-8).sqrt() * weight;
+                if best.is_none_or(|(bd, _, _)| d < bd) {
+                    best = Some((d, k, weight));
+                }
+            }
+            let Some((d, k, weight)) = best else { continue };
+            if d <= p.contact_distance {
+                continue;
+            }
+            loss += d;
+            let joint = FOOT_JOINTS[k].0;
+            let diff = fks[i].position[joint] - ball;
+            let d_pos = diff / (diff.length_squared() + 1e-8).sqrt() * weight;
+            let row = &mut grad[i * n..(i + 1) * n];
+            self.backward_foot(&fks[i], joint, d_pos, row);
+            // ball = root + rel / max(w, w_min)
+            let d_ball = -d_pos;
+            for a in 0..3 {
+                row[ROOT_POS + a] += d_ball[a];
+                row[BALL_REL + a] += d_ball[a] / w.max(RELIABLE_WEIGHT);
+            }
+            if w > RELIABLE_WEIGHT {
+                row[CONTROL_WEIGHT] += -d_ball.dot(rel) / (w * w);
+            }
+        }
+        for row in grad.chunks_exact_mut(n) {
+            for (g, s) in row.iter_mut().zip(&self.std) {
+                *g *= s;
+            }
+        }
+        (loss, grad)
+    }
+
+    /// Adds ∂L/∂(6D rotations, root) of one frame, given ∂L/∂p for one foot joint.
+    fn backward_foot(&self, fk: &LegFk, joint: usize, d_pos: Vec3, row: &mut [f32]) {
+        let mut d_global = [Mat3::ZERO; JOINT_COUNT];
+        // p_j = root + Σ_k G_parent(k) · o_k along the chain.
+        let mut k = joint;
+        while PARENTS[k] >= 0 {
+            let parent = PARENTS[k] as usize;
+            let o = self.offsets[k];
+            d_global[parent] += Mat3::from_cols(d_pos * o.x, d_pos * o.y, d_pos * o.z);
+            k = parent;
+        }
+        for a in 0..3 {
+            row[ROOT_POS + a] += d_pos[a];
+        }
+        // G_m = G_parent(m) · R_m, from the leaves up.
+        for m in (0..JOINT_COUNT).rev() {
+            let Some(rot) = fk.local[m] else { continue };
+            let dg = d_global[m];
+            if dg == Mat3::ZERO {
+                continue;
+            }
+            let r = rot.matrix();
+            let d_local = if PARENTS[m] < 0 {
+                dg
+            } else {
+                let parent = PARENTS[m] as usize;
+                d_global[parent] += dg * r.transpose();
+                fk.global[parent].transpose() * dg
+            };
+            let [da1, da2] = rot.backward(d_local);
+            for a in 0..3 {
+                row[m * 6 + a] += da1[a];
+                row[m * 6 + 3 + a] += da2[a];
+            }
+        }
+    }
+}
+
+/// The DSG step of [`crate::guidance::dsg_step`] on host vectors (one sample).
+pub fn dsg_step_host(mean: &[f32], grad: &[f32], noise: Option<&[f32]>, sigma: f32, rate: f32) -> Vec<f32> {
+    let n = mean.len() as f32;
+    let r = n.sqrt() * sigma;
+    let g_norm = grad.iter().map(|g| g * g).sum::<f32>().sqrt();
+    let sample = |i: usize| noise.map_or(0.0, |z| z[i] * sigma);
+    if g_norm <= 1e-12 {
+        return mean.iter().enumerate().map(|(i, m)| m + sample(i)).collect();
+    }
+    let d: Vec<f32> = (0..mean.len()).map(|i| sample(i) + (-grad[i] / g_norm * r - sample(i)) * rate).collect();
+    let d_norm = d.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-12);
+    mean.iter().zip(&d).map(|(m, v)| m + v / d_norm * r).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::guidance::{contact_loss, dsg_step, LossTensors};
+    use burn::tensor::{Device, Tensor, TensorData};
+    use smg_core::Rng;
+
+    fn to_vec(t: Tensor<3>) -> Vec<f32> {
+        t.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
+    }
+
+    /// A prediction with plausible scales: unit-ish 6D rotations, a root at
+    /// pelvis height, a ball near the feet that jumps around.
+    fn prediction(rng: &mut Rng, frames: usize) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+        let n = NET_FRAME_DIM;
+        let mean: Vec<f32> = (0..n).map(|c| if c == ROOT_POS + 1 { 0.9 } else if c == CONTROL_WEIGHT { 0.6 } else if c % 6 == 0 && c < 144 { 1.0 } else if c % 6 == 4 && c < 144 { 1.0 } else { 0.0 }).collect();
+        let std: Vec<f32> = (0..n).map(|c| if c < 144 { 0.3 } else if (BALL_REL..BALL_REL + 3).contains(&c) { 0.4 } else { 0.2 }).collect();
+        let x: Vec<f32> = (0..frames * n).map(|_| rng.normal()).collect();
+        (x, mean, std)
+    }
+
+    #[test]
+    fn host_loss_and_gradient_match_burn_autodiff() {
+        let dev = Device::flex();
+        let skeleton = Skeleton::reference();
+        let params = ContactLossParams::default();
+        let mut rng = Rng::new(21);
+        let (x, mean, std) = prediction(&mut rng, 45);
+        let host = HostLoss::new(&mean, &std, &skeleton);
+        let (loss, grad) = host.loss_and_gradient(&x, &params);
+        let tensors = LossTensors::new(&mean, &std, &skeleton, &dev);
+        let leaf = Tensor::<3>::from_data(TensorData::new(x.clone(), [1, 45, NET_FRAME_DIM]), &dev).autodiff().require_grad();
+        let device_loss = contact_loss(leaf.clone(), &tensors, &params);
+        let want_loss = device_loss.clone().into_data().convert::<f32>().try_to_vec::<f32>().unwrap()[0];
+        let grads = device_loss.sum().backward();
+        let want = to_vec(leaf.grad(&grads).unwrap());
+        assert!(loss > 1.0, "the crafted prediction should have contact frames (loss {loss})");
+        assert!((loss - want_loss).abs() < 1e-3 * want_loss.max(1.0), "loss {loss} vs burn {want_loss}");
+        let scale = want.iter().map(|v| v.abs()).fold(0.0f32, f32::max);
+        let worst = grad.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        assert!(worst < 1e-3 * scale, "gradient differs from burn's by {worst} (largest component {scale})");
+    }
+
+    #[test]
+    fn host_dsg_matches_the_device_step() {
+        let dev = Device::flex();
+        let mut rng = Rng::new(5);
+        let v = |rng: &mut Rng| (0..45 * NET_FRAME_DIM).map(|_| rng.normal()).collect::<Vec<f32>>();
+        let (mean, grad, noise) = (v(&mut rng), v(&mut rng), v(&mut rng));
+        let t = |d: &[f32]| Tensor::<3>::from_data(TensorData::new(d.to_vec(), [1, 45, NET_FRAME_DIM]), &dev);
+        for noise in [Some(&noise[..]), None] {
+            let host = dsg_step_host(&mean, &grad, noise, 0.3, 0.5);
+            let device = to_vec(dsg_step(t(&mean), t(&grad), noise.map(t), 0.3, 0.5));
+            let worst = host.iter().zip(&device).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+            assert!(worst < 1e-4, "DSG differs by {worst}");
+        }
+        let zero = vec![0.0; mean.len()];
+        assert_eq!(dsg_step_host(&mean, &zero, None, 0.3, 0.5), mean, "no gradient: the plain step");
+    }
+}
