@@ -84,7 +84,7 @@ async function main() {
   // Software WebGL (no GPU here) competes with the worker for the two cores: render light.
   await page.goto(`${base}/index.html?seed=1&quality=low`);
   let s = await waitReady(page);
-  check('the page loads the weights and generates frames', s.ready && s.frames >= 0 && !s.errors.length, `first frame after ${Math.round(s.firstFrameMs)} ms in the page (${Date.now() - t0} ms from navigation); backend ${s.stats?.backend}; errors ${JSON.stringify(s.errors)}`);
+  check('the page loads the weights and generates frames', s.ready && s.frames >= 0 && !s.errors.length, `first frame after ${Math.round(s.firstFrameMs)} ms in the page (${Date.now() - t0} ms from navigation); backend ${s.stats?.backend} (${s.stats?.engine}); start-up: worker running at ${Math.round(s.startup?.workerBootMs)} ms, init at ${Math.round(s.startup?.initMs)} ms, then wasm ${Math.round(s.startup?.wasmMs)} ms, weights ${Math.round(s.startup?.weightsMs)} ms, session ${Math.round(s.startup?.createMs)} ms, ready at ${Math.round(s.startup?.readyMs)} ms, first 10 frames (with the first replan) ${Math.round(s.startup?.firstBatchMs)} ms; errors ${JSON.stringify(s.errors)}`);
   // Let V8 finish tiering up the wasm module (tens of seconds for 33 MB on two cores):
   // this test is about behaviour, start-up time is benchmarked elsewhere.
   for (let i = 0; i < 90; i++) {

@@ -22,6 +22,21 @@ export interface Stats {
   replanEvery: number;
   speed: number;
   skill: string;
+  engine?: string;
+}
+
+/** Where the start-up time went in the worker, ms from the init message. */
+export interface Startup {
+  /** When the worker script started (epoch ms). */
+  bootAt: number;
+  /** When the worker took the init message (epoch ms). */
+  initAt: number;
+  /** Until the wasm module was compiled and instantiated. */
+  wasmMs: number;
+  /** Until both weight files had arrived. */
+  weightsMs: number;
+  /** Building the session (SHA-256 check, parsing, packing the weights). */
+  createMs: number;
 }
 
 export type ToWorker =
@@ -31,8 +46,9 @@ export type ToWorker =
   | { type: 'bvh'; seconds: number };
 
 export type FromWorker =
+  | { type: 'booted' }
   | { type: 'progress'; file: string; loaded: number; total: number }
-  | { type: 'ready'; backend: string; note: string }
+  | { type: 'ready'; backend: string; note: string; startup: Startup }
   | { type: 'frames'; frames: Frame[]; stats: Stats; workerMs: number }
   | { type: 'bvh'; text: string }
   | { type: 'error'; message: string };

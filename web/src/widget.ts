@@ -3,7 +3,7 @@
 // (auto/cpu/webgpu), weights (base URL), seed, global-keys.
 import { PlayScene } from './scene';
 import { Controls } from './input';
-import { SKILLS, type Frame, type FromWorker, type Skill, type Stats, type ToWorker } from './protocol';
+import { SKILLS, type Frame, type FromWorker, type Skill, type Startup, type Stats, type ToWorker } from './protocol';
 
 const STYLE = `
 :host { display: block; position: relative; height: 480px; background: #0e1a12; color: #f2f2f2; font: 13px system-ui, sans-serif; outline: none; }
@@ -46,6 +46,11 @@ export class SmgPlayground extends HTMLElement {
   private maxGap = 0;
   private startedAt = performance.now();
   private firstFrameMs = 0;
+  private startup: Startup | null = null;
+  private readyMs = 0;
+  private drewEmpty = false;
+  private sceneTimer = 0;
+  private firstBatchMs = 0;
   private errors: string[] = [];
   private workerMs = 0;
   private autoplayT = 0;
@@ -71,13 +76,11 @@ export class SmgPlayground extends HTMLElement {
     this.status = this.root.querySelector('.status')!;
     this.note = this.root.querySelector('.note')!;
     this.help = this.root.querySelector('.help')!;
-    const view = this.root.querySelector('.view') as HTMLDivElement;
-    try {
-      const quality = this.getAttribute('quality') ?? new URLSearchParams(location.search).get('quality') ?? 'high';
-      this.scene = new PlayScene(view, quality === 'low');
-    } catch (e) {
-      return this.fail(`WebGL is not available for rendering: ${e instanceof Error ? e.message : e}`);
-    }
+    // The worker first; the scene (shaders, shadow maps: heavy with software
+    // WebGL) once the worker runs, so the wasm compiles and the weights
+    // download while the scene is being set up.
+    this.startWorker();
+    this.sceneTimer = window.setTimeout(() => this.createScene(), 1500);
     const skill = (SKILLS as readonly string[]).includes(this.getAttribute('skill') ?? '') ? (this.getAttribute('skill') as Skill) : 'dribble';
     this.controls = new Controls(skill);
     this.controls.onChange = () => this.sendInput();
@@ -95,12 +98,16 @@ export class SmgPlayground extends HTMLElement {
       }
     }
     new ResizeObserver(() => this.scene?.resize()).observe(this);
-    this.startWorker();
+    // Ask for the first frames now: the worker plans them as soon as the
+    // session exists, without waiting for this thread (busy with the scene).
+    this.pending = true;
+    this.post({ type: 'need', count: 10 });
     this.raf = requestAnimationFrame((t) => this.loop(t));
   }
 
   disconnectedCallback() {
     cancelAnimationFrame(this.raf);
+    window.clearTimeout(this.sceneTimer);
     this.worker?.terminate();
     this.scene?.dispose();
     window.removeEventListener('keydown', this.onWindowKey);
@@ -116,6 +123,20 @@ export class SmgPlayground extends HTMLElement {
 
   private post(m: ToWorker) { this.worker?.postMessage(m); }
 
+  private createScene() {
+    window.clearTimeout(this.sceneTimer);
+    if (this.scene || this.errors.length) return;
+    const view = this.root.querySelector('.view') as HTMLDivElement;
+    try {
+      const quality = this.getAttribute('quality') ?? new URLSearchParams(location.search).get('quality') ?? 'high';
+      this.scene = new PlayScene(view, quality === 'low');
+      this.scene.resize();
+    } catch (e) {
+      this.worker?.terminate();
+      this.fail(`WebGL is not available for rendering: ${e instanceof Error ? e.message : e}`);
+    }
+  }
+
   private startWorker() {
     const worker = new Worker(new URL('./worker.ts', import.meta.url), { type: 'module' });
     this.worker = worker;
@@ -130,11 +151,16 @@ export class SmgPlayground extends HTMLElement {
 
   private onMessage(m: FromWorker) {
     switch (m.type) {
+      case 'booted':
+        this.createScene();
+        break;
       case 'progress':
         if (!this.ready) this.status.textContent = `Loading ${m.file}: ${(m.loaded / 1e6).toFixed(1)}${m.total ? ` / ${(m.total / 1e6).toFixed(1)}` : ''} MB`;
         break;
       case 'ready':
         this.ready = true;
+        this.startup = m.startup;
+        this.readyMs = performance.now() - this.startedAt;
         this.note.textContent = m.note;
         this.status.textContent = 'Generating the first frames…';
         this.sendInput();
@@ -147,6 +173,7 @@ export class SmgPlayground extends HTMLElement {
         this.stats = m.stats;
         if (!this.firstFrameMs) {
           this.firstFrameMs = performance.now() - this.startedAt;
+          this.firstBatchMs = m.workerMs;
           this.status.classList.add('hidden');
         }
         break;
@@ -220,12 +247,17 @@ export class SmgPlayground extends HTMLElement {
     if (this.playClock > 1.0) this.playClock = 0;
     this.request();
     if (this.last && this.scene) this.scene.show(this.last);
-    this.scene?.render();
+    // Until the first frames arrive, draw the empty pitch once and leave the
+    // CPU to the worker (software WebGL would otherwise compete with it).
+    if (this.scene && (this.last || !this.drewEmpty)) {
+      this.scene.render();
+      this.drewEmpty = true;
+    }
     if (this.stats && this.last) {
       const s = this.stats;
       this.hud.textContent =
         `skill ${this.controls?.skill ?? s.skill}   speed ${s.speed.toFixed(1)} m/s\n` +
-        `backend ${s.backend}   replan ${s.medianPlanMs.toFixed(0)} ms every ${s.replanEvery} frames   fps ${this.fps.toFixed(0)}\n` +
+        `backend ${s.backend}${s.engine && s.engine !== 'burn' ? ` (${s.engine})` : ''}   replan ${s.medianPlanMs.toFixed(0)} ms every ${s.replanEvery} frames   fps ${this.fps.toFixed(0)}\n` +
         `plans ${s.counters.accepted} (discarded ${s.counters.rejected})   buffer ${this.queue.length}`;
     }
   }
@@ -244,6 +276,9 @@ export class SmgPlayground extends HTMLElement {
       finite: f ? f.joints.every(Number.isFinite) && f.ball.every(Number.isFinite) : true,
       stats: this.stats ?? null,
       firstFrameMs: this.firstFrameMs,
+      startup: this.startup
+        ? { ...this.startup, workerBootMs: this.startup.bootAt - performance.timeOrigin - this.startedAt, initMs: this.startup.initAt - performance.timeOrigin - this.startedAt, readyMs: this.readyMs, firstBatchMs: this.firstBatchMs }
+        : null,
       maxFrameGapMs: this.maxGap,
       renderFrames: this.gapCount,
       slowFrames: this.slowGaps,

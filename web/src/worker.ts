@@ -3,6 +3,8 @@
 import init, { Playground } from '../../pkg/smg_wasm.js';
 import { SKILLS, type Frame, type FromWorker, type Stats, type ToWorker } from './protocol';
 
+/** When this worker started running (epoch ms), for the start-up report. */
+const bootAt = performance.timeOrigin + performance.now();
 let pg: Playground | null = null;
 let busy = false;
 const queue: ToWorker[] = [];
@@ -75,15 +77,27 @@ async function chooseBackend(wanted: 'auto' | 'cpu' | 'webgpu'): Promise<{ backe
 async function handle(m: ToWorker) {
   switch (m.type) {
     case 'init': {
-      await init();
-      const [tgmSha256, mdmSha256] = await Promise.all([manifestSha(m.weightsBase, 'tgm'), manifestSha(m.weightsBase, 'mdm')]);
-      const [tgm, mdm] = await Promise.all([
-        fetchWithProgress(`${m.weightsBase}/tgm.safetensors`, 'tgm.safetensors'),
-        fetchWithProgress(`${m.weightsBase}/mdm.safetensors`, 'mdm.safetensors'),
+      // Compile the wasm, fetch the weights and their manifests, and ask for
+      // a WebGPU adapter all at once; then build the session.
+      const t0 = performance.now();
+      // The page sets up its scene only now, so the two do not fight over
+      // the CPU (and the page's thread) while the worker starts.
+      post({ type: 'booted' });
+      let wasmMs = 0;
+      let weightsMs = 0;
+      const [, [tgmSha256, mdmSha256], [tgm, mdm], choice] = await Promise.all([
+        init().then(() => { wasmMs = performance.now() - t0; }),
+        Promise.all([manifestSha(m.weightsBase, 'tgm'), manifestSha(m.weightsBase, 'mdm')]),
+        Promise.all([
+          fetchWithProgress(`${m.weightsBase}/tgm.safetensors`, 'tgm.safetensors'),
+          fetchWithProgress(`${m.weightsBase}/mdm.safetensors`, 'mdm.safetensors'),
+        ]).then((w) => { weightsMs = performance.now() - t0; return w; }),
+        chooseBackend(m.backend),
       ]);
-      const { backend, note } = await chooseBackend(m.backend);
-      pg = await Playground.create(tgm, mdm, backend, { ...m.options, tgmSha256, mdmSha256 });
-      post({ type: 'ready', backend, note });
+      const t1 = performance.now();
+      pg = await Playground.create(tgm, mdm, choice.backend, { ...m.options, tgmSha256, mdmSha256 });
+      const createMs = performance.now() - t1;
+      post({ type: 'ready', backend: choice.backend, note: choice.note, startup: { bootAt, initAt: performance.timeOrigin + t0, wasmMs, weightsMs, createMs } });
       break;
     }
     case 'input':

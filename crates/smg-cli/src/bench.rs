@@ -119,11 +119,14 @@ pub fn replan(backends: &[String], reps: usize, weights: &std::path::Path, steps
             let mut opts = crate::rollout_cmd::planner_options(false, false, steps, None, None)?;
             opts.guidance.schedule = schedule;
             opts.packed_cpu = packed;
+            let t_load = Instant::now();
             let planner = crate::rollout_cmd::load_planner(weights, &dev, opts)?;
+            let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
             let label = match planner.packed_kernel() {
                 Some(k) => format!("{name} + packed {} ×{}", k.name(), rayon_threads()),
                 None => format!("{name} (burn kernels)"),
             };
+            eprintln!("{label}: weights loaded and prepared in {load_ms:.0} ms");
             let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions::default());
             ctl.set_input(ControlInput { direction: Some(Direction8::Right), skill: smg_core::Skill::Dribble });
             for _ in 0..5 {
