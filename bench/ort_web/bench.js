@@ -29,7 +29,7 @@ function timeFeatures(t, d = 256) {
   return f;
 }
 
-async function ortBench() {
+async function ortSessions() {
   const ort = await import('./node_modules/onnxruntime-web/dist/ort.all.min.mjs');
   ort.env.wasm.numThreads = threads;
   ort.env.wasm.wasmPaths = new URL('./node_modules/onnxruntime-web/dist/', location.href).href;
@@ -37,10 +37,14 @@ async function ortBench() {
   const opts = { executionProviders: ep, graphOptimizationLevel: 'all' };
   const tgm = await ort.InferenceSession.create('../out/tgm.onnx', opts);
   const mdm = await ort.InferenceSession.create('../out/mdm.onnx', opts);
+  return { ort, tgm, mdm };
+}
+
+/** One ORT replan (TGM + 8 MDM calls); returns its milliseconds. */
+async function ortReplan({ ort, tgm, mdm }, i) {
   const T = (data, dims) => new ort.Tensor('float32', data, dims);
   const skill = new Float32Array(6); skill[0] = 1;
-  const times = [];
-  for (let i = 0; i < reps + 2; i++) {
+  {
     const t0 = performance.now();
     const trajectory = Object.values(await tgm.run({ skill: T(skill, [1, 6]), past: T(gaussian(80, i + 1), [1, 10, 8]), goal: T(gaussian(8, i + 2), [1, 8]), noise: T(gaussian(360, i + 3), [1, 45, 8]) }))[0];
     let x = gaussian(45 * 168, i + 4);
@@ -52,23 +56,51 @@ async function ortBench() {
       for (let j = 0; j < x.length; j++) next[j] = 0.6 * x0[j] + 0.4 * x[j];
       x = next;
     }
-    if (i >= 2) times.push(performance.now() - t0);
+    return performance.now() - t0;
+  }
+}
+
+async function ortBench() {
+  const sessions = await ortSessions();
+  const times = [];
+  for (let i = 0; i < reps + 2; i++) {
+    const ms = await ortReplan(sessions, i);
+    if (i >= 2) times.push(ms);
   }
   return { engine, threads, crossOriginIsolated, ...stats(times), reps };
 }
 
-async function smgBench() {
-  const { default: init, Playground } = await import('/pkg/smg_wasm.js');
+async function smgPlayground(backend) {
+  const { default: init, Playground } = await import(params.get('pkg') ?? '/pkg/smg_wasm.js');
   await init();
   const get = async (n) => new Uint8Array(await (await fetch(`/weights/${n}`)).arrayBuffer());
-  const pg = await Playground.create(await get('tgm.safetensors'), await get('mdm.safetensors'), engine === 'smg-webgpu' ? 'webgpu' : 'cpu', { seed: 1 });
+  const pg = await Playground.create(await get('tgm.safetensors'), await get('mdm.safetensors'), backend, { seed: 1 });
   pg.setInput('right', 'dribble');
   await pg.advance(20);
+  return pg;
+}
+
+/** ORT and the project's replan alternately in one page, so slow drifts of
+ *  the machine hit both alike; the project's replan is the full guided one. */
+async function alternateBench() {
+  const sessions = await ortSessions();
+  const pg = await smgPlayground('cpu');
+  const a = [], b = [];
+  for (let i = 0; i < reps + 2; i++) {
+    const ms = await ortReplan(sessions, i);
+    const ours = await pg.warmUp();
+    if (i >= 2) { a.push(ms); b.push(ours); }
+  }
+  return { engine, threads, crossOriginIsolated, ...stats(a), smg: stats(b), ratio: stats(b.map((v, i) => v / a[i])).median, reps };
+}
+
+async function smgBench() {
+  const pg = await smgPlayground(engine === 'smg-webgpu' ? 'webgpu' : 'cpu');
   const unguided = JSON.parse(await pg.benchReplan(reps, false));
   const guided = JSON.parse(await pg.benchReplan(reps, true));
   return { engine, threads: 1, crossOriginIsolated, median: unguided.medianMs, p90: unguided.p90Ms, guidedMedian: guided.medianMs, guidedP90: guided.p90Ms, detail: { unguided, guided }, reps };
 }
 
-(engine.startsWith('ort') ? ortBench() : smgBench())
+(engine === 'alternate' ? alternateBench() : engine.startsWith('ort') ? ortBench() : smgBench())
   .then((r) => { window.__result = r; out.textContent = JSON.stringify(r, null, 1); })
   .catch((e) => { window.__result = { engine, error: String(e && e.stack || e) }; out.textContent = String(e); });

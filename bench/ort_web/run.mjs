@@ -33,6 +33,7 @@ const runs = [
   ['ort-wasm', 1, 'onnxruntime-web wasm SIMD, 1 thread'],
   ['ort-wasm', 2, 'onnxruntime-web wasm SIMD, 2 threads (COOP/COEP)'],
   ['smg-cpu', 1, 'smg wasm, packed engine (SIMD128), 1 thread'],
+  ['alternate', 1, 'alternating in one page: onnxruntime-web 1 thread (unguided) / smg wasm (guided)'],
   ['ort-webgpu', 1, 'onnxruntime-web WebGPU (SwiftShader)'],
   ['smg-webgpu', 1, 'smg wasm, burn-wgpu WebGPU (SwiftShader)'],
 ].filter(([e]) => !only || only.includes(e));
@@ -51,6 +52,10 @@ for (const [engine, threads, label] of runs) {
   const r = await page.evaluate(() => window.__result);
   await ctx.close();
   if (r.error) { console.log(`| ${label} | error: ${r.error.split('\n')[0]} | |`); continue; }
+  if (r.smg) {
+    console.log(`| ${label} | ${r.median.toFixed(1)} / ${r.p90.toFixed(1)} vs ${r.smg.median.toFixed(1)} / ${r.smg.p90.toFixed(1)} (median ratio ${r.ratio.toFixed(2)}) | |`);
+    continue;
+  }
   const guided = r.guidedMedian ? `${r.guidedMedian.toFixed(1)} / ${r.guidedP90.toFixed(1)}` : '–';
   console.log(`| ${label}${threads > 1 && !r.crossOriginIsolated ? ' (not isolated!)' : ''} | ${r.median.toFixed(1)} / ${r.p90.toFixed(1)} | ${guided} |`);
 }

@@ -35,8 +35,10 @@ export interface Startup {
   wasmMs: number;
   /** Until both weight files had arrived. */
   weightsMs: number;
-  /** Building the session (SHA-256 check, parsing, packing the weights). */
+  /** Building the session (SHA-256 check, parsing, packing the weights), with the warm-up. */
   createMs: number;
+  /** The thrown-away first replan on WebGPU (0 on the CPU). */
+  warmUpMs: number;
 }
 
 export type ToWorker =

@@ -96,8 +96,11 @@ async function handle(m: ToWorker) {
       ]);
       const t1 = performance.now();
       pg = await Playground.create(tgm, mdm, choice.backend, { ...m.options, tgmSha256, mdmSha256 });
+      // On WebGPU the first replan compiles the shaders: do it now, not in
+      // the first frames the player sees.
+      const warmUpMs = choice.backend === 'webgpu' ? await pg.warmUp() : 0;
       const createMs = performance.now() - t1;
-      post({ type: 'ready', backend: choice.backend, note: choice.note, startup: { bootAt, initAt: performance.timeOrigin + t0, wasmMs, weightsMs, createMs } });
+      post({ type: 'ready', backend: choice.backend, note: choice.note, startup: { bootAt, initAt: performance.timeOrigin + t0, wasmMs, weightsMs, createMs, warmUpMs } });
       break;
     }
     case 'input':

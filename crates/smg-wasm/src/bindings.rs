@@ -63,6 +63,13 @@ impl Playground {
         serde_json::to_string(&self.session.stats()).map_err(|e| JsError::new(&e.to_string()))
     }
 
+    /// One replan thrown away (shader compilation on WebGPU happens here,
+    /// not in the first frames); returns its milliseconds.
+    #[wasm_bindgen(js_name = warmUp)]
+    pub async fn warm_up(&mut self) -> Result<f64, JsError> {
+        self.session.warm_up().await.map_err(|e| JsError::new(&e.to_string()))
+    }
+
     /// Times `reps` replans from the current state (the motion is not
     /// changed), with or without the guided steps; JSON text of
     /// `{ reps, guided, engine, medianMs, p90Ms, tgmMs, stepsMs, readMs }`.

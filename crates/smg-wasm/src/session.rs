@@ -260,6 +260,15 @@ impl Session {
         }
     }
 
+    /// Runs one replan from the current state and throws it away, so that the
+    /// first real one does not pay for shader compilation (WebGPU) or
+    /// first-touch allocations; the session's motion is not changed.
+    pub async fn warm_up(&mut self) -> Result<f64, SessionError> {
+        let req = self.controller.preview_request();
+        let plan = self.planner.plan(&req).await?;
+        Ok(plan.timings.total_ms)
+    }
+
     /// Times `reps` replans from the current state (after 2 untimed ones),
     /// with or without the guided steps; the session's motion is not changed.
     pub async fn bench_replans(&mut self, reps: usize, guided: bool) -> Result<BenchReport, SessionError> {

@@ -73,3 +73,13 @@ fn the_replan_benchmark_reports_every_step_and_leaves_the_motion_alone() {
     let (fa, fb) = (futures_lite::future::block_on(a.advance(20)).unwrap(), futures_lite::future::block_on(b.advance(20)).unwrap());
     assert_eq!(fa, fb, "benchmarking must not change what the session plays");
 }
+
+#[test]
+fn a_warm_up_replan_does_not_change_the_motion() {
+    let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+    let mut a = Session::new(&t, &m, &golden::options(), &Device::flex(), "cpu").unwrap();
+    let mut b = Session::new(&t, &m, &golden::options(), &Device::flex(), "cpu").unwrap();
+    let ms = futures_lite::future::block_on(a.warm_up()).unwrap();
+    assert!(ms > 0.0);
+    assert_eq!(futures_lite::future::block_on(a.advance(20)).unwrap(), futures_lite::future::block_on(b.advance(20)).unwrap());
+}
