@@ -41,24 +41,16 @@ impl PackedMatrix {
     /// Packs `k × n` values given by `value(row, col)`, reusing the buffers;
     /// the bias is zero.
     pub fn pack_with(&mut self, k: usize, n: usize, value: impl Fn(usize, usize) -> f32) {
+        self.reset(k, n);
         let nr = self.kernel.nr();
-        let panels = n.div_ceil(nr);
-        self.k = k;
-        self.n = n;
-        self.panels.clear();
-        self.panels.resize(panels * k * nr, 0.0);
-        for p in 0..panels {
-            let base = p * k * nr;
-            let cols = (n - p * nr).min(nr);
-            for row in 0..k {
-                let dst = &mut self.panels[base + row * nr..base + row * nr + cols];
-                for (j, d) in dst.iter_mut().enumerate() {
-                    *d = value(row, p * nr + j);
+        for (p, panel) in self.panels.chunks_exact_mut(k * nr).enumerate() {
+            let (col, cols) = (p * nr, (n - p * nr).min(nr));
+            for (row, dst) in panel.chunks_exact_mut(nr).enumerate() {
+                for (j, d) in dst[..cols].iter_mut().enumerate() {
+                    *d = value(row, col + j);
                 }
             }
         }
-        self.bias.clear();
-        self.bias.resize(panels * nr, 0.0);
     }
 
     /// Packs `k × n` values stored row-major at `src[row · ld + col]`
