@@ -25,7 +25,8 @@ pub struct LinearWeights {
 }
 
 impl LinearWeights {
-    fn check(&self, name: &str, d_in: usize, d_out: usize) -> Result<(), FastError> {
+    /// Checks the shape (`d_in × d_out`, bias `d_out`) and that every value is finite.
+    pub(crate) fn check(&self, name: &str, d_in: usize, d_out: usize) -> Result<(), FastError> {
         let bias_ok = self.bias.as_ref().is_none_or(|b| b.len() == d_out);
         if self.d_in != d_in || self.d_out != d_out || self.weight.len() != d_in * d_out || !bias_ok {
             return Err(FastError::Shape(format!("{name}: expected {d_in} × {d_out}, got {} × {} ({} values)", self.d_in, self.d_out, self.weight.len())));

@@ -15,12 +15,7 @@ struct Dense {
 
 impl Dense {
     fn new(kernel: Kernel, name: &str, lin: &LinearWeights, d_out: usize) -> Result<Dense, FastError> {
-        if lin.d_out != d_out || lin.weight.len() != lin.d_in * lin.d_out || lin.bias.as_ref().is_some_and(|b| b.len() != d_out) {
-            return Err(FastError::Shape(format!("{name}: expected {} × {d_out}, got {} × {}", lin.d_in, lin.d_in, lin.d_out)));
-        }
-        if lin.weight.iter().chain(lin.bias.iter().flatten()).any(|v| !v.is_finite()) {
-            return Err(FastError::NonFinite(name.to_string()));
-        }
+        lin.check(name, lin.d_in, d_out)?;
         Ok(Dense { w: lin.pack(kernel) })
     }
 

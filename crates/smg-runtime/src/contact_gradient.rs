@@ -23,6 +23,8 @@ pub struct HostLoss {
     offsets: [Vec3; JOINT_COUNT],
     /// Joints whose global rotation a foot position depends on.
     rotated: Vec<usize>,
+    /// Joints whose position is needed: the feet and their ancestors.
+    positioned: [bool; JOINT_COUNT],
 }
 
 /// A 6D rotation's matrix (rows b₁, b₂, b₃) with what its backward pass needs.
@@ -84,15 +86,24 @@ struct LegFk {
 impl HostLoss {
     /// From the motion normalisation (≥ 168 values each) and the skeleton.
     pub fn new(mean: &[f32], std: &[f32], skeleton: &Skeleton) -> HostLoss {
-        let mut rotated = vec![false; JOINT_COUNT];
+        let mut rotated = [false; JOINT_COUNT];
+        let mut positioned = [false; JOINT_COUNT];
         for (j, _) in FOOT_JOINTS {
+            positioned[j] = true;
             let mut a = PARENTS[j];
             while a >= 0 {
                 rotated[a as usize] = true;
+                positioned[a as usize] = true;
                 a = PARENTS[a as usize];
             }
         }
-        HostLoss { mean: mean[..NET_FRAME_DIM].to_vec(), std: std[..NET_FRAME_DIM].to_vec(), offsets: skeleton.offsets, rotated: (0..JOINT_COUNT).filter(|&j| rotated[j]).collect() }
+        HostLoss {
+            mean: mean[..NET_FRAME_DIM].to_vec(),
+            std: std[..NET_FRAME_DIM].to_vec(),
+            offsets: skeleton.offsets,
+            rotated: (0..JOINT_COUNT).filter(|&j| rotated[j]).collect(),
+            positioned,
+        }
     }
 
     fn fk(&self, x: &[f32]) -> LegFk {
@@ -103,8 +114,7 @@ impl HostLoss {
         let root = Vec3::new(x[ROOT_POS], x[ROOT_POS + 1], x[ROOT_POS + 2]);
         for j in 0..JOINT_COUNT {
             let p = PARENTS[j];
-            let needed = fk.local[j].is_some() || FOOT_JOINTS.iter().any(|(f, _)| *f == j);
-            if !needed {
+            if !self.positioned[j] {
                 continue;
             }
             let local = fk.local[j].map_or(Mat3::IDENTITY, |r| r.matrix());
@@ -149,7 +159,7 @@ impl HostLoss {
             let mut best: Option<(f32, usize, f32)> = None;
             for (k, &(j, height)) in FOOT_JOINTS.iter().enumerate() {
                 let pos = fks[i].position[j];
-                let prev = if i == 0 { fks[1].position[j] } else { fks[i - 1].position[j] };
+                let prev = fks[i - 1].position[j];
                 let grounded = pos.y < height && (pos - prev).length() < speed_limit;
                 let weight = if grounded { p.lifted_preference } else { 1.0 };
                 let d = ((pos - ball).length_squared() + 1e-8).sqrt() * weight;

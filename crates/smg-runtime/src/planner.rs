@@ -241,6 +241,11 @@ impl Planner {
 
     async fn read(t: Tensor<3>) -> Result<Vec<f32>, PlannerError> {
         let data = t.into_data_async().await.map_err(|e| PlannerError::Read(format!("{e:?}")))?;
+        Self::values(data)
+    }
+
+    /// Host f32 values of data read from the device.
+    fn values(data: TensorData) -> Result<Vec<f32>, PlannerError> {
         data.convert::<f32>().try_to_vec::<f32>().map_err(|e| PlannerError::Read(format!("{e:?}")))
     }
 
@@ -289,9 +294,9 @@ impl Planner {
         let traj_noise: Vec<f32> = (0..FUTURE_FRAMES * TRAJ_DIM).map(|_| rng.normal()).collect();
         let motion_noise: Vec<f32> = (0..(steps + 1) * FUTURE_FRAMES * NET_FRAME_DIM).map(|_| rng.normal()).collect();
         let skill_host = one_hot(&[req.skill.index()], Skill::COUNT);
-        let skill = Tensor::<2>::from_data(TensorData::new(skill_host.clone(), [1, Skill::COUNT]), &self.device);
-        let past_host = past_motion.clone();
-        let past_motion = self.tensor3(past_motion, PAST_FRAMES, NET_FRAME_DIM);
+        let skill = || Tensor::<2>::from_data(TensorData::new(skill_host.clone(), [1, Skill::COUNT]), &self.device);
+        // burn's motion-model condition, built only where burn runs the network.
+        let burn_condition = |traj_rows: &[f32]| MdmCondition { skill: skill(), trajectory: self.tensor3(traj_rows.to_vec(), FUTURE_FRAMES, TRAJ_DIM), past: self.tensor3(past_motion.clone(), PAST_FRAMES, NET_FRAME_DIM) };
         timings.upload_ms = ms(t0);
 
         // Stage 1: trajectory.
@@ -301,7 +306,7 @@ impl Planner {
                 Some(p) => p.tgm.forward(&skill_host, &past_traj, &goal, &traj_noise)?,
                 None => {
                     let out = self.tgm.forward(TgmInput {
-                        skill: skill.clone(),
+                        skill: skill(),
                         past: self.tensor3(past_traj, PAST_FRAMES, TRAJ_DIM),
                         goal: Tensor::from_data(TensorData::new(goal.to_vec(), [1, TRAJ_DIM]), &self.device),
                         noise: self.tensor3(traj_noise, FUTURE_FRAMES, TRAJ_DIM),
@@ -337,16 +342,14 @@ impl Planner {
         timings.hfte_ms = ms(t2);
 
         // Stage 2: guided denoising.
-        let prepared = match &self.packed {
-            Some(p) => Some(p.mdm.prepare(&skill_host, &traj_rows, &past_host)?),
-            None => None,
-        };
-        let cond = MdmCondition { skill, trajectory: self.tensor3(traj_rows, FUTURE_FRAMES, TRAJ_DIM), past: past_motion };
-        let raw = match (&self.packed, &prepared) {
-            (Some(p), Some(prepared)) => self.denoise_packed(p, prepared, &cond, &motion_noise, &mut timings)?,
-            _ => {
+        let raw = match &self.packed {
+            Some(p) => {
+                let prepared = p.mdm.prepare(&skill_host, &traj_rows, &past_motion)?;
+                self.denoise_packed(p, &prepared, &|| burn_condition(&traj_rows), &motion_noise, &mut timings)?
+            }
+            None => {
                 let noise = Tensor::<3>::from_data(TensorData::new(motion_noise, [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM]), &self.device);
-                let x = self.denoise_burn(&cond, &noise, &mut timings);
+                let x = self.denoise_burn(&burn_condition(&traj_rows), &noise, &mut timings);
                 Self::read(x).await?
             }
         };
@@ -422,7 +425,7 @@ impl Planner {
     /// network, the plain steps, and a guided step's loss gradient and DSG
     /// ([`HostLoss`]; the x_t variant, which differentiates through the
     /// network, still runs burn's autodiff).
-    fn denoise_packed(&self, p: &PackedModels, prepared: &MdmPrepared, cond: &MdmCondition, noise: &[f32], timings: &mut PlanTimings) -> Result<Vec<f32>, PlannerError> {
+    fn denoise_packed(&self, p: &PackedModels, prepared: &MdmPrepared, burn_condition: &dyn Fn() -> MdmCondition, noise: &[f32], timings: &mut PlanTimings) -> Result<Vec<f32>, PlannerError> {
         let steps = self.sampling.len();
         let n = FUTURE_FRAMES * NET_FRAME_DIM;
         let z = |k: usize| &noise[k * n..(k + 1) * n];
@@ -442,10 +445,10 @@ impl Planner {
                 dsg_step_host(&mean, &grad, step_noise, sigma, g.rate)
             } else if guided {
                 let x_t = self.tensor3(x.clone(), FUTURE_FRAMES, NET_FRAME_DIM);
-                let (x0, grad) = self.through_network(&x_t, self.time[t].clone(), cond);
+                let (x0, grad) = self.through_network(&x_t, self.time[t].clone(), &burn_condition());
                 let mean = x0 * c1 + x_t * c2;
                 let out = dsg_step(mean, grad, step_noise.map(|z| self.tensor3(z.to_vec(), FUTURE_FRAMES, NET_FRAME_DIM)), sigma, g.rate);
-                out.into_data().convert::<f32>().try_to_vec::<f32>().map_err(|e| PlannerError::Read(format!("{e:?}")))?
+                Self::values(out.into_data())?
             } else {
                 let x0 = p.mdm.forward(&x, &p.time[t], prepared)?;
                 let mut next: Vec<f32> = x0.iter().zip(&x).map(|(a, b)| a * c1 + b * c2).collect();

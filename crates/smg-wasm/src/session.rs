@@ -233,9 +233,7 @@ impl Session {
 
     /// Median of the recent replans, ms (0 before the first).
     fn median_plan_ms(&self) -> f64 {
-        let mut s = self.recent_ms.clone();
-        s.sort_by(|a, b| a.total_cmp(b));
-        s.get(s.len() / 2).copied().unwrap_or(0.0)
+        median_p90(self.recent_ms.clone()).0
     }
 
     /// The HUD's figures.
