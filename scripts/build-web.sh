@@ -2,8 +2,8 @@
 # Builds the wasm module (pkg/) and the page (web/dist/), with the committed weights.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# The wasm-release profile (Cargo.toml): opt-level "s" and whole-program LTO
-# for size, full optimisation for the numeric crates.
+# The wasm-release profile (Cargo.toml): opt-level 3 with whole-program LTO and
+# one codegen unit (opt-level "s" is smaller but ~100x slower in Firefox).
 cargo build --locked --profile wasm-release --target wasm32-unknown-unknown --target-dir target/wasm -p smg-wasm
 wasm-bindgen --target web --remove-name-section --remove-producers-section --out-dir pkg --out-name smg_wasm target/wasm/wasm32-unknown-unknown/wasm-release/smg_wasm.wasm
 (cd web && { [ -d node_modules ] || npm ci --no-audit --no-fund; } && npm run build)

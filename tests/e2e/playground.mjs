@@ -101,11 +101,18 @@ async function main() {
   const after = await state(page);
   const dx = after.root[0] - before.root[0];
   const ballDist = Math.hypot(after.ball[0] - after.root[0], after.ball[1] - after.root[1]);
-  check('holding ArrowRight for 3 s moves the player ≥ 2 m along +x', dx >= 2, `moved ${dx.toFixed(2)} m in x, ${(after.root[1] - before.root[1]).toFixed(2)} m in z; replan median ${during.stats?.medianPlanMs?.toFixed(0)} ms`);
+  check('holding ArrowRight for 3 s moves the player ≥ 2 m along +x', dx >= 2, `moved ${dx.toFixed(2)} m in x, ${(after.root[1] - before.root[1]).toFixed(2)} m in z; replan median ${during.stats?.medianPlanMs?.toFixed(0)} ms with ${during.stats?.steps} steps every ${during.stats?.replanEvery} frames, resolution ${Math.round(during.renderScale * 100)} %`);
   check('the ball stays within 2 m', ballDist <= 2, `ball ${ballDist.toFixed(2)} m from the root`);
   await mkdir(join(repo, 'docs', 'screenshots'), { recursive: true });
   await page.screenshot({ path: join(repo, 'docs', 'screenshots', 'playground.png') });
-  check('screenshot saved', true, 'docs/screenshots/playground.png');
+  // The page as it looks here (dynamic resolution: software WebGL), and the
+  // same frame at full resolution through the page's picture button API.
+  const frame = await page.evaluate(async () => {
+    const blob = await document.querySelector('smg-playground').snapshot(1);
+    return Array.from(new Uint8Array(await blob.arrayBuffer()));
+  });
+  await writeFile(join(repo, 'docs', 'screenshots', 'playground-frame.png'), Buffer.from(frame));
+  check('screenshot saved', frame.length > 10000, `docs/screenshots/playground.png (the page), docs/screenshots/playground-frame.png (the frame at full resolution, ${(frame.length / 1024).toFixed(0)} KiB)`);
 
   // 2. The shoot key.
   await page.keyboard.down('ArrowUp');
@@ -165,7 +172,7 @@ async function main() {
     // late whenever the machine is busy: require 95 % within 100 ms and no gap over 2 s
     // (the report gives the exact figures; with a GPU the floor is 100 ms for every frame).
     const slowShare = end.slowFrames / Math.max(1, end.renderFrames);
-    check(`soak ${soak} s: render loop keeps its frames within 100 ms`, slowShare <= 0.05 && end.maxFrameGapMs <= 2000, `${end.renderFrames} render frames, ${end.slowFrames} over 100 ms (${(slowShare * 100).toFixed(2)} %), largest gap ${end.maxFrameGapMs.toFixed(1)} ms`);
+    check(`soak ${soak} s: render loop keeps its frames within 100 ms`, slowShare <= 0.05 && end.maxFrameGapMs <= 2000, `${end.renderFrames} render frames, ${end.slowFrames} over 100 ms (${(slowShare * 100).toFixed(2)} %), largest gap ${end.maxFrameGapMs.toFixed(1)} ms; ${end.draws} drawn, ${end.slowDraws} drawn more than 100 ms after the last, playback out of frames ${end.stalls} times (${(end.stalledMs / 1000).toFixed(1)} s); resolution ${Math.round(end.renderScale * 100)} %, ${end.stats?.steps} denoising steps, replan ${end.stats?.medianPlanMs?.toFixed(0)} ms every ${end.stats?.replanEvery} frames`);
     check(`soak ${soak} s: memory stops growing`, growth < 0.25, `JS heap last third vs middle third: ${(growth * 100).toFixed(1)} %`);
   }
   check('no console errors', consoleErrors.length === 0, consoleErrors.slice(0, 3).join(' | '));

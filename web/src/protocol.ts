@@ -23,6 +23,8 @@ export interface Stats {
   speed: number;
   skill: string;
   engine?: string;
+  /** Denoising steps per replan now (they adapt to the machine). */
+  steps?: number;
 }
 
 /** Where the start-up time went in the worker, ms from the init message. */

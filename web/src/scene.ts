@@ -57,9 +57,13 @@ export class PlayScene {
   private light: THREE.DirectionalLight;
   private target = new THREE.Vector3(0, 0.9, 0);
 
+  private pixelRatio: number;
+  private dirty = true;
+
   constructor(private host: HTMLElement, low = false) {
-    this.renderer = new THREE.WebGLRenderer({ antialias: !low, preserveDrawingBuffer: true, powerPreference: 'high-performance' });
-    this.renderer.setPixelRatio(low ? 1 : Math.min(window.devicePixelRatio, 1.5));
+    this.renderer = new THREE.WebGLRenderer({ antialias: !low, powerPreference: 'high-performance' });
+    this.pixelRatio = low ? 1 : Math.min(window.devicePixelRatio, 1.5);
+    this.renderer.setPixelRatio(this.pixelRatio);
     this.renderer.shadowMap.enabled = !low;
     this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
     host.appendChild(this.renderer.domElement);
@@ -107,7 +111,21 @@ export class PlayScene {
     this.resize();
   }
 
+  /** Renders at `scale` × the device resolution (dynamic resolution). */
+  setRenderScale(scale: number) {
+    this.renderer.setPixelRatio(this.pixelRatio * scale);
+    this.resize();
+  }
+
+  /** The renderer's description (e.g. "SwiftShader"), when the browser tells it. */
+  rendererName(): string {
+    const gl = this.renderer.getContext();
+    const info = gl.getExtension('WEBGL_debug_renderer_info');
+    return String(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER));
+  }
+
   resize() {
+    this.dirty = true;
     const w = this.host.clientWidth || 640, h = this.host.clientHeight || 360;
     this.renderer.setSize(w, h, false);
     this.renderer.domElement.style.width = '100%';
@@ -118,6 +136,7 @@ export class PlayScene {
 
   /** Shows a frame (play coordinates + origin = world; the pitch repeats every 105 m). */
   show(f: Frame) {
+    this.dirty = true;
     const [ox, oz] = f.origin;
     const p = (j: number) => new THREE.Vector3(f.joints[j * 3] + ox, f.joints[j * 3 + 1], f.joints[j * 3 + 2] + oz);
     const up = new THREE.Vector3(0, 1, 0);
@@ -154,9 +173,29 @@ export class PlayScene {
     this.light.target.position.set(root.x, 0, root.z);
   }
 
-  render() {
-    this.controls.update();
+  /**
+   * The current frame as a PNG at `scale` × the device resolution, whatever
+   * the dynamic resolution is now (for the picture button and docs).
+   */
+  snapshot(scale = 1): Promise<Blob> {
+    const now = this.renderer.getPixelRatio();
+    this.renderer.setPixelRatio(this.pixelRatio * scale);
+    this.resize();
     this.renderer.render(this.scene, this.camera);
+    // toBlob copies the drawing buffer now, before this task ends and it is cleared.
+    const png = new Promise<Blob>((ok, fail) => this.renderer.domElement.toBlob((b) => (b ? ok(b) : fail(new Error('the canvas gave no image'))), 'image/png'));
+    this.renderer.setPixelRatio(now);
+    this.resize();
+    return png;
+  }
+
+  /** Draws when something changed (a new frame, the camera, the size); returns whether it drew. */
+  render(): boolean {
+    const moved = this.controls.update();
+    if (!moved && !this.dirty) return false;
+    this.renderer.render(this.scene, this.camera);
+    this.dirty = false;
+    return true;
   }
 
   dispose() {

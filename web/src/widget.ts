@@ -3,6 +3,7 @@
 // (auto/cpu/webgpu), weights (base URL), seed, global-keys.
 import { PlayScene } from './scene';
 import { Controls } from './input';
+import { RenderGovernor } from './render-governor';
 import { SKILLS, type Frame, type FromWorker, type Skill, type Startup, type Stats, type ToWorker } from './protocol';
 
 const STYLE = `
@@ -24,7 +25,15 @@ const HELP = `<b>SMGDiff playground</b><br>
 <kbd>←</kbd><kbd>↑</kbd><kbd>→</kbd><kbd>↓</kbd> move (hold longer = faster, up to a sprint) ·
 <kbd>1</kbd> dribble <kbd>2</kbd> trick <kbd>3</kbd> shoot <kbd>4</kbd> stand <kbd>5</kbd> celebrate <kbd>6</kbd> move without the ball ·
 <kbd>Space</kbd> shoot now · <kbd>H</kbd> this help · drag to orbit, wheel to zoom · a gamepad works too (stick + A).<br>
-Every frame is generated live: a trajectory diffusion model and an 8-step motion diffusion model with contact guidance, in Rust compiled to WebAssembly.`;
+Every frame is generated live: a trajectory diffusion model and a motion diffusion model with contact guidance (8 denoising steps, respaced to 4 or 2 when the machine is slow), in Rust compiled to WebAssembly.`;
+
+function download(blob: Blob, name: string) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+}
 
 export class SmgPlayground extends HTMLElement {
   static observedAttributes = ['skill', 'height', 'controls'];
@@ -44,6 +53,20 @@ export class SmgPlayground extends HTMLElement {
   private gapCount = 0;
   private slowGaps = 0;
   private maxGap = 0;
+  /** Time spent inside the render-loop callback (ms): sum, max, count. */
+  private loopWork = { sum: 0, max: 0, n: 0, renderSum: 0, renderMax: 0 };
+  private governor = new RenderGovernor();
+  private shown?: Frame;
+  /** Intervals between frames actually drawn (not every animation frame draws). */
+  private lastDrawTime = 0;
+  private draws = 0;
+  private slowDraws = 0;
+  private maxDrawGap = 0;
+  /** Times playback ran out of frames, and for how long in all. */
+  private stalls = 0;
+  private stalledMs = 0;
+  private starving = false;
+  private hudAt = 0;
   private startedAt = performance.now();
   private firstFrameMs = 0;
   private startup: Startup | null = null;
@@ -70,7 +93,7 @@ export class SmgPlayground extends HTMLElement {
   connectedCallback() {
     this.style.height = this.getAttribute('height') ?? '';
     this.root.innerHTML = `<style>${STYLE}</style><div class="view"></div><div class="hud"></div>
-      <div class="bar"><button class="bvh" title="Download the last 10 s as BVH">BVH</button><button class="helpbtn">?</button></div>
+      <div class="bar"><button class="png" title="Download this frame as a PNG at full resolution">PNG</button><button class="bvh" title="Download the last 10 s as BVH">BVH</button><button class="helpbtn">?</button></div>
       <div class="help">${HELP}</div><div class="note"></div><div class="status">Loading the playground…</div>`;
     this.hud = this.root.querySelector('.hud')!;
     this.status = this.root.querySelector('.status')!;
@@ -86,6 +109,7 @@ export class SmgPlayground extends HTMLElement {
     this.controls.onChange = () => this.sendInput();
     this.root.querySelector('.helpbtn')!.addEventListener('click', () => this.help.classList.toggle('show'));
     this.root.querySelector('.bvh')!.addEventListener('click', () => this.post({ type: 'bvh', seconds: 10 }));
+    this.root.querySelector('.png')!.addEventListener('click', () => void this.snapshot().then((b) => download(b, 'smgdiff-playground.png')).catch((e) => console.warn(e)));
     if (this.controlsOn()) {
       this.tabIndex = 0;
       if (this.hasAttribute('global-keys')) {
@@ -146,7 +170,8 @@ export class SmgPlayground extends HTMLElement {
     const base = this.getAttribute('weights') ?? params.get('weights') ?? new URL('./weights', document.baseURI).href.replace(/\/$/, '');
     const backend = (this.getAttribute('backend') ?? params.get('backend') ?? 'auto') as 'auto' | 'cpu' | 'webgpu';
     const seed = Number(this.getAttribute('seed') ?? params.get('seed') ?? 0) || 0;
-    this.post({ type: 'init', weightsBase: base, backend, options: { seed, adaptiveReplan: true } });
+    const steps = Number(this.getAttribute('steps') ?? params.get('steps') ?? 0) || undefined;
+    this.post({ type: 'init', weightsBase: base, backend, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps } });
   }
 
   private onMessage(m: FromWorker) {
@@ -177,13 +202,9 @@ export class SmgPlayground extends HTMLElement {
           this.status.classList.add('hidden');
         }
         break;
-      case 'bvh': {
-        const a = document.createElement('a');
-        a.href = URL.createObjectURL(new Blob([m.text], { type: 'text/plain' }));
-        a.download = 'smgdiff-playground.bvh';
-        a.click();
+      case 'bvh':
+        download(new Blob([m.text], { type: 'text/plain' }), 'smgdiff-playground.bvh');
         break;
-      }
       case 'error':
         this.fail(m.message);
         break;
@@ -225,6 +246,7 @@ export class SmgPlayground extends HTMLElement {
 
   private loop(t: number) {
     this.raf = requestAnimationFrame((x) => this.loop(x));
+    const workStart = performance.now();
     const dt = this.lastFrameTime ? (t - this.lastFrameTime) / 1000 : 0;
     if (this.lastFrameTime) {
       this.frameGaps.push(t - this.lastFrameTime);
@@ -243,23 +265,54 @@ export class SmgPlayground extends HTMLElement {
       this.playClock -= 1 / 30;
       this.last = this.queue.shift();
     }
-    // More than a second behind (a stalled tab): drop the backlog instead of fast-forwarding.
-    if (this.playClock > 1.0) this.playClock = 0;
+    // Out of frames (the worker is behind): hold the last one and play on
+    // from there, instead of skipping frames to catch up when they arrive.
+    const starving = this.firstFrameMs > 0 && this.playClock >= 1 / 30 && !this.queue.length;
+    if (starving && !this.starving) this.stalls++;
+    if (starving) this.stalledMs += dt * 1000;
+    this.starving = starving;
+    if (!this.queue.length) this.playClock = Math.min(this.playClock, 1 / 30);
     this.request();
-    if (this.last && this.scene) this.scene.show(this.last);
+    if (this.last && this.scene && this.last !== this.shown) {
+      this.scene.show(this.last);
+      this.shown = this.last;
+    }
+    if (this.scene && this.lastFrameTime && dt > 0) {
+      const scale = this.governor.frame(t, dt * 1000);
+      if (scale !== null) this.scene.setRenderScale(scale);
+    }
     // Until the first frames arrive, draw the empty pitch once and leave the
     // CPU to the worker (software WebGL would otherwise compete with it).
     if (this.scene && (this.last || !this.drewEmpty)) {
-      this.scene.render();
+      const r0 = performance.now();
+      if (this.scene.render()) {
+        if (this.lastDrawTime) {
+          const gap = t - this.lastDrawTime;
+          this.draws++;
+          if (gap > 100) this.slowDraws++;
+          this.maxDrawGap = Math.max(this.maxDrawGap, gap);
+        }
+        this.lastDrawTime = t;
+      }
+      const r = performance.now() - r0;
+      this.loopWork.renderSum += r;
+      this.loopWork.renderMax = Math.max(this.loopWork.renderMax, r);
       this.drewEmpty = true;
     }
-    if (this.stats && this.last) {
+    // The HUD four times a second: a text change every frame costs a paint.
+    if (this.stats && this.last && t - this.hudAt > 250) {
+      this.hudAt = t;
       const s = this.stats;
       this.hud.textContent =
         `skill ${this.controls?.skill ?? s.skill}   speed ${s.speed.toFixed(1)} m/s\n` +
-        `backend ${s.backend}${s.engine && s.engine !== 'burn' ? ` (${s.engine})` : ''}   replan ${s.medianPlanMs.toFixed(0)} ms every ${s.replanEvery} frames   fps ${this.fps.toFixed(0)}\n` +
+        `backend ${s.backend}${s.engine && s.engine !== 'burn' ? ` (${s.engine})` : ''}   replan ${s.medianPlanMs.toFixed(0)} ms, ${s.steps ?? '?'} steps, every ${s.replanEvery} frames\n` +
+        `fps ${this.fps.toFixed(0)}   resolution ${Math.round(this.governor.scale * 100)} %\n` +
         `plans ${s.counters.accepted} (discarded ${s.counters.rejected})   buffer ${this.queue.length}`;
     }
+    const work = performance.now() - workStart;
+    this.loopWork.sum += work;
+    this.loopWork.n++;
+    this.loopWork.max = Math.max(this.loopWork.max, work);
   }
 
   /** State for tests and tools: the last shown frame, figures, errors. */
@@ -283,14 +336,27 @@ export class SmgPlayground extends HTMLElement {
       renderFrames: this.gapCount,
       slowFrames: this.slowGaps,
       fps: this.fps,
+      renderScale: this.governor.scale,
+      draws: this.draws,
+      slowDraws: this.slowDraws,
+      maxDrawGapMs: this.maxDrawGap,
+      stalls: this.stalls,
+      stalledMs: this.stalledMs,
+      loopWork: { meanMs: this.loopWork.sum / Math.max(1, this.loopWork.n), maxMs: this.loopWork.max, renderMeanMs: this.loopWork.renderSum / Math.max(1, this.loopWork.n), renderMaxMs: this.loopWork.renderMax },
       workerMs: this.workerMs,
       queued: this.queue.length,
       errors: [...this.errors],
     };
   }
 
+  /** The current frame as a PNG at full resolution (the dynamic resolution aside). */
+  snapshot(scale = 1): Promise<Blob> {
+    if (!this.scene) return Promise.reject(new Error('the scene is not ready'));
+    return this.scene.snapshot(scale);
+  }
+
   /** Clears the frame-gap record (for soak tests). */
-  resetGaps() { this.frameGaps = []; this.gapCount = 0; this.slowGaps = 0; this.maxGap = 0; }
+  resetGaps() { this.frameGaps = []; this.gapCount = 0; this.slowGaps = 0; this.maxGap = 0; this.loopWork = { sum: 0, max: 0, n: 0, renderSum: 0, renderMax: 0 }; this.draws = 0; this.slowDraws = 0; this.maxDrawGap = 0; this.stalls = 0; this.stalledMs = 0; }
 }
 
 if (!customElements.get('smg-playground')) customElements.define('smg-playground', SmgPlayground);

@@ -149,6 +149,14 @@ pub struct Controller {
     retry_at: u64,
 }
 
+/// How far (horizontally, metres) the free ball may be from where a plan
+/// puts the controlled ball for the model to take it over.
+pub const ACQUIRE_RADIUS: f32 = 0.75;
+
+fn horizontal_distance(a: Vec3, b: Vec3) -> f32 {
+    Vec2::new(a.x - b.x, a.z - b.z).length()
+}
+
 /// Moves a plan's frames and trajectory by `-shift` (a recentre).
 fn shift_plan(plan: &mut Plan, shift: Vec3) {
     for f in plan.frames.iter_mut() {
@@ -364,7 +372,14 @@ impl Controller {
         let in_flight = self.shot_flight_s > 0.0;
         let (target, model_ball, model_ball_velocity) = match &planned {
             Some(f) => {
-                let controlled = matches!(f.ball, BallEstimate::Controlled { .. }) && f.control_weight > 0.0 && skill.has_ball() && !in_flight;
+                // The model takes the ball only where the ball is: a plan that
+                // puts it at the feet while it rolls away after a shot would
+                // pull it back through the air.
+                let reachable = match f.ball {
+                    BallEstimate::Controlled { position } => self.ball_controlled || horizontal_distance(position, self.ball.state.position) <= ACQUIRE_RADIUS,
+                    BallEstimate::Free => false,
+                };
+                let controlled = reachable && f.control_weight > 0.0 && skill.has_ball() && !in_flight;
                 (self.target_of(f), controlled, f.ball_velocity)
             }
             None => {

@@ -262,3 +262,24 @@ fn the_packed_cpu_engine_plans_what_burn_plans() {
     let again = packed.plan_blocking(&req).unwrap();
     assert_eq!(a.frames, again.frames, "the packed engine must repeat itself bit for bit");
 }
+
+#[test]
+fn after_a_shot_the_model_does_not_pull_the_ball_back_through_the_air() {
+    // The page's sequence: dribble forward, shoot, back to dribbling.
+    let p = planner(fast());
+    let input = |i: usize| ControlInput { direction: Some(Direction8::Up), skill: if (40..115).contains(&i) { Skill::Shoot } else { Skill::Dribble } };
+    for seed in 0..3 {
+        let (frames, c) = run(&p, seed, 260, input);
+        assert!(c.counters().shots >= 1, "seed {seed}: no shot");
+        for (i, w) in frames.windows(2).enumerate() {
+            let (a, b) = (&w[0], &w[1]);
+            if !b.ball_controlled {
+                continue;
+            }
+            let world = |f: &PlayedFrame| f.state.ball_position + glam::Vec3::new(f.origin.x as f32, 0.0, f.origin.y as f32);
+            let step = (world(b) - world(a)).length();
+            let speed = b.state.ball_velocity.length();
+            assert!(speed < 30.0 && step < 1.0, "seed {seed} frame {}: a controlled ball at {speed:.1} m/s (moved {step:.2} m)", i + 1);
+        }
+    }
+}

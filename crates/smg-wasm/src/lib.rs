@@ -3,6 +3,7 @@
 //! `Playground`, on WebGPU or on the CPU backend.
 
 pub mod golden;
+pub mod pacing;
 pub mod session;
 
 #[cfg(target_arch = "wasm32")]

@@ -9,6 +9,7 @@ use smg_runtime::bvh::write_bvh;
 use smg_runtime::input::{ControlInput, Direction8};
 use smg_runtime::plan::PlanTimings;
 use smg_runtime::planner::GuidanceOptions;
+use crate::pacing::{Pace, Pacing, Timing};
 use smg_runtime::{Controller, ControllerOptions, Counters, GuidanceSchedule, Planner, PlannerError, PlannerOptions, StartMotion};
 
 /// Options a page passes when it creates a session (all optional).
@@ -19,11 +20,15 @@ pub struct SessionOptions {
     pub seed: u64,
     /// Frames per plan (k); default 15.
     pub replan_every: Option<usize>,
-    /// Grow k when replans are slow: k = clamp(⌈1.25 × median replan ms / 33.3⌉, k, 40),
-    /// so a replan always fits in the frames its predecessor covers (the page turns this on).
+    /// Grow k when replans are slow (after the steps, if they adapt, reach their floor):
+    /// k = clamp(⌈median replan ms / (0.7 × 33.3 ms)⌉, k, 40), so a replan takes at most
+    /// 70 % of the frames its predecessor covers ([`crate::pacing`]; the page turns this on).
     pub adaptive_replan: bool,
-    /// Denoising steps; default the model's (8).
+    /// Denoising steps; default the model's (8). Pinning them turns `adaptive_steps` off.
     pub steps: Option<usize>,
+    /// Halve the steps (down to 2) when replans are slow and double them back when
+    /// they are fast ([`crate::pacing`]), so the page keeps up on a slow machine.
+    pub adaptive_steps: bool,
     /// Guidance schedule: "end2" (default), "none", "start1+end1", ...
     pub guidance: Option<String>,
     /// Gradient variant: "x0" (default) or "xt".
@@ -114,6 +119,8 @@ pub struct SessionStats {
     pub replan_every: usize,
     /// What runs the networks: `packed <kernel>` (the CPU engine) or `burn`.
     pub engine: String,
+    /// Denoising steps per replan now.
+    pub steps: usize,
 }
 
 /// Timings of [`Session::bench_replans`], ms.
@@ -150,11 +157,12 @@ fn median_p90(mut v: Vec<f64>) -> (f64, f64) {
 pub struct Session {
     planner: Planner,
     controller: Controller,
-    base_k: usize,
-    adaptive: bool,
+    pacing: Pacing,
     backend: String,
     last_plan: Option<PlanTimings>,
     recent_ms: Vec<f64>,
+    /// The denoising steps' share of each recent replan, ms.
+    recent_step_ms: Vec<f64>,
 }
 
 /// Parses a direction name (`up`, `up-right`, …) or an empty string/`none`.
@@ -184,7 +192,8 @@ impl Session {
         }
         let mut controller = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions { replan_every: k, seed: options.seed, ..Default::default() });
         controller.set_replan_on_change(options.adaptive_replan);
-        Ok(Session { planner, controller, base_k: k, adaptive: options.adaptive_replan, backend: backend.to_string(), last_plan: None, recent_ms: Vec::new() })
+        let pacing = Pacing::new(k, planner.trained_steps(), options.adaptive_steps && options.steps.is_none(), options.adaptive_replan);
+        Ok(Session { planner, controller, pacing, backend: backend.to_string(), last_plan: None, recent_ms: Vec::new(), recent_step_ms: Vec::new() })
     }
 
     /// Sets the held direction (or none) and the skill by name.
@@ -203,15 +212,14 @@ impl Session {
                 let req = self.controller.plan_request();
                 let plan = self.planner.plan(&req).await?;
                 self.recent_ms.push(plan.timings.total_ms);
+                self.recent_step_ms.push(plan.timings.mdm_steps_ms.iter().sum());
                 if self.recent_ms.len() > 20 {
                     self.recent_ms.remove(0);
+                    self.recent_step_ms.remove(0);
                 }
                 self.last_plan = Some(plan.timings.clone());
                 let _ = self.controller.accept(plan);
-                if self.adaptive {
-                    let k = ((1.25 * self.median_plan_ms() / (1000.0 / smg_core::FPS as f64)).ceil() as usize).clamp(self.base_k, 40);
-                    self.controller.set_replan_every(k);
-                }
+                self.repace()?;
             }
             let f = self.controller.advance();
             let globals = smg_core::forward_kinematics(self.planner.skeleton(), &f.state.pose);
@@ -231,6 +239,25 @@ impl Session {
         Ok(out)
     }
 
+    /// Applies the pacing policy after a replan.
+    fn repace(&mut self) -> Result<(), SessionError> {
+        let now = Pace { steps: self.planner.steps(), replan_every: self.controller.options().replan_every };
+        let median_ms = self.median_plan_ms();
+        let step_share = if median_ms > 0.0 { median_p90(self.recent_step_ms.clone()).0 / median_ms } else { 0.0 };
+        let next = self.pacing.next(now, Timing { median_ms, step_share, samples: self.recent_ms.len() });
+        if next.steps != now.steps {
+            let options = PlannerOptions { steps: Some(next.steps), ..self.planner.options().clone() };
+            self.planner.set_options(options)?;
+            // The old timings were for the old steps.
+            self.recent_ms.clear();
+            self.recent_step_ms.clear();
+        }
+        if next.replan_every != now.replan_every {
+            self.controller.set_replan_every(next.replan_every);
+        }
+        Ok(())
+    }
+
     /// Median of the recent replans, ms (0 before the first).
     fn median_plan_ms(&self) -> f64 {
         median_p90(self.recent_ms.clone()).0
@@ -247,6 +274,7 @@ impl Session {
             skill: self.controller.input().skill.name().to_string(),
             replan_every: self.controller.options().replan_every,
             engine: self.engine(),
+            steps: self.planner.steps(),
         }
     }
 

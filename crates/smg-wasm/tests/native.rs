@@ -83,3 +83,22 @@ fn a_warm_up_replan_does_not_change_the_motion() {
     assert!(ms > 0.0);
     assert_eq!(futures_lite::future::block_on(a.advance(20)).unwrap(), futures_lite::future::block_on(b.advance(20)).unwrap());
 }
+
+#[test]
+fn adaptive_steps_respect_pinned_steps_and_stay_within_the_schedule() {
+    let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+    let pinned = SessionOptions { steps: Some(2), adaptive_steps: true, adaptive_replan: true, seed: 5, ..Default::default() };
+    let mut s = Session::new(&t, &m, &pinned, &Device::flex(), "cpu").unwrap();
+    s.set_input("right", "dribble").unwrap();
+    let frames = futures_lite::future::block_on(s.advance(75)).unwrap();
+    assert!(frames.iter().all(|f| f.joints.iter().all(|v| v.is_finite())));
+    assert_eq!(s.stats().steps, 2, "pinned steps never adapt");
+    let adaptive = SessionOptions { adaptive_steps: true, adaptive_replan: true, seed: 5, ..Default::default() };
+    let mut s = Session::new(&t, &m, &adaptive, &Device::flex(), "cpu").unwrap();
+    assert_eq!(s.stats().steps, 8, "a session starts with the trained steps");
+    s.set_input("up", "dribble").unwrap();
+    futures_lite::future::block_on(s.advance(75)).unwrap();
+    let st = s.stats();
+    assert!([2, 4, 8].contains(&st.steps), "steps {} are not a respacing of 8", st.steps);
+    assert!(st.counters.accepted >= 4 && st.replan_every >= 15);
+}
