@@ -43,7 +43,7 @@ rm -rf "$tmp"
 if command -v wasm-bindgen >/dev/null && command -v chromedriver >/dev/null && command -v npm >/dev/null; then
   ./scripts/build-web.sh
   ./scripts/test-wasm.sh
-  (cd web && npm run typecheck)
+  (cd web && npm run typecheck && npm run test:unit)
   # CI soaks 3 minutes to stay inside its time budget; SOAK_SECONDS=600 runs the full 10-minute soak.
   SOAK_SECONDS=${SOAK_SECONDS:-180} node tests/e2e/playground.mjs
 else

@@ -67,6 +67,8 @@ export class SmgPlayground extends HTMLElement {
   private stalledMs = 0;
   private starving = false;
   private hudAt = 0;
+  private maxScaleChangeMs = 0;
+  private sceneMs = 0;
   private startedAt = performance.now();
   private firstFrameMs = 0;
   private startup: Startup | null = null;
@@ -153,8 +155,10 @@ export class SmgPlayground extends HTMLElement {
     const view = this.root.querySelector('.view') as HTMLDivElement;
     try {
       const quality = this.getAttribute('quality') ?? new URLSearchParams(location.search).get('quality') ?? 'high';
+      const s0 = performance.now();
       this.scene = new PlayScene(view, quality === 'low');
       this.scene.resize();
+      this.sceneMs = performance.now() - s0;
     } catch (e) {
       this.worker?.terminate();
       this.fail(`WebGL is not available for rendering: ${e instanceof Error ? e.message : e}`);
@@ -279,7 +283,11 @@ export class SmgPlayground extends HTMLElement {
     }
     if (this.scene && this.lastFrameTime && dt > 0) {
       const scale = this.governor.frame(t, dt * 1000);
-      if (scale !== null) this.scene.setRenderScale(scale);
+      if (scale !== null) {
+        const c0 = performance.now();
+        this.scene.setRenderScale(scale);
+        this.maxScaleChangeMs = Math.max(this.maxScaleChangeMs, performance.now() - c0);
+      }
     }
     // Until the first frames arrive, draw the empty pitch once and leave the
     // CPU to the worker (software WebGL would otherwise compete with it).
@@ -330,13 +338,15 @@ export class SmgPlayground extends HTMLElement {
       stats: this.stats ?? null,
       firstFrameMs: this.firstFrameMs,
       startup: this.startup
-        ? { ...this.startup, workerBootMs: this.startup.bootAt - performance.timeOrigin - this.startedAt, initMs: this.startup.initAt - performance.timeOrigin - this.startedAt, readyMs: this.readyMs, firstBatchMs: this.firstBatchMs }
+        ? { ...this.startup, sceneMs: this.sceneMs, workerBootMs: this.startup.bootAt - performance.timeOrigin - this.startedAt, initMs: this.startup.initAt - performance.timeOrigin - this.startedAt, readyMs: this.readyMs, firstBatchMs: this.firstBatchMs }
         : null,
       maxFrameGapMs: this.maxGap,
       renderFrames: this.gapCount,
       slowFrames: this.slowGaps,
       fps: this.fps,
       renderScale: this.governor.scale,
+      scaleChanges: this.governor.changes,
+      maxScaleChangeMs: this.maxScaleChangeMs,
       draws: this.draws,
       slowDraws: this.slowDraws,
       maxDrawGapMs: this.maxDrawGap,
