@@ -1,8 +1,8 @@
 // Unit tests of the dynamic-resolution policy (web/src/render-governor.ts),
-// compiled by `npm run test:unit` with tsc into test/.build/.
+// compiled by `npm run test:unit` with tsc into web/.unit-build/.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { RenderGovernor } from './.build/render-governor.js';
+import { RenderGovernor } from '../.unit-build/render-governor.js';
 
 /** Feeds `seconds` of frames `ms` apart; returns the scales it changed to. */
 function run(g, t0, seconds, ms) {
