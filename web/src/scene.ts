@@ -78,16 +78,19 @@ export class PlayScene {
     sc.left = -8; sc.right = 8; sc.top = 8; sc.bottom = -8; sc.near = 1; sc.far = 40;
     this.scene.add(this.light, this.light.target);
 
-    this.pitch = new THREE.Mesh(new THREE.PlaneGeometry(68, 105), new THREE.MeshStandardMaterial({ map: pitchTexture(), roughness: 0.95 }));
+    // Low quality: Lambert shading, far cheaper to compile and to draw with software WebGL.
+    const material = (o: { color?: string; map?: THREE.Texture; roughness: number }) =>
+      low ? new THREE.MeshLambertMaterial({ color: o.color, map: o.map }) : new THREE.MeshStandardMaterial(o);
+    this.pitch = new THREE.Mesh(new THREE.PlaneGeometry(68, 105), material({ map: pitchTexture(), roughness: 0.95 }));
     this.pitch.rotation.x = -Math.PI / 2;
     this.pitch.receiveShadow = true;
     this.scene.add(this.pitch);
 
-    const skin = new THREE.MeshStandardMaterial({ color: '#e0b089', roughness: 0.6 });
-    const kit = new THREE.MeshStandardMaterial({ color: '#c8102e', roughness: 0.5 });
+    const skin = material({ color: '#e0b089', roughness: 0.6 });
+    const kit = material({ color: '#c8102e', roughness: 0.5 });
     const jointGeo = new THREE.SphereGeometry(0.035, 12, 8);
     for (let j = 0; j < 24; j++) {
-      const m = new THREE.Mesh(jointGeo, new THREE.MeshStandardMaterial({ color: '#222', roughness: 0.4 }));
+      const m = new THREE.Mesh(jointGeo, material({ color: '#222', roughness: 0.4 }));
       m.castShadow = true;
       this.joints.push(m); this.scene.add(m);
       if (PARENTS[j] >= 0) {
@@ -99,7 +102,7 @@ export class PlayScene {
     this.head = new THREE.Mesh(new THREE.SphereGeometry(0.11, 20, 14), skin);
     this.head.castShadow = true;
     this.scene.add(this.head);
-    this.ball = new THREE.Mesh(new THREE.SphereGeometry(0.11, 24, 16), new THREE.MeshStandardMaterial({ map: ballTexture(), roughness: 0.4 }));
+    this.ball = new THREE.Mesh(new THREE.SphereGeometry(0.11, 24, 16), material({ map: ballTexture(), roughness: 0.4 }));
     this.ball.castShadow = true;
     this.scene.add(this.ball);
 
@@ -145,7 +148,7 @@ export class PlayScene {
       const pj = p(j);
       this.joints[j].position.copy(pj);
       const contact = CONTACT_JOINTS.indexOf(j);
-      (this.joints[j].material as THREE.MeshStandardMaterial).color.set(contact >= 0 && (f.contacts >> contact) & 1 ? '#ffd400' : '#222');
+      (this.joints[j].material as THREE.MeshLambertMaterial | THREE.MeshStandardMaterial).color.set(contact >= 0 && (f.contacts >> contact) & 1 ? '#ffd400' : '#222');
       if (PARENTS[j] >= 0) {
         const pp = p(PARENTS[j]);
         const bone = this.bones[b++];

@@ -34,12 +34,18 @@ async function fetchWithProgress(url: string, file: string): Promise<Uint8Array>
   const reader = res.body.getReader();
   const parts: Uint8Array[] = [];
   let loaded = 0;
+  let reported = 0;
   for (;;) {
     const { done, value } = await reader.read();
     if (done) break;
     parts.push(value);
     loaded += value.length;
-    post({ type: 'progress', file, loaded, total });
+    // About ten updates per file, not one per network chunk: each one costs
+    // the page's thread a message and a text change while it sets up the scene.
+    if (loaded - reported >= Math.max(1 << 20, total / 10) || loaded === total) {
+      reported = loaded;
+      post({ type: 'progress', file, loaded, total });
+    }
   }
   const out = new Uint8Array(loaded);
   let o = 0;

@@ -269,7 +269,8 @@ impl Session {
             backend: self.backend.clone(),
             counters: self.controller.counters().clone(),
             last_plan: self.last_plan.clone(),
-            median_plan_ms: self.median_plan_ms(),
+            // Right after the steps change there is no timing at the new steps yet: show the last replan's.
+            median_plan_ms: if self.recent_ms.is_empty() { self.last_plan.as_ref().map_or(0.0, |p| p.total_ms) } else { self.median_plan_ms() },
             speed: self.controller.velocities().0.length(),
             skill: self.controller.input().skill.name().to_string(),
             replan_every: self.controller.options().replan_every,
