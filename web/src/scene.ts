@@ -120,13 +120,6 @@ export class PlayScene {
     this.resize();
   }
 
-  /** The renderer's description (e.g. "SwiftShader"), when the browser tells it. */
-  rendererName(): string {
-    const gl = this.renderer.getContext();
-    const info = gl.getExtension('WEBGL_debug_renderer_info');
-    return String(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER));
-  }
-
   resize() {
     this.dirty = true;
     const w = this.host.clientWidth || 640, h = this.host.clientHeight || 360;

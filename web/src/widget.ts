@@ -27,6 +27,21 @@ const HELP = `<b>SMGDiff playground</b><br>
 <kbd>Space</kbd> shoot now · <kbd>H</kbd> this help · drag to orbit, wheel to zoom · a gamepad works too (stick + A).<br>
 Every frame is generated live: a trajectory diffusion model and a motion diffusion model with contact guidance (8 denoising steps, respaced to 4 or 2 when the machine is slow), in Rust compiled to WebAssembly.`;
 
+/** Count, sum, largest value and how many were over `limit`, of a series of ms. */
+class Tally {
+  n = 0;
+  sum = 0;
+  max = 0;
+  over = 0;
+  constructor(private limit = Infinity) {}
+  add(ms: number) {
+    this.n++;
+    this.sum += ms;
+    this.max = Math.max(this.max, ms);
+    if (ms > this.limit) this.over++;
+  }
+}
+
 function download(blob: Blob, name: string) {
   const a = document.createElement('a');
   a.href = URL.createObjectURL(blob);
@@ -49,31 +64,27 @@ export class SmgPlayground extends HTMLElement {
   private raf = 0;
   private lastFrameTime = 0;
   private fps = 0;
-  private frameGaps: number[] = [];
-  private gapCount = 0;
-  private slowGaps = 0;
-  private maxGap = 0;
-  /** Time spent inside the render-loop callback (ms): sum, max, count. */
-  private loopWork = { sum: 0, max: 0, n: 0, renderSum: 0, renderMax: 0 };
+  /** Intervals between animation frames. */
+  private frameIntervals = new Tally(100);
+  /** Intervals between frames actually drawn (not every animation frame draws). */
+  private drawIntervals = new Tally(100);
+  private lastDrawTime = 0;
+  /** Time spent inside the render-loop callback, and in drawing. */
+  private loopWork = new Tally();
+  private renderWork = new Tally();
+  private scaleChangeWork = new Tally();
   private governor = new RenderGovernor();
   private shown?: Frame;
-  /** Intervals between frames actually drawn (not every animation frame draws). */
-  private lastDrawTime = 0;
-  private draws = 0;
-  private slowDraws = 0;
-  private maxDrawGap = 0;
   /** Times playback ran out of frames, and for how long in all. */
   private stalls = 0;
   private stalledMs = 0;
   private starving = false;
   private hudAt = 0;
-  private maxScaleChangeMs = 0;
   private sceneMs = 0;
   private startedAt = performance.now();
   private firstFrameMs = 0;
   private startup: Startup | null = null;
   private readyMs = 0;
-  private drewEmpty = false;
   private sceneTimer = 0;
   private firstBatchMs = 0;
   private errors: string[] = [];
@@ -253,11 +264,7 @@ export class SmgPlayground extends HTMLElement {
     const workStart = performance.now();
     const dt = this.lastFrameTime ? (t - this.lastFrameTime) / 1000 : 0;
     if (this.lastFrameTime) {
-      this.frameGaps.push(t - this.lastFrameTime);
-      this.gapCount++;
-      if (t - this.lastFrameTime > 100) this.slowGaps++;
-      if (this.frameGaps.length > 600) this.frameGaps.shift();
-      this.maxGap = Math.max(this.maxGap, t - this.lastFrameTime);
+      this.frameIntervals.add(t - this.lastFrameTime);
       this.fps = this.fps * 0.95 + (dt > 0 ? 1 / dt : 0) * 0.05;
     }
     this.lastFrameTime = t;
@@ -281,31 +288,24 @@ export class SmgPlayground extends HTMLElement {
       this.scene.show(this.last);
       this.shown = this.last;
     }
-    if (this.scene && this.lastFrameTime && dt > 0) {
+    if (this.scene && dt > 0) {
       const scale = this.governor.frame(t, dt * 1000);
       if (scale !== null) {
         const c0 = performance.now();
         this.scene.setRenderScale(scale);
-        this.maxScaleChangeMs = Math.max(this.maxScaleChangeMs, performance.now() - c0);
+        this.scaleChangeWork.add(performance.now() - c0);
       }
     }
-    // Until the first frames arrive, draw the empty pitch once and leave the
-    // CPU to the worker (software WebGL would otherwise compete with it).
-    if (this.scene && (this.last || !this.drewEmpty)) {
+    // The scene draws only what changed: until the first frames arrive, the
+    // empty pitch once, leaving the CPU to the worker (software WebGL would
+    // otherwise compete with it).
+    if (this.scene) {
       const r0 = performance.now();
       if (this.scene.render()) {
-        if (this.lastDrawTime) {
-          const gap = t - this.lastDrawTime;
-          this.draws++;
-          if (gap > 100) this.slowDraws++;
-          this.maxDrawGap = Math.max(this.maxDrawGap, gap);
-        }
+        if (this.lastDrawTime) this.drawIntervals.add(t - this.lastDrawTime);
         this.lastDrawTime = t;
       }
-      const r = performance.now() - r0;
-      this.loopWork.renderSum += r;
-      this.loopWork.renderMax = Math.max(this.loopWork.renderMax, r);
-      this.drewEmpty = true;
+      this.renderWork.add(performance.now() - r0);
     }
     // The HUD four times a second: a text change every frame costs a paint.
     if (this.stats && this.last && t - this.hudAt > 250) {
@@ -317,10 +317,7 @@ export class SmgPlayground extends HTMLElement {
         `fps ${this.fps.toFixed(0)}   resolution ${Math.round(this.governor.scale * 100)} %\n` +
         `plans ${s.counters.accepted} (discarded ${s.counters.rejected})   buffer ${this.queue.length}`;
     }
-    const work = performance.now() - workStart;
-    this.loopWork.sum += work;
-    this.loopWork.n++;
-    this.loopWork.max = Math.max(this.loopWork.max, work);
+    this.loopWork.add(performance.now() - workStart);
   }
 
   /** State for tests and tools: the last shown frame, figures, errors. */
@@ -340,19 +337,19 @@ export class SmgPlayground extends HTMLElement {
       startup: this.startup
         ? { ...this.startup, sceneMs: this.sceneMs, workerBootMs: this.startup.bootAt - performance.timeOrigin - this.startedAt, initMs: this.startup.initAt - performance.timeOrigin - this.startedAt, readyMs: this.readyMs, firstBatchMs: this.firstBatchMs }
         : null,
-      maxFrameGapMs: this.maxGap,
-      renderFrames: this.gapCount,
-      slowFrames: this.slowGaps,
+      maxFrameGapMs: this.frameIntervals.max,
+      renderFrames: this.frameIntervals.n,
+      slowFrames: this.frameIntervals.over,
       fps: this.fps,
       renderScale: this.governor.scale,
       scaleChanges: this.governor.changes,
-      maxScaleChangeMs: this.maxScaleChangeMs,
-      draws: this.draws,
-      slowDraws: this.slowDraws,
-      maxDrawGapMs: this.maxDrawGap,
+      maxScaleChangeMs: this.scaleChangeWork.max,
+      draws: this.drawIntervals.n,
+      slowDraws: this.drawIntervals.over,
+      maxDrawGapMs: this.drawIntervals.max,
       stalls: this.stalls,
       stalledMs: this.stalledMs,
-      loopWork: { meanMs: this.loopWork.sum / Math.max(1, this.loopWork.n), maxMs: this.loopWork.max, renderMeanMs: this.loopWork.renderSum / Math.max(1, this.loopWork.n), renderMaxMs: this.loopWork.renderMax },
+      loopWork: { meanMs: this.loopWork.sum / Math.max(1, this.loopWork.n), maxMs: this.loopWork.max, renderMeanMs: this.renderWork.sum / Math.max(1, this.loopWork.n), renderMaxMs: this.renderWork.max },
       workerMs: this.workerMs,
       queued: this.queue.length,
       errors: [...this.errors],
@@ -366,7 +363,14 @@ export class SmgPlayground extends HTMLElement {
   }
 
   /** Clears the frame-gap record (for soak tests). */
-  resetGaps() { this.frameGaps = []; this.gapCount = 0; this.slowGaps = 0; this.maxGap = 0; this.loopWork = { sum: 0, max: 0, n: 0, renderSum: 0, renderMax: 0 }; this.draws = 0; this.slowDraws = 0; this.maxDrawGap = 0; this.stalls = 0; this.stalledMs = 0; }
+  resetGaps() {
+    this.frameIntervals = new Tally(100);
+    this.drawIntervals = new Tally(100);
+    this.loopWork = new Tally();
+    this.renderWork = new Tally();
+    this.stalls = 0;
+    this.stalledMs = 0;
+  }
 }
 
 if (!customElements.get('smg-playground')) customElements.define('smg-playground', SmgPlayground);

@@ -418,7 +418,7 @@ impl Controller {
             self.ball.advance(DT);
             self.ball_jump = None;
             self.ball_free_s += DT;
-            let far = Vec2::new(self.ball.state.position.x - pose.root.x, self.ball.state.position.z - pose.root.z).length() > CONTROL_RADIUS;
+            let far = horizontal_distance(self.ball.state.position, pose.root) > CONTROL_RADIUS;
             if skill.has_ball() && far && self.ball_free_s > self.options.ball_return_s {
                 let fwd = pose.rotations[0] * Vec3::Z;
                 let fwd = Vec3::new(fwd.x, 0.0, fwd.z).try_normalize().unwrap_or(Vec3::Z);

@@ -160,9 +160,8 @@ pub struct Session {
     pacing: Pacing,
     backend: String,
     last_plan: Option<PlanTimings>,
-    recent_ms: Vec<f64>,
-    /// The denoising steps' share of each recent replan, ms.
-    recent_step_ms: Vec<f64>,
+    /// The last 20 replans at the current steps.
+    recent: Vec<PlanTimings>,
 }
 
 /// Parses a direction name (`up`, `up-right`, …) or an empty string/`none`.
@@ -193,7 +192,7 @@ impl Session {
         let mut controller = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions { replan_every: k, seed: options.seed, ..Default::default() });
         controller.set_replan_on_change(options.adaptive_replan);
         let pacing = Pacing::new(k, planner.trained_steps(), options.adaptive_steps && options.steps.is_none(), options.adaptive_replan);
-        Ok(Session { planner, controller, pacing, backend: backend.to_string(), last_plan: None, recent_ms: Vec::new(), recent_step_ms: Vec::new() })
+        Ok(Session { planner, controller, pacing, backend: backend.to_string(), last_plan: None, recent: Vec::new() })
     }
 
     /// Sets the held direction (or none) and the skill by name.
@@ -211,12 +210,10 @@ impl Session {
             if self.controller.needs_plan() {
                 let req = self.controller.plan_request();
                 let plan = self.planner.plan(&req).await?;
-                self.recent_ms.push(plan.timings.total_ms);
-                self.recent_step_ms.push(plan.timings.mdm_steps_ms.iter().sum());
-                if self.recent_ms.len() > 20 {
-                    self.recent_ms.remove(0);
-                    self.recent_step_ms.remove(0);
+                if self.recent.len() == 20 {
+                    self.recent.remove(0);
                 }
+                self.recent.push(plan.timings.clone());
                 self.last_plan = Some(plan.timings.clone());
                 let _ = self.controller.accept(plan);
                 self.repace()?;
@@ -243,14 +240,14 @@ impl Session {
     fn repace(&mut self) -> Result<(), SessionError> {
         let now = Pace { steps: self.planner.steps(), replan_every: self.controller.options().replan_every };
         let median_ms = self.median_plan_ms();
-        let step_share = if median_ms > 0.0 { median_p90(self.recent_step_ms.clone()).0 / median_ms } else { 0.0 };
-        let next = self.pacing.next(now, Timing { median_ms, step_share, samples: self.recent_ms.len() });
+        let steps_ms = median_p90(self.recent.iter().map(|t| t.mdm_steps_ms.iter().sum()).collect()).0;
+        let step_share = if median_ms > 0.0 { steps_ms / median_ms } else { 0.0 };
+        let next = self.pacing.next(now, Timing { median_ms, step_share, samples: self.recent.len() });
         if next.steps != now.steps {
             let options = PlannerOptions { steps: Some(next.steps), ..self.planner.options().clone() };
             self.planner.set_options(options)?;
             // The old timings were for the old steps.
-            self.recent_ms.clear();
-            self.recent_step_ms.clear();
+            self.recent.clear();
         }
         if next.replan_every != now.replan_every {
             self.controller.set_replan_every(next.replan_every);
@@ -260,7 +257,7 @@ impl Session {
 
     /// Median of the recent replans, ms (0 before the first).
     fn median_plan_ms(&self) -> f64 {
-        median_p90(self.recent_ms.clone()).0
+        median_p90(self.recent.iter().map(|t| t.total_ms).collect()).0
     }
 
     /// The HUD's figures.
@@ -270,7 +267,7 @@ impl Session {
             counters: self.controller.counters().clone(),
             last_plan: self.last_plan.clone(),
             // Right after the steps change there is no timing at the new steps yet: show the last replan's.
-            median_plan_ms: if self.recent_ms.is_empty() { self.last_plan.as_ref().map_or(0.0, |p| p.total_ms) } else { self.median_plan_ms() },
+            median_plan_ms: if self.recent.is_empty() { self.last_plan.as_ref().map_or(0.0, |p| p.total_ms) } else { self.median_plan_ms() },
             speed: self.controller.velocities().0.length(),
             skill: self.controller.input().skill.name().to_string(),
             replan_every: self.controller.options().replan_every,
