@@ -152,6 +152,10 @@ struct TrainCli {
     /// Continue from the last checkpoint.
     #[arg(long)]
     resume: bool,
+    /// Start from these weights (e.g. the committed `weights/mdm.safetensors`,
+    /// f16 or f32) as both the model and its EMA, at step 0 of the schedule.
+    #[arg(long, conflicts_with = "resume")]
+    init: Option<PathBuf>,
     /// Use the paper's full schedule from the config (for a GPU).
     #[arg(long)]
     full: bool,
@@ -392,6 +396,7 @@ fn main() -> ExitCode {
             out: t.out.clone(),
             checkpoints: t.checkpoints.clone(),
             resume: t.resume,
+            init: t.init.clone(),
             full: t.full,
             steps: t.steps,
             backend: t.backend.clone(),

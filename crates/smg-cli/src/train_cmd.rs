@@ -27,6 +27,7 @@ pub struct TrainArgs {
     pub out: PathBuf,
     pub checkpoints: PathBuf,
     pub resume: bool,
+    pub init: Option<PathBuf>,
     pub full: bool,
     pub steps: Option<usize>,
     pub backend: String,
@@ -129,7 +130,14 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         other => return Err(format!("unknown model {other:?} (tgm or mdm)")),
     };
     let ckpt = a.checkpoints.join(kind.name());
-    let resume_bytes = if a.resume { Some(read_resume(&ckpt)?) } else { None };
+    let resume_bytes = match (&a.init, a.resume) {
+        (Some(init), _) => {
+            let w = std::fs::read(init).map_err(|e| format!("{}: {e}", init.display()))?;
+            Some((w.clone(), w, Progress::default()))
+        }
+        (None, true) => Some(read_resume(&ckpt)?),
+        (None, false) => None,
+    };
     let bar = ProgressBar::new(1);
     bar.set_style(ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} steps, eta {eta} | {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> "));
     std::fs::create_dir_all(&ckpt).map_err(|e| e.to_string())?;

@@ -39,6 +39,13 @@ pub struct SkillStats {
     pub ball_speed_max: f32,
     /// Mean root speed, m/s.
     pub root_speed_mean: f32,
+    /// Pelvis height as a share of the player's standing pelvis height: mean over frames.
+    pub pelvis_height_share_mean: f32,
+    /// The same share's 10th percentile over frames.
+    pub pelvis_height_share_p10: f32,
+    /// Mean horizontal distance from the pelvis to the ball while the player runs
+    /// faster than 4 m/s with the ball (dribble only), m.
+    pub ball_distance_at_speed_m: f32,
 }
 
 /// Statistics of a dataset.
@@ -62,6 +69,8 @@ pub struct DatasetStats {
     pub skills: Vec<SkillStats>,
     /// Frames per trick.
     pub trick_frames: Vec<(String, usize)>,
+    /// Pelvis height as a share of standing per trick: (name, mean, p10).
+    pub trick_pelvis_share: Vec<(String, f32, f32)>,
 }
 
 /// Computes the statistics (clips are measured in parallel).
@@ -91,6 +100,8 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
         let (mut contacts, mut agree) = ([0f64; 6], [0f64; 6]);
         let (mut reach, mut touches) = (0usize, 0usize);
         let (mut ball_sum, mut ball_n, mut root_sum) = (0f64, 0usize, 0f64);
+        let mut pelvis_shares: Vec<f32> = Vec::new();
+        let (mut lead_sum, mut lead_n) = (0f64, 0usize);
         for (c, q) in ds.clips.iter().zip(&measured) {
             if g.map(|k| k != c.skill).unwrap_or(false) {
                 continue;
@@ -106,7 +117,9 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
             for k in 0..6 {
                 agree[k] += q.agreement[k] as f64 * c.len() as f64;
             }
+            let standing_pelvis_m = c.skeleton.pelvis_height().max(1e-3);
             for (i, f) in c.frames.iter().enumerate() {
+                pelvis_shares.push(f.pose.root.y / standing_pelvis_m);
                 for (k, v) in f.contacts.to_array().iter().enumerate() {
                     contacts[k] += *v as f64;
                 }
@@ -118,7 +131,13 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
                 }
                 if i > 0 {
                     let d = f.pose.root - c.frames[i - 1].pose.root;
-                    root_sum += (glam::Vec2::new(d.x, d.z).length() * FPS) as f64;
+                    let speed = glam::Vec2::new(d.x, d.z).length() * FPS;
+                    root_sum += speed as f64;
+                    if c.skill == Skill::Dribble && speed > 4.0 {
+                        let to_ball = f.ball_position - f.pose.root;
+                        lead_sum += glam::Vec2::new(to_ball.x, to_ball.z).length() as f64;
+                        lead_n += 1;
+                    }
                 }
             }
         }
@@ -130,13 +149,42 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
         s.touches_within_reach = if touches > 0 { reach as f32 / touches as f32 } else { 1.0 };
         s.ball_speed_mean = if ball_n > 0 { (ball_sum / ball_n as f64) as f32 } else { 0.0 };
         s.root_speed_mean = (root_sum / n) as f32;
+        s.pelvis_height_share_mean = pelvis_shares.iter().map(|v| *v as f64).sum::<f64>() as f32 / pelvis_shares.len().max(1) as f32;
+        s.pelvis_height_share_p10 = percentile(&mut pelvis_shares, 0.1);
+        s.ball_distance_at_speed_m = if lead_n > 0 { (lead_sum / lead_n as f64) as f32 } else { 0.0 };
         out.skills.push(s);
     }
     out.trick_frames = Trick::ALL
         .iter()
         .map(|t| (t.name().to_string(), ds.clips.iter().filter(|c| c.trick == Some(*t)).map(|c| c.len()).sum()))
         .collect();
+    out.trick_pelvis_share = Trick::ALL
+        .iter()
+        .map(|t| {
+            let mut shares: Vec<f32> = ds
+                .clips
+                .iter()
+                .filter(|c| c.trick == Some(*t))
+                .flat_map(|c| {
+                    let standing_pelvis_m = c.skeleton.pelvis_height().max(1e-3);
+                    c.frames.iter().map(move |f| f.pose.root.y / standing_pelvis_m)
+                })
+                .collect();
+            let mean = shares.iter().sum::<f32>() / shares.len().max(1) as f32;
+            (t.name().to_string(), mean, percentile(&mut shares, 0.1))
+        })
+        .collect();
     out
+}
+
+/// The `q` quantile (0–1) of `values` (sorted in place); 0 when empty.
+fn percentile(values: &mut [f32], q: f32) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    values.sort_unstable_by(f32::total_cmp);
+    let i = ((values.len() - 1) as f32 * q.clamp(0.0, 1.0)).round() as usize;
+    values[i]
 }
 
 impl DatasetStats {
@@ -147,11 +195,11 @@ impl DatasetStats {
             "{} clips, {} frames ({:.2} h at 30 Hz), {} players; split {} train / {} test clips; test-only players {:?}\n\n",
             self.clips, self.frames, self.hours, self.players, self.train_clips, self.test_clips, self.test_only_players
         ));
-        s.push_str("| skill | clips | frames | foot sliding (paper) | toe slide cm/contact frame | max stance slide cm | max penetration cm | ground contact rate L/R toe | ball contact rate L/R | label agreement (6 slots, %) | touches within 0.15 m | unexplained ball changes | ball speed mean / max m/s | root speed m/s |\n");
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("| skill | clips | frames | foot sliding (paper) | toe slide cm/contact frame | max stance slide cm | max penetration cm | ground contact rate L/R toe | ball contact rate L/R | label agreement (6 slots, %) | touches within 0.15 m | unexplained ball changes | ball speed mean / max m/s | root speed m/s | pelvis height % of standing, mean / p10 | ball distance > 4 m/s, m |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for k in &self.skills {
             s.push_str(&format!(
-                "| {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} / {:.2} | {:.3} / {:.3} | {} | {:.1} % | {} | {:.2} / {:.1} | {:.2} |\n",
+                "| {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} / {:.2} | {:.3} / {:.3} | {} | {:.1} % | {} | {:.2} / {:.1} | {:.2} | {:.1} / {:.1} | {:.2} |\n",
                 k.skill,
                 k.clips,
                 k.frames,
@@ -168,12 +216,15 @@ impl DatasetStats {
                 k.unexplained_ball_changes,
                 k.ball_speed_mean,
                 k.ball_speed_max,
-                k.root_speed_mean
+                k.root_speed_mean,
+                k.pelvis_height_share_mean * 100.0,
+                k.pelvis_height_share_p10 * 100.0,
+                k.ball_distance_at_speed_m
             ));
         }
-        s.push_str("\n| trick | frames |\n|---|---|\n");
-        for (t, f) in &self.trick_frames {
-            s.push_str(&format!("| {t} | {f} |\n"));
+        s.push_str("\n| trick | frames | pelvis height % of standing, mean / p10 |\n|---|---|---|\n");
+        for ((t, f), (_, mean, p10)) in self.trick_frames.iter().zip(&self.trick_pelvis_share) {
+            s.push_str(&format!("| {t} | {f} | {:.1} / {:.1} |\n", mean * 100.0, p10 * 100.0));
         }
         s
     }

@@ -147,6 +147,9 @@ fn erode_blur(limit: &[f32], radius: usize) -> Vec<f32> {
         .collect()
 }
 
+/// How far short of a foot on the ball the leg may end, m.
+const BALL_FOOT_SLACK_M: f32 = 0.03;
+
 /// Builds the clip's frames from its plan.
 pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
     let n = plan.path.len();
@@ -170,18 +173,24 @@ pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
         pref[i] = rest * (1.0 - crouch) + bob + plan.overrides[i].pelvis_dy;
         // Planted feet, and swinging feet near the ground (touches, sole
         // contacts), must be reachable.
-        let planted = [0, 1].map(|k| keys[i][k].toe_contact || keys[i][k].ankle.y < 0.22 || balls[i].contact[k]);
+        // Weight-bearing feet must be reached exactly; a foot on the ball may
+        // fall up to BALL_FOOT_SLACK_M short (the touch is within 0.15 m anyway),
+        // so a touch to the side does not pull the whole body down.
+        let planted = [0, 1].map(|k| keys[i][k].toe_contact || keys[i][k].ankle_contact);
+        let on_ball = [0, 1].map(|k| balls[i].contact[k] && !planted[k]);
         let xz = Vec3::new(r.position.x, 0.0, r.position.y);
         limit[i] = if plan.overrides[i].airborne {
             f32::INFINITY
         } else {
-            max_pelvis_height(skel, xz, r.yaw, &keys[i], planted, 0.985)
+            let standing = max_pelvis_height(skel, xz, r.yaw, &keys[i], planted, 0.995);
+            let touching = max_pelvis_height(skel, xz, r.yaw, &keys[i], on_ball, 0.995) + BALL_FOOT_SLACK_M;
+            standing.min(touching)
         };
     }
     // The pelvis never drops below 70 % of its rest height: a foot left out of
     // reach slides (and is measured) rather than folding the body into the ground.
     let capped: Vec<f32> = pref.iter().zip(&limit).map(|(p, l)| p.min(l.max(0.7 * rest))).collect();
-    let heights = erode_blur(&capped, 3);
+    let heights = erode_blur(&capped, 2);
     let noise = JointNoise::new(style.seed ^ (n as u64).wrapping_mul(0x9E37), style.noise);
     let mut frames = Vec::with_capacity(n);
     let mut look_state = (0.0f32, 0.0f32);
@@ -200,9 +209,12 @@ pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
         let swing_amp = (0.45 + 0.12 * speed.min(6.0)) * style.arm_swing;
         let arm_swing = (stride * swing_amp).clamp(-0.9, 0.9);
         let elbow = style.elbow + 0.22 * speed.min(6.0);
+        // Elbows flex on the forward swing and open on the back swing, by the
+        // player's own amount, so arms do not swing as rigid levers.
+        let elbow_at = |swing: f32| (elbow + style.elbow_swing * swing - 0.1 * (-swing).max(0.0)).max(0.15);
         let mut arms = [
-            ArmPose { swing: -arm_swing, raise: 0.12 + 0.02 * speed, elbow: elbow + 0.25 * (-arm_swing).max(0.0) },
-            ArmPose { swing: arm_swing, raise: 0.12 + 0.02 * speed, elbow: elbow + 0.25 * arm_swing.max(0.0) },
+            ArmPose { swing: -arm_swing, raise: 0.12 + 0.02 * speed, elbow: elbow_at(-arm_swing) },
+            ArmPose { swing: arm_swing, raise: 0.12 + 0.02 * speed, elbow: elbow_at(arm_swing) },
         ];
         if let Some(target) = o.arms {
             let w = o.arm_weight.clamp(0.0, 1.0);

@@ -13,6 +13,9 @@ use glam::{Quat, Vec2, Vec3};
 use smg_core::rotation::wrap_angle;
 use smg_core::{Skeleton, FPS};
 
+/// Shortest swing the planner shortens a step to before a choreographed window, s.
+const MIN_SETTLING_SWING_S: f32 = 0.16;
+
 /// Speed below which the planner idles.
 pub const IDLE_SPEED: f32 = 0.3;
 
@@ -133,12 +136,19 @@ pub fn plan(path: &[RootKey], style: &PlayerStyle, skel: &Skeleton, feet: &mut [
         let freq = style.stride_frequency(speed);
         let period = 1.0 / freq;
         let duty = style.duty_factor(speed);
-        let swing = ((1.0 - duty) * period).max(0.24);
+        let mut swing = ((1.0 - duty) * period).max(0.24);
         let stance = duty * period;
-        let t_td = t + swing;
-        if t_td > until {
-            break;
+        // Before a choreographed window, a step that would land late is
+        // shortened (quick settling steps) rather than dropped, so no foot is
+        // left planted far behind a decelerating body.
+        if t + swing > until {
+            if until - t >= MIN_SETTLING_SWING_S {
+                swing = until - t;
+            } else {
+                break;
+            }
         }
+        let t_td = t + swing;
         let side = next_foot;
         // A foot still in the air (its next plant not begun) cannot step.
         if feet[side.index()].last_plant().map(|p| p.t0 > t).unwrap_or(true) {

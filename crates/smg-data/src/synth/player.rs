@@ -28,7 +28,7 @@ pub struct PlayerStyle {
     pub foot_bias: f32,
     /// Strides between touches in close control (1–2).
     pub close_touch_strides: u32,
-    /// Strides between touches when dribbling at speed (2–4).
+    /// Strides between touches when dribbling at speed (2–3).
     pub speed_touch_strides: u32,
     /// Lead of the ball ahead of the feet at a touch target, m.
     pub ball_lead: f32,
@@ -40,6 +40,8 @@ pub struct PlayerStyle {
     pub noise: f32,
     /// Elbow bend at rest, radians.
     pub elbow: f32,
+    /// How much the elbow flexes on the forward swing (per radian of swing).
+    pub elbow_swing: f32,
     /// Seed for this player's noise.
     pub seed: u64,
 }
@@ -61,17 +63,18 @@ impl PlayerStyle {
             cadence: r.range(0.92, 1.08),
             lean: r.range(0.025, 0.055),
             arm_swing: r.range(0.7, 1.3),
-            crouch: r.range(0.03, 0.07),
+            crouch: r.range(0.02, 0.05),
             knee_lift: r.range(0.8, 1.25),
             foot: if r.chance(0.72) { Side::Right } else { Side::Left },
             foot_bias: r.range(0.6, 0.9),
             close_touch_strides: 1 + r.below(2) as u32,
-            speed_touch_strides: 2 + r.below(3) as u32,
+            speed_touch_strides: 2 + r.below(2) as u32,
             ball_lead: r.range(0.25, 0.5),
             step_width: height * r.range(0.045, 0.06),
             toe_out: r.range(0.05, 0.2),
             noise: r.range(0.012, 0.03),
-            elbow: r.range(0.35, 0.8),
+            elbow: r.range(0.3, 1.0),
+            elbow_swing: r.range(0.15, 0.55),
             seed: r.next_u32() as u64 | ((r.next_u32() as u64) << 32),
         }
     }

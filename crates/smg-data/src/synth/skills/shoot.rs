@@ -11,8 +11,20 @@ use crate::synth::gait::{default_step, initial_feet, plan, plan_all};
 use crate::synth::path::{integrate, Command};
 use glam::{Vec2, Vec3};
 use smg_core::rotation::wrap_angle;
-use smg_core::{Skill, FPS};
+use smg_core::{Rng, Skill, FPS};
 use smg_physics::BallState;
+
+/// What the player does once the shot is away: jog after the ball (most
+/// often) or drift off to one side.
+fn after_shot_command(rng: &mut Rng, shot_yaw: f32, seconds: f32) -> Command {
+    let choice = rng.range(0.0, 1.0);
+    let (yaw, speed) = if choice < 0.7 {
+        (shot_yaw + rng.range(-0.3, 0.3), rng.range(1.2, 2.8))
+    } else {
+        (shot_yaw + rng.range(0.6, 1.2) * if rng.chance(0.5) { 1.0 } else { -1.0 }, rng.range(0.8, 1.8))
+    };
+    Command { duration: seconds, velocity: dir2(yaw) * speed, facing: None, halflife: 0.6 }
+}
 
 /// Builds a shot clip of about `seconds` (at least 4.5 s).
 pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
@@ -24,11 +36,16 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     let angle = support.sign() * ctx.rng.range(0.2, 0.6);
     let v = ctx.rng.range(2.4, 4.6);
     let approach = ctx.rng.range(1.5, 2.4);
+    // Drawn from its own stream so the run-up's draws stay as they were.
+    let after = after_shot_command(&mut Rng::derive(ctx.style.seed ^ shot_yaw.to_bits() as u64, 0xAF7E), shot_yaw, seconds);
     let cmds = vec![
         Command { duration: approach * 0.6, velocity: dir2(shot_yaw + angle) * v, facing: None, halflife: 0.35 },
         Command { duration: approach * 0.4, velocity: dir2(shot_yaw + angle * 0.25) * v * 0.9, facing: None, halflife: 0.25 },
         Command { duration: 0.3, velocity: dir2(shot_yaw) * v * 0.3, facing: Some(shot_yaw), halflife: 0.12 },
-        Command { duration: seconds, velocity: Vec2::ZERO, facing: Some(shot_yaw), halflife: 0.25 },
+        // Follow-through: the player settles, then moves on as players do
+        // after a shot (jogs after it, or turns and walks back), not frozen.
+        Command { duration: 0.7, velocity: Vec2::ZERO, facing: Some(shot_yaw), halflife: 0.25 },
+        after,
     ];
     let n = frames_for(seconds);
     let v0 = if ctx.rng.chance(0.5) { dir2(shot_yaw + angle) * v * 0.5 } else { Vec2::ZERO };

@@ -60,11 +60,11 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
     let (exit_yaw, window_cmds): (f32, Vec<Command>) = match trick {
         Trick::StepOver => {
             let e = yaw0 - f.sign() * ctx.rng.range(0.6, 1.0);
-            (e, vec![Command { duration: tw, velocity: dir2(yaw0) * 0.35, facing: Some(yaw0), halflife: 0.25 }])
+            (e, vec![Command { duration: tw, velocity: dir2(yaw0) * 0.15, facing: Some(yaw0), halflife: 0.25 }])
         }
         Trick::Elastico => {
             let e = yaw0 - f.sign() * ctx.rng.range(0.6, 1.0);
-            (e, vec![Command { duration: tw, velocity: dir2(yaw0) * 0.4, facing: Some(yaw0), halflife: 0.25 }])
+            (e, vec![Command { duration: tw, velocity: dir2(yaw0) * 0.12, facing: Some(yaw0), halflife: 0.25 }])
         }
         Trick::DragBack => {
             let turn = o.sign() * std::f32::consts::PI;
@@ -242,7 +242,8 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
         for &(a, b, side, dy) in &lean {
             let w = ((t - a) / 0.15).clamp(0.0, 1.0) * ((b - t) / 0.15).clamp(0.0, 1.0);
             plan.overrides[i].side_lean += side * w;
-            plan.overrides[i].pelvis_dy += dy * w;
+            // Tricks dip the pelvis only a little: real players stay tall over the ball.
+            plan.overrides[i].pelvis_dy += 0.5 * dy * w;
         }
     }
     plan
