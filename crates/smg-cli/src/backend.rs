@@ -14,8 +14,16 @@ pub fn device(name: &str) -> Result<Device, String> {
         "ndarray" => Ok(Device::ndarray()),
         other => Err(format!(
             "unknown backend {other:?}; this build offers: flex{}{}",
-            if cfg!(feature = "ndarray") { ", ndarray" } else { "" },
-            if cfg!(feature = "wgpu") { ", wgpu" } else { " (rebuild with `--features wgpu` for the GPU backend)" }
+            if cfg!(feature = "ndarray") {
+                ", ndarray"
+            } else {
+                ""
+            },
+            if cfg!(feature = "wgpu") {
+                ", wgpu"
+            } else {
+                " (rebuild with `--features wgpu` for the GPU backend)"
+            }
         )),
     }
 }

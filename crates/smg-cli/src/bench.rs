@@ -25,7 +25,11 @@ pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
             goal: Tensor::zeros([1, 8], &dev),
             noise: Tensor::ones([1, 45, 8], &dev),
         };
-        let cond = MdmCondition { skill: tensor2(one_hot(&[0], 6), 1, 6, &dev), trajectory: Tensor::zeros([1, 45, 8], &dev), past: Tensor::zeros([1, 10, 168], &dev) };
+        let cond = MdmCondition {
+            skill: tensor2(one_hot(&[0], 6), 1, 6, &dev),
+            trajectory: Tensor::zeros([1, 45, 8], &dev),
+            past: Tensor::zeros([1, 10, 168], &dev),
+        };
         let mut tt = Vec::new();
         let mut mt = Vec::new();
         for i in 0..reps + 2 {
@@ -33,7 +37,13 @@ pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
             let _ = tgm.forward(tin()).into_data();
             let a = t0.elapsed().as_secs_f64() * 1e3;
             let t1 = Instant::now();
-            let _ = mdm.forward(Tensor::zeros([1, 45, 168], &dev), mdm.time_features(&[3], &dev), &cond).into_data();
+            let _ = mdm
+                .forward(
+                    Tensor::zeros([1, 45, 168], &dev),
+                    mdm.time_features(&[3], &dev),
+                    &cond,
+                )
+                .into_data();
             let b = t1.elapsed().as_secs_f64() * 1e3;
             if i >= 2 {
                 tt.push(a);
@@ -60,9 +70,21 @@ pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
             let _ = tgm_ad.forward(x).powf_scalar(2.0).mean().backward();
         });
         let mdm_ad = MdmConfig::default().init(&ad);
-        let c16 = MdmCondition { skill: tensor2(one_hot(&[0; 16], 6), 16, 6, &ad), trajectory: Tensor::zeros([16, 45, 8], &ad), past: Tensor::zeros([16, 10, 168], &ad) };
+        let c16 = MdmCondition {
+            skill: tensor2(one_hot(&[0; 16], 6), 16, 6, &ad),
+            trajectory: Tensor::zeros([16, 45, 8], &ad),
+            past: Tensor::zeros([16, 10, 168], &ad),
+        };
         let mr = train_rate(&|| {
-            let _ = mdm_ad.forward(Tensor::ones([16, 45, 168], &ad), mdm_ad.time_features(&[3; 16], &ad), &c16).powf_scalar(2.0).mean().backward();
+            let _ = mdm_ad
+                .forward(
+                    Tensor::ones([16, 45, 168], &ad),
+                    mdm_ad.time_features(&[3; 16], &ad),
+                    &c16,
+                )
+                .powf_scalar(2.0)
+                .mean()
+                .backward();
         });
         println!("| {name} | {tm:.1} / {tp:.1} | {mm:.1} / {mp:.1} | {tr:.1} | {mr:.1} |");
     }
@@ -74,19 +96,26 @@ pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
 /// Rows of `bench models` for the packed CPU engine, one per kernel this CPU has.
 fn fast_models(reps: usize) -> Result<(), String> {
     let dev = Device::flex();
-    let (tgm, mdm) = (TgmConfig::default().init(&dev), MdmConfig::default().init(&dev));
+    let (tgm, mdm) = (
+        TgmConfig::default().init(&dev),
+        MdmConfig::default().init(&dev),
+    );
     for kernel in smg_fast::Kernel::available() {
         let ft = tgm.to_fast(kernel).map_err(|e| e.to_string())?;
         let fm = mdm.to_fast(kernel).map_err(|e| e.to_string())?;
-        let prepared = fm.prepare(&one_hot(&[0], 6), &[0.0; 45 * 8], &[0.0; 10 * 168]).map_err(|e| e.to_string())?;
+        let prepared = fm
+            .prepare(&one_hot(&[0], 6), &[0.0; 45 * 8], &[0.0; 10 * 168])
+            .map_err(|e| e.to_string())?;
         let time = smg_model::tokens::sinusoid(3.0, 256);
         let (mut tt, mut mt) = (Vec::new(), Vec::new());
         for i in 0..reps + 2 {
             let t0 = Instant::now();
-            ft.forward(&one_hot(&[0], 6), &[0.0; 80], &[0.0; 8], &[1.0; 360]).map_err(|e| e.to_string())?;
+            ft.forward(&one_hot(&[0], 6), &[0.0; 80], &[0.0; 8], &[1.0; 360])
+                .map_err(|e| e.to_string())?;
             let a = t0.elapsed().as_secs_f64() * 1e3;
             let t1 = Instant::now();
-            fm.forward(&[0.0; 45 * 168], &time, &prepared).map_err(|e| e.to_string())?;
+            fm.forward(&[0.0; 45 * 168], &time, &prepared)
+                .map_err(|e| e.to_string())?;
             let b = t1.elapsed().as_secs_f64() * 1e3;
             if i >= 2 {
                 tt.push(a);
@@ -108,14 +137,28 @@ fn fast_models(reps: usize) -> Result<(), String> {
 /// `smg bench replan`: milliseconds per replan with the committed weights
 /// (TGM + HFTE + every denoising step, the last two guided by default), with
 /// the breakdown, on each backend; also the unguided replan for the ratio.
-pub fn replan(backends: &[String], reps: usize, weights: &std::path::Path, steps: Option<usize>) -> Result<(), String> {
-    use smg_runtime::{Controller, ControllerOptions, ControlInput, Direction8, GuidanceSchedule, StartMotion};
+pub fn replan(
+    backends: &[String],
+    reps: usize,
+    weights: &std::path::Path,
+    steps: Option<usize>,
+) -> Result<(), String> {
+    use smg_runtime::{
+        ControlInput, Controller, ControllerOptions, Direction8, GuidanceSchedule, StartMotion,
+    };
     println!("| backend | guidance | replan ms (median / p90) | upload | TGM | HFTE | MDM steps (median each; * = guided) | read |");
     println!("|---|---|---|---|---|---|---|---|");
     for name in backends {
         let dev: Device = crate::backend::device(name)?;
-        let engines: &[bool] = if dev == Device::flex() { &[true, false] } else { &[false] };
-        for (&packed, schedule) in engines.iter().flat_map(|p| [(p, GuidanceSchedule::END2), (p, GuidanceSchedule::NONE)]) {
+        let engines: &[bool] = if dev == Device::flex() {
+            &[true, false]
+        } else {
+            &[false]
+        };
+        for (&packed, schedule) in engines
+            .iter()
+            .flat_map(|p| [(p, GuidanceSchedule::END2), (p, GuidanceSchedule::NONE)])
+        {
             let mut opts = crate::rollout_cmd::planner_options(false, false, steps, None, None)?;
             opts.guidance.schedule = schedule;
             opts.packed_cpu = packed;
@@ -127,8 +170,15 @@ pub fn replan(backends: &[String], reps: usize, weights: &std::path::Path, steps
                 None => format!("{name} (burn kernels)"),
             };
             eprintln!("{label}: weights loaded and prepared in {load_ms:.0} ms");
-            let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions::default());
-            ctl.set_input(ControlInput { direction: Some(Direction8::Right), skill: smg_core::Skill::Dribble });
+            let mut ctl = Controller::new(
+                &StartMotion::standing(),
+                planner.skeleton().clone(),
+                ControllerOptions::default(),
+            );
+            ctl.set_input(ControlInput {
+                direction: Some(Direction8::Right),
+                skill: smg_core::Skill::Dribble,
+            });
             for _ in 0..5 {
                 ctl.advance();
             }
@@ -141,10 +191,18 @@ pub fn replan(backends: &[String], reps: usize, weights: &std::path::Path, steps
                     runs.push(plan.timings);
                 }
             }
-            let pick = |f: &dyn Fn(&smg_runtime::plan::PlanTimings) -> f64| median(runs.iter().map(f).collect());
+            let pick = |f: &dyn Fn(&smg_runtime::plan::PlanTimings) -> f64| {
+                median(runs.iter().map(f).collect())
+            };
             let (tm, tp) = pick(&|t| t.total_ms);
             let per_step: Vec<String> = (0..runs[0].mdm_steps_ms.len())
-                .map(|k| format!("{:.1}{}", pick(&|t| t.mdm_steps_ms[k]).0, if runs[0].guided[k] { "*" } else { "" }))
+                .map(|k| {
+                    format!(
+                        "{:.1}{}",
+                        pick(&|t| t.mdm_steps_ms[k]).0,
+                        if runs[0].guided[k] { "*" } else { "" }
+                    )
+                })
                 .collect();
             println!(
                 "| {label} | {schedule} | {tm:.1} / {tp:.1} | {:.2} | {:.1} | {:.2} | {} | {:.2} |",
@@ -161,5 +219,9 @@ pub fn replan(backends: &[String], reps: usize, weights: &std::path::Path, steps
 
 /// Threads of the pool the packed engine splits its products over.
 fn rayon_threads() -> usize {
-    std::env::var("RAYON_NUM_THREADS").ok().and_then(|v| v.parse().ok()).filter(|&n| n > 0).unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+    std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }

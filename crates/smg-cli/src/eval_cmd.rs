@@ -57,15 +57,27 @@ fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
 /// Runs the evaluation and writes the Markdown.
 pub fn run(a: &EvalArgs) -> Result<(), String> {
     let t0 = Instant::now();
-    let (clips_n, seconds, seeds) = if a.quick { (2, 2.5, 2) } else { (a.clips, a.seconds, a.seeds) };
+    let (clips_n, seconds, seeds) = if a.quick {
+        (2, 2.5, 2)
+    } else {
+        (a.clips, a.seconds, a.seeds)
+    };
     let frames = (seconds * smg_core::FPS) as usize;
     let ds = Dataset::load(&a.data).map_err(|e| e.to_string())?;
     let device = Device::flex();
-    let bytes = std::fs::read(a.weights.join("classifier.safetensors")).map_err(|e| format!("{}: {e} (make it with `smg train classifier`)", a.weights.join("classifier.safetensors").display()))?;
+    let bytes = std::fs::read(a.weights.join("classifier.safetensors")).map_err(|e| {
+        format!(
+            "{}: {e} (make it with `smg train classifier`)",
+            a.weights.join("classifier.safetensors").display()
+        )
+    })?;
     let classifier = smg_eval::classifier_file::load(&bytes, &device).map_err(|e| e.to_string())?;
     let clips = pick_clips(&ds, clips_n, frames);
     if clips.is_empty() {
-        return Err(format!("the held-out split has no clip of {} frames", PAST_FRAMES + frames));
+        return Err(format!(
+            "the held-out split has no clip of {} frames",
+            PAST_FRAMES + frames
+        ));
     }
     // Reference statistics: classifier features of training windows per skill.
     let mut feats = BTreeMap::new();
@@ -75,10 +87,24 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             continue;
         }
         let seq: Sequence = smg_eval::runner::ground_truth(clip, clip.len() - PAST_FRAMES);
-        window_features(&classifier, &seq, clip.skill, &device, &mut feats, &mut labels);
+        window_features(
+            &classifier,
+            &seq,
+            clip.skill,
+            &device,
+            &mut feats,
+            &mut labels,
+        );
     }
-    let reference: Reference = feats.iter().filter_map(|(k, f)| Gaussian::fit(f).map(|g| (*k, g))).collect();
-    eprintln!("reference: {} training windows; {} held-out clips × {seconds} s × {seeds} seeds", labels.len(), clips.len());
+    let reference: Reference = feats
+        .iter()
+        .filter_map(|(k, f)| Gaussian::fit(f).map(|g| (*k, g)))
+        .collect();
+    eprintln!(
+        "reference: {} training windows; {} held-out clips × {seconds} s × {seeds} seeds",
+        labels.len(),
+        clips.len()
+    );
 
     let planner = |o: PlannerOptions| crate::rollout_cmd::load_planner(&a.weights, &device, o);
     let base = PlannerOptions::default();
@@ -89,24 +115,64 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     let row = |name: &str, o: PlannerOptions| -> Result<Row, String> {
         let p = planner(o)?;
         let t = Instant::now();
-        let r = evaluate(name, Some(&Method::Diffusion(&p)), &clips, frames, seeds, &classifier, &reference, &device);
+        let r = evaluate(
+            name,
+            Some(&Method::Diffusion(&p)),
+            &clips,
+            frames,
+            seeds,
+            &classifier,
+            &reference,
+            &device,
+        );
         eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
         Ok(r)
     };
-    let gt = evaluate("ground truth (held-out)", None, &clips, frames, 1, &classifier, &reference, &device);
+    let gt = evaluate(
+        "ground truth (held-out)",
+        None,
+        &clips,
+        frames,
+        1,
+        &classifier,
+        &reference,
+        &device,
+    );
     let ours = row("SMGDiff (ours: TGM + MDM, end2 guidance)", base)?;
-    let train: Vec<Clip> = ds.clips.iter().enumerate().filter(|(c, _)| ds.split[*c] == Split::Train).map(|(_, c)| c.clone()).collect();
+    let train: Vec<Clip> = ds
+        .clips
+        .iter()
+        .enumerate()
+        .filter(|(c, _)| ds.split[*c] == Split::Train)
+        .map(|(_, c)| c.clone())
+        .collect();
     let mm = MotionMatcher::new(train);
     let t = Instant::now();
-    let mm_row = evaluate("motion matching (Holden-style)", Some(&Method::MotionMatching(&mm)), &clips, frames, seeds, &classifier, &reference, &device);
-    eprintln!("  motion matching over {} frames: {:.0} s", mm.len(), t.elapsed().as_secs_f32());
+    let mm_row = evaluate(
+        "motion matching (Holden-style)",
+        Some(&Method::MotionMatching(&mm)),
+        &clips,
+        frames,
+        seeds,
+        &classifier,
+        &reference,
+        &device,
+    );
+    eprintln!(
+        "  motion matching over {} frames: {:.0} s",
+        mm.len(),
+        t.elapsed().as_secs_f32()
+    );
     let wo_tgm = row("w/o TGM (straight-line trajectory)", no_tgm)?;
     let wo_cgm = row("w/o CGM (no contact guidance)", no_cgm)?;
     let mut steps_rows = Vec::new();
     for s in [2usize, 4] {
         let mut o = base;
         o.steps = Some(s);
-        steps_rows.push(row(&format!("{s} steps (respaced from the T = 8 model)"), o)?);
+        steps_rows.push(row(
+            &format!("{s} steps (respaced from the T = 8 model)"),
+            o,
+        )?);
     }
     let mut eight = ours.clone();
     eight.name = "8 steps (the trained schedule)".into();
@@ -121,10 +187,20 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         }
         let mut o = base;
         o.guidance.schedule = s.parse().map_err(|e: String| e)?;
-        let label = s.replace("start", "Start ").replace("end", "End ").replace('+', " + ");
+        let label = s
+            .replace("start", "Start ")
+            .replace("end", "End ")
+            .replace('+', " + ");
         sched_rows.push(row(&label, o)?);
     }
-    let mode = if a.quick { " --quick".to_string() } else { format!(" --clips {} --seconds {} --seeds {}", a.clips, a.seconds, a.seeds) };
+    let mode = if a.quick {
+        " --quick".to_string()
+    } else {
+        format!(
+            " --clips {} --seconds {} --seeds {}",
+            a.clips, a.seconds, a.seeds
+        )
+    };
     let md = format!(
         "# Evaluation: the paper's Tables 1–4 on this project's held-out data\n\n\
 Made by `smg eval --data {data}{mode}` ({n} held-out clips of unseen players, {seconds} s each after a 10-frame ground-truth start, {seeds} seeds per clip; {secs:.0} s on this machine). \
@@ -156,15 +232,42 @@ Foot sliding is CAMDM's ratio (toe slide per contact frame / root motion per fra
 fn steps_svg(rows: &[Row]) -> String {
     let (w, h, pad) = (520.0f32, 260.0f32, 46.0f32);
     let steps = [2.0f32, 4.0, 8.0];
-    let series: [(&str, &str, Vec<f32>); 2] = [("FID", "#2a5bd7", rows.iter().map(|r| r.fid as f32).collect()), ("ms / replan", "#e07b00", rows.iter().map(|r| r.ms_per_replan.unwrap_or(0.0) as f32).collect())];
+    let series: [(&str, &str, Vec<f32>); 2] = [
+        (
+            "FID",
+            "#2a5bd7",
+            rows.iter().map(|r| r.fid as f32).collect(),
+        ),
+        (
+            "ms / replan",
+            "#e07b00",
+            rows.iter()
+                .map(|r| r.ms_per_replan.unwrap_or(0.0) as f32)
+                .collect(),
+        ),
+    ];
     let mut s = format!("<svg xmlns='http://www.w3.org/2000/svg' width='{w}' height='{h}' font-family='sans-serif' font-size='12'><rect width='100%' height='100%' fill='white'/><text x='{pad}' y='18'>metric vs denoising steps (each curve scaled to its maximum)</text>");
     for (k, (name, colour, v)) in series.iter().enumerate() {
         let max = v.iter().copied().fold(1e-6f32, f32::max);
-        let pts: Vec<String> = v.iter().zip(steps).map(|(y, x)| format!("{:.1},{:.1}", pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad), h - pad - y / max * (h - 2.0 * pad))).collect();
+        let pts: Vec<String> = v
+            .iter()
+            .zip(steps)
+            .map(|(y, x)| {
+                format!(
+                    "{:.1},{:.1}",
+                    pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad),
+                    h - pad - y / max * (h - 2.0 * pad)
+                )
+            })
+            .collect();
         s += &format!("<polyline fill='none' stroke='{colour}' stroke-width='2' points='{}'/><text x='{}' y='{}' fill='{colour}'>{name} (max {max:.2})</text>", pts.join(" "), w - 190.0, 40.0 + k as f32 * 16.0);
     }
     for x in steps {
-        s += &format!("<text x='{:.1}' y='{}'>{x}</text>", pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad) - 4.0, h - pad + 18.0);
+        s += &format!(
+            "<text x='{:.1}' y='{}'>{x}</text>",
+            pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad) - 4.0,
+            h - pad + 18.0
+        );
     }
     s + "</svg>\n"
 }
@@ -175,7 +278,15 @@ pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> Result<(), Str
     let t0 = Instant::now();
     let (model, log) = smg_eval::train_classifier::train(&ds, steps, 1, &Device::flex());
     let acc = log.last().map(|l| l.2).unwrap_or(0.0);
-    let bytes = smg_eval::classifier_file::save(&model, &[("held_out_accuracy", format!("{acc:.4}")), ("steps", steps.to_string()), ("data", ds.source.clone())]).map_err(|e| e.to_string())?;
+    let bytes = smg_eval::classifier_file::save(
+        &model,
+        &[
+            ("held_out_accuracy", format!("{acc:.4}")),
+            ("steps", steps.to_string()),
+            ("data", ds.source.clone()),
+        ],
+    )
+    .map_err(|e| e.to_string())?;
     std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
     std::fs::write(out.join("classifier.safetensors"), &bytes).map_err(|e| e.to_string())?;
     let manifest = serde_json::json!({
@@ -191,7 +302,11 @@ pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> Result<(), Str
         "sha256": smg_model::weights::sha256_hex(&bytes),
         "command": format!("smg train classifier --data {} --steps {steps}", data.display()),
     });
-    std::fs::write(out.join("classifier.manifest.json"), serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    std::fs::write(
+        out.join("classifier.manifest.json"),
+        serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?,
+    )
+    .map_err(|e| e.to_string())?;
     eprintln!("classifier: held-out accuracy {:.1} % (chance {:.1} %) after {steps} steps in {:.0} s; wrote {}", acc * 100.0, 100.0 / 6.0, t0.elapsed().as_secs_f32(), out.join("classifier.safetensors").display());
     Ok(())
 }

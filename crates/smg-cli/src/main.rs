@@ -26,7 +26,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "smg", version, about = "SMGDiff soccer-motion playground: data, training, rollout, evaluation")]
+#[command(
+    name = "smg",
+    version,
+    about = "SMGDiff soccer-motion playground: data, training, rollout, evaluation"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -262,7 +266,11 @@ fn bar(len: u64, what: &str) -> ProgressBar {
 }
 
 fn synth(a: &SynthArgs) -> Result<(), String> {
-    let cfg = SynthConfig { frames: a.frames, seed: a.seed, players: a.players };
+    let cfg = SynthConfig {
+        frames: a.frames,
+        seed: a.seed,
+        players: a.players,
+    };
     let specs = plan_specs(&cfg);
     let pb = bar(specs.len() as u64, "generating clips");
     let t0 = Instant::now();
@@ -270,7 +278,13 @@ fn synth(a: &SynthArgs) -> Result<(), String> {
     pb.finish_and_clear();
     let gen_s = t0.elapsed().as_secs_f32();
     let frames: usize = clips.iter().map(|c| c.len()).sum();
-    let source = format!("smg data synth --frames {} --seed {} --players {} (generator {})", a.frames, a.seed, a.players, env!("CARGO_PKG_VERSION"));
+    let source = format!(
+        "smg data synth --frames {} --seed {} --players {} (generator {})",
+        a.frames,
+        a.seed,
+        a.players,
+        env!("CARGO_PKG_VERSION")
+    );
     let ds = Dataset::build(clips, a.seed, source).map_err(|e| e.to_string())?;
     ds.save(&a.out).map_err(|e| e.to_string())?;
     let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
@@ -292,7 +306,11 @@ fn import(a: &ImportArgs) -> Result<(), String> {
     if files.is_empty() {
         return Err(format!("no .pt files under {}", a.soccer_x.display()));
     }
-    let opts = ImportOptions { height: a.height, z_up: a.z_up, ..Default::default() };
+    let opts = ImportOptions {
+        height: a.height,
+        z_up: a.z_up,
+        ..Default::default()
+    };
     let pb = bar(files.len() as u64, "importing");
     let mut folders = Vec::new();
     let mut clips = Vec::new();
@@ -300,11 +318,17 @@ fn import(a: &ImportArgs) -> Result<(), String> {
     for f in &files {
         let name = f.display().to_string();
         let player = player_of(f, &mut folders);
-        let r = std::fs::read(f).map_err(|e| format!("{name}: {e}")).and_then(|b| clip_from_bytes(&b, &name, player, &opts).map_err(|e| e.to_string()));
+        let r = std::fs::read(f)
+            .map_err(|e| format!("{name}: {e}"))
+            .and_then(|b| clip_from_bytes(&b, &name, player, &opts).map_err(|e| e.to_string()));
         match r {
             Ok(c) => clips.push(c),
             Err(e) if a.skip_bad => failures.push(e),
-            Err(e) => return Err(format!("{e}\n(use --skip-bad to import the other files and list every failure)")),
+            Err(e) => {
+                return Err(format!(
+                    "{e}\n(use --skip-bad to import the other files and list every failure)"
+                ))
+            }
         }
         pb.inc(1);
     }
@@ -313,9 +337,20 @@ fn import(a: &ImportArgs) -> Result<(), String> {
         eprintln!("skipped: {e}");
     }
     let n = clips.len();
-    let ds = Dataset::build(clips, a.seed, format!("smg data import --soccer-x {}", a.soccer_x.display())).map_err(|e| e.to_string())?;
+    let ds = Dataset::build(
+        clips,
+        a.seed,
+        format!("smg data import --soccer-x {}", a.soccer_x.display()),
+    )
+    .map_err(|e| e.to_string())?;
     ds.save(&a.out).map_err(|e| e.to_string())?;
-    eprintln!("imported {n} of {} files ({} frames), skipped {}; wrote {}", files.len(), ds.frames(), failures.len(), a.out.display());
+    eprintln!(
+        "imported {n} of {} files ({} frames), skipped {}; wrote {}",
+        files.len(),
+        ds.frames(),
+        failures.len(),
+        a.out.display()
+    );
     Ok(())
 }
 
@@ -323,9 +358,17 @@ fn stats(a: &StatsArgs) -> Result<(), String> {
     let ds = Dataset::load(&a.file).map_err(|e| e.to_string())?;
     let s = smg_data::stats::compute(&ds);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&s).map_err(|e| e.to_string())?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&s).map_err(|e| e.to_string())?
+        );
     } else {
-        println!("# {}\n\nsource: {}\n\n{}", a.file.display(), ds.source, s.markdown());
+        println!(
+            "# {}\n\nsource: {}\n\n{}",
+            a.file.display(),
+            ds.source,
+            s.markdown()
+        );
     }
     Ok(())
 }
@@ -334,8 +377,17 @@ fn preview(a: &PreviewArgs) -> Result<(), String> {
     let ds = Dataset::load(&a.file).map_err(|e| e.to_string())?;
     let index = match a.clip.parse::<usize>() {
         Ok(i) if i < ds.clips.len() => i,
-        Ok(i) => return Err(format!("clip {i} does not exist ({} clips)", ds.clips.len())),
-        Err(_) => ds.clips.iter().position(|c| c.name.contains(&a.clip)).ok_or_else(|| format!("no clip name contains {:?}", a.clip))?,
+        Ok(i) => {
+            return Err(format!(
+                "clip {i} does not exist ({} clips)",
+                ds.clips.len()
+            ))
+        }
+        Err(_) => ds
+            .clips
+            .iter()
+            .position(|c| c.name.contains(&a.clip))
+            .ok_or_else(|| format!("no clip name contains {:?}", a.clip))?,
     };
     let clip = &ds.clips[index];
     let q = smg_data::quality::measure(clip);
@@ -370,7 +422,9 @@ fn main() -> ExitCode {
         Command::Data(DataCommand::Preview(a)) => preview(a),
         Command::Data(DataCommand::StartMotion(a)) => rollout_cmd::start_motion(&a.out, a.seed),
         Command::Bench(b) if b.what == "models" => bench::run(&b.backends, b.reps),
-        Command::Bench(b) if b.what == "replan" => bench::replan(&b.backends, b.reps, &b.weights, b.steps),
+        Command::Bench(b) if b.what == "replan" => {
+            bench::replan(&b.backends, b.reps, &b.weights, b.steps)
+        }
         Command::Bench(b) => Err(format!("unknown benchmark {:?} (models, replan)", b.what)),
         Command::Rollout(r) => rollout_cmd::run(&rollout_cmd::RolloutArgs {
             script: r.script.clone(),
@@ -387,10 +441,23 @@ fn main() -> ExitCode {
             replan_every: r.replan_every,
             backend: r.backend.clone(),
         }),
-        Command::Eval(e) => eval_cmd::run(&eval_cmd::EvalArgs { data: e.data.clone(), weights: e.weights.clone(), out: e.out.clone(), quick: e.quick, clips: e.clips, seconds: e.seconds, seeds: e.seeds }),
-        Command::Train(t) if t.model == "classifier" => eval_cmd::train_classifier(&t.data, &t.out, t.steps.unwrap_or(400)),
+        Command::Eval(e) => eval_cmd::run(&eval_cmd::EvalArgs {
+            data: e.data.clone(),
+            weights: e.weights.clone(),
+            out: e.out.clone(),
+            quick: e.quick,
+            clips: e.clips,
+            seconds: e.seconds,
+            seeds: e.seeds,
+        }),
+        Command::Train(t) if t.model == "classifier" => {
+            eval_cmd::train_classifier(&t.data, &t.out, t.steps.unwrap_or(400))
+        }
         Command::Train(t) => train_cmd::run(&train_cmd::TrainArgs {
-            config: t.config.clone().unwrap_or_else(|| PathBuf::from(format!("configs/{}.json", t.model))),
+            config: t
+                .config
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("configs/{}.json", t.model))),
             model: t.model.clone(),
             data: t.data.clone(),
             out: t.out.clone(),

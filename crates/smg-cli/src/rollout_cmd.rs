@@ -5,7 +5,10 @@ use smg_runtime::bvh::write_bvh;
 use smg_runtime::hfte::HfteParams;
 use smg_runtime::planner::GuidanceOptions;
 use smg_runtime::script::InputScript;
-use smg_runtime::{Controller, ControllerOptions, GradientVariant, GuidanceSchedule, Planner, PlannerOptions, StartMotion};
+use smg_runtime::{
+    Controller, ControllerOptions, GradientVariant, GuidanceSchedule, Planner, PlannerOptions,
+    StartMotion,
+};
 use std::path::{Path, PathBuf};
 
 /// Options of one rollout.
@@ -46,15 +49,29 @@ pub fn manifest_sha(weights: &Path, model: &str) -> Option<String> {
 }
 
 /// Loads the committed (or given) weights into a planner.
-pub fn load_planner(weights: &Path, device: &burn::tensor::Device, options: PlannerOptions) -> Result<Planner, String> {
-    let read = |name: &str| std::fs::read(weights.join(name)).map_err(|e| format!("{}: {e}", weights.join(name).display()));
+pub fn load_planner(
+    weights: &Path,
+    device: &burn::tensor::Device,
+    options: PlannerOptions,
+) -> Result<Planner, String> {
+    let read = |name: &str| {
+        std::fs::read(weights.join(name))
+            .map_err(|e| format!("{}: {e}", weights.join(name).display()))
+    };
     let (tgm, mdm) = (read("tgm.safetensors")?, read("mdm.safetensors")?);
     let (ts, ms) = (manifest_sha(weights, "tgm"), manifest_sha(weights, "mdm"));
-    Planner::from_bytes(&tgm, &mdm, (ts.as_deref(), ms.as_deref()), device, options).map_err(|e| e.to_string())
+    Planner::from_bytes(&tgm, &mdm, (ts.as_deref(), ms.as_deref()), device, options)
+        .map_err(|e| e.to_string())
 }
 
 /// Planner options from the ablation switches.
-pub fn planner_options(no_tgm: bool, no_guidance: bool, steps: Option<usize>, schedule: Option<&str>, gradient: Option<&str>) -> Result<PlannerOptions, String> {
+pub fn planner_options(
+    no_tgm: bool,
+    no_guidance: bool,
+    steps: Option<usize>,
+    schedule: Option<&str>,
+    gradient: Option<&str>,
+) -> Result<PlannerOptions, String> {
     let mut g = GuidanceOptions::default();
     if let Some(s) = schedule {
         g.schedule = s.parse::<GuidanceSchedule>()?;
@@ -65,23 +82,48 @@ pub fn planner_options(no_tgm: bool, no_guidance: bool, steps: Option<usize>, sc
     if let Some(v) = gradient {
         g.variant = v.parse::<GradientVariant>()?;
     }
-    Ok(PlannerOptions { steps, guidance: g, use_tgm: !no_tgm, hfte: HfteParams::default(), ..PlannerOptions::default() })
+    Ok(PlannerOptions {
+        steps,
+        guidance: g,
+        use_tgm: !no_tgm,
+        hfte: HfteParams::default(),
+        ..PlannerOptions::default()
+    })
 }
 
 /// Runs the rollout.
 pub fn run(a: &RolloutArgs) -> Result<(), String> {
-    let text = std::fs::read_to_string(&a.script).map_err(|e| format!("{}: {e}", a.script.display()))?;
+    let text =
+        std::fs::read_to_string(&a.script).map_err(|e| format!("{}: {e}", a.script.display()))?;
     let script = InputScript::from_json(&text).map_err(|e| e.to_string())?;
     if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 3600.0) {
         return Err(format!("--seconds must be in (0, 3600], got {}", a.seconds));
     }
     if !(1..=45).contains(&a.replan_every) {
-        return Err(format!("--replan-every must be 1–45 frames, got {}", a.replan_every));
+        return Err(format!(
+            "--replan-every must be 1–45 frames, got {}",
+            a.replan_every
+        ));
     }
     let device = crate::backend::device(&a.backend)?;
-    let options = planner_options(a.no_tgm, a.no_guidance, a.steps, a.guidance_schedule.as_deref(), a.gradient.as_deref())?;
+    let options = planner_options(
+        a.no_tgm,
+        a.no_guidance,
+        a.steps,
+        a.guidance_schedule.as_deref(),
+        a.gradient.as_deref(),
+    )?;
     let planner = load_planner(&a.weights, &device, options)?;
-    let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions { replan_every: a.replan_every, seed: a.seed, record_seconds: a.seconds + 1.0, ..Default::default() });
+    let mut ctl = Controller::new(
+        &StartMotion::standing(),
+        planner.skeleton().clone(),
+        ControllerOptions {
+            replan_every: a.replan_every,
+            seed: a.seed,
+            record_seconds: a.seconds + 1.0,
+            ..Default::default()
+        },
+    );
     let frames = (a.seconds * smg_core::FPS).round() as usize;
     let mut played = Vec::with_capacity(frames);
     let mut plan_ms = Vec::new();
@@ -135,7 +177,13 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
 pub fn start_motion(out: &Path, seed: u64) -> Result<(), String> {
     use smg_core::{GroundFrame, Skill};
     use smg_data::synth::{generate_clip, ClipSpec};
-    let spec = ClipSpec { index: 0, player: 3, skill: Skill::Stand, trick: None, seconds: 4.0 };
+    let spec = ClipSpec {
+        index: 0,
+        player: 3,
+        skill: Skill::Stand,
+        trick: None,
+        seconds: 4.0,
+    };
     let clip = generate_clip(&spec, seed);
     let (a, b) = (60usize, 70usize);
     if clip.len() < b {
@@ -143,7 +191,10 @@ pub fn start_motion(out: &Path, seed: u64) -> Result<(), String> {
     }
     let last = &clip.frames[b - 1].pose;
     let from = GroundFrame::from_root(last.root, last.rotations[0]);
-    let to = GroundFrame { origin: glam::Vec2::ZERO, yaw: std::f32::consts::PI };
+    let to = GroundFrame {
+        origin: glam::Vec2::ZERO,
+        yaw: std::f32::consts::PI,
+    };
     let frames = clip.frames[a..b]
         .iter()
         .map(|f| {
@@ -156,8 +207,14 @@ pub fn start_motion(out: &Path, seed: u64) -> Result<(), String> {
             f
         })
         .collect();
-    let m = StartMotion { source: format!("smg data start-motion --seed {seed} (generator stand clip, player 3, frames {a}–{b})"), frames };
-    std::fs::write(out, serde_json::to_string(&m).map_err(|e| e.to_string())?).map_err(|e| format!("{}: {e}", out.display()))?;
+    let m = StartMotion {
+        source: format!(
+            "smg data start-motion --seed {seed} (generator stand clip, player 3, frames {a}–{b})"
+        ),
+        frames,
+    };
+    std::fs::write(out, serde_json::to_string(&m).map_err(|e| e.to_string())?)
+        .map_err(|e| format!("{}: {e}", out.display()))?;
     eprintln!("wrote {}", out.display());
     Ok(())
 }

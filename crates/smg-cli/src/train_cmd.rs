@@ -5,7 +5,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use smg_data::dataset::Dataset;
 use smg_model::losses::MdmLossWeights;
-use smg_model::train::{train_mdm, train_tgm, LogPoint, MdmTrainConfig, Progress, Resume, OptimSchedule, TgmTrainConfig, TrainObserver};
+use smg_model::train::{
+    train_mdm, train_tgm, LogPoint, MdmTrainConfig, OptimSchedule, Progress, Resume,
+    TgmTrainConfig, TrainObserver,
+};
 use smg_model::weights::{save, sha256_hex, ModelKind, Precision, WeightsMeta};
 use smg_model::{MdmConfig, TgmConfig};
 use std::path::{Path, PathBuf};
@@ -44,9 +47,18 @@ impl TrainObserver for Observer {
         use std::io::Write;
         self.bar.set_length(total as u64);
         self.bar.set_position(p.step as u64);
-        let held = p.held_out.map(|h| format!(" held-out {h:.4}")).unwrap_or_default();
-        self.bar.set_message(format!("loss {:.4}{held} | {:.1} samples/s | lr {:.2e}", p.train, p.samples_per_s, p.lr));
-        let line = format!("step {}/{total}: train {:.4}{held}, {:.1} samples/s", p.step, p.train, p.samples_per_s);
+        let held = p
+            .held_out
+            .map(|h| format!(" held-out {h:.4}"))
+            .unwrap_or_default();
+        self.bar.set_message(format!(
+            "loss {:.4}{held} | {:.1} samples/s | lr {:.2e}",
+            p.train, p.samples_per_s, p.lr
+        ));
+        let line = format!(
+            "step {}/{total}: train {:.4}{held}, {:.1} samples/s",
+            p.step, p.train, p.samples_per_s
+        );
         if self.bar.is_hidden() {
             // No terminal (a log file): a plain line every 50 steps and at epoch ends.
             if p.held_out.is_some() || p.step % 50 == 0 {
@@ -61,31 +73,69 @@ impl TrainObserver for Observer {
         let _ = std::fs::create_dir_all(&self.dir);
         let _ = std::fs::write(self.dir.join("model.safetensors"), model);
         let _ = std::fs::write(self.dir.join("ema.safetensors"), ema);
-        let _ = std::fs::write(self.dir.join("progress.json"), serde_json::to_string_pretty(progress).unwrap_or_default());
+        let _ = std::fs::write(
+            self.dir.join("progress.json"),
+            serde_json::to_string_pretty(progress).unwrap_or_default(),
+        );
     }
 }
 
 /// An SVG line plot of training and held-out losses (log scale).
 pub fn loss_svg(history: &[LogPoint], title: &str) -> String {
     let (w, h, pad) = (760.0f32, 420.0f32, 60.0f32);
-    let pts: Vec<(usize, f32)> = history.iter().filter(|p| p.train.is_finite() && p.train > 0.0).map(|p| (p.step, p.train)).collect();
-    let held: Vec<(usize, f32)> = history.iter().filter_map(|p| p.held_out.filter(|h| h.is_finite() && *h > 0.0).map(|h| (p.step, h))).collect();
+    let pts: Vec<(usize, f32)> = history
+        .iter()
+        .filter(|p| p.train.is_finite() && p.train > 0.0)
+        .map(|p| (p.step, p.train))
+        .collect();
+    let held: Vec<(usize, f32)> = history
+        .iter()
+        .filter_map(|p| {
+            p.held_out
+                .filter(|h| h.is_finite() && *h > 0.0)
+                .map(|h| (p.step, h))
+        })
+        .collect();
     let all: Vec<f32> = pts.iter().chain(&held).map(|p| p.1).collect();
-    let (lo, hi) = all.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
-    let (lo, hi) = if lo.is_finite() && hi > lo { (lo.ln(), hi.ln()) } else { (0.0, 1.0) };
+    let (lo, hi) = all
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        (lo.ln(), hi.ln())
+    } else {
+        (0.0, 1.0)
+    };
     let max_step = history.last().map(|p| p.step).unwrap_or(1).max(1) as f32;
     let x = |s: usize| pad + (w - 2.0 * pad) * s as f32 / max_step;
     let y = |v: f32| h - pad - (h - 2.0 * pad) * (v.ln() - lo) / (hi - lo).max(1e-6);
-    let line = |p: &[(usize, f32)]| p.iter().map(|(s, v)| format!("{:.1},{:.1}", x(*s), y(*v))).collect::<Vec<_>>().join(" ");
+    let line = |p: &[(usize, f32)]| {
+        p.iter()
+            .map(|(s, v)| format!("{:.1},{:.1}", x(*s), y(*v)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     let mut svg = format!("<svg xmlns='http://www.w3.org/2000/svg' width='{w}' height='{h}' font-family='sans-serif' font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n<text x='{pad}' y='24' font-size='15'>{title}</text>\n");
     svg += &format!("<line x1='{pad}' y1='{}' x2='{}' y2='{}' stroke='#888'/><line x1='{pad}' y1='{pad}' x2='{pad}' y2='{}' stroke='#888'/>\n", h - pad, w - pad, h - pad, h - pad);
     for k in 0..=4 {
         let v = (lo + (hi - lo) * k as f32 / 4.0).exp();
         svg += &format!("<text x='4' y='{:.1}'>{v:.3}</text>\n", y(v) + 4.0);
     }
-    svg += &format!("<text x='{:.1}' y='{}'>step {}</text>\n", w - pad - 60.0, h - pad + 30.0, max_step as usize);
-    svg += &format!("<polyline fill='none' stroke='#2a5bd7' stroke-width='1.5' points='{}'/>\n", line(&pts));
-    svg += &format!("<polyline fill='none' stroke='#e07b00' stroke-width='2.5' points='{}'/>\n", line(&held));
+    svg += &format!(
+        "<text x='{:.1}' y='{}'>step {}</text>\n",
+        w - pad - 60.0,
+        h - pad + 30.0,
+        max_step as usize
+    );
+    svg += &format!(
+        "<polyline fill='none' stroke='#2a5bd7' stroke-width='1.5' points='{}'/>\n",
+        line(&pts)
+    );
+    svg += &format!(
+        "<polyline fill='none' stroke='#e07b00' stroke-width='2.5' points='{}'/>\n",
+        line(&held)
+    );
     svg += &format!("<text x='{}' y='{}' fill='#2a5bd7'>train (mean per 10 steps)</text><text x='{}' y='{}' fill='#e07b00'>held-out (EMA-free model, fixed windows)</text>\n</svg>\n", w - 320.0, pad, w - 320.0, pad + 16.0);
     svg
 }
@@ -113,9 +163,14 @@ struct Manifest<'a, M: Serialize> {
 }
 
 fn read_resume(dir: &Path) -> Result<(Vec<u8>, Vec<u8>, Progress), String> {
-    let m = std::fs::read(dir.join("model.safetensors")).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let e = std::fs::read(dir.join("ema.safetensors")).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let p: Progress = serde_json::from_slice(&std::fs::read(dir.join("progress.json")).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    let m = std::fs::read(dir.join("model.safetensors"))
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
+    let e = std::fs::read(dir.join("ema.safetensors"))
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
+    let p: Progress = serde_json::from_slice(
+        &std::fs::read(dir.join("progress.json")).map_err(|e| e.to_string())?,
+    )
+    .map_err(|e| e.to_string())?;
     Ok((m, e, p))
 }
 
@@ -123,7 +178,8 @@ fn read_resume(dir: &Path) -> Result<(Vec<u8>, Vec<u8>, Progress), String> {
 pub fn run(a: &TrainArgs) -> Result<(), String> {
     let device = crate::backend::device(&a.backend)?;
     let ds = Dataset::load(&a.data).map_err(|e| e.to_string())?;
-    let text = std::fs::read_to_string(&a.config).map_err(|e| format!("{}: {e}", a.config.display()))?;
+    let text =
+        std::fs::read_to_string(&a.config).map_err(|e| format!("{}: {e}", a.config.display()))?;
     let kind = match a.model.as_str() {
         "tgm" => ModelKind::Tgm,
         "mdm" => ModelKind::Mdm,
@@ -139,17 +195,37 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         (None, false) => None,
     };
     let bar = ProgressBar::new(1);
-    bar.set_style(ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} steps, eta {eta} | {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> "));
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} steps, eta {eta} | {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
     std::fs::create_dir_all(&ckpt).map_err(|e| e.to_string())?;
-    let log = std::fs::OpenOptions::new().create(true).append(true).open(ckpt.join("log.jsonl")).map_err(|e| e.to_string())?;
-    let mut obs = Observer { bar: bar.clone(), dir: ckpt.clone(), log };
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(ckpt.join("log.jsonl"))
+        .map_err(|e| e.to_string())?;
+    let mut obs = Observer {
+        bar: bar.clone(),
+        dir: ckpt.clone(),
+        log,
+    };
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let t0 = Instant::now();
     std::fs::create_dir_all(&a.out).map_err(|e| e.to_string())?;
-    let resume = resume_bytes.as_ref().map(|(m, e, p)| Resume { model: m, ema: e, progress: p.clone() });
+    let resume = resume_bytes.as_ref().map(|(m, e, p)| Resume {
+        model: m,
+        ema: e,
+        progress: p.clone(),
+    });
     let provenance = format!("{command} (data {})", a.data.display());
     let pick = |cf_optim: OptimSchedule, paper: Option<OptimSchedule>| -> OptimSchedule {
-        let mut o = if a.full { paper.unwrap_or(cf_optim) } else { cf_optim };
+        let mut o = if a.full {
+            paper.unwrap_or(cf_optim)
+        } else {
+            cf_optim
+        };
         if let Some(s) = a.steps {
             o.steps = s;
             o.warmup = o.warmup.min(s / 4 + 1);
@@ -157,29 +233,85 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         }
         o
     };
-    let (bytes, history, schedule_used, config_json, loss_used, wall): (Vec<u8>, Vec<LogPoint>, OptimSchedule, serde_json::Value, Option<MdmLossWeights>, f64) = match kind {
+    let (bytes, history, schedule_used, config_json, loss_used, wall): (
+        Vec<u8>,
+        Vec<LogPoint>,
+        OptimSchedule,
+        serde_json::Value,
+        Option<MdmLossWeights>,
+        f64,
+    ) = match kind {
         ModelKind::Tgm => {
-            let cf: ConfigFile<TgmConfig> = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", a.config.display()))?;
-            let cfg = TgmTrainConfig { model: cf.model, optim: pick(cf.optim, cf.paper_schedule) };
-            let (model, progress) = train_tgm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()).map_err(|e| e.to_string())?;
-            let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
-            (save(&model, kind, &meta, Precision::F16).map_err(|e| e.to_string())?, progress.history, cfg.optim, serde_json::to_value(&cfg.model).unwrap_or_default(), None, progress.wall_s)
+            let cf: ConfigFile<TgmConfig> =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", a.config.display()))?;
+            let cfg = TgmTrainConfig {
+                model: cf.model,
+                optim: pick(cf.optim, cf.paper_schedule),
+            };
+            let (model, progress) =
+                train_tgm(&ds, &cfg, &device, resume, &mut obs, provenance.clone())
+                    .map_err(|e| e.to_string())?;
+            let meta = WeightsMeta {
+                config: cfg.model.clone(),
+                motion_norm: ds.norm.motion.clone(),
+                traj_norm: ds.norm.trajectory.clone(),
+                provenance,
+            };
+            (
+                save(&model, kind, &meta, Precision::F16).map_err(|e| e.to_string())?,
+                progress.history,
+                cfg.optim,
+                serde_json::to_value(&cfg.model).unwrap_or_default(),
+                None,
+                progress.wall_s,
+            )
         }
         ModelKind::Mdm => {
-            let cf: ConfigFile<MdmConfig> = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", a.config.display()))?;
-            let cfg = MdmTrainConfig { model: cf.model, optim: pick(cf.optim, cf.paper_schedule), loss: cf.loss.unwrap_or_default() };
-            let (model, progress) = train_mdm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()).map_err(|e| e.to_string())?;
-            let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
-            (save(&model, kind, &meta, Precision::F16).map_err(|e| e.to_string())?, progress.history, cfg.optim, serde_json::to_value(&cfg.model).unwrap_or_default(), Some(cfg.loss), progress.wall_s)
+            let cf: ConfigFile<MdmConfig> =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", a.config.display()))?;
+            let cfg = MdmTrainConfig {
+                model: cf.model,
+                optim: pick(cf.optim, cf.paper_schedule),
+                loss: cf.loss.unwrap_or_default(),
+            };
+            let (model, progress) =
+                train_mdm(&ds, &cfg, &device, resume, &mut obs, provenance.clone())
+                    .map_err(|e| e.to_string())?;
+            let meta = WeightsMeta {
+                config: cfg.model.clone(),
+                motion_norm: ds.norm.motion.clone(),
+                traj_norm: ds.norm.trajectory.clone(),
+                provenance,
+            };
+            (
+                save(&model, kind, &meta, Precision::F16).map_err(|e| e.to_string())?,
+                progress.history,
+                cfg.optim,
+                serde_json::to_value(&cfg.model).unwrap_or_default(),
+                Some(cfg.loss),
+                progress.wall_s,
+            )
         }
     };
     bar.finish_and_clear();
     let file = a.out.join(format!("{}.safetensors", kind.name()));
     std::fs::write(&file, &bytes).map_err(|e| e.to_string())?;
-    let svg = loss_svg(&history, &format!("{} loss ({} steps, batch {})", kind.name().to_uppercase(), schedule_used.steps, schedule_used.batch_size));
-    std::fs::write(a.out.join(format!("{}_loss.svg", kind.name())), svg).map_err(|e| e.to_string())?;
+    let svg = loss_svg(
+        &history,
+        &format!(
+            "{} loss ({} steps, batch {})",
+            kind.name().to_uppercase(),
+            schedule_used.steps,
+            schedule_used.batch_size
+        ),
+    );
+    std::fs::write(a.out.join(format!("{}_loss.svg", kind.name())), svg)
+        .map_err(|e| e.to_string())?;
     let manifest = Manifest {
-        file: file.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
+        file: file
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default(),
         sha256: sha256_hex(&bytes),
         bytes: bytes.len(),
         model: kind.name(),
@@ -193,12 +325,26 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         data_clips: ds.clips.len(),
         steps: history.last().map(|p| p.step).unwrap_or(0),
         wall_s: wall,
-        final_train_loss: history.iter().rev().find(|p| p.train.is_finite()).map(|p| p.train),
+        final_train_loss: history
+            .iter()
+            .rev()
+            .find(|p| p.train.is_finite())
+            .map(|p| p.train),
         final_held_out_loss: history.iter().rev().find_map(|p| p.held_out),
         backend: &a.backend,
         command,
     };
-    std::fs::write(a.out.join(format!("{}.manifest.json", kind.name())), serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
-    eprintln!("wrote {} ({:.1} MB, sha256 {}) in {:.0} s", file.display(), bytes.len() as f64 / 1e6, manifest.sha256, t0.elapsed().as_secs_f64());
+    std::fs::write(
+        a.out.join(format!("{}.manifest.json", kind.name())),
+        serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?,
+    )
+    .map_err(|e| e.to_string())?;
+    eprintln!(
+        "wrote {} ({:.1} MB, sha256 {}) in {:.0} s",
+        file.display(),
+        bytes.len() as f64 / 1e6,
+        manifest.sha256,
+        t0.elapsed().as_secs_f64()
+    );
     Ok(())
 }

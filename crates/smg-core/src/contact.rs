@@ -23,7 +23,14 @@ impl ContactLabels {
     /// As six 0/1 numbers in slot order.
     pub fn to_array(&self) -> [f32; 6] {
         let b = |x: bool| if x { 1.0 } else { 0.0 };
-        [b(self.ground[0]), b(self.ground[1]), b(self.ground[2]), b(self.ground[3]), b(self.ball[0]), b(self.ball[1])]
+        [
+            b(self.ground[0]),
+            b(self.ground[1]),
+            b(self.ground[2]),
+            b(self.ground[3]),
+            b(self.ball[0]),
+            b(self.ball[1]),
+        ]
     }
 
     /// From six numbers, thresholded at 0.5.
@@ -36,7 +43,11 @@ impl ContactLabels {
 
     /// As six bits (bit k = slot k), for compact storage.
     pub fn to_bits(&self) -> u8 {
-        self.to_array().iter().enumerate().map(|(k, x)| if *x > 0.5 { 1u8 << k } else { 0 }).sum()
+        self.to_array()
+            .iter()
+            .enumerate()
+            .map(|(k, x)| if *x > 0.5 { 1u8 << k } else { 0 })
+            .sum()
     }
 
     /// From six bits.
@@ -85,10 +96,19 @@ impl ContactThresholds {
     /// Labels one frame from joint positions, the same joints one frame away
     /// (previous, or next for the first frame) and the ball centre (`None`
     /// when there is no ball).
-    pub fn label(&self, joints: &[Vec3; JOINT_COUNT], neighbour: &[Vec3; JOINT_COUNT], ball: Option<Vec3>) -> ContactLabels {
+    pub fn label(
+        &self,
+        joints: &[Vec3; JOINT_COUNT],
+        neighbour: &[Vec3; JOINT_COUNT],
+        ball: Option<Vec3>,
+    ) -> ContactLabels {
         let mut out = ContactLabels::default();
         for (k, &j) in GROUND_JOINTS.iter().enumerate() {
-            let limit = if k < 2 { self.ankle_height } else { self.foot_height };
+            let limit = if k < 2 {
+                self.ankle_height
+            } else {
+                self.foot_height
+            };
             let speed = (joints[j] - neighbour[j]).length();
             out.ground[k] = joints[j].y < limit && speed < self.speed_per_frame;
         }
@@ -104,10 +124,18 @@ impl ContactThresholds {
     }
 
     /// Labels every frame of a sequence of joint positions and ball centres.
-    pub fn label_sequence(&self, joints: &[[Vec3; JOINT_COUNT]], balls: &[Option<Vec3>]) -> Vec<ContactLabels> {
+    pub fn label_sequence(
+        &self,
+        joints: &[[Vec3; JOINT_COUNT]],
+        balls: &[Option<Vec3>],
+    ) -> Vec<ContactLabels> {
         (0..joints.len())
             .map(|i| {
-                let n = if i > 0 { i - 1 } else { (i + 1).min(joints.len() - 1) };
+                let n = if i > 0 {
+                    i - 1
+                } else {
+                    (i + 1).min(joints.len() - 1)
+                };
                 self.label(&joints[i], &joints[n], balls.get(i).copied().flatten())
             })
             .collect()

@@ -17,7 +17,10 @@ pub struct Pose {
 impl Pose {
     /// The rest pose with the pelvis at `root`.
     pub fn rest(root: Vec3) -> Self {
-        Pose { root, rotations: [Quat::IDENTITY; JOINT_COUNT] }
+        Pose {
+            root,
+            rotations: [Quat::IDENTITY; JOINT_COUNT],
+        }
     }
 }
 
@@ -45,7 +48,10 @@ pub fn forward_kinematics(skeleton: &Skeleton, pose: &Pose) -> GlobalPose {
             rotations[j] = rotations[p] * pose.rotations[j];
         }
     }
-    GlobalPose { positions, rotations }
+    GlobalPose {
+        positions,
+        rotations,
+    }
 }
 
 #[cfg(test)]

@@ -68,7 +68,11 @@ pub fn control_weight(root: Vec3, ball: Vec3) -> f32 {
 pub fn encode(frame: &FrameState, reference: &GroundFrame, has_ball: bool) -> [f32; FRAME_DIM] {
     let mut v = [0.0f32; FRAME_DIM];
     for j in 0..JOINT_COUNT {
-        let q = if j == 0 { reference.to_local_rotation(frame.pose.rotations[0]) } else { frame.pose.rotations[j] };
+        let q = if j == 0 {
+            reference.to_local_rotation(frame.pose.rotations[0])
+        } else {
+            frame.pose.rotations[j]
+        };
         v[j * 6..j * 6 + 6].copy_from_slice(&quat_to_6d(q));
     }
     let root = reference.to_local_point(frame.pose.root);
@@ -77,8 +81,11 @@ pub fn encode(frame: &FrameState, reference: &GroundFrame, has_ball: bool) -> [f
         let w = control_weight(frame.pose.root, frame.ball_position);
         let rel = reference.to_local_vector(frame.ball_position - frame.pose.root) * w;
         v[BALL_REL..BALL_REL + 3].copy_from_slice(&rel.to_array());
-        v[BALL_VEL..BALL_VEL + 3].copy_from_slice(&reference.to_local_vector(frame.ball_velocity).to_array());
-        v[BALL_ROT..BALL_ROT + 6].copy_from_slice(&quat_to_6d(reference.to_local_rotation(frame.ball_rotation)));
+        v[BALL_VEL..BALL_VEL + 3]
+            .copy_from_slice(&reference.to_local_vector(frame.ball_velocity).to_array());
+        v[BALL_ROT..BALL_ROT + 6].copy_from_slice(&quat_to_6d(
+            reference.to_local_rotation(frame.ball_rotation),
+        ));
         v[CONTROL_WEIGHT] = w;
     }
     v[CONTACTS..CONTACTS + 6].copy_from_slice(&frame.contacts.to_array());
@@ -133,7 +140,11 @@ pub fn decode(v: &[f32; FRAME_DIM], reference: &GroundFrame) -> DecodedFrame {
         let mut d = [0.0; 6];
         d.copy_from_slice(&v[j * 6..j * 6 + 6]);
         let q = quat_from_6d(&d);
-        *r = if j == 0 { reference.to_world_rotation(q) } else { q };
+        *r = if j == 0 {
+            reference.to_world_rotation(q)
+        } else {
+            q
+        };
     }
     let root = reference.to_world_point(Vec3::new(v[ROOT_POS], v[ROOT_POS + 1], v[ROOT_POS + 2]));
     let w = v[CONTROL_WEIGHT].clamp(0.0, 1.0);
@@ -149,7 +160,11 @@ pub fn decode(v: &[f32; FRAME_DIM], reference: &GroundFrame) -> DecodedFrame {
             Some(position) => BallEstimate::Controlled { position },
             None => BallEstimate::Free,
         },
-        ball_velocity: reference.to_world_vector(Vec3::new(v[BALL_VEL], v[BALL_VEL + 1], v[BALL_VEL + 2])),
+        ball_velocity: reference.to_world_vector(Vec3::new(
+            v[BALL_VEL],
+            v[BALL_VEL + 1],
+            v[BALL_VEL + 2],
+        )),
         ball_rotation: reference.to_world_rotation(quat_from_6d(&rot6)),
         control_weight: w,
         contacts: ContactLabels::from_array(&c),
@@ -187,13 +202,23 @@ mod tests {
     fn random_frame(rng: &mut Rng, ball_distance: f32) -> FrameState {
         let mut rotations = [Quat::IDENTITY; JOINT_COUNT];
         for r in rotations.iter_mut() {
-            *r = Quat::from_xyzw(rng.normal(), rng.normal(), rng.normal(), rng.normal()).normalize();
+            *r =
+                Quat::from_xyzw(rng.normal(), rng.normal(), rng.normal(), rng.normal()).normalize();
         }
-        let root = Vec3::new(rng.range(-20.0, 20.0), rng.range(0.7, 1.0), rng.range(-20.0, 20.0));
+        let root = Vec3::new(
+            rng.range(-20.0, 20.0),
+            rng.range(0.7, 1.0),
+            rng.range(-20.0, 20.0),
+        );
         let a = rng.range(0.0, 6.28);
         FrameState {
             pose: Pose { root, rotations },
-            ball_position: root + Vec3::new(a.sin() * ball_distance, BALL_RADIUS - root.y + 0.2, a.cos() * ball_distance),
+            ball_position: root
+                + Vec3::new(
+                    a.sin() * ball_distance,
+                    BALL_RADIUS - root.y + 0.2,
+                    a.cos() * ball_distance,
+                ),
             ball_velocity: Vec3::new(rng.normal(), rng.normal(), rng.normal()),
             ball_rotation: Quat::from_rotation_x(rng.normal()),
             contacts: ContactLabels::from_array(&[1.0, 0.0, 1.0, 0.0, 0.0, 1.0]),
@@ -205,30 +230,44 @@ mod tests {
         let mut rng = Rng::new(11);
         for i in 0..100 {
             let f = random_frame(&mut rng, 0.05 + 1.8 * (i as f32 / 100.0));
-            let reference = GroundFrame { origin: Vec2::new(rng.normal(), rng.normal()), yaw: rng.range(-3.0, 3.0) };
+            let reference = GroundFrame {
+                origin: Vec2::new(rng.normal(), rng.normal()),
+                yaw: rng.range(-3.0, 3.0),
+            };
             let v = encode(&f, &reference, true);
             let d = decode(&v, &reference);
             assert!((d.pose.root - f.pose.root).length() < 1e-4);
             for j in 0..JOINT_COUNT {
-                assert!(d.pose.rotations[j].dot(f.pose.rotations[j]).abs() > 1.0 - 1e-5, "joint {j}");
+                assert!(
+                    d.pose.rotations[j].dot(f.pose.rotations[j]).abs() > 1.0 - 1e-5,
+                    "joint {j}"
+                );
             }
             match d.ball {
-                BallEstimate::Controlled { position } => assert!((position - f.ball_position).length() < 1e-3),
+                BallEstimate::Controlled { position } => {
+                    assert!((position - f.ball_position).length() < 1e-3)
+                }
                 BallEstimate::Free => panic!("ball within the radius must decode"),
             }
             assert!((d.ball_velocity - f.ball_velocity).length() < 1e-5);
             assert!(d.ball_rotation.dot(f.ball_rotation).abs() > 1.0 - 1e-5);
             assert_eq!(d.contacts, f.contacts);
             // The vector is stable under a second round trip.
-            let again = encode(&FrameState {
-                pose: d.pose.clone(),
-                ball_position: f.ball_position,
-                ball_velocity: d.ball_velocity,
-                ball_rotation: d.ball_rotation,
-                contacts: d.contacts,
-            }, &reference, true);
+            let again = encode(
+                &FrameState {
+                    pose: d.pose.clone(),
+                    ball_position: f.ball_position,
+                    ball_velocity: d.ball_velocity,
+                    ball_rotation: d.ball_rotation,
+                    contacts: d.contacts,
+                },
+                &reference,
+                true,
+            );
             for k in 0..FRAME_DIM {
-                assert!((again[k].abs() - v[k].abs()).abs() < 1e-4 || (again[k] - v[k]).abs() < 1e-4);
+                assert!(
+                    (again[k].abs() - v[k].abs()).abs() < 1e-4 || (again[k] - v[k]).abs() < 1e-4
+                );
             }
         }
     }

@@ -46,17 +46,28 @@ impl NormStats {
     pub const MIN_STD: f32 = 1e-4;
 
     /// Computes the statistics of `samples`, each `dim` wide (accumulated in f64).
-    pub fn compute<'a>(dim: usize, samples: impl IntoIterator<Item = &'a [f32]>) -> Result<Self, NormError> {
+    pub fn compute<'a>(
+        dim: usize,
+        samples: impl IntoIterator<Item = &'a [f32]>,
+    ) -> Result<Self, NormError> {
         let mut sum = vec![0.0f64; dim];
         let mut sq = vec![0.0f64; dim];
         let mut n = 0usize;
         for (index, s) in samples.into_iter().enumerate() {
             if s.len() != dim {
-                return Err(NormError::WrongWidth { index, got: s.len(), expected: dim });
+                return Err(NormError::WrongWidth {
+                    index,
+                    got: s.len(),
+                    expected: dim,
+                });
             }
             for (feature, &x) in s.iter().enumerate() {
                 if !x.is_finite() {
-                    return Err(NormError::NotFinite { index, feature, value: x });
+                    return Err(NormError::NotFinite {
+                        index,
+                        feature,
+                        value: x,
+                    });
                 }
                 sum[feature] += x as f64;
                 sq[feature] += (x as f64) * (x as f64);
@@ -111,7 +122,9 @@ mod tests {
 
     #[test]
     fn stats_and_round_trip() {
-        let rows: Vec<Vec<f32>> = (0..100).map(|i| vec![i as f32, 5.0, -(i as f32) * 2.0]).collect();
+        let rows: Vec<Vec<f32>> = (0..100)
+            .map(|i| vec![i as f32, 5.0, -(i as f32) * 2.0])
+            .collect();
         let s = NormStats::compute(3, rows.iter().map(|r| r.as_slice())).unwrap();
         assert!((s.mean[0] - 49.5).abs() < 1e-4 && s.std[1] == 1.0);
         let mut x = vec![10.0, 5.0, -20.0, 60.0, 5.0, 3.0];
@@ -126,9 +139,18 @@ mod tests {
 
     #[test]
     fn rejects_bad_samples() {
-        assert_eq!(NormStats::compute(2, std::iter::empty()), Err(NormError::Empty));
+        assert_eq!(
+            NormStats::compute(2, std::iter::empty()),
+            Err(NormError::Empty)
+        );
         let bad = [1.0f32, f32::NAN];
-        assert!(matches!(NormStats::compute(2, [&bad[..]]), Err(NormError::NotFinite { feature: 1, .. })));
-        assert!(matches!(NormStats::compute(3, [&bad[..]]), Err(NormError::WrongWidth { .. })));
+        assert!(matches!(
+            NormStats::compute(2, [&bad[..]]),
+            Err(NormError::NotFinite { feature: 1, .. })
+        ));
+        assert!(matches!(
+            NormStats::compute(3, [&bad[..]]),
+            Err(NormError::WrongWidth { .. })
+        ));
     }
 }

@@ -24,7 +24,11 @@ impl Rng {
         let mut s = seed;
         let state = splitmix64(&mut s);
         let inc = splitmix64(&mut s) | 1;
-        let mut r = Rng { state, inc, spare_normal: None };
+        let mut r = Rng {
+            state,
+            inc,
+            spare_normal: None,
+        };
         r.next_u32();
         r
     }
@@ -38,7 +42,9 @@ impl Rng {
     /// Next 32 random bits.
     pub fn next_u32(&mut self) -> u32 {
         let old = self.state;
-        self.state = old.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(self.inc);
+        self.state = old
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(self.inc);
         let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
         let rot = (old >> 59) as u32;
         xorshifted.rotate_right(rot)
@@ -101,9 +107,18 @@ mod tests {
 
     #[test]
     fn deterministic_and_distinct() {
-        let a: Vec<u32> = { let mut r = Rng::new(1); (0..5).map(|_| r.next_u32()).collect() };
-        let b: Vec<u32> = { let mut r = Rng::new(1); (0..5).map(|_| r.next_u32()).collect() };
-        let c: Vec<u32> = { let mut r = Rng::new(2); (0..5).map(|_| r.next_u32()).collect() };
+        let a: Vec<u32> = {
+            let mut r = Rng::new(1);
+            (0..5).map(|_| r.next_u32()).collect()
+        };
+        let b: Vec<u32> = {
+            let mut r = Rng::new(1);
+            (0..5).map(|_| r.next_u32()).collect()
+        };
+        let c: Vec<u32> = {
+            let mut r = Rng::new(2);
+            (0..5).map(|_| r.next_u32()).collect()
+        };
         assert_eq!(a, b);
         assert_ne!(a, c);
     }
@@ -114,7 +129,10 @@ mod tests {
         let xs: Vec<f32> = (0..20000).map(|_| r.normal()).collect();
         let mean = xs.iter().sum::<f32>() / xs.len() as f32;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / xs.len() as f32;
-        assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "{mean} {var}");
+        assert!(
+            mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
+            "{mean} {var}"
+        );
         let u: Vec<f32> = (0..1000).map(|_| r.uniform()).collect();
         assert!(u.iter().all(|x| (0.0..1.0).contains(x)));
     }

@@ -21,7 +21,9 @@ pub fn mat_from_6d(d: &Rot6) -> Mat3 {
     let a2 = Vec3::new(d[3], d[4], d[5]);
     let b1 = a1.try_normalize().unwrap_or(Vec3::X);
     let a2p = a2 - b1 * b1.dot(a2);
-    let b2 = a2p.try_normalize().unwrap_or_else(|| b1.any_orthonormal_vector());
+    let b2 = a2p
+        .try_normalize()
+        .unwrap_or_else(|| b1.any_orthonormal_vector());
     let b3 = b1.cross(b2);
     // b1, b2, b3 are rows.
     Mat3::from_cols(b1, b2, b3).transpose()
@@ -97,7 +99,9 @@ pub fn wrap_angle(a: f32) -> f32 {
 pub fn align_bone(rest_dir: Vec3, rest_up: Vec3, dir: Vec3, up: Vec3) -> Quat {
     let d = dir.try_normalize().unwrap_or(rest_dir);
     let u0 = up - d * d.dot(up);
-    let u = u0.try_normalize().unwrap_or_else(|| d.any_orthonormal_vector());
+    let u = u0
+        .try_normalize()
+        .unwrap_or_else(|| d.any_orthonormal_vector());
     let rest_side = rest_dir.cross(rest_up);
     let side = d.cross(u);
     let rest = Mat3::from_cols(rest_dir, rest_up, rest_side);

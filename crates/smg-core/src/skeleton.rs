@@ -14,13 +14,36 @@ pub const JOINT_COUNT: usize = 24;
 
 /// SMPL joint names in index order.
 pub const JOINT_NAMES: [&str; JOINT_COUNT] = [
-    "pelvis", "l_hip", "r_hip", "spine1", "l_knee", "r_knee", "spine2", "l_ankle", "r_ankle", "spine3", "l_foot",
-    "r_foot", "neck", "l_collar", "r_collar", "head", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist",
-    "r_wrist", "l_hand", "r_hand",
+    "pelvis",
+    "l_hip",
+    "r_hip",
+    "spine1",
+    "l_knee",
+    "r_knee",
+    "spine2",
+    "l_ankle",
+    "r_ankle",
+    "spine3",
+    "l_foot",
+    "r_foot",
+    "neck",
+    "l_collar",
+    "r_collar",
+    "head",
+    "l_shoulder",
+    "r_shoulder",
+    "l_elbow",
+    "r_elbow",
+    "l_wrist",
+    "r_wrist",
+    "l_hand",
+    "r_hand",
 ];
 
 /// Parent of each joint (−1 for the root).
-pub const PARENTS: [i32; JOINT_COUNT] = [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21];
+pub const PARENTS: [i32; JOINT_COUNT] = [
+    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
+];
 
 /// Named joint indices.
 pub mod joint {
@@ -66,7 +89,12 @@ pub struct BodyProportions {
 
 impl Default for BodyProportions {
     fn default() -> Self {
-        BodyProportions { leg: 1.0, arm: 1.0, torso: 1.0, width: 1.0 }
+        BodyProportions {
+            leg: 1.0,
+            arm: 1.0,
+            torso: 1.0,
+            width: 1.0,
+        }
     }
 }
 
@@ -79,30 +107,30 @@ pub struct Skeleton {
 
 /// Rest joint positions for a 1 m tall reference body (fractions of height).
 const REST_FRACTIONS: [[f32; 3]; JOINT_COUNT] = [
-    [0.0, 0.565, 0.0],      // pelvis
-    [0.052, 0.520, 0.0],    // l_hip
-    [-0.052, 0.520, 0.0],   // r_hip
-    [0.0, 0.620, -0.010],   // spine1
-    [0.054, 0.285, 0.004],  // l_knee
-    [-0.054, 0.285, 0.004], // r_knee
-    [0.0, 0.690, -0.002],   // spine2
-    [0.050, 0.039, -0.016], // l_ankle
-    [-0.050, 0.039, -0.016],// r_ankle
-    [0.0, 0.725, 0.004],    // spine3
-    [0.058, 0.012, 0.062],  // l_foot (ball of the foot)
-    [-0.058, 0.012, 0.062], // r_foot
-    [0.0, 0.845, -0.006],   // neck
-    [0.034, 0.800, 0.000],  // l_collar
-    [-0.034, 0.800, 0.000], // r_collar
-    [0.0, 0.905, 0.018],    // head
-    [0.105, 0.815, -0.006], // l_shoulder
-    [-0.105, 0.815, -0.006],// r_shoulder
-    [0.291, 0.815, -0.010], // l_elbow
-    [-0.291, 0.815, -0.010],// r_elbow
-    [0.437, 0.815, -0.004], // l_wrist
-    [-0.437, 0.815, -0.004],// r_wrist
-    [0.487, 0.815, -0.004], // l_hand
-    [-0.487, 0.815, -0.004],// r_hand
+    [0.0, 0.565, 0.0],       // pelvis
+    [0.052, 0.520, 0.0],     // l_hip
+    [-0.052, 0.520, 0.0],    // r_hip
+    [0.0, 0.620, -0.010],    // spine1
+    [0.054, 0.285, 0.004],   // l_knee
+    [-0.054, 0.285, 0.004],  // r_knee
+    [0.0, 0.690, -0.002],    // spine2
+    [0.050, 0.039, -0.016],  // l_ankle
+    [-0.050, 0.039, -0.016], // r_ankle
+    [0.0, 0.725, 0.004],     // spine3
+    [0.058, 0.012, 0.062],   // l_foot (ball of the foot)
+    [-0.058, 0.012, 0.062],  // r_foot
+    [0.0, 0.845, -0.006],    // neck
+    [0.034, 0.800, 0.000],   // l_collar
+    [-0.034, 0.800, 0.000],  // r_collar
+    [0.0, 0.905, 0.018],     // head
+    [0.105, 0.815, -0.006],  // l_shoulder
+    [-0.105, 0.815, -0.006], // r_shoulder
+    [0.291, 0.815, -0.010],  // l_elbow
+    [-0.291, 0.815, -0.010], // r_elbow
+    [0.437, 0.815, -0.004],  // l_wrist
+    [-0.437, 0.815, -0.004], // r_wrist
+    [0.487, 0.815, -0.004],  // l_hand
+    [-0.487, 0.815, -0.004], // r_hand
 ];
 
 impl Skeleton {
@@ -112,10 +140,17 @@ impl Skeleton {
     /// A skeleton of the given height and proportions.
     pub fn from_height(height: f32, p: &BodyProportions) -> Self {
         use joint::*;
-        let rest: Vec<Vec3> = REST_FRACTIONS.iter().map(|f| Vec3::from_array(*f) * height).collect();
+        let rest: Vec<Vec3> = REST_FRACTIONS
+            .iter()
+            .map(|f| Vec3::from_array(*f) * height)
+            .collect();
         let mut offsets = [Vec3::ZERO; JOINT_COUNT];
         for j in 0..JOINT_COUNT {
-            offsets[j] = if PARENTS[j] < 0 { rest[j] } else { rest[j] - rest[PARENTS[j] as usize] };
+            offsets[j] = if PARENTS[j] < 0 {
+                rest[j]
+            } else {
+                rest[j] - rest[PARENTS[j] as usize]
+            };
         }
         let scale = |o: &mut Vec3, s: f32| *o *= s;
         for j in [L_KNEE, R_KNEE, L_ANKLE, R_ANKLE] {
@@ -131,7 +166,8 @@ impl Skeleton {
             offsets[j].x *= p.width;
         }
         // Keep the pelvis at the height the (scaled) legs reach in the rest pose.
-        let leg_chain = offsets[L_HIP].y + offsets[L_KNEE].y + offsets[L_ANKLE].y + offsets[L_FOOT].y;
+        let leg_chain =
+            offsets[L_HIP].y + offsets[L_KNEE].y + offsets[L_ANKLE].y + offsets[L_FOOT].y;
         offsets[PELVIS] = Vec3::new(0.0, -leg_chain + rest[L_FOOT].y, 0.0);
         Skeleton { offsets }
     }
@@ -145,7 +181,11 @@ impl Skeleton {
     pub fn rest_positions(&self) -> [Vec3; JOINT_COUNT] {
         let mut p = [Vec3::ZERO; JOINT_COUNT];
         for j in 0..JOINT_COUNT {
-            p[j] = if PARENTS[j] < 0 { self.offsets[j] } else { p[PARENTS[j] as usize] + self.offsets[j] };
+            p[j] = if PARENTS[j] < 0 {
+                self.offsets[j]
+            } else {
+                p[PARENTS[j] as usize] + self.offsets[j]
+            };
         }
         p
     }
@@ -203,12 +243,22 @@ mod tests {
         let p = s.rest_positions();
         assert!((p[joint::L_KNEE].y - 0.513).abs() < 0.01);
         assert!((p[joint::L_ANKLE].y - 0.070).abs() < 0.005);
-        assert!((p[joint::L_FOOT].y - 0.0216).abs() < 0.002, "{}", p[joint::L_FOOT].y);
+        assert!(
+            (p[joint::L_FOOT].y - 0.0216).abs() < 0.002,
+            "{}",
+            p[joint::L_FOOT].y
+        );
         assert!((s.stature() - 1.80).abs() < 0.03, "{}", s.stature());
         // Left is +X.
         assert!(p[joint::L_SHOULDER].x > 0.0 && p[joint::R_SHOULDER].x < 0.0);
         // Leg lengths scale.
-        let long = Skeleton::from_height(1.80, &BodyProportions { leg: 1.05, ..Default::default() });
+        let long = Skeleton::from_height(
+            1.80,
+            &BodyProportions {
+                leg: 1.05,
+                ..Default::default()
+            },
+        );
         assert!(long.thigh() > s.thigh() && long.pelvis_height() > s.pelvis_height());
         assert!((long.foot_height() - s.foot_height()).abs() < 1e-5);
     }

@@ -25,8 +25,14 @@ impl Skill {
     /// Number of skills.
     pub const COUNT: usize = 6;
     /// All skills in index order.
-    pub const ALL: [Skill; 6] =
-        [Skill::Dribble, Skill::Trick, Skill::Shoot, Skill::Stand, Skill::Celebrate, Skill::Move];
+    pub const ALL: [Skill; 6] = [
+        Skill::Dribble,
+        Skill::Trick,
+        Skill::Shoot,
+        Skill::Stand,
+        Skill::Celebrate,
+        Skill::Move,
+    ];
 
     /// Index used by the models (0..6).
     pub fn index(self) -> usize {
@@ -92,11 +98,19 @@ pub struct UnknownLabel {
 impl FromStr for Skill {
     type Err = UnknownLabel;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Skill::ALL.iter().copied().find(|k| k.name() == s.trim().to_ascii_lowercase()).ok_or_else(|| UnknownLabel {
-            kind: "skill",
-            name: s.to_string(),
-            expected: Skill::ALL.iter().map(|k| k.name()).collect::<Vec<_>>().join(", "),
-        })
+        Skill::ALL
+            .iter()
+            .copied()
+            .find(|k| k.name() == s.trim().to_ascii_lowercase())
+            .ok_or_else(|| UnknownLabel {
+                kind: "skill",
+                name: s.to_string(),
+                expected: Skill::ALL
+                    .iter()
+                    .map(|k| k.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
     }
 }
 
@@ -119,7 +133,13 @@ impl Trick {
     /// Number of tricks.
     pub const COUNT: usize = 5;
     /// All tricks in index order.
-    pub const ALL: [Trick; 5] = [Trick::StepOver, Trick::DragBack, Trick::Cruyff, Trick::Elastico, Trick::Roulette];
+    pub const ALL: [Trick; 5] = [
+        Trick::StepOver,
+        Trick::DragBack,
+        Trick::Cruyff,
+        Trick::Elastico,
+        Trick::Roulette,
+    ];
 
     /// Index (0..5).
     pub fn index(self) -> usize {
@@ -152,11 +172,19 @@ impl fmt::Display for Trick {
 impl FromStr for Trick {
     type Err = UnknownLabel;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Trick::ALL.iter().copied().find(|k| k.name() == s.trim().to_ascii_lowercase()).ok_or_else(|| UnknownLabel {
-            kind: "trick",
-            name: s.to_string(),
-            expected: Trick::ALL.iter().map(|k| k.name()).collect::<Vec<_>>().join(", "),
-        })
+        Trick::ALL
+            .iter()
+            .copied()
+            .find(|k| k.name() == s.trim().to_ascii_lowercase())
+            .ok_or_else(|| UnknownLabel {
+                kind: "trick",
+                name: s.to_string(),
+                expected: Trick::ALL
+                    .iter()
+                    .map(|k| k.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
     }
 }
 

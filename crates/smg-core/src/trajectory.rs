@@ -20,11 +20,17 @@ pub struct GroundFrame {
 
 impl GroundFrame {
     /// The world frame.
-    pub const WORLD: GroundFrame = GroundFrame { origin: Vec2::ZERO, yaw: 0.0 };
+    pub const WORLD: GroundFrame = GroundFrame {
+        origin: Vec2::ZERO,
+        yaw: 0.0,
+    };
 
     /// The ground frame under a root with the given position and rotation.
     pub fn from_root(position: Vec3, rotation: Quat) -> Self {
-        GroundFrame { origin: Vec2::new(position.x, position.z), yaw: yaw_of(rotation) }
+        GroundFrame {
+            origin: Vec2::new(position.x, position.z),
+            yaw: yaw_of(rotation),
+        }
     }
 
     /// The rotation of this frame (yaw about +Y).
@@ -65,13 +71,19 @@ impl GroundFrame {
     /// A world ground frame expressed in this frame.
     pub fn to_local_frame(&self, f: &GroundFrame) -> GroundFrame {
         let p = self.to_local_point(Vec3::new(f.origin.x, 0.0, f.origin.y));
-        GroundFrame { origin: Vec2::new(p.x, p.z), yaw: wrap_angle(f.yaw - self.yaw) }
+        GroundFrame {
+            origin: Vec2::new(p.x, p.z),
+            yaw: wrap_angle(f.yaw - self.yaw),
+        }
     }
 
     /// A ground frame in this frame's coordinates expressed in the world.
     pub fn to_world_frame(&self, f: &GroundFrame) -> GroundFrame {
         let p = self.to_world_point(Vec3::new(f.origin.x, 0.0, f.origin.y));
-        GroundFrame { origin: Vec2::new(p.x, p.z), yaw: wrap_angle(f.yaw + self.yaw) }
+        GroundFrame {
+            origin: Vec2::new(p.x, p.z),
+            yaw: wrap_angle(f.yaw + self.yaw),
+        }
     }
 }
 
@@ -88,18 +100,33 @@ pub struct TrajSample {
 impl TrajSample {
     /// The sample of a ground frame.
     pub fn from_frame(f: &GroundFrame) -> Self {
-        TrajSample { position: f.origin, yaw: f.yaw }
+        TrajSample {
+            position: f.origin,
+            yaw: f.yaw,
+        }
     }
 
     /// As a ground frame.
     pub fn frame(&self) -> GroundFrame {
-        GroundFrame { origin: self.position, yaw: self.yaw }
+        GroundFrame {
+            origin: self.position,
+            yaw: self.yaw,
+        }
     }
 
     /// Encodes as 8 numbers.
     pub fn encode(&self) -> [f32; TRAJ_DIM] {
         let d = mat_to_6d(Mat3::from_rotation_y(self.yaw));
-        [self.position.x, self.position.y, d[0], d[1], d[2], d[3], d[4], d[5]]
+        [
+            self.position.x,
+            self.position.y,
+            d[0],
+            d[1],
+            d[2],
+            d[3],
+            d[4],
+            d[5],
+        ]
     }
 
     /// Decodes 8 numbers; the facing is the yaw of the Gram–Schmidt rotation,
@@ -108,19 +135,30 @@ impl TrajSample {
         let m = mat_from_6d(&[v[2], v[3], v[4], v[5], v[6], v[7]]);
         let f = m * Vec3::Z;
         // A facing that points straight up or down has no yaw; keep zero.
-        let yaw = if f.x.abs() + f.z.abs() < 1e-6 { 0.0 } else { f.x.atan2(f.z) };
-        TrajSample { position: Vec2::new(v[0], v[1]), yaw }
+        let yaw = if f.x.abs() + f.z.abs() < 1e-6 {
+            0.0
+        } else {
+            f.x.atan2(f.z)
+        };
+        TrajSample {
+            position: Vec2::new(v[0], v[1]),
+            yaw,
+        }
     }
 }
 
 /// Expresses a world trajectory relative to `reference` (canonicalisation).
 pub fn canonicalize(traj: &[TrajSample], reference: &GroundFrame) -> Vec<TrajSample> {
-    traj.iter().map(|s| TrajSample::from_frame(&reference.to_local_frame(&s.frame()))).collect()
+    traj.iter()
+        .map(|s| TrajSample::from_frame(&reference.to_local_frame(&s.frame())))
+        .collect()
 }
 
 /// Inverse of [`canonicalize`].
 pub fn decanonicalize(traj: &[TrajSample], reference: &GroundFrame) -> Vec<TrajSample> {
-    traj.iter().map(|s| TrajSample::from_frame(&reference.to_world_frame(&s.frame()))).collect()
+    traj.iter()
+        .map(|s| TrajSample::from_frame(&reference.to_world_frame(&s.frame())))
+        .collect()
 }
 
 #[cfg(test)]
@@ -131,7 +169,10 @@ mod tests {
     fn encode_decode_round_trip() {
         for i in 0..50 {
             let yaw = -3.1 + i as f32 * 0.125;
-            let s = TrajSample { position: Vec2::new(i as f32 * 0.3, -2.0), yaw };
+            let s = TrajSample {
+                position: Vec2::new(i as f32 * 0.3, -2.0),
+                yaw,
+            };
             let back = TrajSample::decode(&s.encode());
             assert!((back.position - s.position).length() < 1e-6);
             assert!(wrap_angle(back.yaw - yaw).abs() < 1e-5);
@@ -141,7 +182,10 @@ mod tests {
     #[test]
     fn canonicalisation_round_trip_and_reference_is_origin() {
         let traj: Vec<TrajSample> = (0..20)
-            .map(|i| TrajSample { position: Vec2::new(3.0 + i as f32 * 0.1, 1.0 - i as f32 * 0.05), yaw: 0.8 + i as f32 * 0.02 })
+            .map(|i| TrajSample {
+                position: Vec2::new(3.0 + i as f32 * 0.1, 1.0 - i as f32 * 0.05),
+                yaw: 0.8 + i as f32 * 0.02,
+            })
             .collect();
         let reference = traj[9].frame();
         let local = canonicalize(&traj, &reference);
@@ -156,7 +200,10 @@ mod tests {
 
     #[test]
     fn local_frame_axes() {
-        let f = GroundFrame { origin: Vec2::new(1.0, 1.0), yaw: std::f32::consts::FRAC_PI_2 };
+        let f = GroundFrame {
+            origin: Vec2::new(1.0, 1.0),
+            yaw: std::f32::consts::FRAC_PI_2,
+        };
         // Facing +X: a point 1 m further along +X is 1 m ahead (+Z) locally.
         let p = f.to_local_point(Vec3::new(2.0, 0.5, 1.0));
         assert!((p - Vec3::new(0.0, 0.5, 1.0)).length() < 1e-6);

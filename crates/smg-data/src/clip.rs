@@ -34,6 +34,9 @@ impl Clip {
 
     /// Global joint positions and rotations of every frame.
     pub fn global_poses(&self) -> Vec<GlobalPose> {
-        self.frames.iter().map(|f| forward_kinematics(&self.skeleton, &f.pose)).collect()
+        self.frames
+            .iter()
+            .map(|f| forward_kinematics(&self.skeleton, &f.pose))
+            .collect()
     }
 }

@@ -173,7 +173,10 @@ pub enum DatasetError {
 
 impl DatasetError {
     fn format(file: &str, message: impl Into<String>) -> Self {
-        DatasetError::Format { file: file.to_string(), message: message.into() }
+        DatasetError::Format {
+            file: file.to_string(),
+            message: message.into(),
+        }
     }
 }
 
@@ -185,7 +188,11 @@ pub fn assign_split(clips: &[Clip], seed: u64) -> Vec<Split> {
     players.sort_unstable();
     players.dedup();
     let mut rng = Rng::derive(seed, 0x5B117);
-    let held_count = if players.len() >= 8 { (players.len() as f32 * 0.0625).round().max(1.0) as usize } else { 0 };
+    let held_count = if players.len() >= 8 {
+        (players.len() as f32 * 0.0625).round().max(1.0) as usize
+    } else {
+        0
+    };
     let mut held: Vec<u32> = Vec::new();
     while held.len() < held_count {
         let p = players[rng.below(players.len())];
@@ -196,15 +203,29 @@ pub fn assign_split(clips: &[Clip], seed: u64) -> Vec<Split> {
     let held_clips = clips.iter().filter(|c| held.contains(&c.player)).count();
     let want = (clips.len() as f32 * 0.1).round() as usize;
     let others = clips.len() - held_clips;
-    let p_extra = if others > 0 { (want.saturating_sub(held_clips)) as f32 / others as f32 } else { 0.0 };
+    let p_extra = if others > 0 {
+        (want.saturating_sub(held_clips)) as f32 / others as f32
+    } else {
+        0.0
+    };
     clips
         .iter()
-        .map(|c| if held.contains(&c.player) || rng.chance(p_extra) { Split::Test } else { Split::Train })
+        .map(|c| {
+            if held.contains(&c.player) || rng.chance(p_extra) {
+                Split::Test
+            } else {
+                Split::Train
+            }
+        })
         .collect()
 }
 
 /// Computes normalisation statistics over the training clips' windows (stride 5).
-pub fn compute_norm(clips: &[Clip], split: &[Split], file: &str) -> Result<DatasetNorm, DatasetError> {
+pub fn compute_norm(
+    clips: &[Clip],
+    split: &[Split],
+    file: &str,
+) -> Result<DatasetNorm, DatasetError> {
     let mut motion: Vec<[f32; FRAME_DIM]> = Vec::new();
     let mut traj: Vec<[f32; TRAJ_DIM]> = Vec::new();
     // Training clips first; a tiny dataset with no full training window
@@ -231,14 +252,35 @@ pub fn compute_norm(clips: &[Clip], split: &[Split], file: &str) -> Result<Datas
             break;
         }
     }
-    let m = NormStats::compute(FRAME_DIM, motion.iter().map(|v| v.as_slice())).map_err(|source| DatasetError::Norm { file: file.into(), source })?;
-    let t = NormStats::compute(TRAJ_DIM, traj.iter().map(|v| v.as_slice())).map_err(|source| DatasetError::Norm { file: file.into(), source })?;
-    Ok(DatasetNorm { motion: m, trajectory: t })
+    let m =
+        NormStats::compute(FRAME_DIM, motion.iter().map(|v| v.as_slice())).map_err(|source| {
+            DatasetError::Norm {
+                file: file.into(),
+                source,
+            }
+        })?;
+    let t = NormStats::compute(TRAJ_DIM, traj.iter().map(|v| v.as_slice())).map_err(|source| {
+        DatasetError::Norm {
+            file: file.into(),
+            source,
+        }
+    })?;
+    Ok(DatasetNorm {
+        motion: m,
+        trajectory: t,
+    })
 }
 
 /// Checks that every number of a clip is finite, naming the first bad one.
 pub fn validate_clip(clip: &Clip, index: usize, file: &str) -> Result<(), DatasetError> {
-    let bad = |frame: usize, field: String, value: f32| DatasetError::NotFinite { file: file.into(), clip: index, name: clip.name.clone(), frame, field, value };
+    let bad = |frame: usize, field: String, value: f32| DatasetError::NotFinite {
+        file: file.into(),
+        clip: index,
+        name: clip.name.clone(),
+        frame,
+        field,
+        value,
+    };
     for (j, o) in clip.skeleton.offsets.iter().enumerate() {
         for v in o.to_array() {
             if !v.is_finite() {
@@ -255,11 +297,21 @@ pub fn validate_clip(clip: &Clip, index: usize, file: &str) -> Result<(), Datase
         for (j, q) in f.pose.rotations.iter().enumerate() {
             for v in q.to_array() {
                 if !v.is_finite() {
-                    return Err(bad(i, format!("rotation of joint {j} ({})", smg_core::skeleton::JOINT_NAMES[j]), v));
+                    return Err(bad(
+                        i,
+                        format!(
+                            "rotation of joint {j} ({})",
+                            smg_core::skeleton::JOINT_NAMES[j]
+                        ),
+                        v,
+                    ));
                 }
             }
         }
-        for (name, vec) in [("ball position", f.ball_position), ("ball velocity", f.ball_velocity)] {
+        for (name, vec) in [
+            ("ball position", f.ball_position),
+            ("ball velocity", f.ball_velocity),
+        ] {
             for v in vec.to_array() {
                 if !v.is_finite() {
                     return Err(bad(i, name.into(), v));
@@ -288,7 +340,12 @@ impl Dataset {
         }
         let split = assign_split(&clips, seed);
         let norm = compute_norm(&clips, &split, "<memory>")?;
-        Ok(Dataset { clips, split, norm, source })
+        Ok(Dataset {
+            clips,
+            split,
+            norm,
+            source,
+        })
     }
 
     /// Total frames.
@@ -298,7 +355,11 @@ impl Dataset {
 
     /// Clips of one split.
     pub fn clips_in(&self, split: Split) -> impl Iterator<Item = &Clip> {
-        self.clips.iter().zip(&self.split).filter(move |(_, s)| **s == split).map(|(c, _)| c)
+        self.clips
+            .iter()
+            .zip(&self.split)
+            .filter(move |(_, s)| **s == split)
+            .map(|(c, _)| c)
     }
 
     /// Serialises to safetensors bytes.
@@ -333,8 +394,16 @@ impl Dataset {
         }
         starts.push(at);
         let skills: Vec<u8> = self.clips.iter().map(|c| c.skill.index() as u8).collect();
-        let tricks: Vec<u8> = self.clips.iter().map(|c| c.trick.map(|t| t.index() as u8).unwrap_or(255)).collect();
-        let players: Vec<u8> = self.clips.iter().flat_map(|c| c.player.to_le_bytes()).collect();
+        let tricks: Vec<u8> = self
+            .clips
+            .iter()
+            .map(|c| c.trick.map(|t| t.index() as u8).unwrap_or(255))
+            .collect();
+        let players: Vec<u8> = self
+            .clips
+            .iter()
+            .flat_map(|c| c.player.to_le_bytes())
+            .collect();
         let split: Vec<u8> = self.split.iter().map(|s| *s as u8).collect();
         let fps = f32_bytes(&vec![FPS; c]);
         let owned: Vec<(&str, Dtype, Vec<usize>, Vec<u8>)> = vec![
@@ -344,74 +413,183 @@ impl Dataset {
             ("soccer_vel", Dtype::F32, vec![n, 3], f32_bytes(&bvel)),
             ("soccer_ori", Dtype::F32, vec![n, 3], f32_bytes(&bori)),
             ("contacts", Dtype::U8, vec![n], contacts),
-            ("clip_start", Dtype::I64, vec![c + 1], starts.iter().flat_map(|x| x.to_le_bytes()).collect()),
+            (
+                "clip_start",
+                Dtype::I64,
+                vec![c + 1],
+                starts.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            ),
             ("clip_skill", Dtype::U8, vec![c], skills),
             ("clip_trick", Dtype::U8, vec![c], tricks),
             ("clip_player", Dtype::U32, vec![c], players),
             ("clip_split", Dtype::U8, vec![c], split),
             ("clip_fps", Dtype::F32, vec![c], fps),
-            ("clip_bones", Dtype::F32, vec![c, JOINT_COUNT, 3], f32_bytes(&bones)),
-            ("norm_motion_mean", Dtype::F32, vec![FRAME_DIM], f32_bytes(&self.norm.motion.mean)),
-            ("norm_motion_std", Dtype::F32, vec![FRAME_DIM], f32_bytes(&self.norm.motion.std)),
-            ("norm_traj_mean", Dtype::F32, vec![TRAJ_DIM], f32_bytes(&self.norm.trajectory.mean)),
-            ("norm_traj_std", Dtype::F32, vec![TRAJ_DIM], f32_bytes(&self.norm.trajectory.std)),
+            (
+                "clip_bones",
+                Dtype::F32,
+                vec![c, JOINT_COUNT, 3],
+                f32_bytes(&bones),
+            ),
+            (
+                "norm_motion_mean",
+                Dtype::F32,
+                vec![FRAME_DIM],
+                f32_bytes(&self.norm.motion.mean),
+            ),
+            (
+                "norm_motion_std",
+                Dtype::F32,
+                vec![FRAME_DIM],
+                f32_bytes(&self.norm.motion.std),
+            ),
+            (
+                "norm_traj_mean",
+                Dtype::F32,
+                vec![TRAJ_DIM],
+                f32_bytes(&self.norm.trajectory.mean),
+            ),
+            (
+                "norm_traj_std",
+                Dtype::F32,
+                vec![TRAJ_DIM],
+                f32_bytes(&self.norm.trajectory.std),
+            ),
         ];
         let views: Vec<(&str, TensorView)> = owned
             .iter()
-            .map(|(name, dt, shape, data)| Ok((*name, TensorView::new(*dt, shape.clone(), data).map_err(|e| DatasetError::format("<memory>", e.to_string()))?)))
+            .map(|(name, dt, shape, data)| {
+                Ok((
+                    *name,
+                    TensorView::new(*dt, shape.clone(), data)
+                        .map_err(|e| DatasetError::format("<memory>", e.to_string()))?,
+                ))
+            })
             .collect::<Result<_, DatasetError>>()?;
         let mut meta = HashMap::new();
         meta.insert("format".into(), "smg-dataset".into());
         meta.insert("version".into(), FORMAT_VERSION.into());
         meta.insert("fps".into(), "30".into());
-        meta.insert("skills".into(), Skill::ALL.iter().map(|s| s.name()).collect::<Vec<_>>().join(","));
-        meta.insert("tricks".into(), Trick::ALL.iter().map(|s| s.name()).collect::<Vec<_>>().join(","));
+        meta.insert(
+            "skills".into(),
+            Skill::ALL
+                .iter()
+                .map(|s| s.name())
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        meta.insert(
+            "tricks".into(),
+            Trick::ALL
+                .iter()
+                .map(|s| s.name())
+                .collect::<Vec<_>>()
+                .join(","),
+        );
         meta.insert("source".into(), self.source.clone());
-        meta.insert("clip_names".into(), serde_json::to_string(&self.clips.iter().map(|c| c.name.as_str()).collect::<Vec<_>>()).unwrap_or_default());
-        safetensors::serialize(views, Some(meta)).map_err(|e| DatasetError::format("<memory>", e.to_string()))
+        meta.insert(
+            "clip_names".into(),
+            serde_json::to_string(
+                &self
+                    .clips
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>(),
+            )
+            .unwrap_or_default(),
+        );
+        safetensors::serialize(views, Some(meta))
+            .map_err(|e| DatasetError::format("<memory>", e.to_string()))
     }
 
     /// Writes the dataset to `path`.
     pub fn save(&self, path: &Path) -> Result<(), DatasetError> {
         let bytes = self.to_bytes()?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|source| DatasetError::Io { file: dir.display().to_string(), source })?;
+            std::fs::create_dir_all(dir).map_err(|source| DatasetError::Io {
+                file: dir.display().to_string(),
+                source,
+            })?;
         }
-        std::fs::write(path, bytes).map_err(|source| DatasetError::Io { file: path.display().to_string(), source })
+        std::fs::write(path, bytes).map_err(|source| DatasetError::Io {
+            file: path.display().to_string(),
+            source,
+        })
     }
 
     /// Reads and validates a dataset file.
     pub fn load(path: &Path) -> Result<Self, DatasetError> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| DatasetError::Io { file: file.clone(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| DatasetError::Io {
+            file: file.clone(),
+            source,
+        })?;
         Dataset::from_bytes(&bytes, &file)
     }
 
     /// Parses and validates dataset bytes; `file` names the source in errors.
     pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Self, DatasetError> {
-        let st = SafeTensors::deserialize(bytes).map_err(|e| DatasetError::format(file, e.to_string()))?;
-        let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| DatasetError::format(file, e.to_string()))?;
+        let st = SafeTensors::deserialize(bytes)
+            .map_err(|e| DatasetError::format(file, e.to_string()))?;
+        let (_, header) = SafeTensors::read_metadata(bytes)
+            .map_err(|e| DatasetError::format(file, e.to_string()))?;
         let meta = header.metadata().clone().unwrap_or_default();
         if meta.get("format").map(|s| s.as_str()) != Some("smg-dataset") {
-            return Err(DatasetError::format(file, "metadata `format` is not `smg-dataset` (is this a weights file?)"));
+            return Err(DatasetError::format(
+                file,
+                "metadata `format` is not `smg-dataset` (is this a weights file?)",
+            ));
         }
         if let Some(fps) = meta.get("fps") {
             if fps.trim() != "30" {
                 let f: f32 = fps.trim().parse().unwrap_or(f32::NAN);
-                return Err(DatasetError::FrameRate { file: file.into(), clip: 0, name: "(all clips)".into(), fps: f });
+                return Err(DatasetError::FrameRate {
+                    file: file.into(),
+                    clip: 0,
+                    name: "(all clips)".into(),
+                    fps: f,
+                });
             }
         }
-        let names: Vec<String> = meta.get("clip_names").and_then(|s| serde_json::from_str(s).ok()).unwrap_or_default();
-        let tensor = |name: &str, dtype: Dtype, shape: &[Option<usize>]| -> Result<(Vec<usize>, &[u8]), DatasetError> {
-            let t = st.tensor(name).map_err(|_| DatasetError::format(file, format!("missing tensor `{name}`")))?;
-            let ok = t.dtype() == dtype && t.shape().len() == shape.len() && t.shape().iter().zip(shape).all(|(a, b)| b.map(|b| b == *a).unwrap_or(true));
+        let names: Vec<String> = meta
+            .get("clip_names")
+            .and_then(|s| serde_json::from_str(s).ok())
+            .unwrap_or_default();
+        let tensor = |name: &str,
+                      dtype: Dtype,
+                      shape: &[Option<usize>]|
+         -> Result<(Vec<usize>, &[u8]), DatasetError> {
+            let t = st
+                .tensor(name)
+                .map_err(|_| DatasetError::format(file, format!("missing tensor `{name}`")))?;
+            let ok = t.dtype() == dtype
+                && t.shape().len() == shape.len()
+                && t.shape()
+                    .iter()
+                    .zip(shape)
+                    .all(|(a, b)| b.map(|b| b == *a).unwrap_or(true));
             if !ok {
-                let expected = format!("{:?} ({dtype:?})", shape.iter().map(|d| d.map(|d| d.to_string()).unwrap_or("_".into())).collect::<Vec<_>>());
-                return Err(DatasetError::Shape { file: file.into(), tensor: name.into(), got: t.shape().to_vec(), dtype: format!("{:?}", t.dtype()), expected });
+                let expected = format!(
+                    "{:?} ({dtype:?})",
+                    shape
+                        .iter()
+                        .map(|d| d.map(|d| d.to_string()).unwrap_or("_".into()))
+                        .collect::<Vec<_>>()
+                );
+                return Err(DatasetError::Shape {
+                    file: file.into(),
+                    tensor: name.into(),
+                    got: t.shape().to_vec(),
+                    dtype: format!("{:?}", t.dtype()),
+                    expected,
+                });
             }
             Ok((t.shape().to_vec(), t.data()))
         };
-        let f32s = |b: &[u8]| -> Vec<f32> { b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect() };
+        let f32s = |b: &[u8]| -> Vec<f32> {
+            b.chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect()
+        };
         let (shape, raw) = tensor("human_poses", Dtype::F32, &[None, Some(72)])?;
         let n = shape[0];
         let poses = f32s(raw);
@@ -421,21 +599,52 @@ impl Dataset {
         let bori = f32s(tensor("soccer_ori", Dtype::F32, &[Some(n), Some(3)])?.1);
         let contacts = tensor("contacts", Dtype::U8, &[Some(n)])?.1.to_vec();
         let (sshape, sraw) = tensor("clip_start", Dtype::I64, &[None])?;
-        let c = sshape[0].checked_sub(1).ok_or_else(|| DatasetError::format(file, "`clip_start` is empty"))?;
-        let starts: Vec<i64> = sraw.chunks_exact(8).map(|b| i64::from_le_bytes(b.try_into().unwrap_or([0; 8]))).collect();
+        let c = sshape[0]
+            .checked_sub(1)
+            .ok_or_else(|| DatasetError::format(file, "`clip_start` is empty"))?;
+        let starts: Vec<i64> = sraw
+            .chunks_exact(8)
+            .map(|b| i64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
+            .collect();
         let skills = tensor("clip_skill", Dtype::U8, &[Some(c)])?.1.to_vec();
         let tricks = tensor("clip_trick", Dtype::U8, &[Some(c)])?.1.to_vec();
-        let players: Vec<u32> = tensor("clip_player", Dtype::U32, &[Some(c)])?.1.chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        let players: Vec<u32> = tensor("clip_player", Dtype::U32, &[Some(c)])?
+            .1
+            .chunks_exact(4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
         let splits = tensor("clip_split", Dtype::U8, &[Some(c)])?.1.to_vec();
         let fps = f32s(tensor("clip_fps", Dtype::F32, &[Some(c)])?.1);
-        let bones = f32s(tensor("clip_bones", Dtype::F32, &[Some(c), Some(JOINT_COUNT), Some(3)])?.1);
+        let bones = f32s(
+            tensor(
+                "clip_bones",
+                Dtype::F32,
+                &[Some(c), Some(JOINT_COUNT), Some(3)],
+            )?
+            .1,
+        );
         let stat = |a: &str, b: &str, d: usize| -> Result<NormStats, DatasetError> {
-            Ok(NormStats { mean: f32s(tensor(a, Dtype::F32, &[Some(d)])?.1), std: f32s(tensor(b, Dtype::F32, &[Some(d)])?.1) })
+            Ok(NormStats {
+                mean: f32s(tensor(a, Dtype::F32, &[Some(d)])?.1),
+                std: f32s(tensor(b, Dtype::F32, &[Some(d)])?.1),
+            })
         };
-        let norm = DatasetNorm { motion: stat("norm_motion_mean", "norm_motion_std", FRAME_DIM)?, trajectory: stat("norm_traj_mean", "norm_traj_std", TRAJ_DIM)? };
-        for (k, v) in norm.motion.std.iter().chain(&norm.trajectory.std).enumerate() {
+        let norm = DatasetNorm {
+            motion: stat("norm_motion_mean", "norm_motion_std", FRAME_DIM)?,
+            trajectory: stat("norm_traj_mean", "norm_traj_std", TRAJ_DIM)?,
+        };
+        for (k, v) in norm
+            .motion
+            .std
+            .iter()
+            .chain(&norm.trajectory.std)
+            .enumerate()
+        {
             if !v.is_finite() || *v <= 0.0 {
-                return Err(DatasetError::format(file, format!("normalisation std #{k} is {v}, must be positive")));
+                return Err(DatasetError::format(
+                    file,
+                    format!("normalisation std #{k} is {v}, must be positive"),
+                ));
             }
         }
         let mut clips = Vec::with_capacity(c);
@@ -444,16 +653,36 @@ impl Dataset {
             let name = names.get(k).cloned().unwrap_or_else(|| format!("clip{k}"));
             let (a, b) = (starts[k], starts[k + 1]);
             if a < 0 || b < a || b as usize > n {
-                return Err(DatasetError::ClipBounds { file: file.into(), clip: k, start: a, end: b, frames: n });
+                return Err(DatasetError::ClipBounds {
+                    file: file.into(),
+                    clip: k,
+                    start: a,
+                    end: b,
+                    frames: n,
+                });
             }
             if (fps[k] - FPS).abs() > 1e-3 {
-                return Err(DatasetError::FrameRate { file: file.into(), clip: k, name, fps: fps[k] });
+                return Err(DatasetError::FrameRate {
+                    file: file.into(),
+                    clip: k,
+                    name,
+                    fps: fps[k],
+                });
             }
-            let label = |kind: &'static str, value: String| DatasetError::UnknownLabel { file: file.into(), clip: k, name: name.clone(), kind, value };
-            let skill = Skill::from_index(skills[k] as usize).ok_or_else(|| label("skill", skills[k].to_string()))?;
+            let label = |kind: &'static str, value: String| DatasetError::UnknownLabel {
+                file: file.into(),
+                clip: k,
+                name: name.clone(),
+                kind,
+                value,
+            };
+            let skill = Skill::from_index(skills[k] as usize)
+                .ok_or_else(|| label("skill", skills[k].to_string()))?;
             let trick = match tricks[k] {
                 255 => None,
-                t => Some(Trick::from_index(t as usize).ok_or_else(|| label("trick", t.to_string()))?),
+                t => Some(
+                    Trick::from_index(t as usize).ok_or_else(|| label("trick", t.to_string()))?,
+                ),
             };
             split.push(match splits[k] {
                 0 => Split::Train,
@@ -474,20 +703,37 @@ impl Dataset {
                     *r = quat_from_axis_angle(Vec3::new(poses[o], poses[o + 1], poses[o + 2]));
                 }
                 frames.push(FrameState {
-                    pose: Pose { root: v3(&trans), rotations },
+                    pose: Pose {
+                        root: v3(&trans),
+                        rotations,
+                    },
                     ball_position: v3(&bpos),
                     ball_velocity: v3(&bvel),
                     ball_rotation: quat_from_axis_angle(v3(&bori)),
                     contacts: ContactLabels::from_bits(contacts[i]),
                 });
             }
-            let clip = Clip { name, player: players[k], skill, trick, skeleton: Skeleton { offsets }, frames };
+            let clip = Clip {
+                name,
+                player: players[k],
+                skill,
+                trick,
+                skeleton: Skeleton { offsets },
+                frames,
+            };
             // Validate the raw numbers (NaN survives the axis-angle conversion).
             for (fi, i) in (a as usize..b as usize).enumerate() {
                 let check = |field: &str, vals: &[f32]| -> Result<(), DatasetError> {
                     for v in vals {
                         if !v.is_finite() {
-                            return Err(DatasetError::NotFinite { file: file.into(), clip: k, name: clip.name.clone(), frame: fi, field: field.into(), value: *v });
+                            return Err(DatasetError::NotFinite {
+                                file: file.into(),
+                                clip: k,
+                                name: clip.name.clone(),
+                                frame: fi,
+                                field: field.into(),
+                                value: *v,
+                            });
                         }
                     }
                     Ok(())
@@ -502,6 +748,11 @@ impl Dataset {
             clips.push(clip);
         }
         let source = meta.get("source").cloned().unwrap_or_default();
-        Ok(Dataset { clips, split, norm, source })
+        Ok(Dataset {
+            clips,
+            split,
+            norm,
+            source,
+        })
     }
 }

@@ -64,7 +64,10 @@ pub fn render(text: &str, x0: i32, y0: i32, scale: i32, mut put: impl FnMut(i32,
                 if bits & (4 >> col) != 0 {
                     for dy in 0..scale {
                         for dx in 0..scale {
-                            put(x0 + (i as i32 * 4 + col) * scale + dx, y0 + row as i32 * scale + dy);
+                            put(
+                                x0 + (i as i32 * 4 + col) * scale + dx,
+                                y0 + row as i32 * scale + dy,
+                            );
                         }
                     }
                 }

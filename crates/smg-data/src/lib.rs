@@ -2,12 +2,12 @@
 
 pub mod clip;
 pub mod dataset;
-pub mod windows;
 pub mod font;
 pub mod import;
 pub mod preview;
 pub mod quality;
 pub mod stats;
 pub mod synth;
+pub mod windows;
 
 pub use clip::Clip;

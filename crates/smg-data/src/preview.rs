@@ -48,27 +48,56 @@ fn line(pm: &mut Pixmap, pts: &[(f32, f32)], color: (u8, u8, u8, u8), width: f32
         pb.line_to(p.0, p.1);
     }
     if let Some(path) = pb.finish() {
-        let stroke = Stroke { width, ..Stroke::default() };
-        pm.stroke_path(&path, &paint(color.0, color.1, color.2, color.3), &stroke, Transform::identity(), None);
+        let stroke = Stroke {
+            width,
+            ..Stroke::default()
+        };
+        pm.stroke_path(
+            &path,
+            &paint(color.0, color.1, color.2, color.3),
+            &stroke,
+            Transform::identity(),
+            None,
+        );
     }
 }
 
 fn dot(pm: &mut Pixmap, x: f32, y: f32, r: f32, color: (u8, u8, u8, u8)) {
     if let Some(path) = PathBuilder::from_circle(x, y, r) {
-        pm.fill_path(&path, &paint(color.0, color.1, color.2, color.3), FillRule::Winding, Transform::identity(), None);
+        pm.fill_path(
+            &path,
+            &paint(color.0, color.1, color.2, color.3),
+            FillRule::Winding,
+            Transform::identity(),
+            None,
+        );
     }
 }
 
 fn ring(pm: &mut Pixmap, x: f32, y: f32, r: f32, color: (u8, u8, u8, u8), width: f32) {
     if let Some(path) = PathBuilder::from_circle(x, y, r) {
-        let stroke = Stroke { width, ..Stroke::default() };
-        pm.stroke_path(&path, &paint(color.0, color.1, color.2, color.3), &stroke, Transform::identity(), None);
+        let stroke = Stroke {
+            width,
+            ..Stroke::default()
+        };
+        pm.stroke_path(
+            &path,
+            &paint(color.0, color.1, color.2, color.3),
+            &stroke,
+            Transform::identity(),
+            None,
+        );
     }
 }
 
 fn rect(pm: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, color: (u8, u8, u8, u8)) {
     if let Some(r) = Rect::from_xywh(x, y, w, h) {
-        pm.fill_rect(r, &paint(color.0, color.1, color.2, color.3), Transform::identity(), None);
+        pm.fill_rect(
+            r,
+            &paint(color.0, color.1, color.2, color.3),
+            Transform::identity(),
+            None,
+        );
     }
 }
 
@@ -96,7 +125,15 @@ pub fn render_png(clip: &Clip, stats: &[String]) -> Result<Vec<u8>, PreviewError
     let poses = clip.global_poses();
     let n = clip.len();
     // Title and stats.
-    let title = format!("{}  SKILL {}{}  PLAYER {}  {} FRAMES ({:.1} S)", clip.name, clip.skill, clip.trick.map(|t| format!(" / {t}")).unwrap_or_default(), clip.player, n, n as f32 / FPS);
+    let title = format!(
+        "{}  SKILL {}{}  PLAYER {}  {} FRAMES ({:.1} S)",
+        clip.name,
+        clip.skill,
+        clip.trick.map(|t| format!(" / {t}")).unwrap_or_default(),
+        clip.player,
+        n,
+        n as f32 / FPS
+    );
     text(&mut pm, &title, 20, 14, 3, (20, 20, 20));
     for (k, s) in stats.iter().enumerate() {
         text(&mut pm, s, 20, 40 + k as i32 * 14, 2, (70, 70, 70));
@@ -117,14 +154,24 @@ pub fn render_png(clip: &Clip, stats: &[String]) -> Result<Vec<u8>, PreviewError
     let span = (hi - lo).max(Vec2::splat(2.0));
     let scale = ((pw - 40.0) / span.x).min((ph - 40.0) / span.y).min(120.0);
     let centre = (lo + hi) * 0.5;
-    let to_screen = |p: Vec3| (px + pw * 0.5 + (p.x - centre.x) * scale, py + ph * 0.5 - (p.z - centre.y) * scale);
+    let to_screen = |p: Vec3| {
+        (
+            px + pw * 0.5 + (p.x - centre.x) * scale,
+            py + ph * 0.5 - (p.z - centre.y) * scale,
+        )
+    };
     // One-metre grid.
     let step = if scale > 40.0 { 1.0 } else { 5.0 };
     let mut gx = ((centre.x - pw / scale) / step).floor() * step;
     while gx < centre.x + pw / scale {
         let (sx, _) = to_screen(Vec3::new(gx, 0.0, 0.0));
         if sx > px && sx < px + pw {
-            line(&mut pm, &[(sx, py), (sx, py + ph)], (210, 222, 205, 255), 1.0);
+            line(
+                &mut pm,
+                &[(sx, py), (sx, py + ph)],
+                (210, 222, 205, 255),
+                1.0,
+            );
         }
         gx += step;
     }
@@ -132,23 +179,49 @@ pub fn render_png(clip: &Clip, stats: &[String]) -> Result<Vec<u8>, PreviewError
     while gz < centre.y + ph / scale {
         let (_, sy) = to_screen(Vec3::new(0.0, 0.0, gz));
         if sy > py && sy < py + ph {
-            line(&mut pm, &[(px, sy), (px + pw, sy)], (210, 222, 205, 255), 1.0);
+            line(
+                &mut pm,
+                &[(px, sy), (px + pw, sy)],
+                (210, 222, 205, 255),
+                1.0,
+            );
         }
         gz += step;
     }
-    text(&mut pm, &format!("TOP VIEW  GRID {step} M  ROOT BLUE  BALL ORANGE  STANCE TOES GREEN  TOUCHES RED"), px as i32 + 6, py as i32 + 6, 2, (60, 90, 60));
+    text(
+        &mut pm,
+        &format!("TOP VIEW  GRID {step} M  ROOT BLUE  BALL ORANGE  STANCE TOES GREEN  TOUCHES RED"),
+        px as i32 + 6,
+        py as i32 + 6,
+        2,
+        (60, 90, 60),
+    );
     let root_pts: Vec<(f32, f32)> = poses.iter().map(|g| to_screen(g.positions[0])).collect();
     line(&mut pm, &root_pts, (40, 90, 200, 255), 2.0);
     for (f, g) in clip.frames.iter().zip(&poses) {
         for (k, j) in [(2, joint::L_FOOT), (3, joint::R_FOOT)] {
             if f.contacts.ground[k] {
                 let (x, y) = to_screen(g.positions[j]);
-                dot(&mut pm, x, y, 2.0, if k == 2 { (40, 150, 60, 160) } else { (20, 110, 40, 160) });
+                dot(
+                    &mut pm,
+                    x,
+                    y,
+                    2.0,
+                    if k == 2 {
+                        (40, 150, 60, 160)
+                    } else {
+                        (20, 110, 40, 160)
+                    },
+                );
             }
         }
     }
     if clip.skill.has_ball() {
-        let ball_pts: Vec<(f32, f32)> = clip.frames.iter().map(|f| to_screen(f.ball_position)).collect();
+        let ball_pts: Vec<(f32, f32)> = clip
+            .frames
+            .iter()
+            .map(|f| to_screen(f.ball_position))
+            .collect();
         line(&mut pm, &ball_pts, (240, 140, 20, 255), 2.0);
         for f in &clip.frames {
             if f.contacts.any_ball() {
@@ -174,9 +247,21 @@ pub fn render_png(clip: &Clip, stats: &[String]) -> Result<Vec<u8>, PreviewError
     let ty = |v: f32, max: f32| qy + qh - 40.0 - (qh - 80.0) * (v / max).clamp(0.0, 1.0);
     for s in 0..=((n as f32 / FPS) as usize) {
         let x = tx((s as f32 * FPS) as usize);
-        line(&mut pm, &[(x, qy + 30.0), (x, qy + qh - 40.0)], (220, 220, 232, 255), 1.0);
+        line(
+            &mut pm,
+            &[(x, qy + 30.0), (x, qy + qh - 40.0)],
+            (220, 220, 232, 255),
+            1.0,
+        );
         if s % 2 == 0 {
-            text(&mut pm, &format!("{s}"), x as i32 - 3, (qy + qh - 34.0) as i32, 2, (90, 90, 110));
+            text(
+                &mut pm,
+                &format!("{s}"),
+                x as i32 - 3,
+                (qy + qh - 34.0) as i32,
+                2,
+                (90, 90, 110),
+            );
         }
     }
     let speed = |i: usize| -> f32 {
@@ -188,14 +273,23 @@ pub fn render_png(clip: &Clip, stats: &[String]) -> Result<Vec<u8>, PreviewError
     let rs: Vec<(f32, f32)> = (0..n).map(|i| (tx(i), ty(speed(i), 10.0))).collect();
     line(&mut pm, &rs, (40, 90, 200, 255), 2.0);
     if clip.skill.has_ball() {
-        let bs: Vec<(f32, f32)> = (0..n).map(|i| (tx(i), ty(clip.frames[i].ball_velocity.length(), 10.0))).collect();
+        let bs: Vec<(f32, f32)> = (0..n)
+            .map(|i| (tx(i), ty(clip.frames[i].ball_velocity.length(), 10.0)))
+            .collect();
         line(&mut pm, &bs, (240, 140, 20, 255), 2.0);
-        let bh: Vec<(f32, f32)> = (0..n).map(|i| (tx(i), ty(clip.frames[i].ball_position.y, 3.0))).collect();
+        let bh: Vec<(f32, f32)> = (0..n)
+            .map(|i| (tx(i), ty(clip.frames[i].ball_position.y, 3.0)))
+            .collect();
         line(&mut pm, &bh, (130, 130, 130, 255), 1.5);
     }
     for (i, f) in clip.frames.iter().enumerate() {
         if f.contacts.any_ball() {
-            line(&mut pm, &[(tx(i), qy + 30.0), (tx(i), qy + 44.0)], (220, 30, 30, 255), 2.0);
+            line(
+                &mut pm,
+                &[(tx(i), qy + 30.0), (tx(i), qy + 44.0)],
+                (220, 30, 30, 255),
+                2.0,
+            );
         }
         if f.contacts.ground[2] {
             rect(&mut pm, tx(i), qy + qh - 20.0, 2.0, 5.0, (40, 150, 60, 255));
@@ -226,16 +320,38 @@ pub fn render_png(clip: &Clip, stats: &[String]) -> Result<Vec<u8>, PreviewError
             let l = fr.to_local_point(p);
             (ox + l.z * s, base - l.y * s)
         };
-        line(&mut pm, &[(ox - cell_w * 0.45, base), (ox + cell_w * 0.45, base)], ground_col, 1.0);
+        line(
+            &mut pm,
+            &[(ox - cell_w * 0.45, base), (ox + cell_w * 0.45, base)],
+            ground_col,
+            1.0,
+        );
         for j in 1..24 {
             let par = PARENTS[j] as usize;
             let left = matches!(j, 1 | 4 | 7 | 10 | 13 | 16 | 18 | 20 | 22);
             let right = matches!(j, 2 | 5 | 8 | 11 | 14 | 17 | 19 | 21 | 23);
-            let col = if left { (50, 90, 210, 255) } else if right { (210, 60, 50, 255) } else { (50, 50, 50, 255) };
-            line(&mut pm, &[proj(g.positions[par]), proj(g.positions[j])], col, 2.0);
+            let col = if left {
+                (50, 90, 210, 255)
+            } else if right {
+                (210, 60, 50, 255)
+            } else {
+                (50, 50, 50, 255)
+            };
+            line(
+                &mut pm,
+                &[proj(g.positions[par]), proj(g.positions[j])],
+                col,
+                2.0,
+            );
         }
         let head = proj(g.positions[joint::HEAD]);
-        dot(&mut pm, head.0, head.1 - 0.06 * s, 0.09 * s, (60, 60, 60, 255));
+        dot(
+            &mut pm,
+            head.0,
+            head.1 - 0.06 * s,
+            0.09 * s,
+            (60, 60, 60, 255),
+        );
         let f = &clip.frames[i];
         for (k, j) in [(2, joint::L_FOOT), (3, joint::R_FOOT)] {
             if f.contacts.ground[k] {
@@ -247,18 +363,53 @@ pub fn render_png(clip: &Clip, stats: &[String]) -> Result<Vec<u8>, PreviewError
             let l = fr.to_local_point(f.ball_position);
             if l.z.abs() < 1.6 && l.x.abs() < 3.0 {
                 let b = proj(f.ball_position);
-                let touched = (i.saturating_sub(every / 2)..(i + every / 2).min(n)).any(|k| clip.frames[k].contacts.any_ball());
-                dot(&mut pm, b.0, b.1, smg_core::BALL_RADIUS * s, (245, 245, 245, 255));
-                ring(&mut pm, b.0, b.1, smg_core::BALL_RADIUS * s, if touched { (220, 30, 30, 255) } else { (40, 40, 40, 255) }, 1.5);
+                let touched = (i.saturating_sub(every / 2)..(i + every / 2).min(n))
+                    .any(|k| clip.frames[k].contacts.any_ball());
+                dot(
+                    &mut pm,
+                    b.0,
+                    b.1,
+                    smg_core::BALL_RADIUS * s,
+                    (245, 245, 245, 255),
+                );
+                ring(
+                    &mut pm,
+                    b.0,
+                    b.1,
+                    smg_core::BALL_RADIUS * s,
+                    if touched {
+                        (220, 30, 30, 255)
+                    } else {
+                        (40, 40, 40, 255)
+                    },
+                    1.5,
+                );
             }
         }
-        text(&mut pm, &format!("{:.1}", i as f32 / FPS), (ox - cell_w * 0.45) as i32, (base - cell_h + 12.0) as i32, 1, (120, 120, 140));
+        text(
+            &mut pm,
+            &format!("{:.1}", i as f32 / FPS),
+            (ox - cell_w * 0.45) as i32,
+            (base - cell_h + 12.0) as i32,
+            1,
+            (120, 120, 140),
+        );
     }
-    pm.encode_png().map_err(|e| PreviewError::Write { path: String::new(), message: e.to_string() })
+    pm.encode_png().map_err(|e| PreviewError::Write {
+        path: String::new(),
+        message: e.to_string(),
+    })
 }
 
 /// Renders and writes a preview PNG to `path`.
-pub fn write_png(clip: &Clip, stats: &[String], path: &std::path::Path) -> Result<(), PreviewError> {
+pub fn write_png(
+    clip: &Clip,
+    stats: &[String],
+    path: &std::path::Path,
+) -> Result<(), PreviewError> {
     let bytes = render_png(clip, stats)?;
-    std::fs::write(path, bytes).map_err(|e| PreviewError::Write { path: path.display().to_string(), message: e.to_string() })
+    std::fs::write(path, bytes).map_err(|e| PreviewError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
 }

@@ -108,7 +108,11 @@ pub struct ClipQuality {
 pub fn measure(clip: &Clip) -> ClipQuality {
     let poses = clip.global_poses();
     let pos: Vec<[Vec3; 24]> = poses.iter().map(|g| g.positions).collect();
-    let mut q = ClipQuality { slide: foot_slide_sums(&pos), frames: clip.len(), ..Default::default() };
+    let mut q = ClipQuality {
+        slide: foot_slide_sums(&pos),
+        frames: clip.len(),
+        ..Default::default()
+    };
     let mut stance = Vec::new();
     for i in 1..clip.len() {
         let (a, b) = (&clip.frames[i - 1].contacts, &clip.frames[i].contacts);
@@ -121,10 +125,22 @@ pub fn measure(clip: &Clip) -> ClipQuality {
     q.max_stance_slide = stance.iter().copied().fold(0.0, f32::max);
     q.stance_slips = stance.iter().filter(|d| **d > 0.01).count();
     q.stance_pairs = stance.len();
-    q.mean_stance_slide = if stance.is_empty() { 0.0 } else { stance.iter().sum::<f32>() / stance.len() as f32 };
-    q.penetration = pos.iter().flat_map(|p| p.iter()).map(|p| (-p.y).max(0.0)).fold(0.0, f32::max);
+    q.mean_stance_slide = if stance.is_empty() {
+        0.0
+    } else {
+        stance.iter().sum::<f32>() / stance.len() as f32
+    };
+    q.penetration = pos
+        .iter()
+        .flat_map(|p| p.iter())
+        .map(|p| (-p.y).max(0.0))
+        .fold(0.0, f32::max);
     let has_ball = clip.skill.has_ball();
-    let balls: Vec<Option<Vec3>> = clip.frames.iter().map(|f| has_ball.then_some(f.ball_position)).collect();
+    let balls: Vec<Option<Vec3>> = clip
+        .frames
+        .iter()
+        .map(|f| has_ball.then_some(f.ball_position))
+        .collect();
     let rule = ContactThresholds::default().label_sequence(&pos, &balls);
     let mut agree = [0usize; 6];
     for (f, r) in clip.frames.iter().zip(&rule) {
@@ -154,10 +170,19 @@ pub fn measure(clip: &Clip) -> ClipQuality {
     for i in 0..clip.len().saturating_sub(1) {
         let (a, b) = (&clip.frames[i], &clip.frames[i + 1]);
         let on_ground = a.ball_position.y <= params.radius + 1e-3;
-        let spin = if on_ground { smg_physics::rolling_spin(a.ball_velocity, params.radius) } else { Vec3::ZERO };
+        let spin = if on_ground {
+            smg_physics::rolling_spin(a.ball_velocity, params.radius)
+        } else {
+            Vec3::ZERO
+        };
         let mut sim = smg_physics::BallSim::new(
             params,
-            smg_physics::BallState { position: a.ball_position, velocity: a.ball_velocity, spin, rotation: a.ball_rotation },
+            smg_physics::BallState {
+                position: a.ball_position,
+                velocity: a.ball_velocity,
+                spin,
+                rotation: a.ball_rotation,
+            },
         );
         sim.advance(1.0 / FPS);
         let dv = b.ball_velocity - sim.state.velocity;
@@ -168,8 +193,12 @@ pub fn measure(clip: &Clip) -> ClipQuality {
         let touched = window.clone().any(|k| clip.frames[k].contacts.any_ball());
         // Landing: the ground's normal and friction impulses (and the slip
         // after a bounce, whose spin the frames do not store) act for a while.
-        let landing = (i.saturating_sub(15)..(i + 3).min(clip.len())).any(|k| clip.frames[k].ball_position.y > BALL_RADIUS + 0.02);
-        let grounded = landing && window.clone().any(|k| clip.frames[k].ball_position.y <= BALL_RADIUS + 0.02);
+        let landing = (i.saturating_sub(15)..(i + 3).min(clip.len()))
+            .any(|k| clip.frames[k].ball_position.y > BALL_RADIUS + 0.02);
+        let grounded = landing
+            && window
+                .clone()
+                .any(|k| clip.frames[k].ball_position.y <= BALL_RADIUS + 0.02);
         if !touched && !grounded {
             q.unexplained_ball_changes += 1;
         }

@@ -91,11 +91,26 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
     out.test_only_players = players
         .iter()
         .copied()
-        .filter(|p| ds.clips.iter().zip(&ds.split).all(|(c, s)| c.player != *p || *s == Split::Test))
+        .filter(|p| {
+            ds.clips
+                .iter()
+                .zip(&ds.split)
+                .all(|(c, s)| c.player != *p || *s == Split::Test)
+        })
         .collect();
-    let groups: Vec<Option<Skill>> = Skill::ALL.iter().copied().map(Some).chain(std::iter::once(None)).collect();
+    let groups: Vec<Option<Skill>> = Skill::ALL
+        .iter()
+        .copied()
+        .map(Some)
+        .chain(std::iter::once(None))
+        .collect();
     for g in groups {
-        let mut s = SkillStats { skill: g.map(|k| k.name().to_string()).unwrap_or_else(|| "all".into()), ..Default::default() };
+        let mut s = SkillStats {
+            skill: g
+                .map(|k| k.name().to_string())
+                .unwrap_or_else(|| "all".into()),
+            ..Default::default()
+        };
         let mut slide = FootSlideSums::default();
         let (mut contacts, mut agree) = ([0f64; 6], [0f64; 6]);
         let (mut reach, mut touches) = (0usize, 0usize);
@@ -146,17 +161,39 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
         s.toe_slide_cm = slide.toe_cm_per_frame();
         s.contact_rate = contacts.map(|x| (x / n) as f32);
         s.contact_agreement = agree.map(|x| (x / n) as f32);
-        s.touches_within_reach = if touches > 0 { reach as f32 / touches as f32 } else { 1.0 };
-        s.ball_speed_mean = if ball_n > 0 { (ball_sum / ball_n as f64) as f32 } else { 0.0 };
+        s.touches_within_reach = if touches > 0 {
+            reach as f32 / touches as f32
+        } else {
+            1.0
+        };
+        s.ball_speed_mean = if ball_n > 0 {
+            (ball_sum / ball_n as f64) as f32
+        } else {
+            0.0
+        };
         s.root_speed_mean = (root_sum / n) as f32;
-        s.pelvis_height_share_mean = pelvis_shares.iter().map(|v| *v as f64).sum::<f64>() as f32 / pelvis_shares.len().max(1) as f32;
+        s.pelvis_height_share_mean = pelvis_shares.iter().map(|v| *v as f64).sum::<f64>() as f32
+            / pelvis_shares.len().max(1) as f32;
         s.pelvis_height_share_p10 = percentile(&mut pelvis_shares, 0.1);
-        s.ball_distance_at_speed_m = if lead_n > 0 { (lead_sum / lead_n as f64) as f32 } else { 0.0 };
+        s.ball_distance_at_speed_m = if lead_n > 0 {
+            (lead_sum / lead_n as f64) as f32
+        } else {
+            0.0
+        };
         out.skills.push(s);
     }
     out.trick_frames = Trick::ALL
         .iter()
-        .map(|t| (t.name().to_string(), ds.clips.iter().filter(|c| c.trick == Some(*t)).map(|c| c.len()).sum()))
+        .map(|t| {
+            (
+                t.name().to_string(),
+                ds.clips
+                    .iter()
+                    .filter(|c| c.trick == Some(*t))
+                    .map(|c| c.len())
+                    .sum(),
+            )
+        })
         .collect();
     out.trick_pelvis_share = Trick::ALL
         .iter()
@@ -167,7 +204,9 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
                 .filter(|c| c.trick == Some(*t))
                 .flat_map(|c| {
                     let standing_pelvis_m = c.skeleton.pelvis_height().max(1e-3);
-                    c.frames.iter().map(move |f| f.pose.root.y / standing_pelvis_m)
+                    c.frames
+                        .iter()
+                        .map(move |f| f.pose.root.y / standing_pelvis_m)
                 })
                 .collect();
             let mean = shares.iter().sum::<f32>() / shares.len().max(1) as f32;
@@ -222,9 +261,15 @@ impl DatasetStats {
                 k.ball_distance_at_speed_m
             ));
         }
-        s.push_str("\n| trick | frames | pelvis height % of standing, mean / p10 |\n|---|---|---|\n");
+        s.push_str(
+            "\n| trick | frames | pelvis height % of standing, mean / p10 |\n|---|---|---|\n",
+        );
         for ((t, f), (_, mean, p10)) in self.trick_frames.iter().zip(&self.trick_pelvis_share) {
-            s.push_str(&format!("| {t} | {f} | {:.1} / {:.1} |\n", mean * 100.0, p10 * 100.0));
+            s.push_str(&format!(
+                "| {t} | {f} | {:.1} / {:.1} |\n",
+                mean * 100.0,
+                p10 * 100.0
+            ));
         }
         s
     }

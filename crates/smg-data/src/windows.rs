@@ -35,11 +35,18 @@ pub fn window(clip: &Clip, start: usize) -> Option<Window> {
     }
     let reference = ground_frame(clip, start + PAST_FRAMES - 1);
     let has_ball = clip.skill.has_ball();
-    let motion = (start..start + WINDOW).map(|i| encode(&clip.frames[i], &reference, has_ball)).collect();
+    let motion = (start..start + WINDOW)
+        .map(|i| encode(&clip.frames[i], &reference, has_ball))
+        .collect();
     let trajectory = (start..start + WINDOW)
         .map(|i| TrajSample::from_frame(&reference.to_local_frame(&ground_frame(clip, i))).encode())
         .collect();
-    Some(Window { skill: clip.skill.index(), reference, motion, trajectory })
+    Some(Window {
+        skill: clip.skill.index(),
+        reference,
+        motion,
+        trajectory,
+    })
 }
 
 /// Start frames of the windows of a clip with `stride`.
@@ -59,7 +66,15 @@ pub fn short_window(clip: &Clip) -> Option<Window> {
     Some(Window {
         skill: clip.skill.index(),
         reference,
-        motion: clip.frames.iter().map(|f| encode(f, &reference, has_ball)).collect(),
-        trajectory: (0..clip.len()).map(|i| TrajSample::from_frame(&reference.to_local_frame(&ground_frame(clip, i))).encode()).collect(),
+        motion: clip
+            .frames
+            .iter()
+            .map(|f| encode(f, &reference, has_ball))
+            .collect(),
+        trajectory: (0..clip.len())
+            .map(|i| {
+                TrajSample::from_frame(&reference.to_local_frame(&ground_frame(clip, i))).encode()
+            })
+            .collect(),
     })
 }

@@ -6,7 +6,14 @@ use smg_data::dataset::{Dataset, DatasetError, Split};
 use smg_data::synth::{generate, SynthConfig};
 
 fn small() -> Dataset {
-    let clips = generate(&SynthConfig { frames: 9_000, seed: 4, players: 16 }, &|_| {});
+    let clips = generate(
+        &SynthConfig {
+            frames: 9_000,
+            seed: 4,
+            players: 16,
+        },
+        &|_| {},
+    );
     Dataset::build(clips, 4, "test".into()).unwrap()
 }
 
@@ -43,7 +50,12 @@ fn round_trip_and_split() {
     let share = test as f32 / ds.clips.len() as f32;
     assert!((0.06..0.16).contains(&share), "test share {share}");
     // At least one player appears only in the test split.
-    let only_test = ds.clips.iter().map(|c| c.player).any(|p| ds.clips.iter().zip(&ds.split).all(|(c, s)| c.player != p || *s == Split::Test));
+    let only_test = ds.clips.iter().map(|c| c.player).any(|p| {
+        ds.clips
+            .iter()
+            .zip(&ds.split)
+            .all(|(c, s)| c.player != p || *s == Split::Test)
+    });
     assert!(only_test);
     // Normalisation: pads have std 1 and finite stats everywhere.
     assert!(ds.norm.motion.std.iter().all(|s| s.is_finite() && *s > 0.0));
@@ -58,26 +70,59 @@ fn rejects_each_kind_of_bad_clip() {
 
     // NaN in clip 1, frame 5.
     let mut b = good.clone();
-    patch(&mut b, "human_trans", (first + 5) * 3 + 1, &f32::NAN.to_le_bytes());
+    patch(
+        &mut b,
+        "human_trans",
+        (first + 5) * 3 + 1,
+        &f32::NAN.to_le_bytes(),
+    );
     match Dataset::from_bytes(&b, "bad.safetensors") {
-        Err(e @ DatasetError::NotFinite { clip: 1, frame: 5, .. }) => {
+        Err(
+            e @ DatasetError::NotFinite {
+                clip: 1, frame: 5, ..
+            },
+        ) => {
             let m = e.to_string();
-            assert!(m.contains("bad.safetensors") && m.contains(&clip1_name) && m.contains("frame 5"), "{m}");
+            assert!(
+                m.contains("bad.safetensors") && m.contains(&clip1_name) && m.contains("frame 5"),
+                "{m}"
+            );
         }
         other => panic!("expected NotFinite, got {other:?}"),
     }
     // Infinity in a ball position.
     let mut b = good.clone();
     patch(&mut b, "soccer_pos", 2 * 3, &f32::INFINITY.to_le_bytes());
-    assert!(matches!(Dataset::from_bytes(&b, "f"), Err(DatasetError::NotFinite { clip: 0, frame: 2, .. })));
+    assert!(matches!(
+        Dataset::from_bytes(&b, "f"),
+        Err(DatasetError::NotFinite {
+            clip: 0,
+            frame: 2,
+            ..
+        })
+    ));
     // Unknown skill label.
     let mut b = good.clone();
     patch(&mut b, "clip_skill", 3, &[9]);
-    assert!(matches!(Dataset::from_bytes(&b, "f"), Err(DatasetError::UnknownLabel { clip: 3, kind: "skill", .. })));
+    assert!(matches!(
+        Dataset::from_bytes(&b, "f"),
+        Err(DatasetError::UnknownLabel {
+            clip: 3,
+            kind: "skill",
+            ..
+        })
+    ));
     // Unknown trick label.
     let mut b = good.clone();
     patch(&mut b, "clip_trick", 2, &[7]);
-    assert!(matches!(Dataset::from_bytes(&b, "f"), Err(DatasetError::UnknownLabel { clip: 2, kind: "trick", .. })));
+    assert!(matches!(
+        Dataset::from_bytes(&b, "f"),
+        Err(DatasetError::UnknownLabel {
+            clip: 2,
+            kind: "trick",
+            ..
+        })
+    ));
     // Frame rate other than 30 Hz.
     let mut b = good.clone();
     patch(&mut b, "clip_fps", 4, &60f32.to_le_bytes());
@@ -87,8 +132,11 @@ fn rejects_each_kind_of_bad_clip() {
     }
     // Wrong shape: a file whose poses are N × 69.
     let st = SafeTensors::deserialize(&good).unwrap();
-    let mut tensors: Vec<(String, Vec<usize>, safetensors::Dtype, Vec<u8>)> =
-        st.tensors().into_iter().map(|(n, t)| (n, t.shape().to_vec(), t.dtype(), t.data().to_vec())).collect();
+    let mut tensors: Vec<(String, Vec<usize>, safetensors::Dtype, Vec<u8>)> = st
+        .tensors()
+        .into_iter()
+        .map(|(n, t)| (n, t.shape().to_vec(), t.dtype(), t.data().to_vec()))
+        .collect();
     for t in tensors.iter_mut() {
         if t.0 == "human_poses" {
             let n = t.1[0];
@@ -97,11 +145,23 @@ fn rejects_each_kind_of_bad_clip() {
         }
     }
     let (_, meta) = SafeTensors::read_metadata(&good).unwrap();
-    let views: Vec<(String, safetensors::tensor::TensorView)> =
-        tensors.iter().map(|(n, s, d, b)| (n.clone(), safetensors::tensor::TensorView::new(*d, s.clone(), b).unwrap())).collect();
+    let views: Vec<(String, safetensors::tensor::TensorView)> = tensors
+        .iter()
+        .map(|(n, s, d, b)| {
+            (
+                n.clone(),
+                safetensors::tensor::TensorView::new(*d, s.clone(), b).unwrap(),
+            )
+        })
+        .collect();
     let wrong = safetensors::serialize(views, meta.metadata().clone()).unwrap();
-    assert!(matches!(Dataset::from_bytes(&wrong, "f"), Err(DatasetError::Shape { ref tensor, .. }) if tensor == "human_poses"));
+    assert!(
+        matches!(Dataset::from_bytes(&wrong, "f"), Err(DatasetError::Shape { ref tensor, .. }) if tensor == "human_poses")
+    );
     // Truncated or foreign files.
-    assert!(matches!(Dataset::from_bytes(&good[..good.len() / 3], "f"), Err(DatasetError::Format { .. })));
+    assert!(matches!(
+        Dataset::from_bytes(&good[..good.len() / 3], "f"),
+        Err(DatasetError::Format { .. })
+    ));
     assert!(Dataset::from_bytes(b"not a dataset", "f").is_err());
 }

@@ -33,8 +33,12 @@ pub struct SkillClassifier {
 /// Builds a fresh classifier.
 pub fn init(device: &Device) -> SkillClassifier {
     SkillClassifier {
-        conv1: Conv1dConfig::new(CHANNELS, 128, 5).with_padding(PaddingConfig1d::Explicit(2, 2)).init(device),
-        conv2: Conv1dConfig::new(128, 128, 5).with_padding(PaddingConfig1d::Explicit(2, 2)).init(device),
+        conv1: Conv1dConfig::new(CHANNELS, 128, 5)
+            .with_padding(PaddingConfig1d::Explicit(2, 2))
+            .init(device),
+        conv2: Conv1dConfig::new(128, 128, 5)
+            .with_padding(PaddingConfig1d::Explicit(2, 2))
+            .init(device),
         pool: MaxPool1dConfig::new(2).with_stride(2).init(),
         fc1: LinearConfig::new(128 * (WINDOW / 4), 1024).init(device),
         fc2: LinearConfig::new(1024, FEATURES).init(device),
@@ -76,5 +80,8 @@ pub fn window_input(joints: &[[Vec3; JOINT_COUNT]], first: &GroundFrame) -> Vec<
 /// Inputs to a batch tensor `[b, 72, 60]`.
 pub fn batch(inputs: &[Vec<f32>], device: &Device) -> Tensor<3> {
     let data: Vec<f32> = inputs.iter().flatten().copied().collect();
-    Tensor::from_data(TensorData::new(data, [inputs.len(), CHANNELS, WINDOW]), device)
+    Tensor::from_data(
+        TensorData::new(data, [inputs.len(), CHANNELS, WINDOW]),
+        device,
+    )
 }

@@ -2,7 +2,10 @@
 
 use crate::classifier::{batch, window_input, SkillClassifier, WINDOW};
 use crate::frechet::{frechet_distance, Gaussian};
-use crate::metrics::{acceleration, diversity, foot_sliding, missed_contact_rate, orientation_error, trajectory_error, Joints};
+use crate::metrics::{
+    acceleration, diversity, foot_sliding, missed_contact_rate, orientation_error,
+    trajectory_error, Joints,
+};
 use crate::runner::{controls, ground_truth, rollout, Method, Sequence};
 use burn::tensor::Device;
 use serde::Serialize;
@@ -38,7 +41,14 @@ pub struct Row {
 }
 
 /// Classifier features of 60-frame windows of a sequence (stride 30), with their skill.
-pub fn window_features(model: &SkillClassifier, seq: &Sequence, skill: Skill, device: &Device, out: &mut BTreeMap<usize, Vec<Vec<f32>>>, labels: &mut Vec<(usize, Vec<f32>)>) {
+pub fn window_features(
+    model: &SkillClassifier,
+    seq: &Sequence,
+    skill: Skill,
+    device: &Device,
+    out: &mut BTreeMap<usize, Vec<Vec<f32>>>,
+    labels: &mut Vec<(usize, Vec<f32>)>,
+) {
     let mut inputs = Vec::new();
     let n = seq.joints.len();
     if n < WINDOW {
@@ -46,14 +56,30 @@ pub fn window_features(model: &SkillClassifier, seq: &Sequence, skill: Skill, de
     }
     for s in (0..=n - WINDOW).step_by(30) {
         let r = seq.joints[s][0];
-        let g = GroundFrame { origin: glam::Vec2::new(r.x, r.z), yaw: seq.yaws[s] };
+        let g = GroundFrame {
+            origin: glam::Vec2::new(r.x, r.z),
+            yaw: seq.yaws[s],
+        };
         inputs.push(window_input(&seq.joints[s..s + WINDOW], &g));
     }
-    let feats = model.features(batch(&inputs, device)).into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
-    let logits = model.forward(batch(&inputs, device)).into_data().convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
+    let feats = model
+        .features(batch(&inputs, device))
+        .into_data()
+        .convert::<f32>()
+        .try_to_vec::<f32>()
+        .unwrap_or_default();
+    let logits = model
+        .forward(batch(&inputs, device))
+        .into_data()
+        .convert::<f32>()
+        .try_to_vec::<f32>()
+        .unwrap_or_default();
     for (k, f) in feats.chunks_exact(crate::classifier::FEATURES).enumerate() {
         out.entry(skill.index()).or_default().push(f.to_vec());
-        labels.push((skill.index(), logits[k * Skill::COUNT..(k + 1) * Skill::COUNT].to_vec()));
+        labels.push((
+            skill.index(),
+            logits[k * Skill::COUNT..(k + 1) * Skill::COUNT].to_vec(),
+        ));
     }
 }
 
@@ -61,13 +87,27 @@ pub fn window_features(model: &SkillClassifier, seq: &Sequence, skill: Skill, de
 pub type Reference = BTreeMap<usize, Gaussian>;
 
 fn mean(v: &[f32]) -> f32 {
-    if v.is_empty() { 0.0 } else { v.iter().sum::<f32>() / v.len() as f32 }
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f32>() / v.len() as f32
+    }
 }
 
 /// Evaluates one method (or the ground truth with `method == None`).
 #[allow(clippy::too_many_arguments)]
-pub fn evaluate(name: &str, method: Option<&Method>, clips: &[&Clip], frames: usize, seeds: usize, classifier: &SkillClassifier, reference: &Reference, device: &Device) -> Row {
-    let (mut fs, mut toe, mut acc, mut div, mut te, mut oe, mut missed) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+pub fn evaluate(
+    name: &str,
+    method: Option<&Method>,
+    clips: &[&Clip],
+    frames: usize,
+    seeds: usize,
+    classifier: &SkillClassifier,
+    reference: &Reference,
+    device: &Device,
+) -> Row {
+    let (mut fs, mut toe, mut acc, mut div, mut te, mut oe, mut missed) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
     let mut feats = BTreeMap::new();
     let mut labels = Vec::new();
     let mut ms = Vec::new();
@@ -75,7 +115,9 @@ pub fn evaluate(name: &str, method: Option<&Method>, clips: &[&Clip], frames: us
         let (velocity, yaws) = controls(clip);
         let runs: Vec<Sequence> = match method {
             None => vec![ground_truth(clip, frames)],
-            Some(m) => (0..seeds.max(1)).map(|s| rollout(m, clip, frames, 1000 + s as u64)).collect(),
+            Some(m) => (0..seeds.max(1))
+                .map(|s| rollout(m, clip, frames, 1000 + s as u64))
+                .collect(),
         };
         let seq = &runs[0];
         if seq.joints.len() < 3 {
@@ -91,11 +133,15 @@ pub fn evaluate(name: &str, method: Option<&Method>, clips: &[&Clip], frames: us
             div.push(diversity(&js));
         }
         let roots: Vec<_> = seq.joints.iter().map(|j| j[0]).collect();
-        let cmds: Vec<_> = (0..roots.len()).map(|t| velocity[(PAST_FRAMES + t).min(velocity.len() - 1)]).collect();
+        let cmds: Vec<_> = (0..roots.len())
+            .map(|t| velocity[(PAST_FRAMES + t).min(velocity.len() - 1)])
+            .collect();
         if let Some(e) = trajectory_error(&roots, &cmds, 0.5, 3) {
             te.push(e);
         }
-        let cy: Vec<_> = (0..seq.yaws.len()).map(|t| yaws[(PAST_FRAMES + t).min(yaws.len() - 1)]).collect();
+        let cy: Vec<_> = (0..seq.yaws.len())
+            .map(|t| yaws[(PAST_FRAMES + t).min(yaws.len() - 1)])
+            .collect();
         if let Some(e) = orientation_error(&seq.yaws, &cy) {
             oe.push(e);
         }
@@ -110,11 +156,24 @@ pub fn evaluate(name: &str, method: Option<&Method>, clips: &[&Clip], frames: us
             fids.push(frechet_distance(&g, r));
         }
     }
-    let right = labels.iter().filter(|(s, l)| l.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i) == Some(*s)).count();
+    let right = labels
+        .iter()
+        .filter(|(s, l)| {
+            l.iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .map(|(i, _)| i)
+                == Some(*s)
+        })
+        .count();
     ms.sort_by(|a, b| a.total_cmp(b));
     Row {
         name: name.into(),
-        fid: if fids.is_empty() { f64::NAN } else { fids.iter().sum::<f64>() / fids.len() as f64 },
+        fid: if fids.is_empty() {
+            f64::NAN
+        } else {
+            fids.iter().sum::<f64>() / fids.len() as f64
+        },
         foot_sliding: mean(&fs),
         toe_slide_cm: mean(&toe),
         acceleration: mean(&acc),
@@ -131,7 +190,8 @@ pub fn evaluate(name: &str, method: Option<&Method>, clips: &[&Clip], frames: us
 pub fn table(rows: &[Row]) -> String {
     let mut s = String::from("| method | FID ↓ | foot sliding ↓ (toe cm/frame) | accel. m/s² | diversity m² ↑ | traj. err. ° ↓ | orient. err. ° ↓ | skill acc. ↑ | missed contacts ↓ | ms / replan |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
-        s += &format!(
+        s +=
+            &format!(
             "| {} | {} | {:.3} ({:.2}) | {:.2} | {} | {:.1} | {:.1} | {:.0} % | {:.1} % | {} |\n",
             r.name,
             if r.fid.is_finite() { format!("{:.3}", r.fid) } else { "– (too few windows)".into() },

@@ -26,7 +26,11 @@ impl Gaussian {
         let mean = DVector::from_fn(d, |j, _| x.column(j).mean());
         let centred = DMatrix::from_fn(n, d, |i, j| x[(i, j)] - mean[j]);
         let cov = centred.transpose() * &centred / (n - 1) as f64;
-        Some(Gaussian { mean, cov, count: n })
+        Some(Gaussian {
+            mean,
+            cov,
+            count: n,
+        })
     }
 }
 
@@ -55,7 +59,9 @@ mod tests {
 
     fn sample(n: usize, d: usize, shift: f32, scale: f32, seed: u64) -> Vec<Vec<f32>> {
         let mut r = Rng::new(seed);
-        (0..n).map(|_| (0..d).map(|_| r.normal() * scale + shift).collect()).collect()
+        (0..n)
+            .map(|_| (0..d).map(|_| r.normal() * scale + shift).collect())
+            .collect()
     }
 
     #[test]

@@ -67,7 +67,11 @@ pub fn diversity(runs: &[Vec<Joints>]) -> f32 {
     for t in 0..len {
         for j in 0..JOINT_COUNT {
             let mean = runs.iter().map(|r| r[t][j]).fold(Vec3::ZERO, |a, b| a + b) / k as f32;
-            let var = runs.iter().map(|r| (r[t][j] - mean).length_squared()).sum::<f32>() / (k - 1) as f32;
+            let var = runs
+                .iter()
+                .map(|r| (r[t][j] - mean).length_squared())
+                .sum::<f32>()
+                / (k - 1) as f32;
             sum += var;
             n += 1;
         }
@@ -79,7 +83,12 @@ pub fn diversity(runs: &[Vec<Joints>]) -> f32 {
 /// commanded ground velocity and the realised root velocity, over frames
 /// where both move faster than `min_speed` m/s. Commands are per frame;
 /// the realised velocity is a centred difference over ±`half` frames.
-pub fn trajectory_error(roots: &[Vec3], commands: &[Vec2], min_speed: f32, half: usize) -> Option<f32> {
+pub fn trajectory_error(
+    roots: &[Vec3],
+    commands: &[Vec2],
+    min_speed: f32,
+    half: usize,
+) -> Option<f32> {
     let (mut sum, mut n) = (0.0f32, 0usize);
     for t in half..roots.len().saturating_sub(half) {
         let v = (ground(roots[t + half]) - ground(roots[t - half])) * FPS / (2 * half) as f32;
@@ -87,7 +96,9 @@ pub fn trajectory_error(roots: &[Vec3], commands: &[Vec2], min_speed: f32, half:
         if v.length() < min_speed || c.length() < min_speed {
             continue;
         }
-        sum += wrap_angle(c.y.atan2(c.x) - v.y.atan2(v.x)).abs().to_degrees();
+        sum += wrap_angle(c.y.atan2(c.x) - v.y.atan2(v.x))
+            .abs()
+            .to_degrees();
         n += 1;
     }
     (n > 0).then(|| sum / n as f32)
@@ -97,7 +108,12 @@ pub fn trajectory_error(roots: &[Vec3], commands: &[Vec2], min_speed: f32, half:
 /// the commanded facing yaw and the realised facing yaw, per frame.
 pub fn orientation_error(yaws: &[f32], commanded: &[f32]) -> Option<f32> {
     let n = yaws.len().min(commanded.len());
-    (n > 0).then(|| (0..n).map(|t| wrap_angle(commanded[t] - yaws[t]).abs().to_degrees()).sum::<f32>() / n as f32)
+    (n > 0).then(|| {
+        (0..n)
+            .map(|t| wrap_angle(commanded[t] - yaws[t]).abs().to_degrees())
+            .sum::<f32>()
+            / n as f32
+    })
 }
 
 /// Missed contacts: the fraction of frames (of those with a ball) where the
@@ -107,7 +123,9 @@ pub fn orientation_error(yaws: &[f32], commanded: &[f32]) -> Option<f32> {
 pub fn missed_contact_rate(frames: &[Joints], balls: &[Option<Vec3>]) -> (f32, usize) {
     let (mut missed, mut turns, mut counted) = (0usize, 0usize, 0usize);
     for t in 1..frames.len().min(balls.len()).saturating_sub(1) {
-        let (Some(a), Some(b), Some(c)) = (balls[t - 1], balls[t], balls[t + 1]) else { continue };
+        let (Some(a), Some(b), Some(c)) = (balls[t - 1], balls[t], balls[t + 1]) else {
+            continue;
+        };
         counted += 1;
         let (v0, v1) = (ground(b - a), ground(c - b));
         if v0.length() * FPS < 0.3 || v1.length() * FPS < 0.3 {
@@ -117,7 +135,9 @@ pub fn missed_contact_rate(frames: &[Joints], balls: &[Option<Vec3>]) -> (f32, u
             continue;
         }
         turns += 1;
-        let near = [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT].iter().any(|&j| (frames[t][j] - b).length() < 0.15);
+        let near = [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT]
+            .iter()
+            .any(|&j| (frames[t][j] - b).length() < 0.15);
         if !near {
             missed += 1;
         }
@@ -155,7 +175,9 @@ mod tests {
     #[test]
     fn acceleration_of_uniform_motion_is_zero_and_of_a_parabola_is_known() {
         assert!(acceleration(&walker(20, 2.0, 0.0)) < 1e-2);
-        let falling: Vec<Joints> = (0..20).map(|t| [Vec3::new(0.0, -0.5 * 9.81 * (t as f32 / FPS).powi(2), 0.0); JOINT_COUNT]).collect();
+        let falling: Vec<Joints> = (0..20)
+            .map(|t| [Vec3::new(0.0, -0.5 * 9.81 * (t as f32 / FPS).powi(2), 0.0); JOINT_COUNT])
+            .collect();
         assert!((acceleration(&falling) - 981.0).abs() < 2.0);
     }
 
@@ -169,7 +191,9 @@ mod tests {
 
     #[test]
     fn trajectory_error_is_the_absolute_wrapped_angle() {
-        let roots: Vec<Vec3> = (0..30).map(|t| Vec3::new(t as f32 * 0.1, 0.9, 0.0)).collect();
+        let roots: Vec<Vec3> = (0..30)
+            .map(|t| Vec3::new(t as f32 * 0.1, 0.9, 0.0))
+            .collect();
         let along = vec![Vec2::new(3.0, 0.0); 30];
         assert!(trajectory_error(&roots, &along, 0.5, 2).unwrap() < 1e-3);
         let side = vec![Vec2::new(0.0, 3.0); 30];
@@ -178,14 +202,29 @@ mod tests {
         assert!((trajectory_error(&roots, &behind, 0.5, 2).unwrap() - 180.0).abs() < 0.1);
         assert!(trajectory_error(&roots[..3], &along, 0.5, 2).is_none());
         // Errors of opposite sign do not cancel.
-        assert!((orientation_error(&[0.5, -0.5], &[0.0, 0.0]).unwrap() - 0.5f32.to_degrees()).abs() < 1e-3);
-        assert!((orientation_error(&[3.1], &[-3.1]).unwrap() - (std::f32::consts::TAU - 6.2).to_degrees()).abs() < 1e-2);
+        assert!(
+            (orientation_error(&[0.5, -0.5], &[0.0, 0.0]).unwrap() - 0.5f32.to_degrees()).abs()
+                < 1e-3
+        );
+        assert!(
+            (orientation_error(&[3.1], &[-3.1]).unwrap()
+                - (std::f32::consts::TAU - 6.2).to_degrees())
+            .abs()
+                < 1e-2
+        );
     }
 
     #[test]
     fn a_turn_without_a_foot_is_a_missed_contact() {
         let frames = vec![[Vec3::new(5.0, 0.5, 5.0); JOINT_COUNT]; 5];
-        let balls: Vec<Option<Vec3>> = [0.0, 0.1, 0.2].iter().map(|x| Some(Vec3::new(*x, 0.11, 0.0))).chain([Some(Vec3::new(0.2, 0.11, 0.1)), Some(Vec3::new(0.2, 0.11, 0.2))]).collect();
+        let balls: Vec<Option<Vec3>> = [0.0, 0.1, 0.2]
+            .iter()
+            .map(|x| Some(Vec3::new(*x, 0.11, 0.0)))
+            .chain([
+                Some(Vec3::new(0.2, 0.11, 0.1)),
+                Some(Vec3::new(0.2, 0.11, 0.2)),
+            ])
+            .collect();
         let (rate, turns) = missed_contact_rate(&frames, &balls);
         assert_eq!(turns, 1);
         assert!((rate - 1.0 / 3.0).abs() < 1e-6);

@@ -23,7 +23,13 @@ use smg_runtime::PlanRequest;
 const HORIZONS: [usize; 3] = [10, 20, 30];
 /// Feature length.
 pub const DIM: usize = 6 + 6 + 3 + 6 + 6;
-const GROUPS: [(usize, usize, f32); 5] = [(0, 6, 0.75), (6, 12, 1.0), (12, 15, 1.0), (15, 21, 1.0), (21, 27, 1.5)];
+const GROUPS: [(usize, usize, f32); 5] = [
+    (0, 6, 0.75),
+    (6, 12, 1.0),
+    (12, 15, 1.0),
+    (15, 21, 1.0),
+    (21, 27, 1.5),
+];
 /// Frames a match must have after it.
 pub const MIN_FUTURE: usize = 31;
 
@@ -44,7 +50,12 @@ pub struct MotionMatcher {
 }
 
 /// Pose features (toes, hip velocity) from two consecutive frames' joints, in `frame`.
-fn pose_features(now: &[Vec3; JOINT_COUNT], prev: &[Vec3; JOINT_COUNT], frame: &GroundFrame, out: &mut [f32; DIM]) {
+fn pose_features(
+    now: &[Vec3; JOINT_COUNT],
+    prev: &[Vec3; JOINT_COUNT],
+    frame: &GroundFrame,
+    out: &mut [f32; DIM],
+) {
     for (k, j) in [joint::L_FOOT, joint::R_FOOT].into_iter().enumerate() {
         let p = frame.to_local_point(now[j]);
         let v = frame.to_local_vector((now[j] - prev[j]) * FPS);
@@ -62,13 +73,23 @@ impl MotionMatcher {
         let mut features = Vec::new();
         let mut skills = Vec::new();
         for (c, clip) in clips.iter().enumerate() {
-            let joints: Vec<_> = clip.frames.iter().map(|f| forward_kinematics(&skeleton, &f.pose).positions).collect();
+            let joints: Vec<_> = clip
+                .frames
+                .iter()
+                .map(|f| forward_kinematics(&skeleton, &f.pose).positions)
+                .collect();
             for i in 1..clip.len().saturating_sub(MIN_FUTURE) {
-                let frame = GroundFrame::from_root(clip.frames[i].pose.root, clip.frames[i].pose.rotations[0]);
+                let frame = GroundFrame::from_root(
+                    clip.frames[i].pose.root,
+                    clip.frames[i].pose.rotations[0],
+                );
                 let mut f = [0.0f32; DIM];
                 pose_features(&joints[i], &joints[i - 1], &frame, &mut f);
                 for (h, &d) in HORIZONS.iter().enumerate() {
-                    let g = frame.to_local_frame(&GroundFrame::from_root(clip.frames[i + d].pose.root, clip.frames[i + d].pose.rotations[0]));
+                    let g = frame.to_local_frame(&GroundFrame::from_root(
+                        clip.frames[i + d].pose.root,
+                        clip.frames[i + d].pose.rotations[0],
+                    ));
                     f[15 + h * 2..15 + h * 2 + 2].copy_from_slice(&[g.origin.x, g.origin.y]);
                     f[21 + h * 2..21 + h * 2 + 2].copy_from_slice(&[g.yaw.sin(), g.yaw.cos()]);
                 }
@@ -88,7 +109,11 @@ impl MotionMatcher {
         for &(a, b, w) in &GROUPS {
             let mut sd = 0.0f32;
             for k in a..b {
-                let var = features.iter().map(|f| (f[k] - mean[k]).powi(2)).sum::<f32>() / n;
+                let var = features
+                    .iter()
+                    .map(|f| (f[k] - mean[k]).powi(2))
+                    .sum::<f32>()
+                    / n;
                 sd += var.sqrt() / (b - a) as f32;
             }
             for s in scale.iter_mut().take(b).skip(a) {
@@ -100,7 +125,15 @@ impl MotionMatcher {
                 f[k] = (f[k] - mean[k]) * scale[k];
             }
         }
-        MotionMatcher { clips, entries, skills, features, mean, scale, skeleton }
+        MotionMatcher {
+            clips,
+            entries,
+            skills,
+            features,
+            mean,
+            scale,
+            skeleton,
+        }
     }
 
     /// Database frames.
@@ -135,7 +168,8 @@ impl MotionMatcher {
             let p = v * (d as f32 / FPS);
             let turn = (d as f32 / 15.0).min(1.0);
             q[15 + h * 2..15 + h * 2 + 2].copy_from_slice(&[p.x, p.y]);
-            q[21 + h * 2..21 + h * 2 + 2].copy_from_slice(&[(yaw * turn).sin(), (yaw * turn).cos()]);
+            q[21 + h * 2..21 + h * 2 + 2]
+                .copy_from_slice(&[(yaw * turn).sin(), (yaw * turn).cos()]);
         }
         for k in 0..DIM {
             q[k] = (q[k] - self.mean[k]) * self.scale[k];
@@ -173,21 +207,50 @@ impl MotionMatcher {
         let clip = &self.clips[e.clip];
         let last = req.past.last()?;
         let here = GroundFrame::from_root(last.pose.root, last.pose.rotations[0]);
-        let there = GroundFrame::from_root(clip.frames[e.frame].pose.root, clip.frames[e.frame].pose.rotations[0]);
+        let there = GroundFrame::from_root(
+            clip.frames[e.frame].pose.root,
+            clip.frames[e.frame].pose.rotations[0],
+        );
         let has_ball = req.skill.has_ball() && clip.skill.has_ball();
         let frames: Vec<PlannedFrame> = clip.frames[e.frame + 1..(e.frame + 46).min(clip.len())]
             .iter()
             .map(|f| {
                 let mut pose = f.pose.clone();
                 pose.root = here.to_world_point(there.to_local_point(f.pose.root));
-                pose.rotations[0] = here.to_world_rotation(there.to_local_rotation(f.pose.rotations[0]));
+                pose.rotations[0] =
+                    here.to_world_rotation(there.to_local_rotation(f.pose.rotations[0]));
                 let w = smg_core::frame::control_weight(f.pose.root, f.ball_position);
-                let ball = if has_ball && w > 0.0 { BallEstimate::Controlled { position: here.to_world_point(there.to_local_point(f.ball_position)) } } else { BallEstimate::Free };
-                PlannedFrame { pose, ball, ball_velocity: here.to_world_vector(there.to_local_vector(f.ball_velocity)), ball_rotation: f.ball_rotation, control_weight: if has_ball { w } else { 0.0 } }
+                let ball = if has_ball && w > 0.0 {
+                    BallEstimate::Controlled {
+                        position: here.to_world_point(there.to_local_point(f.ball_position)),
+                    }
+                } else {
+                    BallEstimate::Free
+                };
+                PlannedFrame {
+                    pose,
+                    ball,
+                    ball_velocity: here.to_world_vector(there.to_local_vector(f.ball_velocity)),
+                    ball_rotation: f.ball_rotation,
+                    control_weight: if has_ball { w } else { 0.0 },
+                }
             })
             .collect();
-        let trajectory = frames.iter().map(|f| TrajSample::from_frame(&GroundFrame::from_root(f.pose.root, f.pose.rotations[0]))).collect();
+        let trajectory = frames
+            .iter()
+            .map(|f| {
+                TrajSample::from_frame(&GroundFrame::from_root(f.pose.root, f.pose.rotations[0]))
+            })
+            .collect();
         let ms = t0.elapsed().as_secs_f64() * 1000.0;
-        Some(Plan { first_frame: req.first_frame, frames, trajectory, timings: PlanTimings { total_ms: ms, ..Default::default() } })
+        Some(Plan {
+            first_frame: req.first_frame,
+            frames,
+            trajectory,
+            timings: PlanTimings {
+                total_ms: ms,
+                ..Default::default()
+            },
+        })
     }
 }

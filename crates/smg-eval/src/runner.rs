@@ -43,8 +43,14 @@ pub fn controls(clip: &Clip) -> (Vec<Vec2>, Vec<f32>) {
         let r = clip.frames[i.min(n - 1)].pose.root;
         Vec2::new(r.x, r.z)
     };
-    let v = (0..n).map(|t| (root(t + LOOKAHEAD) - root(t)) * FPS / LOOKAHEAD as f32).collect();
-    let y = clip.frames.iter().map(|f| yaw_of(f.pose.rotations[0])).collect();
+    let v = (0..n)
+        .map(|t| (root(t + LOOKAHEAD) - root(t)) * FPS / LOOKAHEAD as f32)
+        .collect();
+    let y = clip
+        .frames
+        .iter()
+        .map(|f| yaw_of(f.pose.rotations[0]))
+        .collect();
     (v, y)
 }
 
@@ -53,9 +59,18 @@ pub fn ground_truth(clip: &Clip, frames: usize) -> Sequence {
     let skel = &clip.skeleton;
     let range = PAST_FRAMES..(PAST_FRAMES + frames).min(clip.len());
     Sequence {
-        joints: clip.frames[range.clone()].iter().map(|f| forward_kinematics(skel, &f.pose).positions).collect(),
-        balls: clip.frames[range.clone()].iter().map(|f| clip.skill.has_ball().then_some(f.ball_position)).collect(),
-        yaws: clip.frames[range].iter().map(|f| yaw_of(f.pose.rotations[0])).collect(),
+        joints: clip.frames[range.clone()]
+            .iter()
+            .map(|f| forward_kinematics(skel, &f.pose).positions)
+            .collect(),
+        balls: clip.frames[range.clone()]
+            .iter()
+            .map(|f| clip.skill.has_ball().then_some(f.ball_position))
+            .collect(),
+        yaws: clip.frames[range]
+            .iter()
+            .map(|f| yaw_of(f.pose.rotations[0]))
+            .collect(),
         plan_ms: Vec::new(),
     }
 }
@@ -63,15 +78,30 @@ pub fn ground_truth(clip: &Clip, frames: usize) -> Sequence {
 /// Plays `frames` frames of a clip's controls with `method` and `seed`.
 pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequence {
     let (velocity, _) = controls(clip);
-    let start = StartMotion { source: clip.name.clone(), frames: clip.frames[..PAST_FRAMES].to_vec() };
+    let start = StartMotion {
+        source: clip.name.clone(),
+        frames: clip.frames[..PAST_FRAMES].to_vec(),
+    };
     let (skeleton, k) = match method {
         Method::Diffusion(p) => (p.skeleton().clone(), 15),
         Method::MotionMatching(m) => (m.skeleton().clone(), 3),
     };
-    let mut c = Controller::new(&start, skeleton, ControllerOptions { seed, replan_every: k, record_seconds: 1.0, ..Default::default() });
+    let mut c = Controller::new(
+        &start,
+        skeleton,
+        ControllerOptions {
+            seed,
+            replan_every: k,
+            record_seconds: 1.0,
+            ..Default::default()
+        },
+    );
     let mut out = Sequence::default();
     for t in 0..frames.min(clip.len().saturating_sub(PAST_FRAMES)) {
-        c.set_input(ControlInput { direction: None, skill: clip.skill });
+        c.set_input(ControlInput {
+            direction: None,
+            skill: clip.skill,
+        });
         c.set_velocity_override(Some(velocity[PAST_FRAMES + t - 1]));
         if c.needs_plan() {
             let req = c.plan_request();
@@ -92,9 +122,12 @@ pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequen
             j[k] = *p + shift;
         }
         out.joints.push(j);
-        out.balls.push(clip.skill.has_ball().then_some(f.state.ball_position + shift));
+        out.balls.push(
+            clip.skill
+                .has_ball()
+                .then_some(f.state.ball_position + shift),
+        );
         out.yaws.push(yaw_of(f.state.pose.rotations[0]));
     }
     out
 }
-

@@ -19,14 +19,22 @@ pub struct Windows {
 
 /// 60-frame windows of a split with `stride`.
 pub fn windows(ds: &Dataset, split: Split, stride: usize) -> Windows {
-    let mut w = Windows { inputs: Vec::new(), labels: Vec::new() };
+    let mut w = Windows {
+        inputs: Vec::new(),
+        labels: Vec::new(),
+    };
     for (c, clip) in ds.clips.iter().enumerate() {
         if ds.split[c] != split || clip.len() < WINDOW {
             continue;
         }
-        let joints: Vec<_> = clip.frames.iter().map(|f| forward_kinematics(&clip.skeleton, &f.pose).positions).collect();
+        let joints: Vec<_> = clip
+            .frames
+            .iter()
+            .map(|f| forward_kinematics(&clip.skeleton, &f.pose).positions)
+            .collect();
         for s in (0..=clip.len() - WINDOW).step_by(stride.max(1)) {
-            let g = GroundFrame::from_root(clip.frames[s].pose.root, clip.frames[s].pose.rotations[0]);
+            let g =
+                GroundFrame::from_root(clip.frames[s].pose.root, clip.frames[s].pose.rotations[0]);
             w.inputs.push(window_input(&joints[s..s + WINDOW], &g));
             w.labels.push(clip.skill.index());
         }
@@ -39,14 +47,28 @@ pub fn accuracy(model: &SkillClassifier, w: &Windows, device: &Device) -> f32 {
     let mut right = 0usize;
     for (chunk, labels) in w.inputs.chunks(128).zip(w.labels.chunks(128)) {
         let logits = model.forward(batch(chunk, device));
-        let pred = logits.argmax(1).into_data().convert::<i64>().try_to_vec::<i64>().unwrap_or_default();
-        right += pred.iter().zip(labels).filter(|(p, l)| **p as usize == **l).count();
+        let pred = logits
+            .argmax(1)
+            .into_data()
+            .convert::<i64>()
+            .try_to_vec::<i64>()
+            .unwrap_or_default();
+        right += pred
+            .iter()
+            .zip(labels)
+            .filter(|(p, l)| **p as usize == **l)
+            .count();
     }
     right as f32 / w.labels.len().max(1) as f32
 }
 
 /// Trains for `steps` batches of 64; returns the model and (train loss, held-out accuracy) per 50 steps.
-pub fn train(ds: &Dataset, steps: usize, seed: u64, device: &Device) -> (SkillClassifier, Vec<(usize, f32, f32)>) {
+pub fn train(
+    ds: &Dataset,
+    steps: usize,
+    seed: u64,
+    device: &Device,
+) -> (SkillClassifier, Vec<(usize, f32, f32)>) {
     let ad = device.clone().autodiff();
     ad.seed(seed);
     let train = windows(ds, Split::Train, 10);
@@ -71,7 +93,12 @@ pub fn train(ds: &Dataset, steps: usize, seed: u64, device: &Device) -> (SkillCl
         if (step + 1) % 50 == 0 || step + 1 == steps {
             let a = accuracy(&model.valid(), &test, device);
             log.push((step + 1, acc_loss / 50.0, a));
-            eprintln!("classifier step {}: loss {:.3}, held-out accuracy {:.1} %", step + 1, acc_loss / 50.0, a * 100.0);
+            eprintln!(
+                "classifier step {}: loss {:.3}, held-out accuracy {:.1} %",
+                step + 1,
+                acc_loss / 50.0,
+                a * 100.0
+            );
             acc_loss = 0.0;
         }
     }

@@ -28,10 +28,21 @@ impl LinearWeights {
     /// Checks the shape (`d_in × d_out`, bias `d_out`) and that every value is finite.
     pub(crate) fn check(&self, name: &str, d_in: usize, d_out: usize) -> Result<(), FastError> {
         let bias_ok = self.bias.as_ref().is_none_or(|b| b.len() == d_out);
-        if self.d_in != d_in || self.d_out != d_out || self.weight.len() != d_in * d_out || !bias_ok {
-            return Err(FastError::Shape(format!("{name}: expected {d_in} × {d_out}, got {} × {} ({} values)", self.d_in, self.d_out, self.weight.len())));
+        if self.d_in != d_in || self.d_out != d_out || self.weight.len() != d_in * d_out || !bias_ok
+        {
+            return Err(FastError::Shape(format!(
+                "{name}: expected {d_in} × {d_out}, got {} × {} ({} values)",
+                self.d_in,
+                self.d_out,
+                self.weight.len()
+            )));
         }
-        if self.weight.iter().chain(self.bias.iter().flatten()).any(|v| !v.is_finite()) {
+        if self
+            .weight
+            .iter()
+            .chain(self.bias.iter().flatten())
+            .any(|v| !v.is_finite())
+        {
             return Err(FastError::NonFinite(name.to_string()));
         }
         Ok(())
@@ -39,7 +50,13 @@ impl LinearWeights {
 
     /// Packs the layer for a kernel.
     pub fn pack(&self, kernel: Kernel) -> PackedMatrix {
-        PackedMatrix::from_rows(kernel, &self.weight, self.d_in, self.d_out, self.bias.as_deref())
+        PackedMatrix::from_rows(
+            kernel,
+            &self.weight,
+            self.d_in,
+            self.d_out,
+            self.bias.as_deref(),
+        )
     }
 }
 
@@ -112,23 +129,36 @@ impl Encoder {
     pub fn new(kernel: Kernel, w: &EncoderWeights) -> Result<Encoder, FastError> {
         let (d, f) = (w.d_model, w.d_ff);
         if w.heads == 0 || d % w.heads != 0 {
-            return Err(FastError::Shape(format!("{} heads do not divide d_model {d}", w.heads)));
+            return Err(FastError::Shape(format!(
+                "{} heads do not divide d_model {d}",
+                w.heads
+            )));
         }
         let mut layers = Vec::with_capacity(w.layers.len());
         for (i, l) in w.layers.iter().enumerate() {
-            for (name, lin, di, dout) in [("query", &l.query, d, d), ("key", &l.key, d, d), ("value", &l.value, d, d), ("output", &l.output, d, d), ("ff_inner", &l.ff_inner, d, f), ("ff_outer", &l.ff_outer, f, d)] {
+            for (name, lin, di, dout) in [
+                ("query", &l.query, d, d),
+                ("key", &l.key, d, d),
+                ("value", &l.value, d, d),
+                ("output", &l.output, d, d),
+                ("ff_inner", &l.ff_inner, d, f),
+                ("ff_outer", &l.ff_outer, f, d),
+            ] {
                 lin.check(&format!("layer {i} {name}"), di, dout)?;
             }
             for (name, n) in [("norm_1", &l.norm_1), ("norm_2", &l.norm_2)] {
                 if n.gamma.len() != d || n.beta.len() != d {
-                    return Err(FastError::Shape(format!("layer {i} {name}: expected {d} values")));
+                    return Err(FastError::Shape(format!(
+                        "layer {i} {name}: expected {d} values"
+                    )));
                 }
             }
             let mut fused = vec![0.0f32; d * 3 * d];
             let mut bias = vec![0.0f32; 3 * d];
             for (part, lin) in [&l.query, &l.key, &l.value].into_iter().enumerate() {
                 for row in 0..d {
-                    fused[row * 3 * d + part * d..row * 3 * d + (part + 1) * d].copy_from_slice(&lin.weight[row * d..(row + 1) * d]);
+                    fused[row * 3 * d + part * d..row * 3 * d + (part + 1) * d]
+                        .copy_from_slice(&lin.weight[row * d..(row + 1) * d]);
                 }
                 if let Some(b) = &lin.bias {
                     bias[part * d..(part + 1) * d].copy_from_slice(b);
@@ -143,7 +173,14 @@ impl Encoder {
                 norm_2: l.norm_2.clone(),
             });
         }
-        Ok(Encoder { kernel, d, d_ff: f, heads: w.heads, eps: w.eps, layers })
+        Ok(Encoder {
+            kernel,
+            d,
+            d_ff: f,
+            heads: w.heads,
+            eps: w.eps,
+            layers,
+        })
     }
 
     /// Model width.
@@ -153,7 +190,12 @@ impl Encoder {
 
     /// Multiply-adds of one pass over `tokens` tokens.
     pub fn macs(&self, tokens: usize) -> usize {
-        let per_layer = self.layers.first().map_or(0, |l| l.qkv.macs(tokens) + l.output.macs(tokens) + l.ff_inner.macs(tokens) + l.ff_outer.macs(tokens));
+        let per_layer = self.layers.first().map_or(0, |l| {
+            l.qkv.macs(tokens)
+                + l.output.macs(tokens)
+                + l.ff_inner.macs(tokens)
+                + l.ff_outer.macs(tokens)
+        });
         self.layers.len() * (per_layer + 2 * tokens * tokens * self.d)
     }
 

@@ -21,7 +21,13 @@ pub struct PackedMatrix {
 impl PackedMatrix {
     /// Packs a row-major `weight[k × n]` (burn's `Linear` layout) and an
     /// optional bias of `n` values.
-    pub fn from_rows(kernel: Kernel, weight: &[f32], k: usize, n: usize, bias: Option<&[f32]>) -> PackedMatrix {
+    pub fn from_rows(
+        kernel: Kernel,
+        weight: &[f32],
+        k: usize,
+        n: usize,
+        bias: Option<&[f32]>,
+    ) -> PackedMatrix {
         assert_eq!(weight.len(), k * n, "weight is not k × n");
         let mut m = PackedMatrix::empty(kernel);
         m.pack_with(k, n, |row, col| weight[row * n + col]);
@@ -35,7 +41,13 @@ impl PackedMatrix {
     /// An empty matrix to be filled by [`PackedMatrix::pack_with`] (reused
     /// buffers for the per-call attention operands).
     pub fn empty(kernel: Kernel) -> PackedMatrix {
-        PackedMatrix { kernel, k: 0, n: 0, panels: Vec::new(), bias: Vec::new() }
+        PackedMatrix {
+            kernel,
+            k: 0,
+            n: 0,
+            panels: Vec::new(),
+            bias: Vec::new(),
+        }
     }
 
     /// Packs `k × n` values given by `value(row, col)`, reusing the buffers;
@@ -135,14 +147,27 @@ pub fn matmul(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], 
         return;
     }
     assert!(lda >= b.k && ldc >= b.n, "strides shorter than the rows");
-    assert!(a.len() >= (m - 1) * lda + b.k, "A is too short for {m} rows");
-    assert!(c.len() >= (m - 1) * ldc + b.n, "C is too short for {m} rows");
-    assert!(b.kernel.is_available(), "kernel {} is not available here", b.kernel.name());
+    assert!(
+        a.len() >= (m - 1) * lda + b.k,
+        "A is too short for {m} rows"
+    );
+    assert!(
+        c.len() >= (m - 1) * ldc + b.n,
+        "C is too short for {m} rows"
+    );
+    assert!(
+        b.kernel.is_available(),
+        "kernel {} is not available here",
+        b.kernel.name()
+    );
     #[cfg(feature = "parallel")]
     if b.macs(m) >= PARALLEL_MACS && rayon::current_num_threads() > 1 {
         if let Some(split) = row_split(m, b.kernel) {
             let (top, bottom) = c.split_at_mut(split * ldc);
-            rayon::join(|| matmul_rows(&a[..(split - 1) * lda + b.k], lda, split, b, top, ldc), || matmul_rows(&a[split * lda..], lda, m - split, b, bottom, ldc));
+            rayon::join(
+                || matmul_rows(&a[..(split - 1) * lda + b.k], lda, split, b, top, ldc),
+                || matmul_rows(&a[split * lda..], lda, m - split, b, bottom, ldc),
+            );
             return;
         }
     }
@@ -213,11 +238,33 @@ unsafe fn matmul_panels(packed_a: &[f32], m: usize, b: &PackedMatrix, c: *mut f3
             let rows = (m - row).min(w);
             let a_block = packed_a.as_ptr().add(offset);
             if cols == nr {
-                block(b.kernel, rows, k, a_block, panel, bias, c.add(row * ldc + col), ldc);
+                block(
+                    b.kernel,
+                    rows,
+                    k,
+                    a_block,
+                    panel,
+                    bias,
+                    c.add(row * ldc + col),
+                    ldc,
+                );
             } else {
-                block(b.kernel, rows, k, a_block, panel, bias, edge.as_mut_ptr(), nr);
+                block(
+                    b.kernel,
+                    rows,
+                    k,
+                    a_block,
+                    panel,
+                    bias,
+                    edge.as_mut_ptr(),
+                    nr,
+                );
                 for r in 0..rows {
-                    std::ptr::copy_nonoverlapping(edge.as_ptr().add(r * nr), c.add((row + r) * ldc + col), cols);
+                    std::ptr::copy_nonoverlapping(
+                        edge.as_ptr().add(r * nr),
+                        c.add((row + r) * ldc + col),
+                        cols,
+                    );
                 }
             }
             row += w;
@@ -259,7 +306,14 @@ mod tests {
     #[test]
     fn every_kernel_matches_the_reference_on_ragged_shapes() {
         for kernel in Kernel::available() {
-            for &(m, k, n) in &[(1, 1, 1), (13, 7, 33), (102, 256, 768), (25, 64, 102), (5, 168, 40), (57, 8, 256)] {
+            for &(m, k, n) in &[
+                (1, 1, 1),
+                (13, 7, 33),
+                (102, 256, 768),
+                (25, 64, 102),
+                (5, 168, 40),
+                (57, 8, 256),
+            ] {
                 let a = data(m * k, 1);
                 let w = data(k * n, 2);
                 let bias = data(n, 3);
@@ -267,8 +321,15 @@ mod tests {
                 let mut c = vec![f32::NAN; m * n];
                 matmul(&a, k, m, &b, &mut c, n);
                 let want = reference(&a, m, k, &w, n, &bias);
-                let err = c.iter().zip(&want).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-                assert!(err < 1e-4 * (k as f32).sqrt(), "{kernel:?} {m}×{k}×{n}: max error {err}");
+                let err = c
+                    .iter()
+                    .zip(&want)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0f32, f32::max);
+                assert!(
+                    err < 1e-4 * (k as f32).sqrt(),
+                    "{kernel:?} {m}×{k}×{n}: max error {err}"
+                );
             }
         }
     }
@@ -282,7 +343,9 @@ mod tests {
         let b = PackedMatrix::from_rows(kernel, &w, k, n, None);
         let mut c = vec![7.0f32; m * 50];
         matmul(&a_full[3..], 40, m, &b, &mut c[10..], 50);
-        let a: Vec<f32> = (0..m).flat_map(|i| a_full[3 + i * 40..3 + i * 40 + k].to_vec()).collect();
+        let a: Vec<f32> = (0..m)
+            .flat_map(|i| a_full[3 + i * 40..3 + i * 40 + k].to_vec())
+            .collect();
         let want = reference(&a, m, k, &w, n, &vec![0.0; n]);
         for i in 0..m {
             for j in 0..50 {

@@ -14,9 +14,16 @@ struct Dense {
 }
 
 impl Dense {
-    fn new(kernel: Kernel, name: &str, lin: &LinearWeights, d_out: usize) -> Result<Dense, FastError> {
+    fn new(
+        kernel: Kernel,
+        name: &str,
+        lin: &LinearWeights,
+        d_out: usize,
+    ) -> Result<Dense, FastError> {
         lin.check(name, lin.d_in, d_out)?;
-        Ok(Dense { w: lin.pack(kernel) })
+        Ok(Dense {
+            w: lin.pack(kernel),
+        })
     }
 
     fn d_in(&self) -> usize {
@@ -33,13 +40,19 @@ fn check_len(name: &str, got: usize, want: usize) -> Result<(), FastError> {
     if got == want {
         Ok(())
     } else {
-        Err(FastError::Input(format!("{name}: {got} values, {want} expected")))
+        Err(FastError::Input(format!(
+            "{name}: {got} values, {want} expected"
+        )))
     }
 }
 
 fn check_positions(positions: &[f32], tokens: usize, d: usize) -> Result<(), FastError> {
     if positions.len() < tokens * d {
-        return Err(FastError::Shape(format!("positional encoding: {} values, {} needed", positions.len(), tokens * d)));
+        return Err(FastError::Shape(format!(
+            "positional encoding: {} values, {} needed",
+            positions.len(),
+            tokens * d
+        )));
     }
     Ok(())
 }
@@ -117,7 +130,13 @@ impl FastTgm {
     /// The future trajectory (`future × dim`, normalised) from the one-hot
     /// skill, the past trajectory (`past × dim`), the goal (`dim`) and the
     /// noise (`future × dim`).
-    pub fn forward(&self, skill: &[f32], past: &[f32], goal: &[f32], noise: &[f32]) -> Result<Vec<f32>, FastError> {
+    pub fn forward(
+        &self,
+        skill: &[f32],
+        past: &[f32],
+        goal: &[f32],
+        noise: &[f32],
+    ) -> Result<Vec<f32>, FastError> {
         let dim = self.noise.d_in();
         check_len("skill", skill.len(), self.skill.d_in())?;
         check_len("past trajectory", past.len(), self.past_frames * dim)?;
@@ -128,7 +147,8 @@ impl FastTgm {
         let (p, f) = (self.past_frames, self.future_frames);
         self.skill.apply(skill, 1, &mut x[..d], d);
         self.past.apply(past, p, &mut x[d..(1 + p) * d], d);
-        self.goal.apply(goal, 1, &mut x[(1 + p) * d..(2 + p) * d], d);
+        self.goal
+            .apply(goal, 1, &mut x[(1 + p) * d..(2 + p) * d], d);
         self.noise.apply(noise, f, &mut x[(2 + p) * d..], d);
         crate::ops::add_assign(&mut x, &self.positions);
         self.encoder.forward(&mut x);
@@ -230,15 +250,29 @@ impl FastMdm {
 
     /// Embeds the fixed conditions: the one-hot skill, the trajectory
     /// (`future × dim`) and the past motion (`past × frame_dim`).
-    pub fn prepare(&self, skill: &[f32], trajectory: &[f32], past: &[f32]) -> Result<MdmPrepared, FastError> {
+    pub fn prepare(
+        &self,
+        skill: &[f32],
+        trajectory: &[f32],
+        past: &[f32],
+    ) -> Result<MdmPrepared, FastError> {
         check_len("skill", skill.len(), self.skill.d_in())?;
-        check_len("trajectory", trajectory.len(), self.future_frames * self.trajectory.d_in())?;
-        check_len("past motion", past.len(), self.past_frames * self.past.d_in())?;
+        check_len(
+            "trajectory",
+            trajectory.len(),
+            self.future_frames * self.trajectory.d_in(),
+        )?;
+        check_len(
+            "past motion",
+            past.len(),
+            self.past_frames * self.past.d_in(),
+        )?;
         let d = self.encoder.d_model();
         let (f, p) = (self.future_frames, self.past_frames);
         let mut tokens = vec![0.0f32; (1 + f + p) * d];
         self.skill.apply(skill, 1, &mut tokens[..d], d);
-        self.trajectory.apply(trajectory, f, &mut tokens[d..(1 + f) * d], d);
+        self.trajectory
+            .apply(trajectory, f, &mut tokens[d..(1 + f) * d], d);
         self.past.apply(past, p, &mut tokens[(1 + f) * d..], d);
         crate::ops::add_assign(&mut tokens, &self.positions[d..(2 + f + p) * d]);
         Ok(MdmPrepared { tokens })
@@ -246,12 +280,21 @@ impl FastMdm {
 
     /// Predicts x̂₀ (`future × frame_dim`) from x_t and the timestep's
     /// sinusoidal features (`d` values).
-    pub fn forward(&self, x_t: &[f32], time_features: &[f32], prepared: &MdmPrepared) -> Result<Vec<f32>, FastError> {
+    pub fn forward(
+        &self,
+        x_t: &[f32],
+        time_features: &[f32],
+        prepared: &MdmPrepared,
+    ) -> Result<Vec<f32>, FastError> {
         let d = self.encoder.d_model();
         let (f, p) = (self.future_frames, self.past_frames);
         check_len("x_t", x_t.len(), f * self.frame_dim())?;
         check_len("time features", time_features.len(), self.time_in.d_in())?;
-        check_len("prepared conditions", prepared.tokens.len(), (1 + f + p) * d)?;
+        check_len(
+            "prepared conditions",
+            prepared.tokens.len(),
+            (1 + f + p) * d,
+        )?;
         let mut x = vec![0.0f32; self.tokens() * d];
         let mut hidden = vec![0.0f32; d];
         self.time_in.apply(time_features, 1, &mut hidden, d);
@@ -264,7 +307,8 @@ impl FastMdm {
         crate::ops::add_assign(&mut x[noisy_at..], &self.positions[noisy_at..]);
         self.encoder.forward(&mut x);
         let mut out = vec![0.0f32; f * self.frame_dim()];
-        self.out.apply(&x[noisy_at..], f, &mut out, self.frame_dim());
+        self.out
+            .apply(&x[noisy_at..], f, &mut out, self.frame_dim());
         Ok(out)
     }
 }

@@ -37,13 +37,17 @@ impl WindowIndex {
 
     /// `n` windows drawn uniformly with replacement.
     pub fn sample(&self, rng: &mut Rng, n: usize) -> Vec<(usize, usize)> {
-        (0..n).map(|_| self.entries[rng.below(self.entries.len())]).collect()
+        (0..n)
+            .map(|_| self.entries[rng.below(self.entries.len())])
+            .collect()
     }
 
     /// `n` windows spread evenly over the index (a fixed evaluation set).
     pub fn spread(&self, n: usize) -> Vec<(usize, usize)> {
         let n = n.min(self.entries.len()).max(1);
-        (0..n).map(|i| self.entries[i * self.entries.len() / n]).collect()
+        (0..n)
+            .map(|i| self.entries[i * self.entries.len() / n])
+            .collect()
     }
 }
 
@@ -88,7 +92,9 @@ pub fn make_batch(ds: &Dataset, windows: &[(usize, usize)]) -> HostBatch {
         }
     };
     for &(c, start) in windows {
-        let Some(w) = window(&ds.clips[c], start) else { continue };
+        let Some(w) = window(&ds.clips[c], start) else {
+            continue;
+        };
         b.skill.push(w.skill);
         for (i, t) in w.trajectory.iter().enumerate() {
             if i < PAST_FRAMES {
@@ -97,9 +103,17 @@ pub fn make_batch(ds: &Dataset, windows: &[(usize, usize)]) -> HostBatch {
                 norm(t, traj, &mut b.future_traj);
             }
         }
-        norm(&w.trajectory[PAST_FRAMES + FUTURE_FRAMES - 1], traj, &mut b.goal);
+        norm(
+            &w.trajectory[PAST_FRAMES + FUTURE_FRAMES - 1],
+            traj,
+            &mut b.goal,
+        );
         for (i, m) in w.motion.iter().enumerate() {
-            let dst = if i < PAST_FRAMES { &mut b.past_motion } else { &mut b.future_motion };
+            let dst = if i < PAST_FRAMES {
+                &mut b.past_motion
+            } else {
+                &mut b.future_motion
+            };
             norm(&m[..NET_FRAME_DIM], motion, dst);
             if i >= PAST_FRAMES {
                 b.contacts.extend_from_slice(&m[NET_FRAME_DIM..FRAME_DIM]);

@@ -19,7 +19,13 @@ pub struct TgmConfig {
 
 impl Default for TgmConfig {
     fn default() -> Self {
-        TgmConfig { layers: 8, heads: 4, d_model: 256, d_ff: 1024, dropout: 0.1 }
+        TgmConfig {
+            layers: 8,
+            heads: 4,
+            d_model: 256,
+            d_ff: 1024,
+            dropout: 0.1,
+        }
     }
 }
 
@@ -44,6 +50,14 @@ pub struct MdmConfig {
 
 impl Default for MdmConfig {
     fn default() -> Self {
-        MdmConfig { layers: 4, heads: 4, d_model: 256, d_ff: 1024, dropout: 0.1, steps: 8, past_dropout: 0.15 }
+        MdmConfig {
+            layers: 4,
+            heads: 4,
+            d_model: 256,
+            d_ff: 1024,
+            dropout: 0.1,
+            steps: 8,
+            past_dropout: 0.15,
+        }
     }
 }

@@ -7,16 +7,27 @@ use burn::nn::transformer::TransformerEncoder;
 use burn::nn::{LayerNorm, Linear, PositionalEncoding};
 use burn::tensor::Tensor;
 use smg_core::{FUTURE_FRAMES, PAST_FRAMES};
-use smg_fast::{EncoderLayerWeights, EncoderWeights, FastError, FastMdm, FastTgm, Kernel, LinearWeights, MdmWeights, NormWeights, TgmWeights};
+use smg_fast::{
+    EncoderLayerWeights, EncoderWeights, FastError, FastMdm, FastTgm, Kernel, LinearWeights,
+    MdmWeights, NormWeights, TgmWeights,
+};
 
 fn values<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>, FastError> {
-    t.into_data().convert::<f32>().try_into_vec::<f32>().map_err(|e| FastError::Shape(format!("reading a parameter: {e:?}")))
+    t.into_data()
+        .convert::<f32>()
+        .try_into_vec::<f32>()
+        .map_err(|e| FastError::Shape(format!("reading a parameter: {e:?}")))
 }
 
 fn linear(l: &Linear) -> Result<LinearWeights, FastError> {
     let w = l.weight.val();
     let [d_in, d_out] = w.dims();
-    Ok(LinearWeights { d_in, d_out, weight: values(w)?, bias: l.bias.as_ref().map(|b| values(b.val())).transpose()? })
+    Ok(LinearWeights {
+        d_in,
+        d_out,
+        weight: values(w)?,
+        bias: l.bias.as_ref().map(|b| values(b.val())).transpose()?,
+    })
 }
 
 fn norm(n: &LayerNorm) -> Result<NormWeights, FastError> {
@@ -31,7 +42,9 @@ fn norm(n: &LayerNorm) -> Result<NormWeights, FastError> {
 fn positions(p: &PositionalEncoding, tokens: usize) -> Result<Vec<f32>, FastError> {
     let [_, max, d] = p.sinusoids.dims();
     if max < tokens {
-        return Err(FastError::Shape(format!("positional encoding holds {max} tokens, {tokens} needed")));
+        return Err(FastError::Shape(format!(
+            "positional encoding holds {max} tokens, {tokens} needed"
+        )));
     }
     values(p.sinusoids.clone().slice([0..1, 0..tokens, 0..d]))
 }
@@ -40,7 +53,9 @@ fn encoder(e: &TransformerEncoder) -> Result<EncoderWeights, FastError> {
     let mut layers = Vec::with_capacity(e.layers.len());
     for l in &e.layers {
         if l.norm_first {
-            return Err(FastError::Shape("the engine runs post-norm encoders only".into()));
+            return Err(FastError::Shape(
+                "the engine runs post-norm encoders only".into(),
+            ));
         }
         layers.push(EncoderLayerWeights {
             query: linear(&l.mha.query)?,
@@ -54,7 +69,13 @@ fn encoder(e: &TransformerEncoder) -> Result<EncoderWeights, FastError> {
         });
     }
     let heads = e.layers.first().map_or(1, |l| l.mha.n_heads);
-    Ok(EncoderWeights { d_model: e.d_model, d_ff: e.d_ff, heads, eps: 1e-5, layers })
+    Ok(EncoderWeights {
+        d_model: e.d_model,
+        d_ff: e.d_ff,
+        heads,
+        eps: 1e-5,
+        layers,
+    })
 }
 
 impl Tgm {
@@ -115,7 +136,11 @@ mod tests {
     use smg_core::Rng;
 
     fn weights(name: &str) -> Vec<u8> {
-        std::fs::read(format!("{}/../../weights/{name}.safetensors", env!("CARGO_MANIFEST_DIR"))).expect("committed weights")
+        std::fs::read(format!(
+            "{}/../../weights/{name}.safetensors",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .expect("committed weights")
     }
 
     fn noise(rng: &mut Rng, n: usize) -> Vec<f32> {
@@ -124,7 +149,10 @@ mod tests {
 
     fn max_diff(a: &[f32], b: &[f32]) -> f32 {
         assert_eq!(a.len(), b.len());
-        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f32::max)
     }
 
     #[test]
@@ -132,7 +160,12 @@ mod tests {
         let dev = Device::flex();
         let (tgm, _) = load_tgm(&weights("tgm"), None, &dev).unwrap();
         let mut rng = Rng::new(11);
-        let (skill, past, goal, z) = (one_hot(&[2], 6), noise(&mut rng, PAST_FRAMES * TRAJ_DIM), noise(&mut rng, TRAJ_DIM), noise(&mut rng, FUTURE_FRAMES * TRAJ_DIM));
+        let (skill, past, goal, z) = (
+            one_hot(&[2], 6),
+            noise(&mut rng, PAST_FRAMES * TRAJ_DIM),
+            noise(&mut rng, TRAJ_DIM),
+            noise(&mut rng, FUTURE_FRAMES * TRAJ_DIM),
+        );
         let want = values(tgm.forward(TgmInput {
             skill: tensor2(skill.clone(), 1, 6, &dev),
             past: tensor3(past.clone(), 1, PAST_FRAMES, TRAJ_DIM, &dev),
@@ -141,7 +174,11 @@ mod tests {
         }))
         .unwrap();
         for kernel in Kernel::available() {
-            let got = tgm.to_fast(kernel).unwrap().forward(&skill, &past, &goal, &z).unwrap();
+            let got = tgm
+                .to_fast(kernel)
+                .unwrap()
+                .forward(&skill, &past, &goal, &z)
+                .unwrap();
             let diff = max_diff(&got, &want);
             assert!(diff < 1e-4, "{kernel:?}: TGM differs from burn by {diff}");
         }
@@ -152,17 +189,35 @@ mod tests {
         let dev = Device::flex();
         let (mdm, _) = load_mdm(&weights("mdm"), None, &dev).unwrap();
         let mut rng = Rng::new(12);
-        let (skill, traj, past, x) =
-            (one_hot(&[0], 6), noise(&mut rng, FUTURE_FRAMES * TRAJ_DIM), noise(&mut rng, PAST_FRAMES * NET_FRAME_DIM), noise(&mut rng, FUTURE_FRAMES * NET_FRAME_DIM));
-        let cond = MdmCondition { skill: tensor2(skill.clone(), 1, 6, &dev), trajectory: tensor3(traj.clone(), 1, FUTURE_FRAMES, TRAJ_DIM, &dev), past: tensor3(past.clone(), 1, PAST_FRAMES, NET_FRAME_DIM, &dev) };
+        let (skill, traj, past, x) = (
+            one_hot(&[0], 6),
+            noise(&mut rng, FUTURE_FRAMES * TRAJ_DIM),
+            noise(&mut rng, PAST_FRAMES * NET_FRAME_DIM),
+            noise(&mut rng, FUTURE_FRAMES * NET_FRAME_DIM),
+        );
+        let cond = MdmCondition {
+            skill: tensor2(skill.clone(), 1, 6, &dev),
+            trajectory: tensor3(traj.clone(), 1, FUTURE_FRAMES, TRAJ_DIM, &dev),
+            past: tensor3(past.clone(), 1, PAST_FRAMES, NET_FRAME_DIM, &dev),
+        };
         for t in [0usize, 5] {
-            let want = values(mdm.forward(tensor3(x.clone(), 1, FUTURE_FRAMES, NET_FRAME_DIM, &dev), mdm.time_features(&[t], &dev), &cond)).unwrap();
+            let want = values(mdm.forward(
+                tensor3(x.clone(), 1, FUTURE_FRAMES, NET_FRAME_DIM, &dev),
+                mdm.time_features(&[t], &dev),
+                &cond,
+            ))
+            .unwrap();
             for kernel in Kernel::available() {
                 let fast = mdm.to_fast(kernel).unwrap();
                 let prepared = fast.prepare(&skill, &traj, &past).unwrap();
-                let got = fast.forward(&x, &sinusoid(t as f32, 256), &prepared).unwrap();
+                let got = fast
+                    .forward(&x, &sinusoid(t as f32, 256), &prepared)
+                    .unwrap();
                 let diff = max_diff(&got, &want);
-                assert!(diff < 1e-4, "{kernel:?}, t = {t}: MDM differs from burn by {diff}");
+                assert!(
+                    diff < 1e-4,
+                    "{kernel:?}, t = {t}: MDM differs from burn by {diff}"
+                );
             }
         }
     }
@@ -172,8 +227,16 @@ mod tests {
         let dev = Device::flex();
         let (mdm, _) = load_mdm(&weights("mdm"), None, &dev).unwrap();
         let fast = mdm.to_fast(Kernel::detect()).unwrap();
-        assert!(matches!(fast.prepare(&[1.0; 5], &[0.0; 360], &[0.0; 1680]), Err(FastError::Input(_))));
-        let prepared = fast.prepare(&one_hot(&[1], 6), &[0.0; 360], &[0.0; 1680]).unwrap();
-        assert!(matches!(fast.forward(&[0.0; 10], &[0.0; 256], &prepared), Err(FastError::Input(_))));
+        assert!(matches!(
+            fast.prepare(&[1.0; 5], &[0.0; 360], &[0.0; 1680]),
+            Err(FastError::Input(_))
+        ));
+        let prepared = fast
+            .prepare(&one_hot(&[1], 6), &[0.0; 360], &[0.0; 1680])
+            .unwrap();
+        assert!(matches!(
+            fast.forward(&[0.0; 10], &[0.0; 256], &prepared),
+            Err(FastError::Input(_))
+        ));
     }
 }

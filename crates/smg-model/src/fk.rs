@@ -10,7 +10,12 @@ pub fn rot6d_to_matrix(d: Tensor<2>) -> Tensor<3> {
     let a1 = d.clone().slice([0..n, 0..3]);
     let a2 = d.slice([0..n, 3..6]);
     let normalize = |v: Tensor<2>| {
-        let len = v.clone().powf_scalar(2.0).sum_dim(1).add_scalar(1e-8).sqrt();
+        let len = v
+            .clone()
+            .powf_scalar(2.0)
+            .sum_dim(1)
+            .add_scalar(1e-8)
+            .sqrt();
         v / len
     };
     let b1 = normalize(a1);
@@ -40,12 +45,21 @@ pub struct SkeletonOffsets {
 impl SkeletonOffsets {
     /// Uploads the offsets of `skeleton` to `device`.
     pub fn new(skeleton: &Skeleton, device: &Device) -> Self {
-        let data: Vec<f32> = skeleton.offsets.iter().flat_map(|o| [o.x, o.y, o.z]).collect();
-        SkeletonOffsets { offsets: Tensor::<2>::from_data(TensorData::new(data, [JOINT_COUNT, 3]), device) }
+        let data: Vec<f32> = skeleton
+            .offsets
+            .iter()
+            .flat_map(|o| [o.x, o.y, o.z])
+            .collect();
+        SkeletonOffsets {
+            offsets: Tensor::<2>::from_data(TensorData::new(data, [JOINT_COUNT, 3]), device),
+        }
     }
 
     fn joint(&self, j: usize) -> Tensor<3> {
-        self.offsets.clone().slice([j..j + 1, 0..3]).reshape([1, 1, 3])
+        self.offsets
+            .clone()
+            .slice([j..j + 1, 0..3])
+            .reshape([1, 1, 3])
     }
 }
 
@@ -66,7 +80,11 @@ pub fn forward_kinematics_with(frames: Tensor<3>, offsets: &SkeletonOffsets) -> 
 /// denormalised frames `[b, f, ≥ 147]` (6D rotations then the root
 /// position). Only the chains from the root to those joints are computed
 /// (the contact loss needs 4 foot joints: 7 rotations instead of 24).
-pub fn joint_positions(frames: Tensor<3>, offsets: &SkeletonOffsets, wanted: &[usize]) -> Tensor<4> {
+pub fn joint_positions(
+    frames: Tensor<3>,
+    offsets: &SkeletonOffsets,
+    wanted: &[usize],
+) -> Tensor<4> {
     let [b, f, w] = frames.dims();
     let n = b * f;
     // Which joints need a position (the wanted ones and their ancestors) and a
@@ -84,8 +102,15 @@ pub fn joint_positions(frames: Tensor<3>, offsets: &SkeletonOffsets, wanted: &[u
     }
     let rotated: Vec<usize> = (0..JOINT_COUNT).filter(|&j| needs_rotation[j]).collect();
     let flat = frames.reshape([n, w]);
-    let sixd = Tensor::cat(rotated.iter().map(|&j| flat.clone().slice([0..n, j * 6..j * 6 + 6])).collect(), 1);
-    let rots = rot6d_to_matrix(sixd.reshape([n * rotated.len(), 6])).reshape([n, rotated.len(), 3, 3]);
+    let sixd = Tensor::cat(
+        rotated
+            .iter()
+            .map(|&j| flat.clone().slice([0..n, j * 6..j * 6 + 6]))
+            .collect(),
+        1,
+    );
+    let rots =
+        rot6d_to_matrix(sixd.reshape([n * rotated.len(), 6])).reshape([n, rotated.len(), 3, 3]);
     let root = flat.slice([0..n, ROOT_POS..ROOT_POS + 3]);
     let mut globals: Vec<Option<Tensor<3>>> = vec![None; JOINT_COUNT];
     let mut positions: Vec<Option<Tensor<2>>> = vec![None; JOINT_COUNT];
@@ -93,19 +118,35 @@ pub fn joint_positions(frames: Tensor<3>, offsets: &SkeletonOffsets, wanted: &[u
         if !needs_position[j] {
             continue;
         }
-        let local = rotated.iter().position(|&r| r == j).map(|i| rots.clone().slice([0..n, i..i + 1, 0..3, 0..3]).reshape([n, 3, 3]));
+        let local = rotated.iter().position(|&r| r == j).map(|i| {
+            rots.clone()
+                .slice([0..n, i..i + 1, 0..3, 0..3])
+                .reshape([n, 3, 3])
+        });
         if PARENTS[j] < 0 {
             positions[j] = Some(root.clone());
             globals[j] = local;
             continue;
         }
         let p = PARENTS[j] as usize;
-        let (Some(parent_rot), Some(parent_pos)) = (globals[p].clone(), positions[p].clone()) else { unreachable!("parents come before their children") };
-        let offset = (parent_rot.clone() * offsets.joint(j)).sum_dim(2).reshape([n, 3]);
+        let (Some(parent_rot), Some(parent_pos)) = (globals[p].clone(), positions[p].clone())
+        else {
+            unreachable!("parents come before their children")
+        };
+        let offset = (parent_rot.clone() * offsets.joint(j))
+            .sum_dim(2)
+            .reshape([n, 3]);
         positions[j] = Some(parent_pos + offset);
         globals[j] = local.map(|l| parent_rot.matmul(l));
     }
-    let out: Vec<Tensor<2>> = wanted.iter().map(|&j| positions[j].clone().unwrap_or_else(|| unreachable!("every wanted joint was computed"))).collect();
+    let out: Vec<Tensor<2>> = wanted
+        .iter()
+        .map(|&j| {
+            positions[j]
+                .clone()
+                .unwrap_or_else(|| unreachable!("every wanted joint was computed"))
+        })
+        .collect();
     Tensor::stack::<3>(out, 1).reshape([b, f, wanted.len(), 3])
 }
 
@@ -127,27 +168,57 @@ mod tests {
         for _ in 0..4 {
             let mut pose = Pose::rest(Vec3::new(rng.normal(), 0.9, rng.normal()));
             for r in pose.rotations.iter_mut() {
-                *r = Quat::from_scaled_axis(Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.5);
+                *r = Quat::from_scaled_axis(
+                    Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.5,
+                );
             }
-            let f = FrameState { pose: pose.clone(), ball_position: Vec3::ZERO, ball_velocity: Vec3::ZERO, ball_rotation: Quat::IDENTITY, contacts: Default::default() };
+            let f = FrameState {
+                pose: pose.clone(),
+                ball_position: Vec3::ZERO,
+                ball_velocity: Vec3::ZERO,
+                ball_rotation: Quat::IDENTITY,
+                contacts: Default::default(),
+            };
             rows.extend(encode(&f, &GroundFrame::WORLD, true));
             want.push(fk_ref(&skel, &pose).positions);
         }
         let t = Tensor::<3>::from_data(TensorData::new(rows.clone(), [2, 2, FRAME_DIM]), &device);
-        let got = forward_kinematics(t, &skel, &device).into_data().try_to_vec::<f32>().unwrap();
+        let got = forward_kinematics(t, &skel, &device)
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap();
         for (i, w) in want.iter().enumerate() {
             for j in 0..JOINT_COUNT {
-                let g = Vec3::new(got[(i * 24 + j) * 3], got[(i * 24 + j) * 3 + 1], got[(i * 24 + j) * 3 + 2]);
-                assert!((g - w[j]).length() < 1e-4, "frame {i} joint {j}: {g:?} vs {:?}", w[j]);
+                let g = Vec3::new(
+                    got[(i * 24 + j) * 3],
+                    got[(i * 24 + j) * 3 + 1],
+                    got[(i * 24 + j) * 3 + 2],
+                );
+                assert!(
+                    (g - w[j]).length() < 1e-4,
+                    "frame {i} joint {j}: {g:?} vs {:?}",
+                    w[j]
+                );
             }
         }
         let feet = [7, 8, 10, 11];
         let t = Tensor::<3>::from_data(TensorData::new(rows.clone(), [2, 2, FRAME_DIM]), &device);
-        let got = joint_positions(t, &SkeletonOffsets::new(&skel, &device), &feet).into_data().try_to_vec::<f32>().unwrap();
+        let got = joint_positions(t, &SkeletonOffsets::new(&skel, &device), &feet)
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap();
         for (i, w) in want.iter().enumerate() {
             for (k, &j) in feet.iter().enumerate() {
-                let g = Vec3::new(got[(i * 4 + k) * 3], got[(i * 4 + k) * 3 + 1], got[(i * 4 + k) * 3 + 2]);
-                assert!((g - w[j]).length() < 1e-4, "subset: frame {i} joint {j}: {g:?} vs {:?}", w[j]);
+                let g = Vec3::new(
+                    got[(i * 4 + k) * 3],
+                    got[(i * 4 + k) * 3 + 1],
+                    got[(i * 4 + k) * 3 + 2],
+                );
+                assert!(
+                    (g - w[j]).length() < 1e-4,
+                    "subset: frame {i} joint {j}: {g:?} vs {:?}",
+                    w[j]
+                );
             }
         }
     }

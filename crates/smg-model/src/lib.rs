@@ -5,9 +5,9 @@
 pub mod batch;
 pub mod config;
 pub mod fast;
+pub mod fk;
 #[cfg(feature = "train")]
 pub mod losses;
-pub mod fk;
 pub mod mdm;
 pub mod schedule;
 pub mod tgm;

@@ -41,11 +41,27 @@ pub struct MdmLossWeights {
 impl MdmLossWeights {
     /// The official code's weights.
     pub fn official() -> Self {
-        MdmLossWeights { simple: 5.0, data_velocity: 10.0, position: 1.0, velocity: 2.0, foot: 1.0, ball_acceleration: 0.1, ball: 0.0 }
+        MdmLossWeights {
+            simple: 5.0,
+            data_velocity: 10.0,
+            position: 1.0,
+            velocity: 2.0,
+            foot: 1.0,
+            ball_acceleration: 0.1,
+            ball: 0.0,
+        }
     }
     /// The paper's weights.
     pub fn paper() -> Self {
-        MdmLossWeights { simple: 1.0, data_velocity: 0.0, position: 1.0, velocity: 1.0, foot: 1.0, ball_acceleration: 0.0, ball: 0.0 }
+        MdmLossWeights {
+            simple: 1.0,
+            data_velocity: 0.0,
+            position: 1.0,
+            velocity: 1.0,
+            foot: 1.0,
+            ball_acceleration: 0.0,
+            ball: 0.0,
+        }
     }
 }
 
@@ -106,7 +122,16 @@ pub fn mdm_loss(
 ) -> (Tensor<1>, Vec<(&'static str, Tensor<1>)>) {
     let [b, f, _] = pred.dims();
     let simple = mse(pred.clone(), target.clone());
-    let ball_slots = |x: &Tensor<3>| Tensor::cat(vec![x.clone().slice([0..b, 0..f, BALL_REL..BALL_REL + 3]), x.clone().slice([0..b, 0..f, CONTROL_WEIGHT..CONTROL_WEIGHT + 1])], 2);
+    let ball_slots = |x: &Tensor<3>| {
+        Tensor::cat(
+            vec![
+                x.clone().slice([0..b, 0..f, BALL_REL..BALL_REL + 3]),
+                x.clone()
+                    .slice([0..b, 0..f, CONTROL_WEIGHT..CONTROL_WEIGHT + 1]),
+            ],
+            2,
+        )
+    };
     let ball_data = mse(ball_slots(&pred), ball_slots(&target));
     let data_vel = mse(diff_time(pred.clone()), diff_time(target.clone()));
     let den_p = pred * norm.1.clone() + norm.0.clone();
@@ -117,24 +142,50 @@ pub fn mdm_loss(
     let vel = mse(diff_time(fk_p.clone()), diff_time(fk_t));
     // Foot joints (ankles 7, 8; feet 10, 11) still where labelled in ground contact.
     let feet = Tensor::cat(
-        vec![7usize, 8, 10, 11].into_iter().map(|j| fk_p.clone().slice([0..b, 0..f, j..j + 1, 0..3])).collect(),
+        vec![7usize, 8, 10, 11]
+            .into_iter()
+            .map(|j| fk_p.clone().slice([0..b, 0..f, j..j + 1, 0..3]))
+            .collect(),
         2,
     );
-    let foot_vel = diff_time(feet).powf_scalar(2.0).sum_dim(3).reshape([b, f - 1, 4]);
+    let foot_vel = diff_time(feet)
+        .powf_scalar(2.0)
+        .sum_dim(3)
+        .reshape([b, f - 1, 4]);
     let mask = contacts.clone().slice([0..b, 0..f - 1, 0..4]);
     let foot = (foot_vel * mask).mean();
     // Ball: reference-frame position from b' / w_b; penalise horizontal
     // acceleration (m/s²) where no foot touches it and the ball is controlled.
     let root = den_p.clone().slice([0..b, 0..f, ROOT_POS..ROOT_POS + 3]);
     let rel = den_p.clone().slice([0..b, 0..f, BALL_REL..BALL_REL + 3]);
-    let wb = den_p.slice([0..b, 0..f, CONTROL_WEIGHT..CONTROL_WEIGHT + 1]).clamp(0.2, 1.0);
+    let wb = den_p
+        .slice([0..b, 0..f, CONTROL_WEIGHT..CONTROL_WEIGHT + 1])
+        .clamp(0.2, 1.0);
     let ball = root + rel / wb;
     let acc = diff_time(diff_time(ball)).mul_scalar(900.0);
-    let acc_h = Tensor::cat(vec![acc.clone().slice([0..b, 0..f - 2, 0..1]), acc.slice([0..b, 0..f - 2, 2..3])], 2).powf_scalar(2.0).sum_dim(2);
-    let no_touch = contacts.slice([0..b, 1..f - 1, 4..6]).sum_dim(2).neg().add_scalar(1.0).clamp(0.0, 1.0);
-    let controlled = den_t.slice([0..b, 1..f - 1, CONTROL_WEIGHT..CONTROL_WEIGHT + 1]).greater_elem(0.05).float();
+    let acc_h = Tensor::cat(
+        vec![
+            acc.clone().slice([0..b, 0..f - 2, 0..1]),
+            acc.slice([0..b, 0..f - 2, 2..3]),
+        ],
+        2,
+    )
+    .powf_scalar(2.0)
+    .sum_dim(2);
+    let no_touch = contacts
+        .slice([0..b, 1..f - 1, 4..6])
+        .sum_dim(2)
+        .neg()
+        .add_scalar(1.0)
+        .clamp(0.0, 1.0);
+    let controlled = den_t
+        .slice([0..b, 1..f - 1, CONTROL_WEIGHT..CONTROL_WEIGHT + 1])
+        .greater_elem(0.05)
+        .float();
     // |a| (m/s²) rather than a²: early predictions make a² explode through 1/w_b.
-    let ball_acc = (acc_h.add_scalar(1e-6).sqrt() * no_touch * controlled).mean().mul_scalar(0.1);
+    let ball_acc = (acc_h.add_scalar(1e-6).sqrt() * no_touch * controlled)
+        .mean()
+        .mul_scalar(0.1);
     let total = simple.clone().mul_scalar(w.simple)
         + data_vel.clone().mul_scalar(w.data_velocity)
         + pos.clone().mul_scalar(w.position)
@@ -142,5 +193,16 @@ pub fn mdm_loss(
         + foot.clone().mul_scalar(w.foot)
         + ball_acc.clone().mul_scalar(w.ball_acceleration)
         + ball_data.clone().mul_scalar(w.ball);
-    (total, vec![("simple", simple), ("data_vel", data_vel), ("fk_pos", pos), ("fk_vel", vel), ("foot", foot), ("ball_acc", ball_acc), ("ball", ball_data)])
+    (
+        total,
+        vec![
+            ("simple", simple),
+            ("data_vel", data_vel),
+            ("fk_pos", pos),
+            ("fk_vel", vel),
+            ("foot", foot),
+            ("ball_acc", ball_acc),
+            ("ball", ball_data),
+        ],
+    )
 }

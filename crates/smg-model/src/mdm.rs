@@ -9,7 +9,9 @@
 use crate::config::MdmConfig;
 use crate::tokens::{sinusoid, tensor2};
 use burn::module::Module;
-use burn::nn::transformer::{TransformerEncoder, TransformerEncoderConfig, TransformerEncoderInput};
+use burn::nn::transformer::{
+    TransformerEncoder, TransformerEncoderConfig, TransformerEncoderInput,
+};
 use burn::nn::{Linear, LinearConfig, PositionalEncoding, PositionalEncodingConfig};
 use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor};
@@ -54,7 +56,9 @@ impl MdmConfig {
             past: LinearConfig::new(NET_FRAME_DIM, d).init(device),
             noisy: LinearConfig::new(NET_FRAME_DIM, d).init(device),
             position: PositionalEncodingConfig::new(d).init(device),
-            encoder: TransformerEncoderConfig::new(d, self.d_ff, self.heads, self.layers).with_dropout(self.dropout).init(device),
+            encoder: TransformerEncoderConfig::new(d, self.d_ff, self.heads, self.layers)
+                .with_dropout(self.dropout)
+                .init(device),
             out: LinearConfig::new(d, NET_FRAME_DIM).init(device),
         }
     }
@@ -74,14 +78,26 @@ impl Mdm {
     /// Predicts x̂_0, `[b, 45, 168]`, from x_t and the timestep features.
     pub fn forward(&self, x_t: Tensor<3>, time: Tensor<2>, c: &MdmCondition) -> Tensor<3> {
         let [b, _, _] = x_t.dims();
-        let t = self.time_out.forward(silu(self.time_in.forward(time))).unsqueeze_dim::<3>(1);
+        let t = self
+            .time_out
+            .forward(silu(self.time_in.forward(time)))
+            .unsqueeze_dim::<3>(1);
         let skill = self.skill.forward(c.skill.clone()).unsqueeze_dim::<3>(1);
         let tokens = Tensor::cat(
-            vec![t, skill, self.trajectory.forward(c.trajectory.clone()), self.past.forward(c.past.clone()), self.noisy.forward(x_t)],
+            vec![
+                t,
+                skill,
+                self.trajectory.forward(c.trajectory.clone()),
+                self.past.forward(c.past.clone()),
+                self.noisy.forward(x_t),
+            ],
             1,
         );
-        let h = self.encoder.forward(TransformerEncoderInput::new(self.position.forward(tokens)));
+        let h = self
+            .encoder
+            .forward(TransformerEncoderInput::new(self.position.forward(tokens)));
         let d = h.dims()[2];
-        self.out.forward(h.slice([0..b, Self::TOKENS - FUTURE_FRAMES..Self::TOKENS, 0..d]))
+        self.out
+            .forward(h.slice([0..b, Self::TOKENS - FUTURE_FRAMES..Self::TOKENS, 0..d]))
     }
 }

@@ -36,25 +36,48 @@ impl Schedule {
         if steps == 0 || steps > 1000 {
             return Err(StepsError(steps));
         }
-        let f = |t: f64| (((t / steps as f64) + 0.008) / 1.008 * std::f64::consts::FRAC_PI_2).cos().powi(2);
-        let betas: Vec<f64> = (0..steps).map(|i| (1.0 - f(i as f64 + 1.0) / f(i as f64)).min(0.999)).collect();
+        let f = |t: f64| {
+            (((t / steps as f64) + 0.008) / 1.008 * std::f64::consts::FRAC_PI_2)
+                .cos()
+                .powi(2)
+        };
+        let betas: Vec<f64> = (0..steps)
+            .map(|i| (1.0 - f(i as f64 + 1.0) / f(i as f64)).min(0.999))
+            .collect();
         let mut alphas_cumprod = Vec::with_capacity(steps);
         let mut acc = 1.0;
         for b in &betas {
             acc *= 1.0 - b;
             alphas_cumprod.push(acc);
         }
-        let prev: Vec<f64> = (0..steps).map(|t| if t == 0 { 1.0 } else { alphas_cumprod[t - 1] }).collect();
-        let c1: Vec<f64> = (0..steps).map(|t| betas[t] * prev[t].sqrt() / (1.0 - alphas_cumprod[t])).collect();
-        let c2: Vec<f64> = (0..steps).map(|t| (1.0 - prev[t]) * (1.0 - betas[t]).sqrt() / (1.0 - alphas_cumprod[t])).collect();
-        let variance: Vec<f64> = (0..steps).map(|t| betas[t] * (1.0 - prev[t]) / (1.0 - alphas_cumprod[t])).collect();
+        let prev: Vec<f64> = (0..steps)
+            .map(|t| if t == 0 { 1.0 } else { alphas_cumprod[t - 1] })
+            .collect();
+        let c1: Vec<f64> = (0..steps)
+            .map(|t| betas[t] * prev[t].sqrt() / (1.0 - alphas_cumprod[t]))
+            .collect();
+        let c2: Vec<f64> = (0..steps)
+            .map(|t| (1.0 - prev[t]) * (1.0 - betas[t]).sqrt() / (1.0 - alphas_cumprod[t]))
+            .collect();
+        let variance: Vec<f64> = (0..steps)
+            .map(|t| betas[t] * (1.0 - prev[t]) / (1.0 - alphas_cumprod[t]))
+            .collect();
         let log_variance_clipped: Vec<f64> = (0..steps)
-            .map(|t| if t == 0 { variance.get(1).copied().unwrap_or(betas[0]).ln() } else { variance[t].ln() })
+            .map(|t| {
+                if t == 0 {
+                    variance.get(1).copied().unwrap_or(betas[0]).ln()
+                } else {
+                    variance[t].ln()
+                }
+            })
             .collect();
         Ok(Schedule {
             steps,
             sqrt_alphas_cumprod: alphas_cumprod.iter().map(|a| a.sqrt()).collect(),
-            sqrt_one_minus_alphas_cumprod: alphas_cumprod.iter().map(|a| (1.0 - a).sqrt()).collect(),
+            sqrt_one_minus_alphas_cumprod: alphas_cumprod
+                .iter()
+                .map(|a| (1.0 - a).sqrt())
+                .collect(),
             betas,
             alphas_cumprod,
             c1,
@@ -113,9 +136,17 @@ impl SamplingSchedule {
             return Err(SamplingError::Zero);
         }
         if steps > t_max {
-            return Err(SamplingError::TooManySteps { asked: steps, trained: t_max });
+            return Err(SamplingError::TooManySteps {
+                asked: steps,
+                trained: t_max,
+            });
         }
-        let mut timesteps: Vec<usize> = (0..steps).map(|k| ((t_max - 1) as f64 - k as f64 * (t_max - 1) as f64 / (steps.max(2) - 1) as f64).round() as usize).collect();
+        let mut timesteps: Vec<usize> = (0..steps)
+            .map(|k| {
+                ((t_max - 1) as f64 - k as f64 * (t_max - 1) as f64 / (steps.max(2) - 1) as f64)
+                    .round() as usize
+            })
+            .collect();
         if steps == 1 {
             timesteps = vec![t_max - 1];
         }
@@ -125,7 +156,11 @@ impl SamplingSchedule {
         for (k, &t) in timesteps.iter().enumerate() {
             let (a_t, a_s) = (abar(Some(t)), abar(timesteps.get(k + 1).copied()));
             // The step to x_0 (a_s = 1) is exact; others are capped like the training betas.
-            let beta = if k + 1 == timesteps.len() { 1.0 - a_t } else { (1.0 - a_t / a_s).min(0.999) };
+            let beta = if k + 1 == timesteps.len() {
+                1.0 - a_t
+            } else {
+                (1.0 - a_t / a_s).min(0.999)
+            };
             c1.push(beta * a_s.sqrt() / (1.0 - a_t));
             c2.push((1.0 - a_s) * (1.0 - beta).sqrt() / (1.0 - a_t));
             var.push(beta * (1.0 - a_s) / (1.0 - a_t));
@@ -136,7 +171,13 @@ impl SamplingSchedule {
         } else {
             var[0] = trained.variance.get(1).copied().unwrap_or(trained.betas[0]);
         }
-        Ok(SamplingSchedule { start_sqrt_alpha: trained.sqrt_alphas_cumprod[timesteps[0]], sigma: var.iter().map(|v| v.sqrt()).collect(), timesteps, c1, c2 })
+        Ok(SamplingSchedule {
+            start_sqrt_alpha: trained.sqrt_alphas_cumprod[timesteps[0]],
+            sigma: var.iter().map(|v| v.sqrt()).collect(),
+            timesteps,
+            c1,
+            c2,
+        })
     }
 
     /// Number of denoising steps.
@@ -163,7 +204,11 @@ mod tests {
         for t in 0..4 {
             assert!((s.c1[t] - c1[t]).abs() < 5e-5, "c1[{t}] = {}", s.c1[t]);
             assert!((s.c2[t] - c2[t]).abs() < 5e-5, "c2[{t}] = {}", s.c2[t]);
-            assert!((s.log_variance_clipped[t] - lv[t]).abs() < 5e-5, "logvar[{t}] = {}", s.log_variance_clipped[t]);
+            assert!(
+                (s.log_variance_clipped[t] - lv[t]).abs() < 5e-5,
+                "logvar[{t}] = {}",
+                s.log_variance_clipped[t]
+            );
         }
     }
 
@@ -173,7 +218,10 @@ mod tests {
             let s = Schedule::cosine(steps).unwrap();
             assert!(s.alphas_cumprod.windows(2).all(|w| w[1] < w[0]));
             assert!(s.betas.iter().all(|b| *b > 0.0 && *b <= 0.999));
-            assert!(s.alphas_cumprod[steps - 1] < 0.05, "x_T is nearly pure noise");
+            assert!(
+                s.alphas_cumprod[steps - 1] < 0.05,
+                "x_T is nearly pure noise"
+            );
         }
         assert!(Schedule::cosine(0).is_err());
     }
@@ -185,7 +233,12 @@ mod tests {
         assert_eq!(r.timesteps, vec![7, 6, 5, 4, 3, 2, 1, 0]);
         for (k, &t) in r.timesteps.iter().enumerate() {
             assert!((r.c1[k] - s.c1[t]).abs() < 1e-12 && (r.c2[k] - s.c2[t]).abs() < 1e-12);
-            assert!((r.sigma[k] - s.sigma(t)).abs() < 1e-9, "step {t}: {} vs {}", r.sigma[k], s.sigma(t));
+            assert!(
+                (r.sigma[k] - s.sigma(t)).abs() < 1e-9,
+                "step {t}: {} vs {}",
+                r.sigma[k],
+                s.sigma(t)
+            );
         }
     }
 
@@ -200,7 +253,13 @@ mod tests {
             // The last step maps straight to x̂_0.
             assert!((r.c1[steps - 1] - 1.0).abs() < 1e-9 && r.c2[steps - 1].abs() < 1e-9);
         }
-        assert_eq!(SamplingSchedule::respaced(&s, 16), Err(SamplingError::TooManySteps { asked: 16, trained: 8 }));
+        assert_eq!(
+            SamplingSchedule::respaced(&s, 16),
+            Err(SamplingError::TooManySteps {
+                asked: 16,
+                trained: 8
+            })
+        );
         assert_eq!(SamplingSchedule::respaced(&s, 0), Err(SamplingError::Zero));
     }
 }

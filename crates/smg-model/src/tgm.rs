@@ -7,7 +7,9 @@
 
 use crate::config::TgmConfig;
 use burn::module::Module;
-use burn::nn::transformer::{TransformerEncoder, TransformerEncoderConfig, TransformerEncoderInput};
+use burn::nn::transformer::{
+    TransformerEncoder, TransformerEncoderConfig, TransformerEncoderInput,
+};
 use burn::nn::{Linear, LinearConfig, PositionalEncoding, PositionalEncodingConfig};
 use burn::tensor::{Device, Tensor};
 use smg_core::trajectory::TRAJ_DIM;
@@ -47,7 +49,9 @@ impl TgmConfig {
             goal: LinearConfig::new(TRAJ_DIM, d).init(device),
             noise: LinearConfig::new(TRAJ_DIM, d).init(device),
             position: PositionalEncodingConfig::new(d).init(device),
-            encoder: TransformerEncoderConfig::new(d, self.d_ff, self.heads, self.layers).with_dropout(self.dropout).init(device),
+            encoder: TransformerEncoderConfig::new(d, self.d_ff, self.heads, self.layers)
+                .with_dropout(self.dropout)
+                .init(device),
             out: LinearConfig::new(d, TRAJ_DIM).init(device),
         }
     }
@@ -62,8 +66,18 @@ impl Tgm {
         let [b, _] = x.skill.dims();
         let skill = self.skill.forward(x.skill).unsqueeze_dim::<3>(1);
         let goal = self.goal.forward(x.goal).unsqueeze_dim::<3>(1);
-        let tokens = Tensor::cat(vec![skill, self.past.forward(x.past), goal, self.noise.forward(x.noise)], 1);
-        let h = self.encoder.forward(TransformerEncoderInput::new(self.position.forward(tokens)));
+        let tokens = Tensor::cat(
+            vec![
+                skill,
+                self.past.forward(x.past),
+                goal,
+                self.noise.forward(x.noise),
+            ],
+            1,
+        );
+        let h = self
+            .encoder
+            .forward(TransformerEncoderInput::new(self.position.forward(tokens)));
         let d = h.dims()[2];
         let future = h.slice([0..b, Self::TOKENS - FUTURE_FRAMES..Self::TOKENS, 0..d]);
         self.out.forward(future)

@@ -8,8 +8,8 @@ use crate::tokens::{one_hot, tensor2, tensor3};
 use crate::weights::{assign, parameters, save, ModelKind, Precision, WeightsMeta};
 use crate::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
 use burn::module::Module;
-use burn::optim::{AdamWConfig, GradientsParams};
 use burn::optim::grad_clipping::GradientClippingConfig;
+use burn::optim::{AdamWConfig, GradientsParams};
 use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 use smg_core::frame::NET_FRAME_DIM;
@@ -119,7 +119,13 @@ pub struct Ema {
 impl Ema {
     /// Starts from a module's parameters.
     pub fn new<M: Module>(module: &M, decay: f32) -> Self {
-        Ema { decay, params: parameters(module).into_iter().map(|(p, s, d)| (p, (s, d))).collect() }
+        Ema {
+            decay,
+            params: parameters(module)
+                .into_iter()
+                .map(|(p, s, d)| (p, (s, d)))
+                .collect(),
+        }
     }
     /// From saved parameters.
     pub fn from_params(params: HashMap<String, (Vec<usize>, Vec<f32>)>, decay: f32) -> Self {
@@ -143,7 +149,12 @@ impl Ema {
 }
 
 fn skills_tensor(b: &HostBatch, device: &Device) -> Tensor<2> {
-    tensor2(one_hot(&b.skill, Skill::COUNT), b.size, Skill::COUNT, device)
+    tensor2(
+        one_hot(&b.skill, Skill::COUNT),
+        b.size,
+        Skill::COUNT,
+        device,
+    )
 }
 
 fn gaussian(rng: &mut Rng, n: usize) -> Vec<f32> {
@@ -151,15 +162,32 @@ fn gaussian(rng: &mut Rng, n: usize) -> Vec<f32> {
 }
 
 /// One TGM loss on a host batch (noise from `rng`).
-pub fn tgm_batch_loss(model: &Tgm, b: &HostBatch, rng: &mut Rng, device: &Device) -> (Tensor<1>, Vec<(&'static str, Tensor<1>)>) {
-    let noise = tensor3(gaussian(rng, b.size * FUTURE_FRAMES * TRAJ_DIM), b.size, FUTURE_FRAMES, TRAJ_DIM, device);
+pub fn tgm_batch_loss(
+    model: &Tgm,
+    b: &HostBatch,
+    rng: &mut Rng,
+    device: &Device,
+) -> (Tensor<1>, Vec<(&'static str, Tensor<1>)>) {
+    let noise = tensor3(
+        gaussian(rng, b.size * FUTURE_FRAMES * TRAJ_DIM),
+        b.size,
+        FUTURE_FRAMES,
+        TRAJ_DIM,
+        device,
+    );
     let pred = model.forward(TgmInput {
         skill: skills_tensor(b, device),
         past: tensor3(b.past_traj.clone(), b.size, PAST_FRAMES, TRAJ_DIM, device),
         goal: tensor2(b.goal.clone(), b.size, TRAJ_DIM, device),
         noise,
     });
-    let target = tensor3(b.future_traj.clone(), b.size, FUTURE_FRAMES, TRAJ_DIM, device);
+    let target = tensor3(
+        b.future_traj.clone(),
+        b.size,
+        FUTURE_FRAMES,
+        TRAJ_DIM,
+        device,
+    );
     let (total, recon, vel) = tgm_loss(pred, target);
     (total, vec![("recon", recon), ("vel", vel)])
 }
@@ -175,7 +203,13 @@ pub fn mdm_condition(b: &HostBatch, drop_past: &[bool], device: &Device) -> MdmC
     }
     MdmCondition {
         skill: skills_tensor(b, device),
-        trajectory: tensor3(b.future_traj.clone(), b.size, FUTURE_FRAMES, TRAJ_DIM, device),
+        trajectory: tensor3(
+            b.future_traj.clone(),
+            b.size,
+            FUTURE_FRAMES,
+            TRAJ_DIM,
+            device,
+        ),
         past: tensor3(past, b.size, PAST_FRAMES, NET_FRAME_DIM, device),
     }
 }
@@ -197,26 +231,52 @@ pub fn mdm_batch_loss(
 ) -> (Tensor<1>, Vec<(&'static str, Tensor<1>)>) {
     let n = b.size;
     let per = FUTURE_FRAMES * NET_FRAME_DIM;
-    let ts: Vec<usize> = (0..n).map(|i| fixed_t.map(|t| (t + i) % schedule.steps).unwrap_or_else(|| rng.below(schedule.steps))).collect();
+    let ts: Vec<usize> = (0..n)
+        .map(|i| {
+            fixed_t
+                .map(|t| (t + i) % schedule.steps)
+                .unwrap_or_else(|| rng.below(schedule.steps))
+        })
+        .collect();
     let noise = gaussian(rng, n * per);
     let mut x_t = vec![0.0f32; n * per];
     for i in 0..n {
-        let (a, s) = (schedule.sqrt_alphas_cumprod[ts[i]] as f32, schedule.sqrt_one_minus_alphas_cumprod[ts[i]] as f32);
+        let (a, s) = (
+            schedule.sqrt_alphas_cumprod[ts[i]] as f32,
+            schedule.sqrt_one_minus_alphas_cumprod[ts[i]] as f32,
+        );
         for k in i * per..(i + 1) * per {
             x_t[k] = a * b.future_motion[k] + s * noise[k];
         }
     }
-    let drop: Vec<bool> = (0..n).map(|_| train && rng.chance(cfg.model.past_dropout)).collect();
+    let drop: Vec<bool> = (0..n)
+        .map(|_| train && rng.chance(cfg.model.past_dropout))
+        .collect();
     let cond = mdm_condition(b, &drop, device);
     let time = model.time_features(&ts, device);
-    let pred = model.forward(tensor3(x_t, n, FUTURE_FRAMES, NET_FRAME_DIM, device), time, &cond);
-    let target = tensor3(b.future_motion.clone(), n, FUTURE_FRAMES, NET_FRAME_DIM, device);
+    let pred = model.forward(
+        tensor3(x_t, n, FUTURE_FRAMES, NET_FRAME_DIM, device),
+        time,
+        &cond,
+    );
+    let target = tensor3(
+        b.future_motion.clone(),
+        n,
+        FUTURE_FRAMES,
+        NET_FRAME_DIM,
+        device,
+    );
     let contacts = tensor3(b.contacts.clone(), n, FUTURE_FRAMES, 6, device);
     mdm_loss(pred, target, contacts, norm, skeleton, &cfg.loss, device)
 }
 
 fn scalar(t: Tensor<1>) -> f32 {
-    t.into_data().convert::<f32>().try_to_vec::<f32>().ok().and_then(|v| v.first().copied()).unwrap_or(f32::NAN)
+    t.into_data()
+        .convert::<f32>()
+        .try_to_vec::<f32>()
+        .ok()
+        .and_then(|v| v.first().copied())
+        .unwrap_or(f32::NAN)
 }
 
 /// Errors of training.
@@ -252,9 +312,16 @@ macro_rules! training_loop {
         if train_idx.is_empty() {
             return Err(TrainError::NoWindows("training"));
         }
-        let eval_windows = if test_idx.is_empty() { train_idx.spread(o.eval_windows) } else { test_idx.spread(o.eval_windows) };
+        let eval_windows = if test_idx.is_empty() {
+            train_idx.spread(o.eval_windows)
+        } else {
+            test_idx.spread(o.eval_windows)
+        };
         let eval_batch = make_batch($ds, &eval_windows);
-        let mut optim = AdamWConfig::new().with_weight_decay(o.weight_decay).with_grad_clipping(Some(GradientClippingConfig::Norm(o.grad_clip))).init();
+        let mut optim = AdamWConfig::new()
+            .with_weight_decay(o.weight_decay)
+            .with_grad_clipping(Some(GradientClippingConfig::Norm(o.grad_clip)))
+            .init();
         let start = Instant::now();
         let wall0 = $progress.wall_s;
         let mut last_log = Instant::now();
@@ -268,7 +335,14 @@ macro_rules! training_loop {
             let (loss, terms) = $loss(&$model, &batch, &mut rng, &ad, true);
             let lr = lr_at(o, step);
             let log_now = (step + 1) % 10 == 0 || step + 1 == o.steps;
-            let term_values: Vec<(String, f32)> = if log_now { terms.into_iter().map(|(n, t)| (n.to_string(), scalar(t))).collect() } else { Vec::new() };
+            let term_values: Vec<(String, f32)> = if log_now {
+                terms
+                    .into_iter()
+                    .map(|(n, t)| (n.to_string(), scalar(t)))
+                    .collect()
+            } else {
+                Vec::new()
+            };
             let lv = scalar(loss.clone());
             if !lv.is_finite() {
                 return Err(TrainError::Diverged(step + 1));
@@ -320,7 +394,13 @@ macro_rules! training_loop {
 
 /// The model, EMA and progress to start from: fresh, or a checkpoint's
 /// (weights and EMA checked against `fresh`'s parameters and `kind`).
-fn start<M: Module, C: serde::de::DeserializeOwned>(fresh: M, kind: ModelKind, resume: Option<Resume>, decay: f32, device: &Device) -> Result<(M, Ema, Progress), TrainError> {
+fn start<M: Module, C: serde::de::DeserializeOwned>(
+    fresh: M,
+    kind: ModelKind,
+    resume: Option<Resume>,
+    decay: f32,
+    device: &Device,
+) -> Result<(M, Ema, Progress), TrainError> {
     match resume {
         Some(r) => {
             let current: crate::weights::Parsed<C> = crate::weights::parse(r.model, kind, None)?;
@@ -346,11 +426,39 @@ pub fn train_tgm(
 ) -> Result<(Tgm, Progress), TrainError> {
     let ad = device.clone().autodiff();
     ad.seed(cfg.optim.seed);
-    let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
-    let (mut model, mut ema, mut progress) = start::<_, TgmConfig>(cfg.model.init(&ad), ModelKind::Tgm, resume, cfg.optim.ema_decay, &ad)?;
-    let loss = |m: &Tgm, b: &HostBatch, rng: &mut Rng, dev: &Device, _train: bool| tgm_batch_loss(m, b, rng, dev);
-    let eval = |m: &Tgm, b: &HostBatch, rng: &mut Rng, dev: &Device| scalar(tgm_batch_loss(m, b, rng, dev).0);
-    training_loop!(model, ds, &cfg.optim, device, observer, progress, ema, ModelKind::Tgm, &meta, loss, eval, cfg.model.init(device))
+    let meta = WeightsMeta {
+        config: cfg.model.clone(),
+        motion_norm: ds.norm.motion.clone(),
+        traj_norm: ds.norm.trajectory.clone(),
+        provenance,
+    };
+    let (mut model, mut ema, mut progress) = start::<_, TgmConfig>(
+        cfg.model.init(&ad),
+        ModelKind::Tgm,
+        resume,
+        cfg.optim.ema_decay,
+        &ad,
+    )?;
+    let loss = |m: &Tgm, b: &HostBatch, rng: &mut Rng, dev: &Device, _train: bool| {
+        tgm_batch_loss(m, b, rng, dev)
+    };
+    let eval = |m: &Tgm, b: &HostBatch, rng: &mut Rng, dev: &Device| {
+        scalar(tgm_batch_loss(m, b, rng, dev).0)
+    };
+    training_loop!(
+        model,
+        ds,
+        &cfg.optim,
+        device,
+        observer,
+        progress,
+        ema,
+        ModelKind::Tgm,
+        &meta,
+        loss,
+        eval,
+        cfg.model.init(device)
+    )
 }
 
 /// Trains the motion diffusion model; returns its EMA weights and the progress.
@@ -364,12 +472,57 @@ pub fn train_mdm(
 ) -> Result<(Mdm, Progress), TrainError> {
     let ad = device.clone().autodiff();
     ad.seed(cfg.optim.seed);
-    let schedule = Schedule::cosine(cfg.model.steps).map_err(|e| TrainError::Checkpoint(crate::weights::WeightsError::Config(e.to_string())))?;
+    let schedule = Schedule::cosine(cfg.model.steps)
+        .map_err(|e| TrainError::Checkpoint(crate::weights::WeightsError::Config(e.to_string())))?;
     let skeleton = Skeleton::reference();
     let norm_ad = norm_tensors(&ds.norm.motion, NET_FRAME_DIM, &ad);
-    let meta = WeightsMeta { config: cfg.model.clone(), motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance };
-    let (mut model, mut ema, mut progress) = start::<_, MdmConfig>(cfg.model.init(&ad), ModelKind::Mdm, resume, cfg.optim.ema_decay, &ad)?;
-    let loss = |m: &Mdm, b: &HostBatch, rng: &mut Rng, dev: &Device, train: bool| mdm_batch_loss(m, cfg, &schedule, &norm_ad, &skeleton, b, rng, train, None, dev);
-    let eval = |m: &Mdm, b: &HostBatch, rng: &mut Rng, dev: &Device| scalar(mdm_batch_loss(m, cfg, &schedule, &norm_ad, &skeleton, b, rng, false, Some(0), dev).0);
-    training_loop!(model, ds, &cfg.optim, device, observer, progress, ema, ModelKind::Mdm, &meta, loss, eval, cfg.model.init(device))
+    let meta = WeightsMeta {
+        config: cfg.model.clone(),
+        motion_norm: ds.norm.motion.clone(),
+        traj_norm: ds.norm.trajectory.clone(),
+        provenance,
+    };
+    let (mut model, mut ema, mut progress) = start::<_, MdmConfig>(
+        cfg.model.init(&ad),
+        ModelKind::Mdm,
+        resume,
+        cfg.optim.ema_decay,
+        &ad,
+    )?;
+    let loss = |m: &Mdm, b: &HostBatch, rng: &mut Rng, dev: &Device, train: bool| {
+        mdm_batch_loss(
+            m, cfg, &schedule, &norm_ad, &skeleton, b, rng, train, None, dev,
+        )
+    };
+    let eval = |m: &Mdm, b: &HostBatch, rng: &mut Rng, dev: &Device| {
+        scalar(
+            mdm_batch_loss(
+                m,
+                cfg,
+                &schedule,
+                &norm_ad,
+                &skeleton,
+                b,
+                rng,
+                false,
+                Some(0),
+                dev,
+            )
+            .0,
+        )
+    };
+    training_loop!(
+        model,
+        ds,
+        &cfg.optim,
+        device,
+        observer,
+        progress,
+        ema,
+        ModelKind::Mdm,
+        &meta,
+        loss,
+        eval,
+        cfg.model.init(device)
+    )
 }

@@ -88,7 +88,10 @@ pub enum WeightsError {
 
 /// The SHA-256 of bytes, in lower-case hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 struct Collect {
@@ -104,13 +107,19 @@ impl ModuleVisitor for Collect {
         self.path.pop();
     }
     fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        self.out.push((self.path.join("."), param.transform_for_save().val().into_data()));
+        self.out.push((
+            self.path.join("."),
+            param.transform_for_save().val().into_data(),
+        ));
     }
 }
 
 /// Every float parameter of a module by path, as f32 host data.
 pub fn parameters<M: Module>(module: &M) -> Vec<(String, Vec<usize>, Vec<f32>)> {
-    let mut c = Collect { path: Vec::new(), out: Vec::new() };
+    let mut c = Collect {
+        path: Vec::new(),
+        out: Vec::new(),
+    };
     module.visit(&mut c);
     c.out
         .into_iter()
@@ -145,11 +154,16 @@ impl ModuleMapper for Assign<'_> {
                 param
             }
             Some((shape, _)) if shape != expected => {
-                self.error.get_or_insert(WeightsError::Shape { name, got: shape, expected });
+                self.error.get_or_insert(WeightsError::Shape {
+                    name,
+                    got: shape,
+                    expected,
+                });
                 param
             }
             Some((shape, data)) => {
-                let t = Tensor::<D>::from_data(TensorData::new(data, shape), (self.device, DType::F32));
+                let t =
+                    Tensor::<D>::from_data(TensorData::new(data, shape), (self.device, DType::F32));
                 let id = param.id;
                 param.transform_for_load(t, id)
             }
@@ -159,8 +173,17 @@ impl ModuleMapper for Assign<'_> {
 
 /// Overwrites a module's parameters with named host tensors, checking that
 /// every parameter is present with the right shape and nothing is left over.
-pub fn assign<M: Module>(module: M, tensors: HashMap<String, (Vec<usize>, Vec<f32>)>, device: &Device) -> Result<M, WeightsError> {
-    let mut a = Assign { path: Vec::new(), tensors, device, error: None };
+pub fn assign<M: Module>(
+    module: M,
+    tensors: HashMap<String, (Vec<usize>, Vec<f32>)>,
+    device: &Device,
+) -> Result<M, WeightsError> {
+    let mut a = Assign {
+        path: Vec::new(),
+        tensors,
+        device,
+        error: None,
+    };
     let m = module.map(&mut a);
     if let Some(e) = a.error {
         return Err(e);
@@ -185,7 +208,9 @@ pub struct WeightsMeta<C> {
 }
 
 fn f16_bytes(v: &[f32]) -> Vec<u8> {
-    v.iter().flat_map(|x| half::f16::from_f32(*x).to_le_bytes()).collect()
+    v.iter()
+        .flat_map(|x| half::f16::from_f32(*x).to_le_bytes())
+        .collect()
 }
 
 fn f32_bytes(v: &[f32]) -> Vec<u8> {
@@ -193,7 +218,12 @@ fn f32_bytes(v: &[f32]) -> Vec<u8> {
 }
 
 /// Serialises a module with its metadata.
-pub fn save<M: Module, C: Serialize>(module: &M, kind: ModelKind, meta: &WeightsMeta<C>, precision: Precision) -> Result<Vec<u8>, WeightsError> {
+pub fn save<M: Module, C: Serialize>(
+    module: &M,
+    kind: ModelKind,
+    meta: &WeightsMeta<C>,
+    precision: Precision,
+) -> Result<Vec<u8>, WeightsError> {
     let params = parameters(module);
     let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = params
         .into_iter()
@@ -202,18 +232,38 @@ pub fn save<M: Module, C: Serialize>(module: &M, kind: ModelKind, meta: &Weights
             Precision::F32 => (format!("param.{p}"), Dtype::F32, shape, f32_bytes(&data)),
         })
         .collect();
-    for (name, s) in [("norm.motion", &meta.motion_norm), ("norm.traj", &meta.traj_norm)] {
-        owned.push((format!("{name}.mean"), Dtype::F32, vec![s.mean.len()], f32_bytes(&s.mean)));
-        owned.push((format!("{name}.std"), Dtype::F32, vec![s.std.len()], f32_bytes(&s.std)));
+    for (name, s) in [
+        ("norm.motion", &meta.motion_norm),
+        ("norm.traj", &meta.traj_norm),
+    ] {
+        owned.push((
+            format!("{name}.mean"),
+            Dtype::F32,
+            vec![s.mean.len()],
+            f32_bytes(&s.mean),
+        ));
+        owned.push((
+            format!("{name}.std"),
+            Dtype::F32,
+            vec![s.std.len()],
+            f32_bytes(&s.std),
+        ));
     }
     let views: Vec<(String, TensorView)> = owned
         .iter()
-        .map(|(n, d, s, b)| TensorView::new(*d, s.clone(), b).map(|v| (n.clone(), v)).map_err(|e| WeightsError::Container(e.to_string())))
+        .map(|(n, d, s, b)| {
+            TensorView::new(*d, s.clone(), b)
+                .map(|v| (n.clone(), v))
+                .map_err(|e| WeightsError::Container(e.to_string()))
+        })
         .collect::<Result<_, _>>()?;
     let mut info = HashMap::new();
     info.insert("format".to_string(), "smg-weights".to_string());
     info.insert("model".to_string(), kind.name().to_string());
-    info.insert("config".to_string(), serde_json::to_string(&meta.config).map_err(|e| WeightsError::Config(e.to_string()))?);
+    info.insert(
+        "config".to_string(),
+        serde_json::to_string(&meta.config).map_err(|e| WeightsError::Config(e.to_string()))?,
+    );
     info.insert("provenance".to_string(), meta.provenance.clone());
     safetensors::serialize(views, Some(info)).map_err(|e| WeightsError::Container(e.to_string()))
 }
@@ -228,34 +278,62 @@ pub struct Parsed<C> {
 
 /// Parses and validates a weights file of `kind`; with `expected_sha` the
 /// bytes must hash to it first.
-pub fn parse<C: DeserializeOwned>(bytes: &[u8], kind: ModelKind, expected_sha: Option<&str>) -> Result<Parsed<C>, WeightsError> {
+pub fn parse<C: DeserializeOwned>(
+    bytes: &[u8],
+    kind: ModelKind,
+    expected_sha: Option<&str>,
+) -> Result<Parsed<C>, WeightsError> {
     if let Some(expected) = expected_sha {
         let actual = sha256_hex(bytes);
         if !actual.eq_ignore_ascii_case(expected.trim()) {
-            return Err(WeightsError::Sha { expected: expected.to_string(), actual });
+            return Err(WeightsError::Sha {
+                expected: expected.to_string(),
+                actual,
+            });
         }
     }
     let st = SafeTensors::deserialize(bytes).map_err(|e| WeightsError::Container(e.to_string()))?;
-    let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| WeightsError::Container(e.to_string()))?;
+    let (_, header) =
+        SafeTensors::read_metadata(bytes).map_err(|e| WeightsError::Container(e.to_string()))?;
     let info = header.metadata().clone().unwrap_or_default();
     if info.get("format").map(String::as_str) != Some("smg-weights") {
-        return Err(WeightsError::Container("metadata `format` is not `smg-weights` (a dataset file?)".into()));
+        return Err(WeightsError::Container(
+            "metadata `format` is not `smg-weights` (a dataset file?)".into(),
+        ));
     }
     let found = info.get("model").cloned().unwrap_or_default();
     if found != kind.name() {
-        return Err(WeightsError::WrongModel { expected: kind.name(), found });
+        return Err(WeightsError::WrongModel {
+            expected: kind.name(),
+            found,
+        });
     }
-    let config: C = serde_json::from_str(info.get("config").map(String::as_str).unwrap_or("")).map_err(|e| WeightsError::Config(e.to_string()))?;
+    let config: C = serde_json::from_str(info.get("config").map(String::as_str).unwrap_or(""))
+        .map_err(|e| WeightsError::Config(e.to_string()))?;
     let mut params = HashMap::new();
     let mut norm: HashMap<String, Vec<f32>> = HashMap::new();
     for (name, t) in st.tensors() {
         let data: Vec<f32> = match t.dtype() {
-            Dtype::F16 => t.data().chunks_exact(2).map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32()).collect(),
-            Dtype::F32 => t.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect(),
-            other => return Err(WeightsError::Container(format!("tensor `{name}` has unsupported dtype {other:?}"))),
+            Dtype::F16 => t
+                .data()
+                .chunks_exact(2)
+                .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+                .collect(),
+            Dtype::F32 => t
+                .data()
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect(),
+            other => {
+                return Err(WeightsError::Container(format!(
+                    "tensor `{name}` has unsupported dtype {other:?}"
+                )))
+            }
         };
         if data.iter().any(|x| !x.is_finite()) {
-            return Err(WeightsError::Container(format!("tensor `{name}` holds NaN or infinite values")));
+            return Err(WeightsError::Container(format!(
+                "tensor `{name}` holds NaN or infinite values"
+            )));
         }
         if let Some(p) = name.strip_prefix("param.") {
             params.insert(p.to_string(), (t.shape().to_vec(), data));
@@ -264,27 +342,49 @@ pub fn parse<C: DeserializeOwned>(bytes: &[u8], kind: ModelKind, expected_sha: O
         }
     }
     let mut stats = |prefix: &str, dim: usize| -> Result<NormStats, WeightsError> {
-        let mean = norm.remove(&format!("{prefix}.mean")).ok_or_else(|| WeightsError::Norm(format!("{prefix}.mean missing")))?;
-        let std = norm.remove(&format!("{prefix}.std")).ok_or_else(|| WeightsError::Norm(format!("{prefix}.std missing")))?;
+        let mean = norm
+            .remove(&format!("{prefix}.mean"))
+            .ok_or_else(|| WeightsError::Norm(format!("{prefix}.mean missing")))?;
+        let std = norm
+            .remove(&format!("{prefix}.std"))
+            .ok_or_else(|| WeightsError::Norm(format!("{prefix}.std missing")))?;
         if mean.len() != dim || std.len() != dim || std.iter().any(|s| *s <= 0.0) {
-            return Err(WeightsError::Norm(format!("{prefix} must hold {dim} means and positive deviations")));
+            return Err(WeightsError::Norm(format!(
+                "{prefix} must hold {dim} means and positive deviations"
+            )));
         }
         Ok(NormStats { mean, std })
     };
     let motion_norm = stats("norm.motion", smg_core::frame::FRAME_DIM)?;
     let traj_norm = stats("norm.traj", smg_core::trajectory::TRAJ_DIM)?;
-    Ok(Parsed { meta: WeightsMeta { config, motion_norm, traj_norm, provenance: info.get("provenance").cloned().unwrap_or_default() }, params })
+    Ok(Parsed {
+        meta: WeightsMeta {
+            config,
+            motion_norm,
+            traj_norm,
+            provenance: info.get("provenance").cloned().unwrap_or_default(),
+        },
+        params,
+    })
 }
 
 /// Loads a trajectory model from weight bytes.
-pub fn load_tgm(bytes: &[u8], expected_sha: Option<&str>, device: &Device) -> Result<(crate::Tgm, WeightsMeta<crate::TgmConfig>), WeightsError> {
+pub fn load_tgm(
+    bytes: &[u8],
+    expected_sha: Option<&str>,
+    device: &Device,
+) -> Result<(crate::Tgm, WeightsMeta<crate::TgmConfig>), WeightsError> {
     let p: Parsed<crate::TgmConfig> = parse(bytes, ModelKind::Tgm, expected_sha)?;
     let model = assign(p.meta.config.init(device), p.params, device)?;
     Ok((model, p.meta))
 }
 
 /// Loads a motion diffusion model from weight bytes.
-pub fn load_mdm(bytes: &[u8], expected_sha: Option<&str>, device: &Device) -> Result<(crate::Mdm, WeightsMeta<crate::MdmConfig>), WeightsError> {
+pub fn load_mdm(
+    bytes: &[u8],
+    expected_sha: Option<&str>,
+    device: &Device,
+) -> Result<(crate::Mdm, WeightsMeta<crate::MdmConfig>), WeightsError> {
     let p: Parsed<crate::MdmConfig> = parse(bytes, ModelKind::Mdm, expected_sha)?;
     let model = assign(p.meta.config.init(device), p.params, device)?;
     Ok((model, p.meta))

@@ -14,15 +14,43 @@ use std::sync::OnceLock;
 
 fn tiny_dataset() -> &'static Dataset {
     static DS: OnceLock<Dataset> = OnceLock::new();
-    DS.get_or_init(|| Dataset::build(generate(&SynthConfig { frames: 6_000, seed: 21, players: 16 }, &|_| {}), 21, "test".into()).unwrap())
+    DS.get_or_init(|| {
+        Dataset::build(
+            generate(
+                &SynthConfig {
+                    frames: 6_000,
+                    seed: 21,
+                    players: 16,
+                },
+                &|_| {},
+            ),
+            21,
+            "test".into(),
+        )
+        .unwrap()
+    })
 }
 
 fn small_tgm() -> TgmConfig {
-    TgmConfig { layers: 2, heads: 2, d_model: 32, d_ff: 64, dropout: 0.0 }
+    TgmConfig {
+        layers: 2,
+        heads: 2,
+        d_model: 32,
+        d_ff: 64,
+        dropout: 0.0,
+    }
 }
 
 fn small_mdm() -> MdmConfig {
-    MdmConfig { layers: 2, heads: 2, d_model: 32, d_ff: 64, dropout: 0.0, steps: 4, past_dropout: 0.15 }
+    MdmConfig {
+        layers: 2,
+        heads: 2,
+        d_model: 32,
+        d_ff: 64,
+        dropout: 0.0,
+        steps: 4,
+        past_dropout: 0.15,
+    }
 }
 
 #[test]
@@ -39,8 +67,16 @@ fn token_paths_have_the_papers_shapes() {
     assert_eq!(out.dims(), [2, 45, 8]);
     assert_eq!(Tgm::TOKENS, 57);
     let mdm = MdmConfig::default().init(&dev);
-    let cond = MdmCondition { skill: tensor2(one_hot(&[1, 5], 6), b, 6, &dev), trajectory: Tensor::zeros([b, 45, 8], &dev), past: Tensor::zeros([b, 10, 168], &dev) };
-    let x0 = mdm.forward(Tensor::zeros([b, 45, 168], &dev), mdm.time_features(&[7, 0], &dev), &cond);
+    let cond = MdmCondition {
+        skill: tensor2(one_hot(&[1, 5], 6), b, 6, &dev),
+        trajectory: Tensor::zeros([b, 45, 8], &dev),
+        past: Tensor::zeros([b, 10, 168], &dev),
+    };
+    let x0 = mdm.forward(
+        Tensor::zeros([b, 45, 168], &dev),
+        mdm.time_features(&[7, 0], &dev),
+        &cond,
+    );
     assert_eq!(x0.dims(), [2, 45, 168]);
     assert_eq!(Mdm::TOKENS, 102);
     // Paper-sized parameter counts (≈ 6.3 M for the 8-layer TGM, ≈ 3.3 M for the MDM).
@@ -59,15 +95,31 @@ impl TrainObserver for Quiet {
 }
 
 fn schedule(steps: usize) -> OptimSchedule {
-    OptimSchedule { steps, batch_size: 16, lr: 3e-3, weight_decay: 0.0, warmup: 5, ema_decay: 0.9, epoch_steps: steps, eval_windows: 16, stride: 4, seed: 5, grad_clip: 1.0 }
+    OptimSchedule {
+        steps,
+        batch_size: 16,
+        lr: 3e-3,
+        weight_decay: 0.0,
+        warmup: 5,
+        ema_decay: 0.9,
+        epoch_steps: steps,
+        eval_windows: 16,
+        stride: 4,
+        seed: 5,
+        grad_clip: 1.0,
+    }
 }
 
 #[test]
 fn tgm_loss_falls_by_a_third_within_80_steps() {
     let ds = tiny_dataset();
     let mut obs = Quiet(Vec::new());
-    let cfg = TgmTrainConfig { model: small_tgm(), optim: schedule(80) };
-    let (_, progress) = train_tgm(ds, &cfg, &Device::flex(), None, &mut obs, String::new()).unwrap();
+    let cfg = TgmTrainConfig {
+        model: small_tgm(),
+        optim: schedule(80),
+    };
+    let (_, progress) =
+        train_tgm(ds, &cfg, &Device::flex(), None, &mut obs, String::new()).unwrap();
     let first = obs.0.first().unwrap().train;
     let last = obs.0.last().unwrap().train;
     assert!(last < 0.7 * first, "TGM loss {first} -> {last}");
@@ -78,7 +130,11 @@ fn tgm_loss_falls_by_a_third_within_80_steps() {
 fn mdm_loss_falls_by_a_third_within_60_steps() {
     let ds = tiny_dataset();
     let mut obs = Quiet(Vec::new());
-    let cfg = MdmTrainConfig { model: small_mdm(), optim: schedule(60), loss: smg_model::losses::MdmLossWeights::official() };
+    let cfg = MdmTrainConfig {
+        model: small_mdm(),
+        optim: schedule(60),
+        loss: smg_model::losses::MdmLossWeights::official(),
+    };
     train_mdm(ds, &cfg, &Device::flex(), None, &mut obs, String::new()).unwrap();
     let first = obs.0.first().unwrap().train;
     let last = obs.0.last().unwrap().train;
@@ -86,7 +142,12 @@ fn mdm_loss_falls_by_a_third_within_60_steps() {
 }
 
 fn meta<C>(config: C, ds: &Dataset) -> WeightsMeta<C> {
-    WeightsMeta { config, motion_norm: ds.norm.motion.clone(), traj_norm: ds.norm.trajectory.clone(), provenance: "test".into() }
+    WeightsMeta {
+        config,
+        motion_norm: ds.norm.motion.clone(),
+        traj_norm: ds.norm.trajectory.clone(),
+        provenance: "test".into(),
+    }
 }
 
 #[test]
@@ -116,32 +177,76 @@ fn save_load_is_bit_exact_and_f16_is_close() {
 fn bad_weights_are_rejected_with_clear_errors() {
     let dev = Device::flex();
     let ds = tiny_dataset();
-    let tgm_bytes = save(&small_tgm().init(&dev), ModelKind::Tgm, &meta(small_tgm(), ds), Precision::F16).unwrap();
+    let tgm_bytes = save(
+        &small_tgm().init(&dev),
+        ModelKind::Tgm,
+        &meta(small_tgm(), ds),
+        Precision::F16,
+    )
+    .unwrap();
     // Truncated.
-    let e = load_tgm(&tgm_bytes[..tgm_bytes.len() - 100], None, &dev).err().unwrap();
+    let e = load_tgm(&tgm_bytes[..tgm_bytes.len() - 100], None, &dev)
+        .err()
+        .unwrap();
     assert!(matches!(e, WeightsError::Container(_)), "{e}");
     // The other model.
     let e = load_mdm(&tgm_bytes, None, &dev).err().unwrap();
-    assert_eq!(e, WeightsError::WrongModel { expected: "mdm", found: "tgm".into() });
+    assert_eq!(
+        e,
+        WeightsError::WrongModel {
+            expected: "mdm",
+            found: "tgm".into()
+        }
+    );
     assert!(e.to_string().contains("tgm weights file, expected mdm"));
     // SHA mismatch.
-    let e = load_tgm(&tgm_bytes, Some(&"0".repeat(64)), &dev).err().unwrap();
+    let e = load_tgm(&tgm_bytes, Some(&"0".repeat(64)), &dev)
+        .err()
+        .unwrap();
     assert!(matches!(e, WeightsError::Sha { .. }), "{e}");
     // Wrong shapes: weights of a 32-wide model under a config that says 48.
-    let wide = TgmConfig { d_model: 48, ..small_tgm() };
-    let mislabelled = save(&small_tgm().init(&dev), ModelKind::Tgm, &meta(wide, ds), Precision::F16).unwrap();
+    let wide = TgmConfig {
+        d_model: 48,
+        ..small_tgm()
+    };
+    let mislabelled = save(
+        &small_tgm().init(&dev),
+        ModelKind::Tgm,
+        &meta(wide, ds),
+        Precision::F16,
+    )
+    .unwrap();
     let e = load_tgm(&mislabelled, None, &dev).err().unwrap();
     assert!(matches!(e, WeightsError::Shape { .. }), "{e}");
     // A missing parameter: a 1-layer file under a 2-layer config.
-    let shallow = save(&TgmConfig { layers: 1, ..small_tgm() }.init(&dev), ModelKind::Tgm, &meta(small_tgm(), ds), Precision::F16).unwrap();
-    assert!(matches!(load_tgm(&shallow, None, &dev).err().unwrap(), WeightsError::Missing(_)));
+    let shallow = save(
+        &TgmConfig {
+            layers: 1,
+            ..small_tgm()
+        }
+        .init(&dev),
+        ModelKind::Tgm,
+        &meta(small_tgm(), ds),
+        Precision::F16,
+    )
+    .unwrap();
+    assert!(matches!(
+        load_tgm(&shallow, None, &dev).err().unwrap(),
+        WeightsError::Missing(_)
+    ));
     // A dataset file is not weights.
     let e = load_tgm(&ds.to_bytes().unwrap(), None, &dev).err().unwrap();
     assert!(matches!(e, WeightsError::Container(_)), "{e}");
 }
 
 /// FK position error (m) of the x̂_0 prediction from pure noise at t = T−1 on held-out windows.
-fn x0_fk_error(model: &Mdm, cfg: &MdmConfig, ds: &Dataset, norm: &smg_core::NormStats, dev: &Device) -> f32 {
+fn x0_fk_error(
+    model: &Mdm,
+    cfg: &MdmConfig,
+    ds: &Dataset,
+    norm: &smg_core::NormStats,
+    dev: &Device,
+) -> f32 {
     let idx = WindowIndex::new(ds, Split::Test, 15);
     let windows = idx.spread(48);
     let mut b = make_batch(ds, &windows);
@@ -159,50 +264,97 @@ fn x0_fk_error(model: &Mdm, cfg: &MdmConfig, ds: &Dataset, norm: &smg_core::Norm
     let mut rng = Rng::new(77);
     let noise: Vec<f32> = (0..b.size * 45 * 168).map(|_| rng.normal()).collect();
     let cond = mdm_condition(&b, &vec![false; b.size], dev);
-    let pred = model.forward(tensor3(noise, b.size, 45, 168, dev), model.time_features(&vec![t; b.size], dev), &cond);
+    let pred = model.forward(
+        tensor3(noise, b.size, 45, 168, dev),
+        model.time_features(&vec![t; b.size], dev),
+        &cond,
+    );
     let nt = smg_model::losses::norm_tensors(norm, 168, dev);
     let den = |x: Tensor<3>| x * nt.1.clone() + nt.0.clone();
     let target = tensor3(b.future_motion.clone(), b.size, 45, 168, dev);
     let skel = smg_core::Skeleton::reference();
     let p = smg_model::fk::forward_kinematics(den(pred), &skel, dev);
     let g = smg_model::fk::forward_kinematics(den(target), &skel, dev);
-    (p - g).powf_scalar(2.0).sum_dim(3).sqrt().mean().into_scalar::<f32>()
+    (p - g)
+        .powf_scalar(2.0)
+        .sum_dim(3)
+        .sqrt()
+        .mean()
+        .into_scalar::<f32>()
 }
 
 #[test]
 fn committed_mdm_beats_random_weights_on_held_out_windows() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../weights/mdm.safetensors");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../weights/mdm.safetensors");
     let Ok(bytes) = std::fs::read(&path) else {
-        panic!("committed weights missing at {} (run ./scripts/train.sh)", path.display());
+        panic!(
+            "committed weights missing at {} (run ./scripts/train.sh)",
+            path.display()
+        );
     };
     let dev = Device::flex();
     let (trained, meta) = load_mdm(&bytes, None, &dev).unwrap();
     // Unseen players and seed: a fresh held-out set.
-    let ds = Dataset::build(generate(&SynthConfig { frames: 12_000, seed: 991, players: 32 }, &|_| {}), 991, "held-out".into()).unwrap();
+    let ds = Dataset::build(
+        generate(
+            &SynthConfig {
+                frames: 12_000,
+                seed: 991,
+                players: 32,
+            },
+            &|_| {},
+        ),
+        991,
+        "held-out".into(),
+    )
+    .unwrap();
     let e_trained = x0_fk_error(&trained, &meta.config, &ds, &meta.motion_norm, &dev);
     dev.seed(3);
     let random = meta.config.init(&dev);
     let e_random = x0_fk_error(&random, &meta.config, &ds, &meta.motion_norm, &dev);
     eprintln!("x0 FK error from t = T: trained {e_trained:.3} m, random {e_random:.3} m");
     // Measured with the shipped weights: trained 0.34 m, random 1.90 m.
-    assert!(e_trained < 0.3 * e_random, "trained {e_trained} vs random {e_random}");
+    assert!(
+        e_trained < 0.3 * e_random,
+        "trained {e_trained} vs random {e_random}"
+    );
     assert!(e_trained < 0.45, "trained weights should place joints within 45 cm on average from pure noise, got {e_trained}");
 }
 
 #[test]
 fn committed_tgm_beats_random_weights_on_held_out_windows() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../weights/tgm.safetensors");
-    let bytes = std::fs::read(&path).unwrap_or_else(|_| panic!("committed weights missing at {}", path.display()));
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../weights/tgm.safetensors");
+    let bytes = std::fs::read(&path)
+        .unwrap_or_else(|_| panic!("committed weights missing at {}", path.display()));
     let dev = Device::flex();
     let (trained, meta) = load_tgm(&bytes, None, &dev).unwrap();
-    let ds = Dataset::build(generate(&SynthConfig { frames: 12_000, seed: 992, players: 32 }, &|_| {}), 992, "held-out".into()).unwrap();
+    let ds = Dataset::build(
+        generate(
+            &SynthConfig {
+                frames: 12_000,
+                seed: 992,
+                players: 32,
+            },
+            &|_| {},
+        ),
+        992,
+        "held-out".into(),
+    )
+    .unwrap();
     let windows = WindowIndex::new(&ds, Split::Test, 15).spread(48);
     let b = make_batch(&ds, &windows);
     let renorm = |v: &[f32]| -> Vec<f32> {
-        v.iter().enumerate().map(|(k, x)| {
-            let f = k % 8;
-            (x * ds.norm.trajectory.std[f] + ds.norm.trajectory.mean[f] - meta.traj_norm.mean[f]) / meta.traj_norm.std[f]
-        }).collect()
+        v.iter()
+            .enumerate()
+            .map(|(k, x)| {
+                let f = k % 8;
+                (x * ds.norm.trajectory.std[f] + ds.norm.trajectory.mean[f]
+                    - meta.traj_norm.mean[f])
+                    / meta.traj_norm.std[f]
+            })
+            .collect()
     };
     // Mean ground-position error (m) of the predicted 1.5 s future.
     let error = |m: &Tgm| -> f32 {
@@ -214,11 +366,16 @@ fn committed_tgm_beats_random_weights_on_held_out_windows() {
             goal: tensor2(renorm(&b.goal), b.size, 8, &dev),
             noise: tensor3(noise, b.size, 45, 8, &dev),
         });
-        let p = pred.into_data().convert::<f32>().try_to_vec::<f32>().unwrap();
+        let p = pred
+            .into_data()
+            .convert::<f32>()
+            .try_to_vec::<f32>()
+            .unwrap();
         let g = renorm(&b.future_traj);
         let mut sum = 0.0;
         for i in 0..b.size * 45 {
-            let d = |v: &[f32], k: usize| v[i * 8 + k] * meta.traj_norm.std[k] + meta.traj_norm.mean[k];
+            let d =
+                |v: &[f32], k: usize| v[i * 8 + k] * meta.traj_norm.std[k] + meta.traj_norm.mean[k];
             sum += ((d(&p, 0) - d(&g, 0)).powi(2) + (d(&p, 1) - d(&g, 1)).powi(2)).sqrt();
         }
         sum / (b.size * 45) as f32
@@ -228,7 +385,10 @@ fn committed_tgm_beats_random_weights_on_held_out_windows() {
     let e_random = error(&meta.config.init(&dev));
     eprintln!("TGM future position error: trained {e_trained:.3} m, random {e_random:.3} m");
     // Measured with the shipped weights: trained 0.20 m, random 1.6–2.2 m.
-    assert!(e_trained < 0.3 * e_random, "trained {e_trained} vs random {e_random}");
+    assert!(
+        e_trained < 0.3 * e_random,
+        "trained {e_trained} vs random {e_random}"
+    );
 }
 
 struct Keep(Option<(Vec<u8>, Vec<u8>, Progress)>);
@@ -244,19 +404,55 @@ fn training_resumes_from_a_checkpoint() {
     let ds = tiny_dataset();
     let mut o = schedule(20);
     o.epoch_steps = 10;
-    let cfg = TgmTrainConfig { model: small_tgm(), optim: o.clone() };
+    let cfg = TgmTrainConfig {
+        model: small_tgm(),
+        optim: o.clone(),
+    };
     // A run stopped after its first epoch…
     let mut first = Keep(None);
-    let short = TgmTrainConfig { optim: OptimSchedule { steps: 10, ..o.clone() }, ..cfg.clone() };
+    let short = TgmTrainConfig {
+        optim: OptimSchedule {
+            steps: 10,
+            ..o.clone()
+        },
+        ..cfg.clone()
+    };
     train_tgm(ds, &short, &Device::flex(), None, &mut first, String::new()).unwrap();
     let (m, e, p) = first.0.expect("a checkpoint after the first epoch");
     assert_eq!(p.step, 10);
     // …continues from step 10 to 20 with the saved weights and EMA.
     let mut second = Keep(None);
-    let (_, progress) = train_tgm(ds, &cfg, &Device::flex(), Some(Resume { model: &m, ema: &e, progress: p }), &mut second, String::new()).unwrap();
+    let (_, progress) = train_tgm(
+        ds,
+        &cfg,
+        &Device::flex(),
+        Some(Resume {
+            model: &m,
+            ema: &e,
+            progress: p,
+        }),
+        &mut second,
+        String::new(),
+    )
+    .unwrap();
     assert_eq!(progress.step, 20);
-    assert!(progress.history.iter().any(|h| h.step == 10) && progress.history.iter().any(|h| h.step == 20));
+    assert!(
+        progress.history.iter().any(|h| h.step == 10)
+            && progress.history.iter().any(|h| h.step == 20)
+    );
     // A corrupt checkpoint is refused, not silently restarted.
-    let bad = Resume { model: &m[..m.len() / 2], ema: &e, progress: Progress::default() };
-    assert!(train_tgm(ds, &cfg, &Device::flex(), Some(bad), &mut Keep(None), String::new()).is_err());
+    let bad = Resume {
+        model: &m[..m.len() / 2],
+        ema: &e,
+        progress: Progress::default(),
+    };
+    assert!(train_tgm(
+        ds,
+        &cfg,
+        &Device::flex(),
+        Some(bad),
+        &mut Keep(None),
+        String::new()
+    )
+    .is_err());
 }

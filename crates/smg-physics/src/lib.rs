@@ -58,7 +58,12 @@ impl BallParams {
     /// Unity's settings on grass: rolling resistance 0.45 m/s² and a bounce
     /// with restitution 0.55 (a ball on natural turf keeps ~half its normal speed).
     pub fn grass() -> Self {
-        BallParams { rolling_resistance: 0.45, restitution: 0.55, bounce_threshold: 0.5, ..BallParams::unity() }
+        BallParams {
+            rolling_resistance: 0.45,
+            restitution: 0.55,
+            bounce_threshold: 0.5,
+            ..BallParams::unity()
+        }
     }
 
     /// Moment of inertia divided by mass (thin shell: ⅔ r²).
@@ -89,7 +94,12 @@ pub struct BallState {
 impl BallState {
     /// A ball at rest on the ground at (x, z).
     pub fn resting(x: f32, z: f32, params: &BallParams) -> Self {
-        BallState { position: Vec3::new(x, params.radius, z), velocity: Vec3::ZERO, spin: Vec3::ZERO, rotation: Quat::IDENTITY }
+        BallState {
+            position: Vec3::new(x, params.radius, z),
+            velocity: Vec3::ZERO,
+            spin: Vec3::ZERO,
+            rotation: Quat::IDENTITY,
+        }
     }
 
     /// Kinetic plus potential energy per unit mass (ground at y = radius is zero).
@@ -161,7 +171,11 @@ impl BallSim {
             let vn = s.velocity.y;
             let mut normal_impulse = 0.0;
             if vn < 0.0 {
-                let bounce = if -vn > p.bounce_threshold { -vn * p.restitution } else { 0.0 };
+                let bounce = if -vn > p.bounce_threshold {
+                    -vn * p.restitution
+                } else {
+                    0.0
+                };
                 normal_impulse = bounce - vn;
                 s.velocity.y = bounce;
             }
@@ -221,7 +235,11 @@ mod tests {
         for _ in 0..2000 {
             sim.step(sim.params.dt);
         }
-        assert!(sim.state.velocity.length() < 1e-4, "{:?}", sim.state.velocity);
+        assert!(
+            sim.state.velocity.length() < 1e-4,
+            "{:?}",
+            sim.state.velocity
+        );
         // With drag 0.2 (partly offset by the slower angular drag through friction)
         // and 0.45 m/s² resistance, a 5 m/s roll covers 8–16 m, like a pass on grass.
         let x = sim.state.position.x;
@@ -238,7 +256,11 @@ mod tests {
         st.spin = rolling_spin(v, p.radius);
         let mut sim = BallSim::new(p, st);
         sim.advance(10.0);
-        assert!(sim.state.velocity.x > 0.3, "only drag acts: {:?}", sim.state.velocity);
+        assert!(
+            sim.state.velocity.x > 0.3,
+            "only drag acts: {:?}",
+            sim.state.velocity
+        );
     }
 
     #[test]
@@ -267,7 +289,11 @@ mod tests {
         let mut sim = BallSim::new(p, st);
         sim.advance(1.0);
         let roll = rolling_spin(sim.state.velocity, p.radius);
-        assert!((sim.state.spin - roll).length() < 0.05 * roll.length().max(1.0), "{:?} vs {roll:?}", sim.state.spin);
+        assert!(
+            (sim.state.spin - roll).length() < 0.05 * roll.length().max(1.0),
+            "{:?} vs {roll:?}",
+            sim.state.spin
+        );
     }
 
     #[test]

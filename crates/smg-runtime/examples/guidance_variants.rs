@@ -15,7 +15,10 @@ use smg_runtime::guidance::{contact_loss_host, ContactLossParams};
 use smg_runtime::{GradientVariant, GuidanceSchedule, PlanRequest, Planner, PlannerOptions};
 
 fn main() {
-    let windows: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(24);
+    let windows: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(24);
     let dev = Device::flex();
     let tgm = std::fs::read("weights/tgm.safetensors").expect("run from the repository root");
     let mdm = std::fs::read("weights/mdm.safetensors").expect("run from the repository root");
@@ -24,12 +27,31 @@ fn main() {
     let mut k = 0;
     while requests.len() < windows {
         let skill = skills[k % skills.len()];
-        let clip = generate_clip(&ClipSpec { index: k, player: if k % 2 == 0 { 25 } else { 28 }, skill, trick: None, seconds: 8.0 }, 5000 + k as u64);
+        let clip = generate_clip(
+            &ClipSpec {
+                index: k,
+                player: if k % 2 == 0 { 25 } else { 28 },
+                skill,
+                trick: None,
+                seconds: 8.0,
+            },
+            5000 + k as u64,
+        );
         for start in (20..clip.len().saturating_sub(PAST_FRAMES + 46)).step_by(60) {
             let last = start + PAST_FRAMES - 1;
-            let (p0, p1) = (clip.frames[last].pose.root, clip.frames[last + 45].pose.root);
+            let (p0, p1) = (
+                clip.frames[last].pose.root,
+                clip.frames[last + 45].pose.root,
+            );
             let v = Vec2::new(p1.x - p0.x, p1.z - p0.z) / (45.0 / FPS);
-            requests.push(PlanRequest { skill, past: clip.frames[start..start + PAST_FRAMES].to_vec(), target_velocity: v, command_velocity: v, seed: requests.len() as u64, first_frame: 0 });
+            requests.push(PlanRequest {
+                skill,
+                past: clip.frames[start..start + PAST_FRAMES].to_vec(),
+                target_velocity: v,
+                command_velocity: v,
+                seed: requests.len() as u64,
+                first_frame: 0,
+            });
         }
         k += 1;
     }
@@ -38,32 +60,62 @@ fn main() {
     println!("|---|---|---|---|---|");
     for (name, schedule, variant) in [
         ("none", GuidanceSchedule::NONE, GradientVariant::PredictedX0),
-        ("end2, ∇ w.r.t. x̂0 (official code)", GuidanceSchedule::END2, GradientVariant::PredictedX0),
-        ("end2, ∇ w.r.t. x_t (paper text)", GuidanceSchedule::END2, GradientVariant::ThroughNetwork),
+        (
+            "end2, ∇ w.r.t. x̂0 (official code)",
+            GuidanceSchedule::END2,
+            GradientVariant::PredictedX0,
+        ),
+        (
+            "end2, ∇ w.r.t. x_t (paper text)",
+            GuidanceSchedule::END2,
+            GradientVariant::ThroughNetwork,
+        ),
     ] {
         let mut opts = PlannerOptions::default();
         opts.guidance.schedule = schedule;
         opts.guidance.variant = variant;
-        let planner = Planner::from_bytes(&tgm, &mdm, (None, None), &dev, opts).expect("weights load");
-        let (mut loss, mut positive, mut slide, mut slide_n, mut ms) = (0.0f32, 0usize, 0.0f32, 0usize, Vec::new());
+        let planner =
+            Planner::from_bytes(&tgm, &mdm, (None, None), &dev, opts).expect("weights load");
+        let (mut loss, mut positive, mut slide, mut slide_n, mut ms) =
+            (0.0f32, 0usize, 0.0f32, 0usize, Vec::new());
         for req in &requests {
             let plan = planner.plan_blocking(req).expect("plan");
             ms.push(plan.timings.total_ms);
-            let joints: Vec<_> = plan.frames.iter().map(|f| forward_kinematics(planner.skeleton(), &f.pose).positions).collect();
-            let balls: Vec<_> = plan.frames.iter().map(|f| match f.ball { BallEstimate::Controlled { position } if f.control_weight >= 0.05 => Some(position), _ => None }).collect();
+            let joints: Vec<_> = plan
+                .frames
+                .iter()
+                .map(|f| forward_kinematics(planner.skeleton(), &f.pose).positions)
+                .collect();
+            let balls: Vec<_> = plan
+                .frames
+                .iter()
+                .map(|f| match f.ball {
+                    BallEstimate::Controlled { position } if f.control_weight >= 0.05 => {
+                        Some(position)
+                    }
+                    _ => None,
+                })
+                .collect();
             let l = contact_loss_host(&joints, &balls, &ContactLossParams::default());
             loss += l;
             positive += (l > 0.0) as usize;
             for w in joints.windows(2) {
                 for j in [joint::L_FOOT, joint::R_FOOT] {
                     if w[1][j].y < 0.05 {
-                        slide += Vec2::new(w[1][j].x - w[0][j].x, w[1][j].z - w[0][j].z).length() * 100.0;
+                        slide += Vec2::new(w[1][j].x - w[0][j].x, w[1][j].z - w[0][j].z).length()
+                            * 100.0;
                         slide_n += 1;
                     }
                 }
             }
         }
         ms.sort_by(|a, b| a.total_cmp(b));
-        println!("| {name} | {:.3} | {positive} / {} | {:.2} | {:.0} |", loss / requests.len() as f32, requests.len(), slide / slide_n.max(1) as f32, ms[ms.len() / 2]);
+        println!(
+            "| {name} | {:.3} | {positive} / {} | {:.2} | {:.0} |",
+            loss / requests.len() as f32,
+            requests.len(),
+            slide / slide_n.max(1) as f32,
+            ms[ms.len() / 2]
+        );
     }
 }

@@ -12,8 +12,13 @@ use smg_runtime::{PlanRequest, Planner, PlannerOptions};
 fn main() {
     let dev = Device::flex();
     let tgm = std::fs::read("weights/tgm.safetensors").expect("run from the repository root");
-    let mdm = std::fs::read(std::env::var("MDM").unwrap_or("weights/mdm.safetensors".into())).expect("run from the repository root");
-    let schedule: smg_runtime::GuidanceSchedule = std::env::args().nth(1).unwrap_or("end2".into()).parse().unwrap();
+    let mdm = std::fs::read(std::env::var("MDM").unwrap_or("weights/mdm.safetensors".into()))
+        .expect("run from the repository root");
+    let schedule: smg_runtime::GuidanceSchedule = std::env::args()
+        .nth(1)
+        .unwrap_or("end2".into())
+        .parse()
+        .unwrap();
     let mut opts = PlannerOptions::default();
     opts.guidance.schedule = schedule;
     if let Some(v) = std::env::args().nth(2) {
@@ -21,8 +26,20 @@ fn main() {
     }
     println!("guidance {schedule} {:?}", opts.guidance.variant);
     let planner = Planner::from_bytes(&tgm, &mdm, (None, None), &dev, opts).expect("weights load");
-    for (k, skill) in [Skill::Dribble, Skill::Move, Skill::Stand, Skill::Shoot].into_iter().enumerate() {
-        let clip = generate_clip(&ClipSpec { index: k, player: 25, skill, trick: None, seconds: 8.0 }, 991 + k as u64);
+    for (k, skill) in [Skill::Dribble, Skill::Move, Skill::Stand, Skill::Shoot]
+        .into_iter()
+        .enumerate()
+    {
+        let clip = generate_clip(
+            &ClipSpec {
+                index: k,
+                player: 25,
+                skill,
+                trick: None,
+                seconds: 8.0,
+            },
+            991 + k as u64,
+        );
         for start in [30usize, 90, 150] {
             let past = clip.frames[start..start + PAST_FRAMES].to_vec();
             let last = start + PAST_FRAMES - 1;
@@ -30,7 +47,14 @@ fn main() {
             let p0 = clip.frames[last].pose.root;
             let p1 = clip.frames[fut].pose.root;
             let v = Vec2::new(p1.x - p0.x, p1.z - p0.z) / ((fut - last) as f32 / FPS);
-            let req = PlanRequest { skill, past, target_velocity: v, command_velocity: v, seed: 1, first_frame: 0 };
+            let req = PlanRequest {
+                skill,
+                past,
+                target_velocity: v,
+                command_velocity: v,
+                seed: 1,
+                first_frame: 0,
+            };
             let plan = planner.plan_blocking(&req).unwrap();
             let mut max_step = 0.0f32;
             let mut prev = p0;
@@ -40,10 +64,24 @@ fn main() {
             }
             let end = plan.frames[fut - last - 1].pose.root;
             if std::env::var("VERBOSE").is_ok() {
-                let by: Vec<String> = (0..45).step_by(5).map(|i| match plan.frames[i].ball { smg_core::frame::BallEstimate::Controlled { position } => format!("{:.2}/{:.2}", position.y, clip.frames[last + 1 + i].ball_position.y), _ => "free".into() }).collect();
+                let by: Vec<String> = (0..45)
+                    .step_by(5)
+                    .map(|i| match plan.frames[i].ball {
+                        smg_core::frame::BallEstimate::Controlled { position } => format!(
+                            "{:.2}/{:.2}",
+                            position.y,
+                            clip.frames[last + 1 + i].ball_position.y
+                        ),
+                        _ => "free".into(),
+                    })
+                    .collect();
                 println!("   ball y plan/gt: {}", by.join(" "));
                 for i in 0..1 {
-                    let (a, b, t) = (plan.frames[i].pose.root, clip.frames[last + 1 + i].pose.root, plan.trajectory[i].position);
+                    let (a, b, t) = (
+                        plan.frames[i].pose.root,
+                        clip.frames[last + 1 + i].pose.root,
+                        plan.trajectory[i].position,
+                    );
                     println!("   {i}: plan ({:.2},{:.2},{:.2}) gt ({:.2},{:.2},{:.2}) traj ({:.2},{:.2})", a.x - p0.x, a.y, a.z - p0.z, b.x - p0.x, b.y, b.z - p0.z, t.x - p0.x, t.y - p0.z);
                 }
             }

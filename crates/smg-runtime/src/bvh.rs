@@ -13,7 +13,9 @@ use std::fmt::Write;
 pub const UNITS_PER_METRE: f64 = 100.0;
 
 fn children(j: usize) -> Vec<usize> {
-    (0..JOINT_COUNT).filter(|c| PARENTS[*c] == j as i32).collect()
+    (0..JOINT_COUNT)
+        .filter(|c| PARENTS[*c] == j as i32)
+        .collect()
 }
 
 fn write_joint(out: &mut String, skel: &Skeleton, j: usize, depth: usize) {
@@ -26,9 +28,18 @@ fn write_joint(out: &mut String, skel: &Skeleton, j: usize, depth: usize) {
     }
     let _ = writeln!(out, "{pad}{{");
     let scale = UNITS_PER_METRE as f32;
-    let _ = writeln!(out, "{pad}  OFFSET {:.4} {:.4} {:.4}", o.x * scale, o.y * scale, o.z * scale);
+    let _ = writeln!(
+        out,
+        "{pad}  OFFSET {:.4} {:.4} {:.4}",
+        o.x * scale,
+        o.y * scale,
+        o.z * scale
+    );
     if PARENTS[j] < 0 {
-        let _ = writeln!(out, "{pad}  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation");
+        let _ = writeln!(
+            out,
+            "{pad}  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+        );
     } else {
         let _ = writeln!(out, "{pad}  CHANNELS 3 Zrotation Xrotation Yrotation");
     }
@@ -37,7 +48,13 @@ fn write_joint(out: &mut String, skel: &Skeleton, j: usize, depth: usize) {
         // An end site one tenth of the bone on, so viewers draw the last bone.
         let _ = writeln!(out, "{pad}  End Site");
         let _ = writeln!(out, "{pad}  {{");
-        let _ = writeln!(out, "{pad}    OFFSET {:.4} {:.4} {:.4}", o.x * scale * 0.1, o.y * scale * 0.1, o.z * scale * 0.1);
+        let _ = writeln!(
+            out,
+            "{pad}    OFFSET {:.4} {:.4} {:.4}",
+            o.x * scale * 0.1,
+            o.y * scale * 0.1,
+            o.z * scale * 0.1
+        );
         let _ = writeln!(out, "{pad}  }}");
     }
     for c in kids {
@@ -63,7 +80,12 @@ pub fn write_bvh(skel: &Skeleton, frames: &[PlayedFrame]) -> String {
     let order = joint_order();
     for f in frames {
         let root = f.world_root();
-        let mut line = format!("{:.4} {:.4} {:.4}", root.x * UNITS_PER_METRE, root.y * UNITS_PER_METRE, root.z * UNITS_PER_METRE);
+        let mut line = format!(
+            "{:.4} {:.4} {:.4}",
+            root.x * UNITS_PER_METRE,
+            root.y * UNITS_PER_METRE,
+            root.z * UNITS_PER_METRE
+        );
         for &j in &order {
             let [z, x, y] = zxy_degrees(f.state.pose.rotations[j]);
             let _ = write!(line, " {z:.4} {x:.4} {y:.4}");
@@ -94,7 +116,9 @@ mod tests {
     fn zxy_angles_rebuild_the_rotation() {
         let q = Quat::from_euler(EulerRot::XYZ, 0.4, -1.1, 0.7);
         let [z, x, y] = zxy_degrees(q);
-        let back = Quat::from_rotation_z(z.to_radians()) * Quat::from_rotation_x(x.to_radians()) * Quat::from_rotation_y(y.to_radians());
+        let back = Quat::from_rotation_z(z.to_radians())
+            * Quat::from_rotation_x(x.to_radians())
+            * Quat::from_rotation_y(y.to_radians());
         assert!(back.angle_between(q) < 1e-4);
     }
 

@@ -49,7 +49,16 @@ impl Rot6 {
         let u = a2 - b1 * b1.dot(a2);
         let l2 = (u.length_squared() + 1e-8).sqrt();
         let b2 = u / l2;
-        Rot6 { a1, a2, l1, u, l2, b1, b2, b3: b1.cross(b2) }
+        Rot6 {
+            a1,
+            a2,
+            l1,
+            u,
+            l2,
+            b1,
+            b2,
+            b3: b1.cross(b2),
+        }
     }
 
     /// The matrix with rows b₁, b₂, b₃.
@@ -107,7 +116,11 @@ impl HostLoss {
     }
 
     fn fk(&self, x: &[f32]) -> LegFk {
-        let mut fk = LegFk { local: [None; JOINT_COUNT], global: [Mat3::IDENTITY; JOINT_COUNT], position: [Vec3::ZERO; JOINT_COUNT] };
+        let mut fk = LegFk {
+            local: [None; JOINT_COUNT],
+            global: [Mat3::IDENTITY; JOINT_COUNT],
+            position: [Vec3::ZERO; JOINT_COUNT],
+        };
         for &j in &self.rotated {
             fk.local[j] = Some(Rot6::new(&x[j * 6..j * 6 + 6]));
         }
@@ -132,10 +145,23 @@ impl HostLoss {
 
     /// The loss (as the device version computes it) and ∂L/∂x̂₀ for a
     /// normalised prediction of `frames × 168` values.
-    pub fn loss_and_gradient(&self, x0_normalised: &[f32], p: &ContactLossParams) -> (f32, Vec<f32>) {
+    pub fn loss_and_gradient(
+        &self,
+        x0_normalised: &[f32],
+        p: &ContactLossParams,
+    ) -> (f32, Vec<f32>) {
         let n = NET_FRAME_DIM;
         let frames = x0_normalised.len() / n;
-        let x: Vec<f32> = x0_normalised.chunks_exact(n).flat_map(|row| row.iter().zip(&self.std).zip(&self.mean).map(|((v, s), m)| v * s + m).collect::<Vec<_>>()).collect();
+        let x: Vec<f32> = x0_normalised
+            .chunks_exact(n)
+            .flat_map(|row| {
+                row.iter()
+                    .zip(&self.std)
+                    .zip(&self.mean)
+                    .map(|((v, s), m)| v * s + m)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
         let fks: Vec<LegFk> = x.chunks_exact(n).map(|row| self.fk(row)).collect();
         let balls: Vec<(Vec3, Vec3, f32, bool)> = x
             .chunks_exact(n)
@@ -143,7 +169,12 @@ impl HostLoss {
                 let root = Vec3::new(row[ROOT_POS], row[ROOT_POS + 1], row[ROOT_POS + 2]);
                 let rel = Vec3::new(row[BALL_REL], row[BALL_REL + 1], row[BALL_REL + 2]);
                 let w = row[CONTROL_WEIGHT];
-                (root + rel / w.max(RELIABLE_WEIGHT), rel, w, w > RELIABLE_WEIGHT)
+                (
+                    root + rel / w.max(RELIABLE_WEIGHT),
+                    rel,
+                    w,
+                    w > RELIABLE_WEIGHT,
+                )
             })
             .collect();
         let speed_limit = ContactThresholds::default().speed_per_frame;
@@ -234,17 +265,32 @@ impl HostLoss {
 }
 
 /// The DSG step of [`crate::guidance::dsg_step`] on host vectors (one sample).
-pub fn dsg_step_host(mean: &[f32], grad: &[f32], noise: Option<&[f32]>, sigma: f32, rate: f32) -> Vec<f32> {
+pub fn dsg_step_host(
+    mean: &[f32],
+    grad: &[f32],
+    noise: Option<&[f32]>,
+    sigma: f32,
+    rate: f32,
+) -> Vec<f32> {
     let n = mean.len() as f32;
     let r = n.sqrt() * sigma;
     let g_norm = grad.iter().map(|g| g * g).sum::<f32>().sqrt();
     let sample = |i: usize| noise.map_or(0.0, |z| z[i] * sigma);
     if g_norm <= 1e-12 {
-        return mean.iter().enumerate().map(|(i, m)| m + sample(i)).collect();
+        return mean
+            .iter()
+            .enumerate()
+            .map(|(i, m)| m + sample(i))
+            .collect();
     }
-    let d: Vec<f32> = (0..mean.len()).map(|i| sample(i) + (-grad[i] / g_norm * r - sample(i)) * rate).collect();
+    let d: Vec<f32> = (0..mean.len())
+        .map(|i| sample(i) + (-grad[i] / g_norm * r - sample(i)) * rate)
+        .collect();
     let d_norm = d.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-12);
-    mean.iter().zip(&d).map(|(m, v)| m + v / d_norm * r).collect()
+    mean.iter()
+        .zip(&d)
+        .map(|(m, v)| m + v / d_norm * r)
+        .collect()
 }
 
 #[cfg(test)]
@@ -262,8 +308,32 @@ mod tests {
     /// pelvis height, a ball near the feet that jumps around.
     fn prediction(rng: &mut Rng, frames: usize) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
         let n = NET_FRAME_DIM;
-        let mean: Vec<f32> = (0..n).map(|c| if c == ROOT_POS + 1 { 0.9 } else if c == CONTROL_WEIGHT { 0.6 } else if c % 6 == 0 && c < 144 { 1.0 } else if c % 6 == 4 && c < 144 { 1.0 } else { 0.0 }).collect();
-        let std: Vec<f32> = (0..n).map(|c| if c < 144 { 0.3 } else if (BALL_REL..BALL_REL + 3).contains(&c) { 0.4 } else { 0.2 }).collect();
+        let mean: Vec<f32> = (0..n)
+            .map(|c| {
+                if c == ROOT_POS + 1 {
+                    0.9
+                } else if c == CONTROL_WEIGHT {
+                    0.6
+                } else if c % 6 == 0 && c < 144 {
+                    1.0
+                } else if c % 6 == 4 && c < 144 {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let std: Vec<f32> = (0..n)
+            .map(|c| {
+                if c < 144 {
+                    0.3
+                } else if (BALL_REL..BALL_REL + 3).contains(&c) {
+                    0.4
+                } else {
+                    0.2
+                }
+            })
+            .collect();
         let x: Vec<f32> = (0..frames * n).map(|_| rng.normal()).collect();
         (x, mean, std)
     }
@@ -278,32 +348,66 @@ mod tests {
         let host = HostLoss::new(&mean, &std, &skeleton);
         let (loss, grad) = host.loss_and_gradient(&x, &params);
         let tensors = LossTensors::new(&mean, &std, &skeleton, &dev);
-        let leaf = Tensor::<3>::from_data(TensorData::new(x.clone(), [1, 45, NET_FRAME_DIM]), &dev).autodiff().require_grad();
+        let leaf = Tensor::<3>::from_data(TensorData::new(x.clone(), [1, 45, NET_FRAME_DIM]), &dev)
+            .autodiff()
+            .require_grad();
         let device_loss = contact_loss(leaf.clone(), &tensors, &params);
-        let want_loss = device_loss.clone().into_data().convert::<f32>().try_to_vec::<f32>().unwrap()[0];
+        let want_loss = device_loss
+            .clone()
+            .into_data()
+            .convert::<f32>()
+            .try_to_vec::<f32>()
+            .unwrap()[0];
         let grads = device_loss.sum().backward();
         let want = to_vec(leaf.grad(&grads).unwrap());
-        assert!(loss > 1.0, "the crafted prediction should have contact frames (loss {loss})");
-        assert!((loss - want_loss).abs() < 1e-3 * want_loss.max(1.0), "loss {loss} vs burn {want_loss}");
+        assert!(
+            loss > 1.0,
+            "the crafted prediction should have contact frames (loss {loss})"
+        );
+        assert!(
+            (loss - want_loss).abs() < 1e-3 * want_loss.max(1.0),
+            "loss {loss} vs burn {want_loss}"
+        );
         let scale = want.iter().map(|v| v.abs()).fold(0.0f32, f32::max);
-        let worst = grad.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
-        assert!(worst < 1e-3 * scale, "gradient differs from burn's by {worst} (largest component {scale})");
+        let worst = grad
+            .iter()
+            .zip(&want)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst < 1e-3 * scale,
+            "gradient differs from burn's by {worst} (largest component {scale})"
+        );
     }
 
     #[test]
     fn host_dsg_matches_the_device_step() {
         let dev = Device::flex();
         let mut rng = Rng::new(5);
-        let v = |rng: &mut Rng| (0..45 * NET_FRAME_DIM).map(|_| rng.normal()).collect::<Vec<f32>>();
+        let v = |rng: &mut Rng| {
+            (0..45 * NET_FRAME_DIM)
+                .map(|_| rng.normal())
+                .collect::<Vec<f32>>()
+        };
         let (mean, grad, noise) = (v(&mut rng), v(&mut rng), v(&mut rng));
-        let t = |d: &[f32]| Tensor::<3>::from_data(TensorData::new(d.to_vec(), [1, 45, NET_FRAME_DIM]), &dev);
+        let t = |d: &[f32]| {
+            Tensor::<3>::from_data(TensorData::new(d.to_vec(), [1, 45, NET_FRAME_DIM]), &dev)
+        };
         for noise in [Some(&noise[..]), None] {
             let host = dsg_step_host(&mean, &grad, noise, 0.3, 0.5);
             let device = to_vec(dsg_step(t(&mean), t(&grad), noise.map(t), 0.3, 0.5));
-            let worst = host.iter().zip(&device).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+            let worst = host
+                .iter()
+                .zip(&device)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f32, f32::max);
             assert!(worst < 1e-4, "DSG differs by {worst}");
         }
         let zero = vec![0.0; mean.len()];
-        assert_eq!(dsg_step_host(&mean, &zero, None, 0.3, 0.5), mean, "no gradient: the plain step");
+        assert_eq!(
+            dsg_step_host(&mean, &zero, None, 0.3, 0.5),
+            mean,
+            "no gradient: the plain step"
+        );
     }
 }

@@ -18,7 +18,9 @@ use serde::{Deserialize, Serialize};
 use smg_core::contact::ContactThresholds;
 use smg_core::fk::forward_kinematics;
 use smg_core::frame::BallEstimate;
-use smg_core::{FrameState, Skeleton, Skill, BALL_RADIUS, CONTROL_RADIUS, FPS, JOINT_COUNT, PAST_FRAMES};
+use smg_core::{
+    FrameState, Skeleton, Skill, BALL_RADIUS, CONTROL_RADIUS, FPS, JOINT_COUNT, PAST_FRAMES,
+};
 use smg_physics::{rolling_spin, BallParams, BallSim, BallState};
 use std::collections::VecDeque;
 
@@ -56,7 +58,17 @@ pub struct ControllerOptions {
 
 impl Default for ControllerOptions {
     fn default() -> Self {
-        ControllerOptions { replan_every: 15, seed: 0, ball: BallParams::grass(), recentre_radius: 32.0, record_seconds: 120.0, ball_return_s: 2.5, ball_on_ground: true, strike_foot_speed: 2.5, strike_reach: 0.3 }
+        ControllerOptions {
+            replan_every: 15,
+            seed: 0,
+            ball: BallParams::grass(),
+            recentre_radius: 32.0,
+            record_seconds: 120.0,
+            ball_return_s: 2.5,
+            ball_on_ground: true,
+            strike_foot_speed: 2.5,
+            strike_reach: 0.3,
+        }
     }
 }
 
@@ -120,7 +132,9 @@ struct ActivePlan {
 
 impl ActivePlan {
     fn frame(&self, index: u64) -> Option<&PlannedFrame> {
-        index.checked_sub(self.plan.first_frame).and_then(|i| self.plan.frames.get(i as usize))
+        index
+            .checked_sub(self.plan.first_frame)
+            .and_then(|i| self.plan.frames.get(i as usize))
     }
 }
 
@@ -171,13 +185,23 @@ fn shift_plan(plan: &mut Plan, shift: Vec3) {
 }
 
 fn blend_state(pose: &smg_core::Pose, ball: Vec3) -> BlendState {
-    BlendState { pose: pose.clone(), ball }
+    BlendState {
+        pose: pose.clone(),
+        ball,
+    }
 }
 
 impl Controller {
     /// A controller starting from `start` (its last frame becomes frame 0's past).
     pub fn new(start: &StartMotion, skeleton: Skeleton, options: ControllerOptions) -> Self {
-        let mut history: VecDeque<FrameState> = start.frames.iter().rev().take(PAST_FRAMES).rev().cloned().collect();
+        let mut history: VecDeque<FrameState> = start
+            .frames
+            .iter()
+            .rev()
+            .take(PAST_FRAMES)
+            .rev()
+            .cloned()
+            .collect();
         let last = history.back().cloned().unwrap_or_else(|| FrameState {
             pose: smg_core::Pose::rest(Vec3::new(0.0, 0.9, 0.0)),
             ball_position: Vec3::new(0.0, BALL_RADIUS, 0.3),
@@ -189,7 +213,15 @@ impl Controller {
             history.push_front(last.clone());
         }
         let joints = forward_kinematics(&skeleton, &last.pose).positions;
-        let ball = BallSim::new(options.ball, BallState { position: last.ball_position, velocity: last.ball_velocity, spin: rolling_spin(last.ball_velocity, options.ball.radius), rotation: last.ball_rotation });
+        let ball = BallSim::new(
+            options.ball,
+            BallState {
+                position: last.ball_position,
+                velocity: last.ball_velocity,
+                spin: rolling_spin(last.ball_velocity, options.ball.radius),
+                rotation: last.ball_rotation,
+            },
+        );
         Controller {
             options,
             skeleton,
@@ -288,7 +320,10 @@ impl Controller {
         }
         match &self.plan {
             None => true,
-            Some(p) => self.replan_now || self.frame >= p.plan.first_frame + self.options.replan_every as u64,
+            Some(p) => {
+                self.replan_now
+                    || self.frame >= p.plan.first_frame + self.options.replan_every as u64
+            }
         }
     }
 
@@ -303,7 +338,8 @@ impl Controller {
     /// The request [`Controller::plan_request`] would make now, without
     /// counting it (benchmarks replan from it and leave the session as it was).
     pub fn preview_request(&self) -> PlanRequest {
-        let seed = self.options.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (self.counters.requested + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let seed = self.options.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (self.counters.requested + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
         PlanRequest {
             skill: self.control.skill,
             past: self.history.iter().cloned().collect(),
@@ -318,7 +354,11 @@ impl Controller {
     /// that no longer reaches the next frame, is discarded (counted) and the
     /// current plan plays on.
     pub fn accept(&mut self, plan: Plan) -> Result<(), PlanRejection> {
-        let last = self.history.back().map(|f| f.pose.root).unwrap_or(Vec3::ZERO);
+        let last = self
+            .history
+            .back()
+            .map(|f| f.pose.root)
+            .unwrap_or(Vec3::ZERO);
         let check = plan.validate(last).and_then(|_| {
             if self.frame >= plan.first_frame + plan.frames.len() as u64 {
                 Err(PlanRejection::TooShort(0))
@@ -342,8 +382,19 @@ impl Controller {
                 None => source_prev.clone(),
             };
             let target = self.target_of(&plan.frames[i]);
-            let target_prev = if i > 0 { self.target_of(&plan.frames[i - 1]) } else { source_prev.clone() };
-            self.inertia = Inertializer::start(&source, &source_prev, &target, &target_prev, DT, BLEND_TIME_S);
+            let target_prev = if i > 0 {
+                self.target_of(&plan.frames[i - 1])
+            } else {
+                source_prev.clone()
+            };
+            self.inertia = Inertializer::start(
+                &source,
+                &source_prev,
+                &target,
+                &target_prev,
+                DT,
+                BLEND_TIME_S,
+            );
         }
         self.counters.accepted += 1;
         self.plan = Some(ActivePlan { plan });
@@ -359,14 +410,21 @@ impl Controller {
     }
 
     fn current_target(&self) -> Option<BlendState> {
-        self.plan.as_ref().and_then(|p| p.frame(self.frame)).map(|f| self.target_of(f))
+        self.plan
+            .as_ref()
+            .and_then(|p| p.frame(self.frame))
+            .map(|f| self.target_of(f))
     }
 
     /// Plays one frame (1/30 s).
     pub fn advance(&mut self) -> PlayedFrame {
         self.input.update(&self.control, DT);
         let skill = self.control.skill;
-        let planned = self.plan.as_ref().and_then(|p| p.frame(self.frame)).cloned();
+        let planned = self
+            .plan
+            .as_ref()
+            .and_then(|p| p.frame(self.frame))
+            .cloned();
         let last = self.history.back().cloned();
         self.shot_flight_s = (self.shot_flight_s - DT).max(0.0);
         let in_flight = self.shot_flight_s > 0.0;
@@ -376,16 +434,25 @@ impl Controller {
                 // puts it at the feet while it rolls away after a shot would
                 // pull it back through the air.
                 let reachable = match f.ball {
-                    BallEstimate::Controlled { position } => self.ball_controlled || horizontal_distance(position, self.ball.state.position) <= ACQUIRE_RADIUS,
+                    BallEstimate::Controlled { position } => {
+                        self.ball_controlled
+                            || horizontal_distance(position, self.ball.state.position)
+                                <= ACQUIRE_RADIUS
+                    }
                     BallEstimate::Free => false,
                 };
-                let controlled = reachable && f.control_weight > 0.0 && skill.has_ball() && !in_flight;
+                let controlled =
+                    reachable && f.control_weight > 0.0 && skill.has_ball() && !in_flight;
                 (self.target_of(f), controlled, f.ball_velocity)
             }
             None => {
                 self.counters.starved += 1;
                 let l = last.clone().expect("history is never empty");
-                (blend_state(&l.pose, self.ball.state.position), false, Vec3::ZERO)
+                (
+                    blend_state(&l.pose, self.ball.state.position),
+                    false,
+                    Vec3::ZERO,
+                )
             }
         };
         let blended = self.inertia.apply(&target, DT);
@@ -402,7 +469,11 @@ impl Controller {
                 p += d.at(*t);
                 *t += DT;
             }
-            p.y = if self.options.ball_on_ground { self.options.ball.radius } else { p.y.max(self.options.ball.radius) };
+            p.y = if self.options.ball_on_ground {
+                self.options.ball.radius
+            } else {
+                p.y.max(self.options.ball.radius)
+            };
             let v = (p - prev_ball) / DT;
             self.ball.state.position = p;
             self.ball.state.velocity = v;
@@ -412,7 +483,11 @@ impl Controller {
             if self.ball_controlled && planned.is_some() {
                 // Released this frame: keep the faster of the played and the predicted velocity (a strike).
                 let played_v = self.ball.state.velocity;
-                let v = if model_ball_velocity.length() > played_v.length() && skill.has_ball() { model_ball_velocity } else { played_v };
+                let v = if model_ball_velocity.length() > played_v.length() && skill.has_ball() {
+                    model_ball_velocity
+                } else {
+                    played_v
+                };
                 self.ball.kick(v, rolling_spin(v, self.options.ball.radius));
             }
             self.ball.advance(DT);
@@ -421,29 +496,56 @@ impl Controller {
             let far = horizontal_distance(self.ball.state.position, pose.root) > CONTROL_RADIUS;
             if skill.has_ball() && far && self.ball_free_s > self.options.ball_return_s {
                 let fwd = pose.rotations[0] * Vec3::Z;
-                let fwd = Vec3::new(fwd.x, 0.0, fwd.z).try_normalize().unwrap_or(Vec3::Z);
-                self.ball.state = BallState { position: pose.root * Vec3::new(1.0, 0.0, 1.0) + fwd * 0.35 + Vec3::Y * self.options.ball.radius, velocity: Vec3::ZERO, spin: Vec3::ZERO, rotation: self.ball.state.rotation };
+                let fwd = Vec3::new(fwd.x, 0.0, fwd.z)
+                    .try_normalize()
+                    .unwrap_or(Vec3::Z);
+                self.ball.state = BallState {
+                    position: pose.root * Vec3::new(1.0, 0.0, 1.0)
+                        + fwd * 0.35
+                        + Vec3::Y * self.options.ball.radius,
+                    velocity: Vec3::ZERO,
+                    spin: Vec3::ZERO,
+                    rotation: self.ball.state.rotation,
+                };
                 self.ball_free_s = 0.0;
                 self.counters.ball_returns += 1;
             }
         }
         self.ball_controlled = model_ball;
         let spin = self.ball.state.spin;
-        self.ball.state.rotation = (Quat::from_scaled_axis(spin * DT) * self.ball.state.rotation).normalize();
+        self.ball.state.rotation =
+            (Quat::from_scaled_axis(spin * DT) * self.ball.state.rotation).normalize();
 
         let joints = forward_kinematics(&self.skeleton, &pose).positions;
         if skill == Skill::Shoot && !in_flight {
             self.try_strike(&joints, &pose);
         }
         let ball_pos = self.ball.state.position;
-        let contacts = ContactThresholds::default().label(&joints, &self.joints, skill.has_ball().then_some(ball_pos));
-        let state = FrameState { pose, ball_position: ball_pos, ball_velocity: self.ball.state.velocity, ball_rotation: self.ball.state.rotation, contacts };
+        let contacts = ContactThresholds::default().label(
+            &joints,
+            &self.joints,
+            skill.has_ball().then_some(ball_pos),
+        );
+        let state = FrameState {
+            pose,
+            ball_position: ball_pos,
+            ball_velocity: self.ball.state.velocity,
+            ball_rotation: self.ball.state.rotation,
+            contacts,
+        };
         self.joints = joints;
         self.history.push_back(state.clone());
         while self.history.len() > PAST_FRAMES {
             self.history.pop_front();
         }
-        let played = PlayedFrame { index: self.frame, state, joints: joints.to_vec(), origin: self.origin, ball_controlled: model_ball, skill };
+        let played = PlayedFrame {
+            index: self.frame,
+            state,
+            joints: joints.to_vec(),
+            origin: self.origin,
+            ball_controlled: model_ball,
+            skill,
+        };
         self.record.push_back(played.clone());
         let keep = (self.options.record_seconds * FPS).max(1.0) as usize;
         while self.record.len() > keep {
@@ -467,14 +569,22 @@ impl Controller {
         for j in [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT] {
             let v = (joints[j] - self.joints[j]) / DT;
             let speed = v.length();
-            if (joints[j] - ball).length() < self.options.strike_reach && speed > self.options.strike_foot_speed && best.is_none_or(|(s, _)| speed > s) {
+            if (joints[j] - ball).length() < self.options.strike_reach
+                && speed > self.options.strike_foot_speed
+                && best.is_none_or(|(s, _)| speed > s)
+            {
                 best = Some((speed, v));
             }
         }
         let Some((speed, v)) = best else { return };
         let facing = pose.rotations[0] * Vec3::Z;
-        let facing = Vec3::new(facing.x, 0.0, facing.z).try_normalize().unwrap_or(Vec3::Z);
-        let h = Vec3::new(v.x, 0.0, v.z).try_normalize().filter(|d| d.dot(facing) > 0.3).unwrap_or(facing);
+        let facing = Vec3::new(facing.x, 0.0, facing.z)
+            .try_normalize()
+            .unwrap_or(Vec3::Z);
+        let h = Vec3::new(v.x, 0.0, v.z)
+            .try_normalize()
+            .filter(|d| d.dot(facing) > 0.3)
+            .unwrap_or(facing);
         let ball_speed = (6.0 * speed).clamp(15.0, 32.0);
         let elevation = 10f32.to_radians();
         let velocity = h * ball_speed * elevation.cos() + Vec3::Y * ball_speed * elevation.sin();
@@ -488,7 +598,9 @@ impl Controller {
     /// Shifts play coordinates by whole metres when the player is far from
     /// the origin, so f32 positions stay small however long the session.
     fn maybe_recentre(&mut self) {
-        let Some(root) = self.history.back().map(|f| f.pose.root) else { return };
+        let Some(root) = self.history.back().map(|f| f.pose.root) else {
+            return;
+        };
         if Vec2::new(root.x, root.z).length() <= self.options.recentre_radius {
             return;
         }

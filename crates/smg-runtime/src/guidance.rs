@@ -21,7 +21,12 @@ use smg_core::FPS;
 use smg_model::fk::{joint_positions, SkeletonOffsets};
 
 /// The foot joints that may touch the ball, with their ground-height limits.
-pub const FOOT_JOINTS: [(usize, f32); 4] = [(joint::L_ANKLE, 0.10), (joint::R_ANKLE, 0.10), (joint::L_FOOT, 0.05), (joint::R_FOOT, 0.05)];
+pub const FOOT_JOINTS: [(usize, f32); 4] = [
+    (joint::L_ANKLE, 0.10),
+    (joint::R_ANKLE, 0.10),
+    (joint::L_FOOT, 0.05),
+    (joint::R_FOOT, 0.05),
+];
 
 /// Which gradient drives the guided step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -39,7 +44,9 @@ impl std::str::FromStr for GradientVariant {
         match s {
             "xt" | "through-network" => Ok(GradientVariant::ThroughNetwork),
             "x0" | "predicted-x0" => Ok(GradientVariant::PredictedX0),
-            _ => Err(format!("unknown gradient variant {s:?} (expected \"xt\" or \"x0\")")),
+            _ => Err(format!(
+                "unknown gradient variant {s:?} (expected \"xt\" or \"x0\")"
+            )),
         }
     }
 }
@@ -57,7 +64,11 @@ pub struct ContactLossParams {
 
 impl Default for ContactLossParams {
     fn default() -> Self {
-        ContactLossParams { accel_threshold: 2.0, contact_distance: 0.1, lifted_preference: 2.0 }
+        ContactLossParams {
+            accel_threshold: 2.0,
+            contact_distance: 0.1,
+            lifted_preference: 2.0,
+        }
     }
 }
 
@@ -77,9 +88,19 @@ pub struct LossTensors {
 impl LossTensors {
     /// Uploads the normalisation statistics (first 168 of the 174 numbers) and the skeleton.
     pub fn new(mean: &[f32], std: &[f32], skeleton: &smg_core::Skeleton, device: &Device) -> Self {
-        let up = |v: &[f32]| Tensor::<3>::from_data(TensorData::new(v[..NET_FRAME_DIM].to_vec(), [1, 1, NET_FRAME_DIM]), device);
+        let up = |v: &[f32]| {
+            Tensor::<3>::from_data(
+                TensorData::new(v[..NET_FRAME_DIM].to_vec(), [1, 1, NET_FRAME_DIM]),
+                device,
+            )
+        };
         let heights: Vec<f32> = FOOT_JOINTS.iter().map(|(_, h)| *h).collect();
-        LossTensors { mean: up(mean), std: up(std), offsets: SkeletonOffsets::new(skeleton, device), heights: Tensor::from_data(TensorData::new(heights, [1, 1, 4]), device) }
+        LossTensors {
+            mean: up(mean),
+            std: up(std),
+            offsets: SkeletonOffsets::new(skeleton, device),
+            heights: Tensor::from_data(TensorData::new(heights, [1, 1, 4]), device),
+        }
     }
 }
 
@@ -104,23 +125,47 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
 
     // ĉ_b from the ball's second difference (frames 1..f−1), zero at the ends.
     let bd = ball.clone().detach();
-    let acc = (bd.clone().slice([0..b, 2..f, 0..3]) - bd.clone().slice([0..b, 1..f - 1, 0..3]) * 2.0 + bd.slice([0..b, 0..f - 2, 0..3])) * (FPS * FPS);
+    let acc = (bd.clone().slice([0..b, 2..f, 0..3])
+        - bd.clone().slice([0..b, 1..f - 1, 0..3]) * 2.0
+        + bd.slice([0..b, 0..f - 2, 0..3]))
+        * (FPS * FPS);
     let acc_norm = acc.powf_scalar(2.0).sum_dim(2).sqrt(); // [b, f−2, 1]
     let edge = Tensor::<3>::zeros([b, 1, 1], &x.device());
-    let hit = Tensor::cat(vec![edge.clone(), acc_norm.greater_elem(p.accel_threshold).float(), edge], 1);
+    let hit = Tensor::cat(
+        vec![
+            edge.clone(),
+            acc_norm.greater_elem(p.accel_threshold).float(),
+            edge,
+        ],
+        1,
+    );
     let ball_contact = hit * reliable; // [b, f, 1]
 
     // Foot joints and their ground contact (official rule) on detached values.
     let fd = feet.clone().detach();
-    let height = fd.clone().slice([0..b, 0..f, 0..4, 1..2]).reshape([b, f, 4]);
-    let step = fd.clone().slice([0..b, 1..f, 0..4, 0..3]) - fd.clone().slice([0..b, 0..f - 1, 0..4, 0..3]);
-    let speed = step.powf_scalar(2.0).sum_dim(3).sqrt().reshape([b, f - 1, 4]);
+    let height = fd
+        .clone()
+        .slice([0..b, 0..f, 0..4, 1..2])
+        .reshape([b, f, 4]);
+    let step =
+        fd.clone().slice([0..b, 1..f, 0..4, 0..3]) - fd.clone().slice([0..b, 0..f - 1, 0..4, 0..3]);
+    let speed = step
+        .powf_scalar(2.0)
+        .sum_dim(3)
+        .sqrt()
+        .reshape([b, f - 1, 4]);
     let speed = Tensor::cat(vec![speed.clone().slice([0..b, 0..1, 0..4]), speed], 1);
     let thresholds = ContactThresholds::default();
-    let grounded = height.lower(k.heights.clone()).float() * speed.lower_elem(thresholds.speed_per_frame).float(); // [b, f, 4]
+    let grounded = height.lower(k.heights.clone()).float()
+        * speed.lower_elem(thresholds.speed_per_frame).float(); // [b, f, 4]
 
     let diff = feet - ball.unsqueeze_dim::<4>(2);
-    let dist = diff.powf_scalar(2.0).sum_dim(3).add_scalar(1e-8).sqrt().reshape([b, f, 4]);
+    let dist = diff
+        .powf_scalar(2.0)
+        .sum_dim(3)
+        .add_scalar(1e-8)
+        .sqrt()
+        .reshape([b, f, 4]);
     let weighted = dist * (grounded * (p.lifted_preference - 1.0)).add_scalar(1.0);
     let d = weighted.min_dim(2); // [b, f, 1]
     let far = d.clone().detach().greater_elem(p.contact_distance).float();
@@ -129,19 +174,26 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
 
 /// The same loss on host data, for measurement: joint positions and ball
 /// centres per frame (`None` where the ball is not controlled).
-pub fn contact_loss_host(joints: &[[Vec3; JOINT_COUNT]], balls: &[Option<Vec3>], p: &ContactLossParams) -> f32 {
+pub fn contact_loss_host(
+    joints: &[[Vec3; JOINT_COUNT]],
+    balls: &[Option<Vec3>],
+    p: &ContactLossParams,
+) -> f32 {
     let n = joints.len();
     let thresholds = ContactThresholds::default();
     let mut total = 0.0;
     for i in 1..n.saturating_sub(1) {
-        let (Some(a), Some(b0), Some(c)) = (balls[i - 1], balls[i], balls[i + 1]) else { continue };
+        let (Some(a), Some(b0), Some(c)) = (balls[i - 1], balls[i], balls[i + 1]) else {
+            continue;
+        };
         if ((c - b0 * 2.0 + a) * FPS * FPS).length() <= p.accel_threshold {
             continue;
         }
         let d = FOOT_JOINTS
             .iter()
             .map(|&(j, h)| {
-                let grounded = joints[i][j].y < h && (joints[i][j] - joints[i - 1][j]).length() < thresholds.speed_per_frame;
+                let grounded = joints[i][j].y < h
+                    && (joints[i][j] - joints[i - 1][j]).length() < thresholds.speed_per_frame;
                 (joints[i][j] - b0).length() * if grounded { p.lifted_preference } else { 1.0 }
             })
             .fold(f32::INFINITY, f32::min);
@@ -157,7 +209,13 @@ pub fn contact_loss_host(joints: &[[Vec3; JOINT_COUNT]], balls: &[Option<Vec3>],
 /// x_{t−1} = mean + r·d/‖d‖ (norms per sample). With `noise == None` (the
 /// last step, which adds no noise) d_sample = 0. A zero gradient leaves the
 /// plain step: mean + σ·z.
-pub fn dsg_step(mean: Tensor<3>, grad: Tensor<3>, noise: Option<Tensor<3>>, sigma: f32, rate: f32) -> Tensor<3> {
+pub fn dsg_step(
+    mean: Tensor<3>,
+    grad: Tensor<3>,
+    noise: Option<Tensor<3>>,
+    sigma: f32,
+    rate: f32,
+) -> Tensor<3> {
     let [b, f, c] = mean.dims();
     let n = (f * c) as f32;
     let r = n.sqrt() * sigma;
@@ -191,11 +249,22 @@ mod tests {
         let mean = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
         let grad = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
         let z = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
-        for (sigma, noise) in [(0.3f32, Some(z.clone())), (0.05, Some(z.clone())), (0.2, None)] {
+        for (sigma, noise) in [
+            (0.3f32, Some(z.clone())),
+            (0.05, Some(z.clone())),
+            (0.2, None),
+        ] {
             let x = dsg_step(mean.clone(), grad.clone(), noise, sigma, 0.5);
-            let d: f32 = vec(x - mean.clone()).iter().map(|v| v * v).sum::<f32>().sqrt();
+            let d: f32 = vec(x - mean.clone())
+                .iter()
+                .map(|v| v * v)
+                .sum::<f32>()
+                .sqrt();
             let want = (45.0f32 * 168.0).sqrt() * sigma;
-            assert!((d - want).abs() < 1e-3 * want, "‖x − mean‖ = {d}, √n·σ = {want}");
+            assert!(
+                (d - want).abs() < 1e-3 * want,
+                "‖x − mean‖ = {d}, √n·σ = {want}"
+            );
         }
     }
 
@@ -214,12 +283,32 @@ mod tests {
         let dev = Device::flex();
         let mean = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
         let z = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
-        let x = dsg_step(mean.clone(), Tensor::zeros([1, 45, 168], &dev), Some(z.clone()), 0.3, 0.5);
+        let x = dsg_step(
+            mean.clone(),
+            Tensor::zeros([1, 45, 168], &dev),
+            Some(z.clone()),
+            0.3,
+            0.5,
+        );
         let want = mean.clone() + z * 0.3;
-        let e = vec(x).iter().zip(vec(want)).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        let e = vec(x)
+            .iter()
+            .zip(vec(want))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
         assert!(e < 1e-5);
-        let last = dsg_step(mean.clone(), Tensor::zeros([1, 45, 168], &dev), None, 0.3, 0.5);
-        let e = vec(last).iter().zip(vec(mean)).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        let last = dsg_step(
+            mean.clone(),
+            Tensor::zeros([1, 45, 168], &dev),
+            None,
+            0.3,
+            0.5,
+        );
+        let e = vec(last)
+            .iter()
+            .zip(vec(mean))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
         assert!(e < 1e-6, "the last step without a gradient is the mean");
     }
 }

@@ -26,7 +26,12 @@ pub struct HfteParams {
 
 impl Default for HfteParams {
     fn default() -> Self {
-        HfteParams { position: 0.4, direction: 2.2, idle: 1.6, idle_speed: 0.1 }
+        HfteParams {
+            position: 0.4,
+            direction: 2.2,
+            idle: 1.6,
+            idle_speed: 0.1,
+        }
     }
 }
 
@@ -56,8 +61,13 @@ pub fn extend_by_reflection(path: &[TrajSample], extra: usize) -> Vec<TrajSample
 /// sample in this ground frame (the last one is the origin).
 pub fn continue_from_past(predicted: &[TrajSample], prev: TrajSample) -> Vec<TrajSample> {
     let n = predicted.len();
-    let Some(first) = predicted.first() else { return Vec::new() };
-    let expected = TrajSample { position: -prev.position, yaw: wrap_angle(-prev.yaw) };
+    let Some(first) = predicted.first() else {
+        return Vec::new();
+    };
+    let expected = TrajSample {
+        position: -prev.position,
+        yaw: wrap_angle(-prev.yaw),
+    };
     let dp = expected.position - first.position;
     let dy = wrap_angle(expected.yaw - first.yaw);
     predicted
@@ -65,7 +75,10 @@ pub fn continue_from_past(predicted: &[TrajSample], prev: TrajSample) -> Vec<Tra
         .enumerate()
         .map(|(i, p)| {
             let f = (1.0 - i as f32 / (n.max(2) - 1) as f32).powi(2);
-            TrajSample { position: p.position + dp * f, yaw: wrap_angle(p.yaw + dy * f) }
+            TrajSample {
+                position: p.position + dp * f,
+                yaw: wrap_angle(p.yaw + dy * f),
+            }
         })
         .collect()
 }
@@ -118,7 +131,10 @@ pub fn straight_line(velocity: Vec2, frames: usize) -> Vec<TrajSample> {
     (0..frames)
         .map(|i| {
             let turn = ((i + 1) as f32 / 15.0).min(1.0);
-            TrajSample { position: velocity * ((i + 1) as f32 / FPS), yaw: wrap_angle(facing * turn) }
+            TrajSample {
+                position: velocity * ((i + 1) as f32 / FPS),
+                yaw: wrap_angle(facing * turn),
+            }
         })
         .collect()
 }
@@ -128,7 +144,12 @@ mod tests {
     use super::*;
 
     fn curve() -> Vec<TrajSample> {
-        (0..45).map(|i| TrajSample { position: Vec2::new((i as f32 * 0.05).sin(), i as f32 * 0.06), yaw: i as f32 * 0.01 }).collect()
+        (0..45)
+            .map(|i| TrajSample {
+                position: Vec2::new((i as f32 * 0.05).sin(), i as f32 * 0.06),
+                yaw: i as f32 * 0.01,
+            })
+            .collect()
     }
 
     #[test]
@@ -137,9 +158,15 @@ mod tests {
         let v = Vec2::new(3.0, 0.0);
         let b = blend(&p, v, &HfteParams::default());
         assert_eq!(b.len(), 45);
-        assert!((b[0].position - p[0].position).length() < 0.02, "first sample stays on the prediction");
+        assert!(
+            (b[0].position - p[0].position).length() < 0.02,
+            "first sample stays on the prediction"
+        );
         let end = v * 45.0 / FPS;
-        assert!((b[44].position - end).length() < 0.25 * (p[44].position - end).length(), "the end is pulled most of the way to the target");
+        assert!(
+            (b[44].position - end).length() < 0.25 * (p[44].position - end).length(),
+            "the end is pulled most of the way to the target"
+        );
         assert!((b[44].yaw - std::f32::consts::FRAC_PI_2).abs() < 0.01);
     }
 
@@ -148,13 +175,24 @@ mod tests {
         for v in [Vec2::ZERO, Vec2::new(0.0, 5.5), Vec2::new(-4.0, -2.0)] {
             // A prediction in the target's ballpark: 70 % of its speed, with a wobble.
             let p: Vec<TrajSample> = (0..45)
-                .map(|i| TrajSample { position: v * 0.7 * ((i + 1) as f32 / FPS) + Vec2::new((i as f32 * 0.2).sin() * 0.1, 0.0), yaw: 0.0 })
+                .map(|i| TrajSample {
+                    position: v * 0.7 * ((i + 1) as f32 / FPS)
+                        + Vec2::new((i as f32 * 0.2).sin() * 0.1, 0.0),
+                    yaw: 0.0,
+                })
                 .collect();
             let b = blend(&p, v, &HfteParams::default());
-            let mut prev = TrajSample { position: Vec2::ZERO, yaw: 0.0 };
+            let mut prev = TrajSample {
+                position: Vec2::ZERO,
+                yaw: 0.0,
+            };
             let limit = v.length() / FPS * 1.6 + 0.05;
             for s in &b {
-                assert!((s.position - prev.position).length() < limit, "{v:?}: jump {} > {limit}", (s.position - prev.position).length());
+                assert!(
+                    (s.position - prev.position).length() < limit,
+                    "{v:?}: jump {} > {limit}",
+                    (s.position - prev.position).length()
+                );
                 assert!(wrap_angle(s.yaw - prev.yaw).abs() < 0.5);
                 prev = *s;
             }
@@ -171,7 +209,12 @@ mod tests {
 
     #[test]
     fn reflection_continues_the_path_through_its_end() {
-        let p: Vec<TrajSample> = (0..45).map(|i| TrajSample { position: Vec2::new(0.0, i as f32 * 0.1), yaw: 0.2 }).collect();
+        let p: Vec<TrajSample> = (0..45)
+            .map(|i| TrajSample {
+                position: Vec2::new(0.0, i as f32 * 0.1),
+                yaw: 0.2,
+            })
+            .collect();
         let e = extend_by_reflection(&p, 10);
         assert_eq!(e.len(), 55);
         for (i, s) in e.iter().enumerate() {
@@ -183,7 +226,10 @@ mod tests {
     #[test]
     fn continuity_correction_starts_where_the_past_leads_and_keeps_the_end() {
         let p = curve();
-        let prev = TrajSample { position: Vec2::new(0.0, -0.1), yaw: -0.02 };
+        let prev = TrajSample {
+            position: Vec2::new(0.0, -0.1),
+            yaw: -0.02,
+        };
         let c = continue_from_past(&p, prev);
         assert!((c[0].position - Vec2::new(0.0, 0.1)).length() < 1e-5);
         assert!((c[0].yaw - 0.02).abs() < 1e-5);

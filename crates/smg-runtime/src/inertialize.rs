@@ -51,7 +51,11 @@ pub struct Decay3([Decay; 3]);
 impl Decay3 {
     /// Fades `x0` (moving at `v0` per second) to zero within `blend` seconds.
     pub fn new(x0: Vec3, v0: Vec3, blend: f32) -> Self {
-        Decay3([Decay::new(x0.x, v0.x, blend), Decay::new(x0.y, v0.y, blend), Decay::new(x0.z, v0.z, blend)])
+        Decay3([
+            Decay::new(x0.x, v0.x, blend),
+            Decay::new(x0.y, v0.y, blend),
+            Decay::new(x0.z, v0.z, blend),
+        ])
     }
 
     /// The offset `t` seconds after the start.
@@ -80,7 +84,12 @@ pub struct Inertializer {
 
 impl Default for Inertializer {
     fn default() -> Self {
-        Inertializer { root: Decay3::default(), rotations: [Decay3::default(); JOINT_COUNT], ball: Decay3::default(), elapsed: f32::INFINITY }
+        Inertializer {
+            root: Decay3::default(),
+            rotations: [Decay3::default(); JOINT_COUNT],
+            ball: Decay3::default(),
+            elapsed: f32::INFINITY,
+        }
     }
 }
 
@@ -93,17 +102,38 @@ impl Inertializer {
     /// Starts a transition: `source` / `source_prev` are what would have been
     /// played now and one frame ago, `target` / `target_prev` the new plan's
     /// frames for the same times; `dt` is the frame time.
-    pub fn start(source: &BlendState, source_prev: &BlendState, target: &BlendState, target_prev: &BlendState, dt: f32, blend: f32) -> Self {
+    pub fn start(
+        source: &BlendState,
+        source_prev: &BlendState,
+        target: &BlendState,
+        target_prev: &BlendState,
+        dt: f32,
+        blend: f32,
+    ) -> Self {
         let vel = |now: Vec3, prev: Vec3| (now - prev) / dt;
-        let root = Decay3::new(source.pose.root - target.pose.root, vel(source.pose.root, source_prev.pose.root) - vel(target.pose.root, target_prev.pose.root), blend);
+        let root = Decay3::new(
+            source.pose.root - target.pose.root,
+            vel(source.pose.root, source_prev.pose.root)
+                - vel(target.pose.root, target_prev.pose.root),
+            blend,
+        );
         let mut rotations = [Decay3::default(); JOINT_COUNT];
         for (j, r) in rotations.iter_mut().enumerate() {
             let x0 = rot_diff(source.pose.rotations[j], target.pose.rotations[j]);
             let x_prev = rot_diff(source_prev.pose.rotations[j], target_prev.pose.rotations[j]);
             *r = Decay3::new(x0, (x0 - x_prev) / dt, blend);
         }
-        let ball = Decay3::new(source.ball - target.ball, vel(source.ball, source_prev.ball) - vel(target.ball, target_prev.ball), blend);
-        Inertializer { root, rotations, ball, elapsed: 0.0 }
+        let ball = Decay3::new(
+            source.ball - target.ball,
+            vel(source.ball, source_prev.ball) - vel(target.ball, target_prev.ball),
+            blend,
+        );
+        Inertializer {
+            root,
+            rotations,
+            ball,
+            elapsed: 0.0,
+        }
     }
 
     /// Whether an offset is still being faded.
@@ -129,9 +159,11 @@ impl Inertializer {
         for (j, r) in pose.rotations.iter_mut().enumerate() {
             *r = (quat_from_axis_angle(self.rotations[j].at(t)) * *r).normalize();
         }
-        BlendState { pose, ball: target.ball + self.ball.at(t) }
+        BlendState {
+            pose,
+            ball: target.ball + self.ball.at(t),
+        }
     }
-
 }
 
 #[cfg(test)]
@@ -143,7 +175,10 @@ mod tests {
         let d = Decay::new(1.0, -2.0, 0.2);
         assert!((d.at(0.0) - 1.0).abs() < 1e-6);
         let h = 1e-4;
-        assert!(((d.at(h) - d.at(0.0)) / h + 2.0).abs() < 0.01, "initial velocity kept");
+        assert!(
+            ((d.at(h) - d.at(0.0)) / h + 2.0).abs() < 0.01,
+            "initial velocity kept"
+        );
         assert!(d.at(0.2).abs() < 1e-6 && d.at(0.1999).abs() < 1e-4);
         assert_eq!(d.at(1.0), 0.0);
     }
@@ -154,8 +189,14 @@ mod tests {
         a.rotations[4] = Quat::from_rotation_x(0.6);
         let mut b = Pose::rest(Vec3::new(0.05, 0.9, 0.02));
         b.rotations[4] = Quat::from_rotation_x(0.2);
-        let s = BlendState { pose: a, ball: Vec3::new(0.3, 0.11, 0.4) };
-        let t = BlendState { pose: b, ball: Vec3::new(0.35, 0.11, 0.4) };
+        let s = BlendState {
+            pose: a,
+            ball: Vec3::new(0.3, 0.11, 0.4),
+        };
+        let t = BlendState {
+            pose: b,
+            ball: Vec3::new(0.35, 0.11, 0.4),
+        };
         let mut i = Inertializer::start(&s, &s, &t, &t, 1.0 / 30.0, BLEND_TIME_S);
         let first = i.apply(&t, 1.0 / 30.0);
         assert!((first.pose.root - s.pose.root).length() < 1e-5);

@@ -117,7 +117,10 @@ pub struct ControlInput {
 
 impl Default for ControlInput {
     fn default() -> Self {
-        ControlInput { direction: None, skill: Skill::Stand }
+        ControlInput {
+            direction: None,
+            skill: Skill::Stand,
+        }
     }
 }
 
@@ -137,7 +140,11 @@ pub struct Smoothing {
 
 impl Default for Smoothing {
     fn default() -> Self {
-        Smoothing { gain: 0.112, decay: 0.017, max_turn_deg_per_s: 145.0 }
+        Smoothing {
+            gain: 0.112,
+            decay: 0.017,
+            max_turn_deg_per_s: 145.0,
+        }
     }
 }
 
@@ -155,20 +162,35 @@ pub struct InputState {
 
 impl Default for InputState {
     fn default() -> Self {
-        InputState { smoothing: Smoothing::default(), held: 0.0, last: None, skill: Skill::Stand, command: Vec2::ZERO, velocity: Vec2::ZERO }
+        InputState {
+            smoothing: Smoothing::default(),
+            held: 0.0,
+            last: None,
+            skill: Skill::Stand,
+            command: Vec2::ZERO,
+            velocity: Vec2::ZERO,
+        }
     }
 }
 
 impl InputState {
     /// Advances by one frame of `dt` seconds with the user's current input.
     pub fn update(&mut self, input: &ControlInput, dt: f32) {
-        let dt = if dt.is_finite() { dt.clamp(0.0, 0.25) } else { 0.0 };
+        let dt = if dt.is_finite() {
+            dt.clamp(0.0, 0.25)
+        } else {
+            0.0
+        };
         self.skill = input.skill;
         match input.direction {
             Some(d) => {
                 // Holding any direction keeps the hold time (changing
                 // direction at speed does not drop back to a jog).
-                self.held = if self.last.is_some() { (self.held + dt).min(60.0) } else { 0.0 };
+                self.held = if self.last.is_some() {
+                    (self.held + dt).min(60.0)
+                } else {
+                    0.0
+                };
                 self.command = d.vector() * SpeedCurve::for_skill(input.skill).speed(self.held);
             }
             None => {
@@ -187,9 +209,19 @@ impl InputState {
         let step_min = s.decay * want.max(1.0) * frames;
         let gap = want - speed;
         let change = gap * (1.0 - (1.0 - s.gain).powf(frames));
-        let change = if gap.abs() <= step_min { gap } else { change.signum() * change.abs().max(step_min) };
+        let change = if gap.abs() <= step_min {
+            gap
+        } else {
+            change.signum() * change.abs().max(step_min)
+        };
         let new_speed = (speed + change).max(0.0);
-        let dir_now = if speed > 1e-3 { v / speed } else if want > 1e-3 { target / want } else { return Vec2::ZERO };
+        let dir_now = if speed > 1e-3 {
+            v / speed
+        } else if want > 1e-3 {
+            target / want
+        } else {
+            return Vec2::ZERO;
+        };
         let dir_want = if want > 1e-3 { target / want } else { dir_now };
         let max_turn = s.max_turn_deg_per_s.to_radians() * dt;
         let angle = dir_now.angle_to(dir_want);
@@ -227,7 +259,10 @@ mod tests {
     fn arrows_map_to_the_documented_axes() {
         assert!((Direction8::Right.vector() - Vec2::new(1.0, 0.0)).length() < 1e-6);
         assert!((Direction8::Up.vector() - Vec2::new(0.0, -1.0)).length() < 1e-6);
-        assert_eq!(Direction8::from_keys(true, false, false, true), Some(Direction8::UpRight));
+        assert_eq!(
+            Direction8::from_keys(true, false, false, true),
+            Some(Direction8::UpRight)
+        );
         assert_eq!(Direction8::from_keys(true, true, false, false), None);
         for d in Direction8::ALL {
             assert_eq!(Direction8::from_vector(d.vector() * 0.7), Some(d));
@@ -247,12 +282,18 @@ mod tests {
     #[test]
     fn smoothed_velocity_follows_turns_at_a_bounded_rate_and_stops() {
         let mut s = InputState::default();
-        let right = ControlInput { direction: Some(Direction8::Right), skill: Skill::Dribble };
+        let right = ControlInput {
+            direction: Some(Direction8::Right),
+            skill: Skill::Dribble,
+        };
         for _ in 0..90 {
             s.update(&right, 1.0 / 30.0);
         }
         assert!(s.velocity().x > 3.0, "{:?}", s.velocity());
-        let left = ControlInput { direction: Some(Direction8::Left), skill: Skill::Dribble };
+        let left = ControlInput {
+            direction: Some(Direction8::Left),
+            skill: Skill::Dribble,
+        };
         let mut prev = s.velocity();
         for _ in 0..30 {
             s.update(&left, 1.0 / 30.0);
@@ -262,7 +303,10 @@ mod tests {
             }
             prev = v;
         }
-        let idle = ControlInput { direction: None, skill: Skill::Dribble };
+        let idle = ControlInput {
+            direction: None,
+            skill: Skill::Dribble,
+        };
         for _ in 0..120 {
             s.update(&idle, 1.0 / 30.0);
         }
@@ -272,7 +316,10 @@ mod tests {
     #[test]
     fn holding_for_minutes_stays_finite() {
         let mut s = InputState::default();
-        let hold = ControlInput { direction: Some(Direction8::Down), skill: Skill::Move };
+        let hold = ControlInput {
+            direction: Some(Direction8::Down),
+            skill: Skill::Move,
+        };
         for _ in 0..30 * 600 {
             s.update(&hold, 1.0 / 30.0);
         }

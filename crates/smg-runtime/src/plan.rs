@@ -107,18 +107,34 @@ impl Plan {
                 return Err(PlanRejection::NonFinite(i));
             }
             let step = (f.pose.root - prev).length();
-            let limit = if i == 0 { MAX_START_OFFSET_M } else { MAX_ROOT_STEP_M };
+            let limit = if i == 0 {
+                MAX_START_OFFSET_M
+            } else {
+                MAX_ROOT_STEP_M
+            };
             if step > limit {
-                return Err(PlanRejection::Exploding { frame: i, what: format!("root moves {step:.2} m in one frame") });
+                return Err(PlanRejection::Exploding {
+                    frame: i,
+                    what: format!("root moves {step:.2} m in one frame"),
+                });
             }
             if f.pose.root.y < 0.0 || f.pose.root.y > MAX_ROOT_HEIGHT_M {
-                return Err(PlanRejection::Exploding { frame: i, what: format!("pelvis height {:.2} m", f.pose.root.y) });
+                return Err(PlanRejection::Exploding {
+                    frame: i,
+                    what: format!("pelvis height {:.2} m", f.pose.root.y),
+                });
             }
             if (f.pose.root - start_root).length() > 30.0 {
-                return Err(PlanRejection::Exploding { frame: i, what: "root is more than 30 m from the start".into() });
+                return Err(PlanRejection::Exploding {
+                    frame: i,
+                    what: "root is more than 30 m from the start".into(),
+                });
             }
             if f.ball_velocity.length() > 60.0 {
-                return Err(PlanRejection::Exploding { frame: i, what: format!("ball speed {:.1} m/s", f.ball_velocity.length()) });
+                return Err(PlanRejection::Exploding {
+                    frame: i,
+                    what: format!("ball speed {:.1} m/s", f.ball_velocity.length()),
+                });
             }
             prev = f.pose.root;
         }

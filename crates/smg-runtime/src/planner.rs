@@ -18,9 +18,11 @@ use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use smg_core::frame::{decode, encode, FRAME_DIM, NET_FRAME_DIM};
 use smg_core::trajectory::{TrajSample, TRAJ_DIM};
-use smg_core::{FrameState, GroundFrame, NormStats, Rng, Skeleton, Skill, FPS, FUTURE_FRAMES, PAST_FRAMES};
-use smg_model::schedule::{SamplingError, SamplingSchedule};
+use smg_core::{
+    FrameState, GroundFrame, NormStats, Rng, Skeleton, Skill, FPS, FUTURE_FRAMES, PAST_FRAMES,
+};
 use smg_fast::{FastMdm, FastTgm, Kernel, MdmPrepared};
+use smg_model::schedule::{SamplingError, SamplingSchedule};
 use smg_model::tokens::{one_hot, sinusoid};
 use smg_model::weights::{load_mdm, load_tgm, WeightsError, WeightsMeta};
 use smg_model::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
@@ -44,7 +46,12 @@ pub struct GuidanceOptions {
 
 impl Default for GuidanceOptions {
     fn default() -> Self {
-        GuidanceOptions { schedule: GuidanceSchedule::END2, variant: GradientVariant::PredictedX0, rate: 0.5, loss: ContactLossParams::default() }
+        GuidanceOptions {
+            schedule: GuidanceSchedule::END2,
+            variant: GradientVariant::PredictedX0,
+            rate: 0.5,
+            loss: ContactLossParams::default(),
+        }
     }
 }
 
@@ -76,7 +83,15 @@ fn default_true() -> bool {
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        PlannerOptions { steps: None, guidance: GuidanceOptions::default(), use_tgm: true, hfte: HfteParams::default(), continuity: true, smoothing: true, packed_cpu: true }
+        PlannerOptions {
+            steps: None,
+            guidance: GuidanceOptions::default(),
+            use_tgm: true,
+            hfte: HfteParams::default(),
+            continuity: true,
+            smoothing: true,
+            packed_cpu: true,
+        }
     }
 }
 
@@ -110,7 +125,9 @@ pub enum PlannerError {
         source: WeightsError,
     },
     /// The two files do not belong together.
-    #[error("the trajectory and motion weights were trained on different normalisation statistics")]
+    #[error(
+        "the trajectory and motion weights were trained on different normalisation statistics"
+    )]
     MismatchedWeights,
     /// The step count cannot be sampled with this model.
     #[error(transparent)]
@@ -153,22 +170,51 @@ pub struct Planner {
 impl Planner {
     /// Loads both models from weight-file bytes (optionally checked against
     /// the manifests' SHA-256) onto `device`.
-    pub fn from_bytes(tgm: &[u8], mdm: &[u8], sha: (Option<&str>, Option<&str>), device: &Device, options: PlannerOptions) -> Result<Self, PlannerError> {
-        let (tgm_model, tgm_meta) = load_tgm(tgm, sha.0, device).map_err(|source| PlannerError::Weights { model: "trajectory (tgm)", source })?;
-        let (mdm_model, mdm_meta) = load_mdm(mdm, sha.1, device).map_err(|source| PlannerError::Weights { model: "motion (mdm)", source })?;
+    pub fn from_bytes(
+        tgm: &[u8],
+        mdm: &[u8],
+        sha: (Option<&str>, Option<&str>),
+        device: &Device,
+        options: PlannerOptions,
+    ) -> Result<Self, PlannerError> {
+        let (tgm_model, tgm_meta) =
+            load_tgm(tgm, sha.0, device).map_err(|source| PlannerError::Weights {
+                model: "trajectory (tgm)",
+                source,
+            })?;
+        let (mdm_model, mdm_meta) =
+            load_mdm(mdm, sha.1, device).map_err(|source| PlannerError::Weights {
+                model: "motion (mdm)",
+                source,
+            })?;
         Planner::new(tgm_model, tgm_meta, mdm_model, mdm_meta, device, options)
     }
 
     /// Builds a planner from loaded models.
-    pub fn new(tgm: Tgm, tgm_meta: WeightsMeta<TgmConfig>, mdm: Mdm, mdm_meta: WeightsMeta<MdmConfig>, device: &Device, options: PlannerOptions) -> Result<Self, PlannerError> {
+    pub fn new(
+        tgm: Tgm,
+        tgm_meta: WeightsMeta<TgmConfig>,
+        mdm: Mdm,
+        mdm_meta: WeightsMeta<MdmConfig>,
+        device: &Device,
+        options: PlannerOptions,
+    ) -> Result<Self, PlannerError> {
         if tgm_meta.traj_norm != mdm_meta.traj_norm {
             return Err(PlannerError::MismatchedWeights);
         }
         let trained = Schedule::cosine(mdm_meta.config.steps).map_err(|_| SamplingError::Zero)?;
-        let sampling = SamplingSchedule::respaced(&trained, options.steps.unwrap_or(trained.steps))?;
-        let time = (0..trained.steps).map(|t| mdm.time_features(&[t], device)).collect();
+        let sampling =
+            SamplingSchedule::respaced(&trained, options.steps.unwrap_or(trained.steps))?;
+        let time = (0..trained.steps)
+            .map(|t| mdm.time_features(&[t], device))
+            .collect();
         let skeleton = Skeleton::reference();
-        let loss = LossTensors::new(&mdm_meta.motion_norm.mean, &mdm_meta.motion_norm.std, &skeleton, device);
+        let loss = LossTensors::new(
+            &mdm_meta.motion_norm.mean,
+            &mdm_meta.motion_norm.std,
+            &skeleton,
+            device,
+        );
         let packed = if options.packed_cpu && *device == Device::flex() {
             let kernel = Kernel::detect();
             let d = mdm_meta.config.d_model;
@@ -176,7 +222,11 @@ impl Planner {
                 tgm: tgm.to_fast(kernel)?,
                 mdm: mdm.to_fast(kernel)?,
                 time: (0..trained.steps).map(|t| sinusoid(t as f32, d)).collect(),
-                loss: HostLoss::new(&mdm_meta.motion_norm.mean, &mdm_meta.motion_norm.std, &skeleton),
+                loss: HostLoss::new(
+                    &mdm_meta.motion_norm.mean,
+                    &mdm_meta.motion_norm.std,
+                    &skeleton,
+                ),
             })
         } else {
             None
@@ -230,7 +280,8 @@ impl Planner {
     /// Changes guidance, trajectory-model use or HFTE without reloading.
     pub fn set_options(&mut self, options: PlannerOptions) -> Result<(), PlannerError> {
         let trained = Schedule::cosine(self.trained_steps).map_err(|_| SamplingError::Zero)?;
-        self.sampling = SamplingSchedule::respaced(&trained, options.steps.unwrap_or(self.trained_steps))?;
+        self.sampling =
+            SamplingSchedule::respaced(&trained, options.steps.unwrap_or(self.trained_steps))?;
         self.options = options;
         Ok(())
     }
@@ -240,13 +291,18 @@ impl Planner {
     }
 
     async fn read(t: Tensor<3>) -> Result<Vec<f32>, PlannerError> {
-        let data = t.into_data_async().await.map_err(|e| PlannerError::Read(format!("{e:?}")))?;
+        let data = t
+            .into_data_async()
+            .await
+            .map_err(|e| PlannerError::Read(format!("{e:?}")))?;
         Self::values(data)
     }
 
     /// Host f32 values of data read from the device.
     fn values(data: TensorData) -> Result<Vec<f32>, PlannerError> {
-        data.convert::<f32>().try_to_vec::<f32>().map_err(|e| PlannerError::Read(format!("{e:?}")))
+        data.convert::<f32>()
+            .try_to_vec::<f32>()
+            .map_err(|e| PlannerError::Read(format!("{e:?}")))
     }
 
     /// Runs one replan.
@@ -254,7 +310,10 @@ impl Planner {
         let t0 = Instant::now();
         let mut timings = PlanTimings::default();
         if req.past.len() < PAST_FRAMES {
-            return Err(PlannerError::Request(format!("{} past frames, {PAST_FRAMES} needed", req.past.len())));
+            return Err(PlannerError::Request(format!(
+                "{} past frames, {PAST_FRAMES} needed",
+                req.past.len()
+            )));
         }
         let past = &req.past[req.past.len() - PAST_FRAMES..];
         let last = &past[PAST_FRAMES - 1];
@@ -276,7 +335,8 @@ impl Planner {
         let mut past_rows = Vec::with_capacity(PAST_FRAMES);
         let mut past_samples = Vec::with_capacity(PAST_FRAMES);
         for f in past {
-            let g = reference.to_local_frame(&GroundFrame::from_root(f.pose.root, f.pose.rotations[0]));
+            let g =
+                reference.to_local_frame(&GroundFrame::from_root(f.pose.root, f.pose.rotations[0]));
             let sample = TrajSample::from_frame(&g);
             past_samples.push(sample);
             past_rows.push(encode(f, &reference, has_ball));
@@ -287,16 +347,33 @@ impl Planner {
             self.motion_norm.normalize(&mut m);
             past_motion.extend_from_slice(&m[..NET_FRAME_DIM]);
         }
-        let mut goal = TrajSample { position: command * GOAL_HORIZON_S, yaw: target_yaw(command, 0.0) }.encode();
+        let mut goal = TrajSample {
+            position: command * GOAL_HORIZON_S,
+            yaw: target_yaw(command, 0.0),
+        }
+        .encode();
         self.traj_norm.normalize(&mut goal);
         let mut rng = Rng::new(req.seed);
         let steps = self.sampling.len();
-        let traj_noise: Vec<f32> = (0..FUTURE_FRAMES * TRAJ_DIM).map(|_| rng.normal()).collect();
-        let motion_noise: Vec<f32> = (0..(steps + 1) * FUTURE_FRAMES * NET_FRAME_DIM).map(|_| rng.normal()).collect();
+        let traj_noise: Vec<f32> = (0..FUTURE_FRAMES * TRAJ_DIM)
+            .map(|_| rng.normal())
+            .collect();
+        let motion_noise: Vec<f32> = (0..(steps + 1) * FUTURE_FRAMES * NET_FRAME_DIM)
+            .map(|_| rng.normal())
+            .collect();
         let skill_host = one_hot(&[req.skill.index()], Skill::COUNT);
-        let skill = || Tensor::<2>::from_data(TensorData::new(skill_host.clone(), [1, Skill::COUNT]), &self.device);
+        let skill = || {
+            Tensor::<2>::from_data(
+                TensorData::new(skill_host.clone(), [1, Skill::COUNT]),
+                &self.device,
+            )
+        };
         // burn's motion-model condition, built only where burn runs the network.
-        let burn_condition = |traj_rows: &[f32]| MdmCondition { skill: skill(), trajectory: self.tensor3(traj_rows.to_vec(), FUTURE_FRAMES, TRAJ_DIM), past: self.tensor3(past_motion.clone(), PAST_FRAMES, NET_FRAME_DIM) };
+        let burn_condition = |traj_rows: &[f32]| MdmCondition {
+            skill: skill(),
+            trajectory: self.tensor3(traj_rows.to_vec(), FUTURE_FRAMES, TRAJ_DIM),
+            past: self.tensor3(past_motion.clone(), PAST_FRAMES, NET_FRAME_DIM),
+        };
         timings.upload_ms = ms(t0);
 
         // Stage 1: trajectory.
@@ -308,7 +385,10 @@ impl Planner {
                     let out = self.tgm.forward(TgmInput {
                         skill: skill(),
                         past: self.tensor3(past_traj, PAST_FRAMES, TRAJ_DIM),
-                        goal: Tensor::from_data(TensorData::new(goal.to_vec(), [1, TRAJ_DIM]), &self.device),
+                        goal: Tensor::from_data(
+                            TensorData::new(goal.to_vec(), [1, TRAJ_DIM]),
+                            &self.device,
+                        ),
                         noise: self.tensor3(traj_noise, FUTURE_FRAMES, TRAJ_DIM),
                     });
                     Self::read(out).await?
@@ -328,14 +408,26 @@ impl Planner {
         timings.tgm_ms = ms(t1);
         let t2 = Instant::now();
         let trajectory = if self.options.use_tgm {
-            let predicted = if self.options.continuity { continue_from_past(&predicted, past_samples[PAST_FRAMES - 2]) } else { predicted };
+            let predicted = if self.options.continuity {
+                continue_from_past(&predicted, past_samples[PAST_FRAMES - 2])
+            } else {
+                predicted
+            };
             blend(&predicted, velocity, &self.options.hfte)
         } else {
             straight_line(velocity, FUTURE_FRAMES)
         };
         let mut traj_rows = Vec::with_capacity(FUTURE_FRAMES * TRAJ_DIM);
         for s in &trajectory {
-            let mut v = if s.position.is_finite() && s.yaw.is_finite() { s.encode() } else { TrajSample { position: Vec2::ZERO, yaw: 0.0 }.encode() };
+            let mut v = if s.position.is_finite() && s.yaw.is_finite() {
+                s.encode()
+            } else {
+                TrajSample {
+                    position: Vec2::ZERO,
+                    yaw: 0.0,
+                }
+                .encode()
+            };
             self.traj_norm.normalize(&mut v);
             traj_rows.extend_from_slice(&v);
         }
@@ -345,10 +437,19 @@ impl Planner {
         let raw = match &self.packed {
             Some(p) => {
                 let prepared = p.mdm.prepare(&skill_host, &traj_rows, &past_motion)?;
-                self.denoise_packed(p, &prepared, &|| burn_condition(&traj_rows), &motion_noise, &mut timings)?
+                self.denoise_packed(
+                    p,
+                    &prepared,
+                    &|| burn_condition(&traj_rows),
+                    &motion_noise,
+                    &mut timings,
+                )?
             }
             None => {
-                let noise = Tensor::<3>::from_data(TensorData::new(motion_noise, [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM]), &self.device);
+                let noise = Tensor::<3>::from_data(
+                    TensorData::new(motion_noise, [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM]),
+                    &self.device,
+                );
                 let x = self.denoise_burn(&burn_condition(&traj_rows), &noise, &mut timings);
                 Self::read(x).await?
             }
@@ -373,26 +474,57 @@ impl Planner {
             .iter()
             .map(|v| {
                 let d = decode(v, &reference);
-                PlannedFrame { pose: d.pose, ball: if has_ball { d.ball } else { smg_core::frame::BallEstimate::Free }, ball_velocity: d.ball_velocity, ball_rotation: d.ball_rotation, control_weight: if has_ball { d.control_weight } else { 0.0 } }
+                PlannedFrame {
+                    pose: d.pose,
+                    ball: if has_ball {
+                        d.ball
+                    } else {
+                        smg_core::frame::BallEstimate::Free
+                    },
+                    ball_velocity: d.ball_velocity,
+                    ball_rotation: d.ball_rotation,
+                    control_weight: if has_ball { d.control_weight } else { 0.0 },
+                }
             })
             .collect();
         timings.read_ms = ms(t3);
         timings.total_ms = ms(t0);
-        let trajectory = trajectory.iter().map(|s| TrajSample::from_frame(&reference.to_world_frame(&s.frame()))).collect();
-        Ok(Plan { first_frame: req.first_frame, frames, trajectory, timings })
+        let trajectory = trajectory
+            .iter()
+            .map(|s| TrajSample::from_frame(&reference.to_world_frame(&s.frame())))
+            .collect();
+        Ok(Plan {
+            first_frame: req.first_frame,
+            frames,
+            trajectory,
+            timings,
+        })
     }
 
     /// The denoising loop with burn's networks, all on the device.
-    fn denoise_burn(&self, cond: &MdmCondition, noise: &Tensor<3>, timings: &mut PlanTimings) -> Tensor<3> {
+    fn denoise_burn(
+        &self,
+        cond: &MdmCondition,
+        noise: &Tensor<3>,
+        timings: &mut PlanTimings,
+    ) -> Tensor<3> {
         let steps = self.sampling.len();
-        let z = |k: usize| noise.clone().slice([k..k + 1, 0..FUTURE_FRAMES, 0..NET_FRAME_DIM]);
+        let z = |k: usize| {
+            noise
+                .clone()
+                .slice([k..k + 1, 0..FUTURE_FRAMES, 0..NET_FRAME_DIM])
+        };
         let mut x = z(0);
         let g = &self.options.guidance;
         for k in 0..steps {
             let ts = Instant::now();
             let t = self.sampling.timesteps[k];
             let time = self.time[t].clone();
-            let (c1, c2, sigma) = (self.sampling.c1[k] as f32, self.sampling.c2[k] as f32, self.sampling.sigma[k] as f32);
+            let (c1, c2, sigma) = (
+                self.sampling.c1[k] as f32,
+                self.sampling.c2[k] as f32,
+                self.sampling.sigma[k] as f32,
+            );
             let last_step = k + 1 == steps;
             let guided = g.schedule.guided(k, steps);
             let step_noise = if last_step { None } else { Some(z(k + 1)) };
@@ -425,7 +557,14 @@ impl Planner {
     /// network, the plain steps, and a guided step's loss gradient and DSG
     /// ([`HostLoss`]; the x_t variant, which differentiates through the
     /// network, still runs burn's autodiff).
-    fn denoise_packed(&self, p: &PackedModels, prepared: &MdmPrepared, burn_condition: &dyn Fn() -> MdmCondition, noise: &[f32], timings: &mut PlanTimings) -> Result<Vec<f32>, PlannerError> {
+    fn denoise_packed(
+        &self,
+        p: &PackedModels,
+        prepared: &MdmPrepared,
+        burn_condition: &dyn Fn() -> MdmCondition,
+        noise: &[f32],
+        timings: &mut PlanTimings,
+    ) -> Result<Vec<f32>, PlannerError> {
         let steps = self.sampling.len();
         let n = FUTURE_FRAMES * NET_FRAME_DIM;
         let z = |k: usize| &noise[k * n..(k + 1) * n];
@@ -434,7 +573,11 @@ impl Planner {
         for k in 0..steps {
             let ts = Instant::now();
             let t = self.sampling.timesteps[k];
-            let (c1, c2, sigma) = (self.sampling.c1[k] as f32, self.sampling.c2[k] as f32, self.sampling.sigma[k] as f32);
+            let (c1, c2, sigma) = (
+                self.sampling.c1[k] as f32,
+                self.sampling.c2[k] as f32,
+                self.sampling.sigma[k] as f32,
+            );
             let last_step = k + 1 == steps;
             let guided = g.schedule.guided(k, steps);
             let step_noise = if last_step { None } else { Some(z(k + 1)) };
@@ -445,9 +588,16 @@ impl Planner {
                 dsg_step_host(&mean, &grad, step_noise, sigma, g.rate)
             } else if guided {
                 let x_t = self.tensor3(x.clone(), FUTURE_FRAMES, NET_FRAME_DIM);
-                let (x0, grad) = self.through_network(&x_t, self.time[t].clone(), &burn_condition());
+                let (x0, grad) =
+                    self.through_network(&x_t, self.time[t].clone(), &burn_condition());
                 let mean = x0 * c1 + x_t * c2;
-                let out = dsg_step(mean, grad, step_noise.map(|z| self.tensor3(z.to_vec(), FUTURE_FRAMES, NET_FRAME_DIM)), sigma, g.rate);
+                let out = dsg_step(
+                    mean,
+                    grad,
+                    step_noise.map(|z| self.tensor3(z.to_vec(), FUTURE_FRAMES, NET_FRAME_DIM)),
+                    sigma,
+                    g.rate,
+                );
                 Self::values(out.into_data())?
             } else {
                 let x0 = p.mdm.forward(&x, &p.time[t], prepared)?;
@@ -468,15 +618,24 @@ impl Planner {
     /// ∇ of the contact loss with respect to x̂₀ (the official code's variant).
     fn loss_gradient(&self, x0: &Tensor<3>) -> Tensor<3> {
         let leaf = x0.clone().autodiff().require_grad();
-        let grads = contact_loss(leaf.clone(), &self.loss, &self.options.guidance.loss).sum().backward();
+        let grads = contact_loss(leaf.clone(), &self.loss, &self.options.guidance.loss)
+            .sum()
+            .backward();
         leaf.grad(&grads).unwrap_or_else(|| x0.zeros_like())
     }
 
     /// x̂₀ and ∇ of the contact loss with respect to x_t, through burn's network.
-    fn through_network(&self, x: &Tensor<3>, time: Tensor<2>, cond: &MdmCondition) -> (Tensor<3>, Tensor<3>) {
+    fn through_network(
+        &self,
+        x: &Tensor<3>,
+        time: Tensor<2>,
+        cond: &MdmCondition,
+    ) -> (Tensor<3>, Tensor<3>) {
         let leaf = x.clone().autodiff().require_grad();
         let x0 = self.mdm.forward(leaf.clone(), time, cond);
-        let grads = contact_loss(x0.clone(), &self.loss, &self.options.guidance.loss).sum().backward();
+        let grads = contact_loss(x0.clone(), &self.loss, &self.options.guidance.loss)
+            .sum()
+            .backward();
         let grad = leaf.grad(&grads).unwrap_or_else(|| x.zeros_like());
         (x0.inner(), grad)
     }
@@ -499,7 +658,12 @@ pub fn smooth_motion(rows: &mut [[f32; FRAME_DIM]], past: &[[f32; FRAME_DIM]]) {
     if n < 3 || past.len() < 2 {
         return;
     }
-    let padded: Vec<[f32; FRAME_DIM]> = past[past.len() - 2..].iter().copied().chain(rows.iter().copied()).chain([rows[n - 2], rows[n - 3]]).collect();
+    let padded: Vec<[f32; FRAME_DIM]> = past[past.len() - 2..]
+        .iter()
+        .copied()
+        .chain(rows.iter().copied())
+        .chain([rows[n - 2], rows[n - 3]])
+        .collect();
     for (i, row) in rows.iter_mut().enumerate() {
         for c in 0..NET_FRAME_DIM {
             row[c] = (0..5).map(|k| K[k] * padded[i + k][c]).sum();

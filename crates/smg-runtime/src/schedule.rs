@@ -44,7 +44,11 @@ impl std::str::FromStr for GuidanceSchedule {
     type Err = String;
     /// Parses `none`, `endN`, `startM` or `startM+endN` (case-insensitive, spaces ignored).
     fn from_str(s: &str) -> Result<Self, String> {
-        let norm: String = s.chars().filter(|c| !c.is_whitespace()).collect::<String>().to_lowercase();
+        let norm: String = s
+            .chars()
+            .filter(|c| !c.is_whitespace())
+            .collect::<String>()
+            .to_lowercase();
         if norm == "none" || norm.is_empty() {
             return Ok(GuidanceSchedule::NONE);
         }
@@ -55,9 +59,13 @@ impl std::str::FromStr for GuidanceSchedule {
             } else if let Some(d) = part.strip_prefix("end") {
                 (&mut out.end, d)
             } else {
-                return Err(format!("guidance schedule {s:?}: expected none, endN, startM or startM+endN"));
+                return Err(format!(
+                    "guidance schedule {s:?}: expected none, endN, startM or startM+endN"
+                ));
             };
-            *field = digits.parse().map_err(|_| format!("guidance schedule {s:?}: {digits:?} is not a step count"))?;
+            *field = digits
+                .parse()
+                .map_err(|_| format!("guidance schedule {s:?}: {digits:?} is not a step count"))?;
         }
         Ok(out)
     }
@@ -74,7 +82,11 @@ mod tests {
         let guided: Vec<usize> = (0..8).filter(|k| s.guided(*k, 8)).collect();
         assert_eq!(guided, vec![0, 7]);
         assert_eq!("end2".parse::<GuidanceSchedule>().unwrap().count(8), 2);
-        assert!(GuidanceSchedule::END2.guided(6, 8) && GuidanceSchedule::END2.guided(7, 8) && !GuidanceSchedule::END2.guided(5, 8));
+        assert!(
+            GuidanceSchedule::END2.guided(6, 8)
+                && GuidanceSchedule::END2.guided(7, 8)
+                && !GuidanceSchedule::END2.guided(5, 8)
+        );
         assert_eq!("none".parse::<GuidanceSchedule>().unwrap().count(8), 0);
         assert!("middle3".parse::<GuidanceSchedule>().is_err());
         assert_eq!(GuidanceSchedule { start: 2, end: 0 }.to_string(), "start2");

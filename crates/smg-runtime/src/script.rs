@@ -21,16 +21,26 @@ pub struct ScriptEvent {
     /// Time, seconds.
     pub t: f32,
     /// New skill, if it changes.
-    #[serde(default, deserialize_with = "skill_name", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "skill_name",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub skill: Option<Skill>,
     /// New direction: absent keeps it, `null` releases the arrows.
-    #[serde(default, deserialize_with = "present", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub direction: Option<Option<Direction8>>,
 }
 
 fn skill_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Skill>, D::Error> {
     let name = String::deserialize(d)?;
-    name.parse::<Skill>().map(Some).map_err(|_| serde::de::Error::custom(format!("unknown skill {name:?}")))
+    name.parse::<Skill>()
+        .map(Some)
+        .map_err(|_| serde::de::Error::custom(format!("unknown skill {name:?}")))
 }
 
 fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<Direction8>>, D::Error> {
@@ -91,15 +101,32 @@ mod tests {
     #[test]
     fn events_apply_in_time_order_and_null_releases() {
         let s = InputScript::from_json(r#"{"events":[{"t":0,"skill":"dribble","direction":"right"},{"t":2,"direction":null},{"t":3,"skill":"shoot"}]}"#).unwrap();
-        assert_eq!(s.input_at(1.0), ControlInput { direction: Some(Direction8::Right), skill: Skill::Dribble });
-        assert_eq!(s.input_at(2.5), ControlInput { direction: None, skill: Skill::Dribble });
+        assert_eq!(
+            s.input_at(1.0),
+            ControlInput {
+                direction: Some(Direction8::Right),
+                skill: Skill::Dribble
+            }
+        );
+        assert_eq!(
+            s.input_at(2.5),
+            ControlInput {
+                direction: None,
+                skill: Skill::Dribble
+            }
+        );
         assert_eq!(s.input_at(3.5).skill, Skill::Shoot);
     }
 
     #[test]
     fn bad_scripts_say_what_is_wrong() {
-        let e = InputScript::from_json(r#"{"events":[{"t":0,"skill":"juggle"}]}"#).unwrap_err().to_string();
+        let e = InputScript::from_json(r#"{"events":[{"t":0,"skill":"juggle"}]}"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("juggle") || e.contains("unknown variant"), "{e}");
-        assert!(matches!(InputScript::from_json(r#"{"events":[{"t":2},{"t":1}]}"#), Err(ScriptError::Time(1))));
+        assert!(matches!(
+            InputScript::from_json(r#"{"events":[{"t":2},{"t":1}]}"#),
+            Err(ScriptError::Time(1))
+        ));
     }
 }

@@ -30,11 +30,20 @@ impl StartMotion {
     pub fn from_json(text: &str) -> Result<Self, StartMotionError> {
         let m: StartMotion = serde_json::from_str(text)?;
         if m.frames.len() < PAST_FRAMES {
-            return Err(StartMotionError::Invalid(format!("{} frames, {PAST_FRAMES} needed", m.frames.len())));
+            return Err(StartMotionError::Invalid(format!(
+                "{} frames, {PAST_FRAMES} needed",
+                m.frames.len()
+            )));
         }
         for (i, f) in m.frames.iter().enumerate() {
-            if !(f.pose.root.is_finite() && f.pose.rotations.iter().all(|q| q.is_finite()) && f.ball_position.is_finite() && f.ball_velocity.is_finite()) {
-                return Err(StartMotionError::Invalid(format!("frame {i} has a non-finite number")));
+            if !(f.pose.root.is_finite()
+                && f.pose.rotations.iter().all(|q| q.is_finite())
+                && f.ball_position.is_finite()
+                && f.ball_velocity.is_finite())
+            {
+                return Err(StartMotionError::Invalid(format!(
+                    "frame {i} has a non-finite number"
+                )));
             }
         }
         Ok(m)
@@ -42,6 +51,7 @@ impl StartMotion {
 
     /// The standing start built into the crate.
     pub fn standing() -> Self {
-        StartMotion::from_json(include_str!("../../../weights/start.json")).expect("the committed start motion is valid")
+        StartMotion::from_json(include_str!("../../../weights/start.json"))
+            .expect("the committed start motion is valid")
     }
 }

@@ -4,27 +4,60 @@
 
 use burn::tensor::{Device, Tensor, TensorData};
 use glam::Vec2;
-use smg_core::frame::{BallEstimate, NET_FRAME_DIM};
 use smg_core::fk::forward_kinematics;
+use smg_core::frame::{BallEstimate, NET_FRAME_DIM};
 use smg_core::{Rng, Skill, FPS};
 use smg_runtime::guidance::{contact_loss, contact_loss_host, ContactLossParams, LossTensors};
 use smg_runtime::input::{ControlInput, Direction8};
-use smg_runtime::{Controller, ControllerOptions, GuidanceSchedule, PlanRequest, PlayedFrame, Planner, PlannerOptions, StartMotion};
+use smg_runtime::{
+    Controller, ControllerOptions, GuidanceSchedule, PlanRequest, Planner, PlannerOptions,
+    PlayedFrame, StartMotion,
+};
 
 fn weights(name: &str) -> Vec<u8> {
-    std::fs::read(format!("{}/../../weights/{name}", env!("CARGO_MANIFEST_DIR"))).expect("committed weights")
+    std::fs::read(format!(
+        "{}/../../weights/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("committed weights")
 }
 
 fn planner(options: PlannerOptions) -> Planner {
-    Planner::from_bytes(&weights("tgm.safetensors"), &weights("mdm.safetensors"), (None, None), &Device::flex(), options).expect("weights load")
+    Planner::from_bytes(
+        &weights("tgm.safetensors"),
+        &weights("mdm.safetensors"),
+        (None, None),
+        &Device::flex(),
+        options,
+    )
+    .expect("weights load")
 }
 
 fn fast() -> PlannerOptions {
-    PlannerOptions { steps: Some(2), guidance: smg_runtime::GuidanceOptions { schedule: GuidanceSchedule::NONE, ..Default::default() }, ..Default::default() }
+    PlannerOptions {
+        steps: Some(2),
+        guidance: smg_runtime::GuidanceOptions {
+            schedule: GuidanceSchedule::NONE,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
 }
 
-fn run(p: &Planner, seed: u64, frames: usize, input: impl Fn(usize) -> ControlInput) -> (Vec<PlayedFrame>, Controller) {
-    let mut c = Controller::new(&StartMotion::standing(), p.skeleton().clone(), ControllerOptions { seed, ..Default::default() });
+fn run(
+    p: &Planner,
+    seed: u64,
+    frames: usize,
+    input: impl Fn(usize) -> ControlInput,
+) -> (Vec<PlayedFrame>, Controller) {
+    let mut c = Controller::new(
+        &StartMotion::standing(),
+        p.skeleton().clone(),
+        ControllerOptions {
+            seed,
+            ..Default::default()
+        },
+    );
     let out = (0..frames)
         .map(|i| {
             c.set_input(input(i));
@@ -41,7 +74,10 @@ fn dribble_with_turns(i: usize) -> ControlInput {
         3 => Some(Direction8::Left),
         _ => None,
     };
-    ControlInput { direction, skill: Skill::Dribble }
+    ControlInput {
+        direction,
+        skill: Skill::Dribble,
+    }
 }
 
 #[test]
@@ -57,20 +93,37 @@ fn same_seed_same_motion_other_seed_other_motion() {
 #[test]
 fn holding_right_moves_the_player_along_plus_x_with_the_ball() {
     let p = planner(PlannerOptions::default());
-    let (frames, c) = run(&p, 1, 90, |_| ControlInput { direction: Some(Direction8::Right), skill: Skill::Dribble });
+    let (frames, c) = run(&p, 1, 90, |_| ControlInput {
+        direction: Some(Direction8::Right),
+        skill: Skill::Dribble,
+    });
     let (first, last) = (frames[0].world_root(), frames[89].world_root());
-    assert!(last.x - first.x > 2.0, "moved {:.2} m along +x in 3 s", last.x - first.x);
+    assert!(
+        last.x - first.x > 2.0,
+        "moved {:.2} m along +x in 3 s",
+        last.x - first.x
+    );
     assert!((last.z - first.z).abs() < (last.x - first.x) * 0.5);
     let ball = frames[89].world_ball();
-    assert!(Vec2::new((ball.x - last.x) as f32, (ball.z - last.z) as f32).length() < 2.0, "ball within 2 m");
+    assert!(
+        Vec2::new((ball.x - last.x) as f32, (ball.z - last.z) as f32).length() < 2.0,
+        "ball within 2 m"
+    );
     assert_eq!(c.counters().rejected, 0);
 }
 
 #[test]
 fn a_bad_plan_is_discarded_and_the_previous_one_plays_on() {
     let p = planner(fast());
-    let mut c = Controller::new(&StartMotion::standing(), p.skeleton().clone(), ControllerOptions::default());
-    c.set_input(ControlInput { direction: Some(Direction8::Down), skill: Skill::Dribble });
+    let mut c = Controller::new(
+        &StartMotion::standing(),
+        p.skeleton().clone(),
+        ControllerOptions::default(),
+    );
+    c.set_input(ControlInput {
+        direction: Some(Direction8::Down),
+        skill: Skill::Dribble,
+    });
     for _ in 0..20 {
         c.step_blocking(&p).unwrap();
     }
@@ -83,17 +136,29 @@ fn a_bad_plan_is_discarded_and_the_previous_one_plays_on() {
     jump.frames[10].pose.root.x += 50.0;
     assert!(c.accept(jump).is_err());
     assert_eq!(c.counters().rejected, 2);
-    assert!(c.counters().last_rejection.as_deref().unwrap_or("").contains("explodes"));
+    assert!(c
+        .counters()
+        .last_rejection
+        .as_deref()
+        .unwrap_or("")
+        .contains("explodes"));
     // Playback continues from the plan that was accepted before.
     for _ in 0..10 {
         let f = c.advance();
         assert!(f.state.pose.root.is_finite() && f.joints.iter().all(|j| j.is_finite()));
     }
-    assert!(c.accept(good).is_ok() || c.counters().rejected == 3, "a stale plan is refused, never played");
+    assert!(
+        c.accept(good).is_ok() || c.counters().rejected == 3,
+        "a stale plan is refused, never played"
+    );
 }
 
 fn max_joint_step(a: &PlayedFrame, b: &PlayedFrame) -> f32 {
-    a.joints.iter().zip(&b.joints).map(|(x, y)| (*x - *y).length()).fold(0.0, f32::max)
+    a.joints
+        .iter()
+        .zip(&b.joints)
+        .map(|(x, y)| (*x - *y).length())
+        .fold(0.0, f32::max)
 }
 
 #[test]
@@ -104,14 +169,21 @@ fn no_pop_at_plan_boundaries() {
     let (mut boundary, mut inside) = (Vec::new(), Vec::new());
     for i in 1..frames.len() {
         let s = max_joint_step(&frames[i - 1], &frames[i]);
-        if i % k == 0 { boundary.push(s) } else { inside.push(s) }
+        if i % k == 0 {
+            boundary.push(s)
+        } else {
+            inside.push(s)
+        }
     }
     inside.sort_by(|a, b| a.total_cmp(b));
     let p99 = inside[inside.len() * 99 / 100];
     let worst = boundary.iter().copied().fold(0.0, f32::max);
     // Stated threshold: no joint moves more at a plan switch than the 99th
     // percentile of within-plan frame steps plus 3 cm.
-    assert!(worst <= p99 + 0.03, "largest joint step at a plan boundary {worst:.3} m vs within-plan p99 {p99:.3} m");
+    assert!(
+        worst <= p99 + 0.03,
+        "largest joint step at a plan boundary {worst:.3} m vs within-plan p99 {p99:.3} m"
+    );
 }
 
 /// Held-out dribbling windows (unseen players 25 and 28) in which the ball is
@@ -121,15 +193,37 @@ fn touch_windows(n: usize) -> Vec<PlanRequest> {
     let mut out = Vec::new();
     let mut k = 0;
     while out.len() < n {
-        let clip = generate_clip(&ClipSpec { index: k, player: if k % 2 == 0 { 25 } else { 28 }, skill: Skill::Dribble, trick: None, seconds: 6.0 }, 700 + k as u64);
+        let clip = generate_clip(
+            &ClipSpec {
+                index: k,
+                player: if k % 2 == 0 { 25 } else { 28 },
+                skill: Skill::Dribble,
+                trick: None,
+                seconds: 6.0,
+            },
+            700 + k as u64,
+        );
         for start in (20..clip.len().saturating_sub(60)).step_by(50) {
             let last = start + 9;
-            if !clip.frames[last + 1..last + 46].iter().any(|f| f.contacts.any_ball()) {
+            if !clip.frames[last + 1..last + 46]
+                .iter()
+                .any(|f| f.contacts.any_ball())
+            {
                 continue;
             }
-            let (p0, p1) = (clip.frames[last].pose.root, clip.frames[last + 45].pose.root);
+            let (p0, p1) = (
+                clip.frames[last].pose.root,
+                clip.frames[last + 45].pose.root,
+            );
             let v = Vec2::new(p1.x - p0.x, p1.z - p0.z) / 1.5;
-            out.push(PlanRequest { skill: Skill::Dribble, past: clip.frames[start..start + 10].to_vec(), target_velocity: v, command_velocity: v, seed: out.len() as u64, first_frame: 0 });
+            out.push(PlanRequest {
+                skill: Skill::Dribble,
+                past: clip.frames[start..start + 10].to_vec(),
+                target_velocity: v,
+                command_velocity: v,
+                seed: out.len() as u64,
+                first_frame: 0,
+            });
         }
         k += 1;
     }
@@ -139,8 +233,19 @@ fn touch_windows(n: usize) -> Vec<PlanRequest> {
 
 fn plan_contact_loss(p: &Planner, req: &PlanRequest) -> f32 {
     let plan = p.plan_blocking(req).unwrap();
-    let joints: Vec<_> = plan.frames.iter().map(|f| smg_core::forward_kinematics(p.skeleton(), &f.pose).positions).collect();
-    let balls: Vec<_> = plan.frames.iter().map(|f| match f.ball { BallEstimate::Controlled { position } if f.control_weight >= 0.05 => Some(position), _ => None }).collect();
+    let joints: Vec<_> = plan
+        .frames
+        .iter()
+        .map(|f| smg_core::forward_kinematics(p.skeleton(), &f.pose).positions)
+        .collect();
+    let balls: Vec<_> = plan
+        .frames
+        .iter()
+        .map(|f| match f.ball {
+            BallEstimate::Controlled { position } if f.control_weight >= 0.05 => Some(position),
+            _ => None,
+        })
+        .collect();
     contact_loss_host(&joints, &balls, &ContactLossParams::default())
 }
 
@@ -152,17 +257,34 @@ fn guidance_lowers_the_contact_loss_where_the_ball_turns_away_from_the_feet() {
     off.guidance.schedule = GuidanceSchedule::NONE;
     let unguided = planner(off);
     let with: f32 = windows.iter().map(|w| plan_contact_loss(&guided, w)).sum();
-    let without: f32 = windows.iter().map(|w| plan_contact_loss(&unguided, w)).sum();
+    let without: f32 = windows
+        .iter()
+        .map(|w| plan_contact_loss(&unguided, w))
+        .sum();
     assert!(without > 0.0, "the windows must trigger the loss");
-    assert!(with < 0.8 * without, "contact loss with guidance {with:.2} vs without {without:.2}");
+    assert!(
+        with < 0.8 * without,
+        "contact loss with guidance {with:.2} vs without {without:.2}"
+    );
 }
 
 #[test]
 fn the_loss_tensor_matches_its_host_twin_and_has_a_gradient() {
     let dev = Device::flex();
-    let p = planner(PlannerOptions { guidance: smg_runtime::GuidanceOptions { schedule: GuidanceSchedule::NONE, ..Default::default() }, ..Default::default() });
+    let p = planner(PlannerOptions {
+        guidance: smg_runtime::GuidanceOptions {
+            schedule: GuidanceSchedule::NONE,
+            ..Default::default()
+        },
+        ..Default::default()
+    });
     let (_, meta) = smg_model::weights::load_mdm(&weights("mdm.safetensors"), None, &dev).unwrap();
-    let k = LossTensors::new(&meta.motion_norm.mean, &meta.motion_norm.std, &smg_core::Skeleton::reference(), &dev);
+    let k = LossTensors::new(
+        &meta.motion_norm.mean,
+        &meta.motion_norm.std,
+        &smg_core::Skeleton::reference(),
+        &dev,
+    );
     let req = &touch_windows(1)[0];
     let plan = p.plan_blocking(req).unwrap();
     // Re-encode the plan in its reference frame and evaluate both forms of the loss.
@@ -170,20 +292,47 @@ fn the_loss_tensor_matches_its_host_twin_and_has_a_gradient() {
     let reference = smg_core::GroundFrame::from_root(last.pose.root, last.pose.rotations[0]);
     let mut rows = Vec::new();
     for f in &plan.frames {
-        let ball = match f.ball { BallEstimate::Controlled { position } => position, BallEstimate::Free => f.pose.root };
-        let state = smg_core::FrameState { pose: f.pose.clone(), ball_position: ball, ball_velocity: f.ball_velocity, ball_rotation: f.ball_rotation, contacts: Default::default() };
+        let ball = match f.ball {
+            BallEstimate::Controlled { position } => position,
+            BallEstimate::Free => f.pose.root,
+        };
+        let state = smg_core::FrameState {
+            pose: f.pose.clone(),
+            ball_position: ball,
+            ball_velocity: f.ball_velocity,
+            ball_rotation: f.ball_rotation,
+            contacts: Default::default(),
+        };
         let mut v = smg_core::frame::encode(&state, &reference, true);
         meta.motion_norm.normalize(&mut v);
         rows.extend_from_slice(&v[..NET_FRAME_DIM]);
     }
     let x = Tensor::<3>::from_data(TensorData::new(rows, [1, 45, NET_FRAME_DIM]), &dev);
-    let device_loss = contact_loss(x.clone(), &k, &ContactLossParams::default()).into_data().convert::<f32>().try_to_vec::<f32>().unwrap()[0];
+    let device_loss = contact_loss(x.clone(), &k, &ContactLossParams::default())
+        .into_data()
+        .convert::<f32>()
+        .try_to_vec::<f32>()
+        .unwrap()[0];
     let host_loss = plan_contact_loss(&p, req);
-    assert!((device_loss - host_loss).abs() < 0.05 * host_loss.max(1.0), "device {device_loss:.3} vs host {host_loss:.3}");
+    assert!(
+        (device_loss - host_loss).abs() < 0.05 * host_loss.max(1.0),
+        "device {device_loss:.3} vs host {host_loss:.3}"
+    );
     let leaf = x.autodiff().require_grad();
-    let grads = contact_loss(leaf.clone(), &k, &ContactLossParams::default()).sum().backward();
-    let g = leaf.grad(&grads).unwrap().into_data().convert::<f32>().try_to_vec::<f32>().unwrap();
-    assert!(g.iter().all(|v| v.is_finite()) && g.iter().any(|v| *v != 0.0), "a finite, non-zero gradient");
+    let grads = contact_loss(leaf.clone(), &k, &ContactLossParams::default())
+        .sum()
+        .backward();
+    let g = leaf
+        .grad(&grads)
+        .unwrap()
+        .into_data()
+        .convert::<f32>()
+        .try_to_vec::<f32>()
+        .unwrap();
+    assert!(
+        g.iter().all(|v| v.is_finite()) && g.iter().any(|v| *v != 0.0),
+        "a finite, non-zero gradient"
+    );
 }
 
 #[test]
@@ -196,26 +345,71 @@ fn ten_minutes_of_random_input_stays_finite_grounded_and_follows_the_arrows() {
     let mut t = 0;
     while t < frames {
         let len = 30 + rng.below(120);
-        let dir = if rng.chance(0.8) { Some(*rng.pick(&Direction8::ALL)) } else { None };
-        let skill = *rng.pick(&[Skill::Dribble, Skill::Dribble, Skill::Move, Skill::Stand, Skill::Trick]);
-        script.push((t, ControlInput { direction: dir, skill }));
+        let dir = if rng.chance(0.8) {
+            Some(*rng.pick(&Direction8::ALL))
+        } else {
+            None
+        };
+        let skill = *rng.pick(&[
+            Skill::Dribble,
+            Skill::Dribble,
+            Skill::Move,
+            Skill::Stand,
+            Skill::Trick,
+        ]);
+        script.push((
+            t,
+            ControlInput {
+                direction: dir,
+                skill,
+            },
+        ));
         t += len;
     }
-    let input_at = |i: usize| script.iter().rev().find(|(s, _)| *s <= i).map(|(_, c)| *c).unwrap_or_default();
-    let mut c = Controller::new(&StartMotion::standing(), p.skeleton().clone(), ControllerOptions { seed: 9, replan_every: 30, record_seconds: 10.0, ..Default::default() });
+    let input_at = |i: usize| {
+        script
+            .iter()
+            .rev()
+            .find(|(s, _)| *s <= i)
+            .map(|(_, c)| *c)
+            .unwrap_or_default()
+    };
+    let mut c = Controller::new(
+        &StartMotion::standing(),
+        p.skeleton().clone(),
+        ControllerOptions {
+            seed: 9,
+            replan_every: 30,
+            record_seconds: 10.0,
+            ..Default::default()
+        },
+    );
     let (mut agree, mut counted) = (0.0f32, 0usize);
     let mut prev: Option<PlayedFrame> = None;
     let mut held = 0usize;
     let mut last_dir = None;
     for i in 0..frames {
         let input = input_at(i);
-        held = if input.direction == last_dir { held + 1 } else { 0 };
+        held = if input.direction == last_dir {
+            held + 1
+        } else {
+            0
+        };
         last_dir = input.direction;
         c.set_input(input);
         let f = c.step_blocking(&p).unwrap();
-        assert!(f.state.pose.root.is_finite() && f.joints.iter().all(|j| j.is_finite()) && f.state.ball_position.is_finite(), "frame {i} not finite");
+        assert!(
+            f.state.pose.root.is_finite()
+                && f.joints.iter().all(|j| j.is_finite())
+                && f.state.ball_position.is_finite(),
+            "frame {i} not finite"
+        );
         let lowest = f.joints.iter().map(|j| j.y).fold(f32::INFINITY, f32::min);
-        assert!(lowest > -0.1 && f.state.pose.root.y > 0.3 && f.state.pose.root.y < 1.6, "frame {i}: pelvis {:.2} m, lowest joint {lowest:.2} m", f.state.pose.root.y);
+        assert!(
+            lowest > -0.1 && f.state.pose.root.y > 0.3 && f.state.pose.root.y < 1.6,
+            "frame {i}: pelvis {:.2} m, lowest joint {lowest:.2} m",
+            f.state.pose.root.y
+        );
         assert!(f.state.ball_position.y > 0.0);
         if let (Some(prev), Some(d)) = (&prev, input.direction) {
             if held > 30 && input.skill != Skill::Stand {
@@ -230,44 +424,89 @@ fn ten_minutes_of_random_input_stays_finite_grounded_and_follows_the_arrows() {
         prev = Some(f);
     }
     let mean_cos = agree / counted.max(1) as f32;
-    assert!(mean_cos > 0.5, "mean cosine between commanded and realised direction {mean_cos:.2} over {counted} frames");
+    assert!(
+        mean_cos > 0.5,
+        "mean cosine between commanded and realised direction {mean_cos:.2} over {counted} frames"
+    );
     assert!(c.recording().count() <= 301, "the export buffer is bounded");
     assert!(c.counters().recentred > 0 || c.origin() == glam::DVec2::ZERO);
-    eprintln!("10 min: mean cos {mean_cos:.2}, counters {:?}", c.counters());
+    eprintln!(
+        "10 min: mean cos {mean_cos:.2}, counters {:?}",
+        c.counters()
+    );
 }
 
 #[test]
 fn the_packed_cpu_engine_plans_what_burn_plans() {
     let packed = planner(PlannerOptions::default());
-    let burn = planner(PlannerOptions { packed_cpu: false, ..Default::default() });
+    let burn = planner(PlannerOptions {
+        packed_cpu: false,
+        ..Default::default()
+    });
     assert!(packed.packed_kernel().is_some() && burn.packed_kernel().is_none());
-    let mut c = Controller::new(&StartMotion::standing(), packed.skeleton().clone(), ControllerOptions { seed: 9, ..Default::default() });
-    c.set_input(ControlInput { direction: Some(Direction8::Right), skill: Skill::Dribble });
+    let mut c = Controller::new(
+        &StartMotion::standing(),
+        packed.skeleton().clone(),
+        ControllerOptions {
+            seed: 9,
+            ..Default::default()
+        },
+    );
+    c.set_input(ControlInput {
+        direction: Some(Direction8::Right),
+        skill: Skill::Dribble,
+    });
     for _ in 0..5 {
         c.advance();
     }
     let req = c.plan_request();
-    let (a, b) = (packed.plan_blocking(&req).unwrap(), burn.plan_blocking(&req).unwrap());
+    let (a, b) = (
+        packed.plan_blocking(&req).unwrap(),
+        burn.plan_blocking(&req).unwrap(),
+    );
     let worst = a
         .frames
         .iter()
         .zip(&b.frames)
         .flat_map(|(x, y)| {
-            let (px, py) = (forward_kinematics(packed.skeleton(), &x.pose), forward_kinematics(packed.skeleton(), &y.pose));
-            px.positions.into_iter().zip(py.positions).map(|(p, q)| (p - q).length()).collect::<Vec<_>>()
+            let (px, py) = (
+                forward_kinematics(packed.skeleton(), &x.pose),
+                forward_kinematics(packed.skeleton(), &y.pose),
+            );
+            px.positions
+                .into_iter()
+                .zip(py.positions)
+                .map(|(p, q)| (p - q).length())
+                .collect::<Vec<_>>()
         })
         .fold(0.0f32, f32::max);
-    assert!(worst < 1e-4, "the packed engine's plan is {worst} m from burn's (8 steps, the last two guided)");
-    eprintln!("packed vs burn: largest joint difference {worst:e} m over {} frames", a.frames.len());
+    assert!(
+        worst < 1e-4,
+        "the packed engine's plan is {worst} m from burn's (8 steps, the last two guided)"
+    );
+    eprintln!(
+        "packed vs burn: largest joint difference {worst:e} m over {} frames",
+        a.frames.len()
+    );
     let again = packed.plan_blocking(&req).unwrap();
-    assert_eq!(a.frames, again.frames, "the packed engine must repeat itself bit for bit");
+    assert_eq!(
+        a.frames, again.frames,
+        "the packed engine must repeat itself bit for bit"
+    );
 }
 
 #[test]
 fn after_a_shot_the_model_does_not_pull_the_ball_back_through_the_air() {
     // The page's sequence: dribble forward, shoot, back to dribbling.
     let p = planner(fast());
-    let input = |i: usize| ControlInput { direction: Some(Direction8::Up), skill: if (40..115).contains(&i) { Skill::Shoot } else { Skill::Dribble } };
+    let input = |i: usize| ControlInput {
+        direction: Some(Direction8::Up),
+        skill: if (40..115).contains(&i) {
+            Skill::Shoot
+        } else {
+            Skill::Dribble
+        },
+    };
     for seed in 0..3 {
         let (frames, c) = run(&p, seed, 260, input);
         assert!(c.counters().shots >= 1, "seed {seed}: no shot");
@@ -276,10 +515,16 @@ fn after_a_shot_the_model_does_not_pull_the_ball_back_through_the_air() {
             if !b.ball_controlled {
                 continue;
             }
-            let world = |f: &PlayedFrame| f.state.ball_position + glam::Vec3::new(f.origin.x as f32, 0.0, f.origin.y as f32);
+            let world = |f: &PlayedFrame| {
+                f.state.ball_position + glam::Vec3::new(f.origin.x as f32, 0.0, f.origin.y as f32)
+            };
             let step = (world(b) - world(a)).length();
             let speed = b.state.ball_velocity.length();
-            assert!(speed < 30.0 && step < 1.0, "seed {seed} frame {}: a controlled ball at {speed:.1} m/s (moved {step:.2} m)", i + 1);
+            assert!(
+                speed < 30.0 && step < 1.0,
+                "seed {seed} frame {}: a controlled ball at {speed:.1} m/s (moved {step:.2} m)",
+                i + 1
+            );
         }
     }
 }

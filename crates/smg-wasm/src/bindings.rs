@@ -21,10 +21,16 @@ async fn device_for(backend: &str) -> Result<(Device, String), JsError> {
     match backend {
         "cpu" => Ok((Device::flex(), "cpu".into())),
         "webgpu" => {
-            let dev = Device::wgpu_options().init_async().await.map_err(|e| JsError::new(&format!("WebGPU is not available here ({e:?}); use the CPU backend")))?;
+            let dev = Device::wgpu_options().init_async().await.map_err(|e| {
+                JsError::new(&format!(
+                    "WebGPU is not available here ({e:?}); use the CPU backend"
+                ))
+            })?;
             Ok((dev, "webgpu".into()))
         }
-        other => Err(JsError::new(&format!("unknown backend {other:?} (cpu or webgpu)"))),
+        other => Err(JsError::new(&format!(
+            "unknown backend {other:?} (cpu or webgpu)"
+        ))),
     }
 }
 
@@ -32,24 +38,43 @@ async fn device_for(backend: &str) -> Result<(Device, String), JsError> {
 impl Playground {
     /// Loads the weights onto `backend` ("cpu" or "webgpu") with options
     /// `{ seed, replanEvery, steps, guidance, gradient, noTgm, tgmSha256, mdmSha256 }`.
-    pub async fn create(tgm: Vec<u8>, mdm: Vec<u8>, backend: String, options: JsValue) -> Result<Playground, JsError> {
-        let opts: SessionOptions = if options.is_undefined() || options.is_null() { SessionOptions::default() } else { serde_wasm_bindgen::from_value(options).map_err(|e| JsError::new(&format!("options: {e}")))? };
+    pub async fn create(
+        tgm: Vec<u8>,
+        mdm: Vec<u8>,
+        backend: String,
+        options: JsValue,
+    ) -> Result<Playground, JsError> {
+        let opts: SessionOptions = if options.is_undefined() || options.is_null() {
+            SessionOptions::default()
+        } else {
+            serde_wasm_bindgen::from_value(options)
+                .map_err(|e| JsError::new(&format!("options: {e}")))?
+        };
         let (device, name) = device_for(&backend).await?;
-        let session = Session::new(&tgm, &mdm, &opts, &device, &name).map_err(|e| JsError::new(&e.to_string()))?;
+        let session = Session::new(&tgm, &mdm, &opts, &device, &name)
+            .map_err(|e| JsError::new(&e.to_string()))?;
         Ok(Playground { session })
     }
 
     /// Sets the held direction ("up", "up-right", …, or "" for none) and the skill name.
     #[wasm_bindgen(js_name = setInput)]
     pub fn set_input(&mut self, direction: String, skill: String) -> Result<(), JsError> {
-        self.session.set_input(&direction, &skill).map_err(|e| JsError::new(&e))
+        self.session
+            .set_input(&direction, &skill)
+            .map_err(|e| JsError::new(&e))
     }
 
     /// Plays `n` frames (replanning when due) and returns them packed in one
     /// `Float64Array` of `n × frameStride()` numbers (layout: `session::pack_frames`).
     pub async fn advance(&mut self, n: u32) -> Result<js_sys::Float64Array, JsError> {
-        let frames = self.session.advance(n.min(300) as usize).await.map_err(|e| JsError::new(&e.to_string()))?;
-        Ok(js_sys::Float64Array::from(crate::session::pack_frames(&frames).as_slice()))
+        let frames = self
+            .session
+            .advance(n.min(300) as usize)
+            .await
+            .map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(js_sys::Float64Array::from(
+            crate::session::pack_frames(&frames).as_slice(),
+        ))
     }
 
     /// Numbers per packed frame.
@@ -67,7 +92,10 @@ impl Playground {
     /// not in the first frames); returns its milliseconds.
     #[wasm_bindgen(js_name = warmUp)]
     pub async fn warm_up(&mut self) -> Result<f64, JsError> {
-        self.session.warm_up().await.map_err(|e| JsError::new(&e.to_string()))
+        self.session
+            .warm_up()
+            .await
+            .map_err(|e| JsError::new(&e.to_string()))
     }
 
     /// Times `reps` replans from the current state (the motion is not
@@ -75,7 +103,11 @@ impl Playground {
     /// `{ reps, guided, engine, medianMs, p90Ms, tgmMs, stepsMs, readMs }`.
     #[wasm_bindgen(js_name = benchReplan)]
     pub async fn bench_replan(&mut self, reps: u32, guided: bool) -> Result<String, JsError> {
-        let report = self.session.bench_replans(reps as usize, guided).await.map_err(|e| JsError::new(&e.to_string()))?;
+        let report = self
+            .session
+            .bench_replans(reps as usize, guided)
+            .await
+            .map_err(|e| JsError::new(&e.to_string()))?;
         serde_json::to_string(&report).map_err(|e| JsError::new(&e.to_string()))
     }
 

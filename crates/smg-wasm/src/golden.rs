@@ -7,7 +7,12 @@ use serde::{Deserialize, Serialize};
 
 /// Options of the golden session.
 pub fn options() -> SessionOptions {
-    SessionOptions { seed: 3, steps: Some(2), guidance: Some("end1".into()), ..Default::default() }
+    SessionOptions {
+        seed: 3,
+        steps: Some(2),
+        guidance: Some("end1".into()),
+        ..Default::default()
+    }
 }
 
 /// Frames played in the golden session.
@@ -39,11 +44,15 @@ impl Golden {
         let mut worst = 0.0f32;
         for (a, b) in self.joints.iter().zip(&other.joints) {
             for (x, y) in a.chunks_exact(3).zip(b.chunks_exact(3)) {
-                worst = worst.max(((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt());
+                worst = worst.max(
+                    ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt(),
+                );
             }
         }
         for (a, b) in self.balls.iter().zip(&other.balls) {
-            worst = worst.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt());
+            worst = worst.max(
+                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt(),
+            );
         }
         if self.joints.len() != other.joints.len() {
             return f32::INFINITY;

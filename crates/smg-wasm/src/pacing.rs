@@ -60,8 +60,23 @@ pub struct Pacing {
 
 impl Pacing {
     /// The policy for `base_k` frames per plan and a model trained with `trained_steps`.
-    pub fn new(base_k: usize, trained_steps: usize, adaptive_steps: bool, adaptive_k: bool) -> Self {
-        Pacing { base_k, max_k: 40, trained_steps, min_steps: 2.min(trained_steps), adaptive_steps, adaptive_k, busy: 0.7, idle: 0.55, settle: 3 }
+    pub fn new(
+        base_k: usize,
+        trained_steps: usize,
+        adaptive_steps: bool,
+        adaptive_k: bool,
+    ) -> Self {
+        Pacing {
+            base_k,
+            max_k: 40,
+            trained_steps,
+            min_steps: 2.min(trained_steps),
+            adaptive_steps,
+            adaptive_k,
+            busy: 0.7,
+            idle: 0.55,
+            settle: 3,
+        }
     }
 
     /// The pace after a replan: `timing` is the median over the replans timed at `current.steps`.
@@ -81,11 +96,22 @@ impl Pacing {
             };
             if steps != current.steps {
                 // The median was timed with the old steps: keep k until the new ones are timed.
-                return Pace { steps, replan_every: current.replan_every };
+                return Pace {
+                    steps,
+                    replan_every: current.replan_every,
+                };
             }
         }
-        let replan_every = if self.adaptive_k { ((median_ms / (self.busy * frame_ms)).ceil() as usize).clamp(self.base_k, self.max_k.max(self.base_k)) } else { current.replan_every };
-        Pace { steps: current.steps, replan_every }
+        let replan_every = if self.adaptive_k {
+            ((median_ms / (self.busy * frame_ms)).ceil() as usize)
+                .clamp(self.base_k, self.max_k.max(self.base_k))
+        } else {
+            current.replan_every
+        };
+        Pace {
+            steps: current.steps,
+            replan_every,
+        }
     }
 }
 
@@ -93,10 +119,17 @@ impl Pacing {
 mod tests {
     use super::*;
 
-    const START: Pace = Pace { steps: 8, replan_every: 15 };
+    const START: Pace = Pace {
+        steps: 8,
+        replan_every: 15,
+    };
 
     fn timed(median_ms: f64, samples: usize) -> Timing {
-        Timing { median_ms, step_share: 0.8, samples }
+        Timing {
+            median_ms,
+            step_share: 0.8,
+            samples,
+        }
     }
 
     #[test]
@@ -109,21 +142,63 @@ mod tests {
     fn slow_replans_halve_the_steps_down_to_the_floor() {
         let p = Pacing::new(15, 8, true, true);
         let a = p.next(START, timed(600.0, 5));
-        assert_eq!(a, Pace { steps: 4, replan_every: 15 });
+        assert_eq!(
+            a,
+            Pace {
+                steps: 4,
+                replan_every: 15
+            }
+        );
         let b = p.next(a, timed(400.0, 5));
         assert_eq!(b.steps, 2);
         // At the floor, k grows instead: 900 ms / 0.7 = 1286 ms = 39 frames.
         let c = p.next(b, timed(900.0, 5));
-        assert_eq!(c, Pace { steps: 2, replan_every: 39 });
+        assert_eq!(
+            c,
+            Pace {
+                steps: 2,
+                replan_every: 39
+            }
+        );
     }
 
     #[test]
     fn fast_replans_at_few_steps_double_them_back() {
         let p = Pacing::new(15, 8, true, true);
-        assert_eq!(p.next(Pace { steps: 2, replan_every: 20 }, timed(100.0, 5)).steps, 4);
-        assert_eq!(p.next(Pace { steps: 4, replan_every: 15 }, timed(100.0, 5)).steps, 8);
+        assert_eq!(
+            p.next(
+                Pace {
+                    steps: 2,
+                    replan_every: 20
+                },
+                timed(100.0, 5)
+            )
+            .steps,
+            4
+        );
+        assert_eq!(
+            p.next(
+                Pace {
+                    steps: 4,
+                    replan_every: 15
+                },
+                timed(100.0, 5)
+            )
+            .steps,
+            8
+        );
         // 200 ms at 4 steps would be about 360 ms at 8: over 55 % of the 500 ms interval, so stay.
-        assert_eq!(p.next(Pace { steps: 4, replan_every: 15 }, timed(200.0, 5)).steps, 4);
+        assert_eq!(
+            p.next(
+                Pace {
+                    steps: 4,
+                    replan_every: 15
+                },
+                timed(200.0, 5)
+            )
+            .steps,
+            4
+        );
     }
 
     #[test]
@@ -135,7 +210,13 @@ mod tests {
     #[test]
     fn pinned_steps_never_change_but_k_still_adapts() {
         let p = Pacing::new(15, 8, false, true);
-        assert_eq!(p.next(START, timed(900.0, 10)), Pace { steps: 8, replan_every: 39 });
+        assert_eq!(
+            p.next(START, timed(900.0, 10)),
+            Pace {
+                steps: 8,
+                replan_every: 39
+            }
+        );
         let fixed = Pacing::new(15, 8, false, false);
         assert_eq!(fixed.next(START, timed(900.0, 10)), START);
     }
@@ -143,6 +224,16 @@ mod tests {
     #[test]
     fn the_interval_never_drops_below_the_users() {
         let p = Pacing::new(30, 8, false, true);
-        assert_eq!(p.next(Pace { steps: 8, replan_every: 30 }, timed(10.0, 10)).replan_every, 30);
+        assert_eq!(
+            p.next(
+                Pace {
+                    steps: 8,
+                    replan_every: 30
+                },
+                timed(10.0, 10)
+            )
+            .replan_every,
+            30
+        );
     }
 }

@@ -2,6 +2,7 @@
 //! The wasm bindings ([`crate::bindings`]) wrap it; native tests drive it
 //! directly, so the page and the command line play the same way.
 
+use crate::pacing::{Pace, Pacing, Timing};
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 use smg_core::{Skill, JOINT_COUNT};
@@ -9,8 +10,10 @@ use smg_runtime::bvh::write_bvh;
 use smg_runtime::input::{ControlInput, Direction8};
 use smg_runtime::plan::PlanTimings;
 use smg_runtime::planner::GuidanceOptions;
-use crate::pacing::{Pace, Pacing, Timing};
-use smg_runtime::{Controller, ControllerOptions, Counters, GuidanceSchedule, Planner, PlannerError, PlannerOptions, StartMotion};
+use smg_runtime::{
+    Controller, ControllerOptions, Counters, GuidanceSchedule, Planner, PlannerError,
+    PlannerOptions, StartMotion,
+};
 
 /// Options a page passes when it creates a session (all optional).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -94,7 +97,11 @@ pub fn pack_frames(frames: &[FrameOut]) -> Vec<f64> {
         out.extend(f.ball_rotation.iter().map(|v| *v as f64));
         out.extend(f.ball_velocity.iter().map(|v| *v as f64));
         let skill = f.skill.parse::<Skill>().map(|s| s.index()).unwrap_or(0);
-        out.extend([f.contacts as f64, f.ball_controlled as u8 as f64, skill as f64]);
+        out.extend([
+            f.contacts as f64,
+            f.ball_controlled as u8 as f64,
+            skill as f64,
+        ]);
     }
     out
 }
@@ -175,30 +182,73 @@ pub fn parse_direction(name: &str) -> Result<Option<Direction8>, String> {
 
 impl Session {
     /// Loads both weight files onto `device` and starts from the standing motion.
-    pub fn new(tgm: &[u8], mdm: &[u8], options: &SessionOptions, device: &Device, backend: &str) -> Result<Self, SessionError> {
+    pub fn new(
+        tgm: &[u8],
+        mdm: &[u8],
+        options: &SessionOptions,
+        device: &Device,
+        backend: &str,
+    ) -> Result<Self, SessionError> {
         let mut g = GuidanceOptions::default();
         if let Some(s) = &options.guidance {
-            g.schedule = s.parse::<GuidanceSchedule>().map_err(SessionError::Options)?;
+            g.schedule = s
+                .parse::<GuidanceSchedule>()
+                .map_err(SessionError::Options)?;
         }
         if let Some(v) = &options.gradient {
             g.variant = v.parse().map_err(SessionError::Options)?;
         }
-        let popts = PlannerOptions { steps: options.steps, guidance: g, use_tgm: !options.no_tgm, ..Default::default() };
-        let planner = Planner::from_bytes(tgm, mdm, (options.tgm_sha256.as_deref(), options.mdm_sha256.as_deref()), device, popts)?;
+        let popts = PlannerOptions {
+            steps: options.steps,
+            guidance: g,
+            use_tgm: !options.no_tgm,
+            ..Default::default()
+        };
+        let planner = Planner::from_bytes(
+            tgm,
+            mdm,
+            (options.tgm_sha256.as_deref(), options.mdm_sha256.as_deref()),
+            device,
+            popts,
+        )?;
         let k = options.replan_every.unwrap_or(15);
         if !(1..=45).contains(&k) {
-            return Err(SessionError::Options(format!("replanEvery must be 1–45 frames, got {k}")));
+            return Err(SessionError::Options(format!(
+                "replanEvery must be 1–45 frames, got {k}"
+            )));
         }
-        let mut controller = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), ControllerOptions { replan_every: k, seed: options.seed, ..Default::default() });
+        let mut controller = Controller::new(
+            &StartMotion::standing(),
+            planner.skeleton().clone(),
+            ControllerOptions {
+                replan_every: k,
+                seed: options.seed,
+                ..Default::default()
+            },
+        );
         controller.set_replan_on_change(options.adaptive_replan);
-        let pacing = Pacing::new(k, planner.trained_steps(), options.adaptive_steps && options.steps.is_none(), options.adaptive_replan);
-        Ok(Session { planner, controller, pacing, backend: backend.to_string(), last_plan: None, recent: Vec::new() })
+        let pacing = Pacing::new(
+            k,
+            planner.trained_steps(),
+            options.adaptive_steps && options.steps.is_none(),
+            options.adaptive_replan,
+        );
+        Ok(Session {
+            planner,
+            controller,
+            pacing,
+            backend: backend.to_string(),
+            last_plan: None,
+            recent: Vec::new(),
+        })
     }
 
     /// Sets the held direction (or none) and the skill by name.
     pub fn set_input(&mut self, direction: &str, skill: &str) -> Result<(), String> {
         let direction = parse_direction(direction)?;
-        let skill: Skill = skill.parse().map_err(|e: smg_core::skill::UnknownLabel| e.to_string())?;
+        let skill: Skill = skill
+            .parse()
+            .map_err(|e: smg_core::skill::UnknownLabel| e.to_string())?;
         self.controller.set_input(ControlInput { direction, skill });
         Ok(())
     }
@@ -223,7 +273,11 @@ impl Session {
             out.push(FrameOut {
                 index: f.index,
                 joints: f.joints.iter().flat_map(|j| j.to_array()).collect(),
-                rotations: globals.rotations.iter().flat_map(|q| q.to_array()).collect(),
+                rotations: globals
+                    .rotations
+                    .iter()
+                    .flat_map(|q| q.to_array())
+                    .collect(),
                 ball: f.state.ball_position.to_array(),
                 ball_rotation: f.state.ball_rotation.to_array(),
                 ball_velocity: f.state.ball_velocity.to_array(),
@@ -238,13 +292,36 @@ impl Session {
 
     /// Applies the pacing policy after a replan.
     fn repace(&mut self) -> Result<(), SessionError> {
-        let now = Pace { steps: self.planner.steps(), replan_every: self.controller.options().replan_every };
+        let now = Pace {
+            steps: self.planner.steps(),
+            replan_every: self.controller.options().replan_every,
+        };
         let median_ms = self.median_plan_ms();
-        let steps_ms = median_p90(self.recent.iter().map(|t| t.mdm_steps_ms.iter().sum()).collect()).0;
-        let step_share = if median_ms > 0.0 { steps_ms / median_ms } else { 0.0 };
-        let next = self.pacing.next(now, Timing { median_ms, step_share, samples: self.recent.len() });
+        let steps_ms = median_p90(
+            self.recent
+                .iter()
+                .map(|t| t.mdm_steps_ms.iter().sum())
+                .collect(),
+        )
+        .0;
+        let step_share = if median_ms > 0.0 {
+            steps_ms / median_ms
+        } else {
+            0.0
+        };
+        let next = self.pacing.next(
+            now,
+            Timing {
+                median_ms,
+                step_share,
+                samples: self.recent.len(),
+            },
+        );
         if next.steps != now.steps {
-            let options = PlannerOptions { steps: Some(next.steps), ..self.planner.options().clone() };
+            let options = PlannerOptions {
+                steps: Some(next.steps),
+                ..self.planner.options().clone()
+            };
             self.planner.set_options(options)?;
             // The old timings were for the old steps.
             self.recent.clear();
@@ -267,7 +344,11 @@ impl Session {
             counters: self.controller.counters().clone(),
             last_plan: self.last_plan.clone(),
             // Right after the steps change there is no timing at the new steps yet: show the last replan's.
-            median_plan_ms: if self.recent.is_empty() { self.last_plan.as_ref().map_or(0.0, |p| p.total_ms) } else { self.median_plan_ms() },
+            median_plan_ms: if self.recent.is_empty() {
+                self.last_plan.as_ref().map_or(0.0, |p| p.total_ms)
+            } else {
+                self.median_plan_ms()
+            },
             speed: self.controller.velocities().0.length(),
             skill: self.controller.input().skill.name().to_string(),
             replan_every: self.controller.options().replan_every,
@@ -295,7 +376,11 @@ impl Session {
 
     /// Times `reps` replans from the current state (after 2 untimed ones),
     /// with or without the guided steps; the session's motion is not changed.
-    pub async fn bench_replans(&mut self, reps: usize, guided: bool) -> Result<BenchReport, SessionError> {
+    pub async fn bench_replans(
+        &mut self,
+        reps: usize,
+        guided: bool,
+    ) -> Result<BenchReport, SessionError> {
         let saved = *self.planner.options();
         let mut opts = saved;
         if !guided {
@@ -329,7 +414,9 @@ impl Session {
             median_ms: pick(&|t| t.total_ms).0,
             p90_ms: pick(&|t| t.total_ms).1,
             tgm_ms: pick(&|t| t.tgm_ms).0,
-            steps_ms: (0..steps).map(|k| pick(&|t| t.mdm_steps_ms.get(k).copied().unwrap_or(0.0)).0).collect(),
+            steps_ms: (0..steps)
+                .map(|k| pick(&|t| t.mdm_steps_ms.get(k).copied().unwrap_or(0.0)).0)
+                .collect(),
             read_ms: pick(&|t| t.read_ms).0,
         })
     }

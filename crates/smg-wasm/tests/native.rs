@@ -6,51 +6,103 @@ use smg_wasm::golden::{self, Golden};
 use smg_wasm::{Session, SessionOptions};
 
 fn weights(name: &str) -> Vec<u8> {
-    std::fs::read(format!("{}/../../weights/{name}", env!("CARGO_MANIFEST_DIR"))).expect("committed weights")
+    std::fs::read(format!(
+        "{}/../../weights/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("committed weights")
 }
 
 fn golden_path() -> String {
-    format!("{}/../../tests/fixtures/golden/session_cpu.json", env!("CARGO_MANIFEST_DIR"))
+    format!(
+        "{}/../../tests/fixtures/golden/session_cpu.json",
+        env!("CARGO_MANIFEST_DIR")
+    )
 }
 
 #[test]
 fn the_golden_session_is_reproduced() {
-    let mut s = Session::new(&weights("tgm.safetensors"), &weights("mdm.safetensors"), &golden::options(), &Device::flex(), "cpu").unwrap();
+    let mut s = Session::new(
+        &weights("tgm.safetensors"),
+        &weights("mdm.safetensors"),
+        &golden::options(),
+        &Device::flex(),
+        "cpu",
+    )
+    .unwrap();
     s.set_input("right", "dribble").unwrap();
     let frames = futures_lite::future::block_on(s.advance(golden::FRAMES)).unwrap();
     let got = Golden::from_frames(&frames);
     if std::env::var("SMG_UPDATE_GOLDEN").is_ok() {
         std::fs::write(golden_path(), serde_json::to_string(&got).unwrap()).unwrap();
     }
-    let want: Golden = serde_json::from_str(&std::fs::read_to_string(golden_path()).expect("golden file (SMG_UPDATE_GOLDEN=1 to write it)")).unwrap();
+    let want: Golden = serde_json::from_str(
+        &std::fs::read_to_string(golden_path())
+            .expect("golden file (SMG_UPDATE_GOLDEN=1 to write it)"),
+    )
+    .unwrap();
     // Bit-exact within one build; across builds the CPU kernels differ (with or
     // without burn's rayon/SIMD features, which workspace feature unification
     // turns on) by ~1e-7 m.
     let d = got.max_difference(&want);
-    assert!(d < 1e-4, "the native CPU run differs from its golden file by {d} m");
+    assert!(
+        d < 1e-4,
+        "the native CPU run differs from its golden file by {d} m"
+    );
 }
 
 #[test]
 fn bad_input_and_bad_weights_give_clear_errors() {
     let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
     let mut s = Session::new(&t, &m, &SessionOptions::default(), &Device::flex(), "cpu").unwrap();
-    assert!(s.set_input("sideways", "dribble").unwrap_err().contains("unknown direction"));
+    assert!(s
+        .set_input("sideways", "dribble")
+        .unwrap_err()
+        .contains("unknown direction"));
     assert!(s.set_input("up", "juggle").unwrap_err().contains("juggle"));
     let truncated = &t[..t.len() / 2];
-    let e = Session::new(truncated, &m, &SessionOptions::default(), &Device::flex(), "cpu").err().expect("truncated weights refused").to_string();
+    let e = Session::new(
+        truncated,
+        &m,
+        &SessionOptions::default(),
+        &Device::flex(),
+        "cpu",
+    )
+    .err()
+    .expect("truncated weights refused")
+    .to_string();
     assert!(e.contains("trajectory"), "{e}");
-    let e = Session::new(&m, &t, &SessionOptions::default(), &Device::flex(), "cpu").err().expect("swapped files refused").to_string();
+    let e = Session::new(&m, &t, &SessionOptions::default(), &Device::flex(), "cpu")
+        .err()
+        .expect("swapped files refused")
+        .to_string();
     assert!(e.contains("weights"), "{e}");
-    let wrong_sha = SessionOptions { mdm_sha256: Some("00".repeat(32)), ..Default::default() };
-    let e = Session::new(&t, &m, &wrong_sha, &Device::flex(), "cpu").err().expect("sha mismatch refused").to_string();
+    let wrong_sha = SessionOptions {
+        mdm_sha256: Some("00".repeat(32)),
+        ..Default::default()
+    };
+    let e = Session::new(&t, &m, &wrong_sha, &Device::flex(), "cpu")
+        .err()
+        .expect("sha mismatch refused")
+        .to_string();
     assert!(e.to_lowercase().contains("sha"), "{e}");
-    let bad_opts = SessionOptions { guidance: Some("middle".into()), ..Default::default() };
+    let bad_opts = SessionOptions {
+        guidance: Some("middle".into()),
+        ..Default::default()
+    };
     assert!(Session::new(&t, &m, &bad_opts, &Device::flex(), "cpu").is_err());
 }
 
 #[test]
 fn bvh_export_has_the_requested_length() {
-    let mut s = Session::new(&weights("tgm.safetensors"), &weights("mdm.safetensors"), &golden::options(), &Device::flex(), "cpu").unwrap();
+    let mut s = Session::new(
+        &weights("tgm.safetensors"),
+        &weights("mdm.safetensors"),
+        &golden::options(),
+        &Device::flex(),
+        "cpu",
+    )
+    .unwrap();
     s.set_input("up", "move").unwrap();
     futures_lite::future::block_on(s.advance(45)).unwrap();
     let bvh = s.export_bvh(1.0);
@@ -61,17 +113,30 @@ fn bvh_export_has_the_requested_length() {
 #[test]
 fn the_replan_benchmark_reports_every_step_and_leaves_the_motion_alone() {
     let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
-    let opts = SessionOptions { steps: Some(2), ..golden::options() };
+    let opts = SessionOptions {
+        steps: Some(2),
+        ..golden::options()
+    };
     let mut a = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
     let mut b = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
-    assert!(a.engine().starts_with("packed "), "the CPU session runs the packed engine, not {}", a.engine());
+    assert!(
+        a.engine().starts_with("packed "),
+        "the CPU session runs the packed engine, not {}",
+        a.engine()
+    );
     let report = futures_lite::future::block_on(a.bench_replans(3, true)).unwrap();
     assert_eq!((report.reps, report.steps_ms.len()), (3, 2));
     assert!(report.median_ms > 0.0 && report.p90_ms >= report.median_ms);
     let unguided = futures_lite::future::block_on(a.bench_replans(1, false)).unwrap();
     assert!(!unguided.guided);
-    let (fa, fb) = (futures_lite::future::block_on(a.advance(20)).unwrap(), futures_lite::future::block_on(b.advance(20)).unwrap());
-    assert_eq!(fa, fb, "benchmarking must not change what the session plays");
+    let (fa, fb) = (
+        futures_lite::future::block_on(a.advance(20)).unwrap(),
+        futures_lite::future::block_on(b.advance(20)).unwrap(),
+    );
+    assert_eq!(
+        fa, fb,
+        "benchmarking must not change what the session plays"
+    );
 }
 
 #[test]
@@ -81,24 +146,48 @@ fn a_warm_up_replan_does_not_change_the_motion() {
     let mut b = Session::new(&t, &m, &golden::options(), &Device::flex(), "cpu").unwrap();
     let ms = futures_lite::future::block_on(a.warm_up()).unwrap();
     assert!(ms > 0.0);
-    assert_eq!(futures_lite::future::block_on(a.advance(20)).unwrap(), futures_lite::future::block_on(b.advance(20)).unwrap());
+    assert_eq!(
+        futures_lite::future::block_on(a.advance(20)).unwrap(),
+        futures_lite::future::block_on(b.advance(20)).unwrap()
+    );
 }
 
 #[test]
 fn adaptive_steps_respect_pinned_steps_and_stay_within_the_schedule() {
     let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
-    let pinned = SessionOptions { steps: Some(2), adaptive_steps: true, adaptive_replan: true, seed: 5, ..Default::default() };
+    let pinned = SessionOptions {
+        steps: Some(2),
+        adaptive_steps: true,
+        adaptive_replan: true,
+        seed: 5,
+        ..Default::default()
+    };
     let mut s = Session::new(&t, &m, &pinned, &Device::flex(), "cpu").unwrap();
     s.set_input("right", "dribble").unwrap();
     let frames = futures_lite::future::block_on(s.advance(75)).unwrap();
-    assert!(frames.iter().all(|f| f.joints.iter().all(|v| v.is_finite())));
+    assert!(frames
+        .iter()
+        .all(|f| f.joints.iter().all(|v| v.is_finite())));
     assert_eq!(s.stats().steps, 2, "pinned steps never adapt");
-    let adaptive = SessionOptions { adaptive_steps: true, adaptive_replan: true, seed: 5, ..Default::default() };
+    let adaptive = SessionOptions {
+        adaptive_steps: true,
+        adaptive_replan: true,
+        seed: 5,
+        ..Default::default()
+    };
     let mut s = Session::new(&t, &m, &adaptive, &Device::flex(), "cpu").unwrap();
-    assert_eq!(s.stats().steps, 8, "a session starts with the trained steps");
+    assert_eq!(
+        s.stats().steps,
+        8,
+        "a session starts with the trained steps"
+    );
     s.set_input("up", "dribble").unwrap();
     futures_lite::future::block_on(s.advance(75)).unwrap();
     let st = s.stats();
-    assert!([2, 4, 8].contains(&st.steps), "steps {} are not a respacing of 8", st.steps);
+    assert!(
+        [2, 4, 8].contains(&st.steps),
+        "steps {} are not a respacing of 8",
+        st.steps
+    );
     assert!(st.counters.accepted >= 4 && st.replan_every >= 15);
 }

@@ -16,7 +16,8 @@ const MDM: &[u8] = include_bytes!("../../../weights/mdm.safetensors");
 const GOLDEN: &str = include_str!("../../../tests/fixtures/golden/session_cpu.json");
 
 async fn run(device: &Device, backend: &str) -> Golden {
-    let mut s = Session::new(TGM, MDM, &golden::options(), device, backend).expect("weights load in the browser");
+    let mut s = Session::new(TGM, MDM, &golden::options(), device, backend)
+        .expect("weights load in the browser");
     s.set_input("right", "dribble").unwrap();
     let frames = s.advance(golden::FRAMES).await.expect("frames");
     Golden::from_frames(&frames)
@@ -33,8 +34,12 @@ async fn cpu_backend_matches_native() {
 
 /// The browser's user agent.
 fn user_agent() -> String {
-    let navigator = js_sys::Reflect::get(&js_sys::global(), &"navigator".into()).unwrap_or(wasm_bindgen::JsValue::UNDEFINED);
-    js_sys::Reflect::get(&navigator, &"userAgent".into()).ok().and_then(|v| v.as_string()).unwrap_or_default()
+    let navigator = js_sys::Reflect::get(&js_sys::global(), &"navigator".into())
+        .unwrap_or(wasm_bindgen::JsValue::UNDEFINED);
+    js_sys::Reflect::get(&navigator, &"userAgent".into())
+        .ok()
+        .and_then(|v| v.as_string())
+        .unwrap_or_default()
 }
 
 #[wasm_bindgen_test]
@@ -59,7 +64,8 @@ async fn webgpu_backend_matches_native() {
 
 #[wasm_bindgen_test]
 async fn cpu_frames_between_replans_are_cheap() {
-    let mut s = Session::new(TGM, MDM, &golden::options(), &Device::flex(), "cpu").expect("weights load");
+    let mut s =
+        Session::new(TGM, MDM, &golden::options(), &Device::flex(), "cpu").expect("weights load");
     s.set_input("right", "dribble").unwrap();
     let perf = || js_sys::Date::now();
     let t0 = perf();
@@ -67,7 +73,11 @@ async fn cpu_frames_between_replans_are_cheap() {
     let t1 = perf();
     s.advance(10).await.unwrap();
     let t2 = perf();
-    console_log!("first frame (with a replan): {:.0} ms; next 10 frames (no replan): {:.0} ms", t1 - t0, t2 - t1);
+    console_log!(
+        "first frame (with a replan): {:.0} ms; next 10 frames (no replan): {:.0} ms",
+        t1 - t0,
+        t2 - t1
+    );
     assert!(s.stats().counters.accepted == 1);
 }
 
@@ -75,7 +85,8 @@ async fn cpu_frames_between_replans_are_cheap() {
 /// shows here: the opt-level "s" build took 40 s per replan in Firefox).
 #[wasm_bindgen_test]
 async fn cpu_replans_in_a_row() {
-    let mut s = Session::new(TGM, MDM, &golden::options(), &Device::flex(), "cpu").expect("weights load");
+    let mut s =
+        Session::new(TGM, MDM, &golden::options(), &Device::flex(), "cpu").expect("weights load");
     s.set_input("right", "dribble").unwrap();
     let mut times = Vec::new();
     for _ in 0..4 {

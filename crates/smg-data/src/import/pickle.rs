@@ -62,7 +62,11 @@ struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize) -> Result<&'a [u8], PickleError> {
-        let end = self.pos.checked_add(n).filter(|e| *e <= self.data.len()).ok_or(PickleError::Truncated(self.pos))?;
+        let end = self
+            .pos
+            .checked_add(n)
+            .filter(|e| *e <= self.data.len())
+            .ok_or(PickleError::Truncated(self.pos))?;
         let s = &self.data[self.pos..end];
         self.pos = end;
         Ok(s)
@@ -98,7 +102,6 @@ impl<'a> Reader<'a> {
     }
 }
 
-
 /// Unpickles `data` into a [`Value`].
 pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
     let mut r = Reader { data, pos: 0 };
@@ -116,7 +119,11 @@ pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
             0x95 => {
                 r.u64()?;
             }
-            b'.' => return stack.pop().ok_or_else(|| bad(at, "STOP with an empty stack")),
+            b'.' => {
+                return stack
+                    .pop()
+                    .ok_or_else(|| bad(at, "STOP with an empty stack"))
+            }
             b'(' => marks.push(stack.len()),
             b'}' => stack.push(Value::Dict(Vec::new())),
             b']' => stack.push(Value::List(Vec::new())),
@@ -171,23 +178,49 @@ pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
             }
             b'q' => {
                 let k = r.u8()? as u64;
-                memo.insert(k, stack.last().cloned().ok_or_else(|| bad(at, "BINPUT on empty stack"))?);
+                memo.insert(
+                    k,
+                    stack
+                        .last()
+                        .cloned()
+                        .ok_or_else(|| bad(at, "BINPUT on empty stack"))?,
+                );
             }
             b'r' => {
                 let k = r.u32()? as u64;
-                memo.insert(k, stack.last().cloned().ok_or_else(|| bad(at, "LONG_BINPUT on empty stack"))?);
+                memo.insert(
+                    k,
+                    stack
+                        .last()
+                        .cloned()
+                        .ok_or_else(|| bad(at, "LONG_BINPUT on empty stack"))?,
+                );
             }
             0x94 => {
                 let k = memo.len() as u64;
-                memo.insert(k, stack.last().cloned().ok_or_else(|| bad(at, "MEMOIZE on empty stack"))?);
+                memo.insert(
+                    k,
+                    stack
+                        .last()
+                        .cloned()
+                        .ok_or_else(|| bad(at, "MEMOIZE on empty stack"))?,
+                );
             }
             b'h' => {
                 let k = r.u8()? as u64;
-                stack.push(memo.get(&k).cloned().ok_or_else(|| bad(at, "BINGET of unknown memo"))?);
+                stack.push(
+                    memo.get(&k)
+                        .cloned()
+                        .ok_or_else(|| bad(at, "BINGET of unknown memo"))?,
+                );
             }
             b'j' => {
                 let k = r.u32()? as u64;
-                stack.push(memo.get(&k).cloned().ok_or_else(|| bad(at, "LONG_BINGET of unknown memo"))?);
+                stack.push(
+                    memo.get(&k)
+                        .cloned()
+                        .ok_or_else(|| bad(at, "LONG_BINGET of unknown memo"))?,
+                );
             }
             b'c' => {
                 let module = r.line()?;
@@ -216,7 +249,9 @@ pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
                 stack.push(Value::Tuple(items));
             }
             b'a' => {
-                let v = stack.pop().ok_or_else(|| bad(at, "APPEND on empty stack"))?;
+                let v = stack
+                    .pop()
+                    .ok_or_else(|| bad(at, "APPEND on empty stack"))?;
                 match stack.last_mut() {
                     Some(Value::List(l)) => l.push(v),
                     _ => return Err(bad(at, "APPEND to a non-list")),
@@ -231,15 +266,21 @@ pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
                 }
             }
             b's' => {
-                let v = stack.pop().ok_or_else(|| bad(at, "SETITEM on empty stack"))?;
-                let k = stack.pop().ok_or_else(|| bad(at, "SETITEM on empty stack"))?;
+                let v = stack
+                    .pop()
+                    .ok_or_else(|| bad(at, "SETITEM on empty stack"))?;
+                let k = stack
+                    .pop()
+                    .ok_or_else(|| bad(at, "SETITEM on empty stack"))?;
                 match stack.last_mut() {
                     Some(Value::Dict(d)) => d.push((k, v)),
                     _ => return Err(bad(at, "SETITEM to a non-dict")),
                 }
             }
             b'u' => {
-                let m = marks.pop().ok_or_else(|| bad(at, "SETITEMS without MARK"))?;
+                let m = marks
+                    .pop()
+                    .ok_or_else(|| bad(at, "SETITEMS without MARK"))?;
                 let items = stack.split_off(m);
                 if items.len() % 2 != 0 {
                     return Err(bad(at, "SETITEMS with an odd number of items"));
@@ -255,12 +296,18 @@ pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
                 }
             }
             b'Q' => {
-                let pid = stack.pop().ok_or_else(|| bad(at, "BINPERSID on empty stack"))?;
+                let pid = stack
+                    .pop()
+                    .ok_or_else(|| bad(at, "BINPERSID on empty stack"))?;
                 stack.push(Value::Persistent(Box::new(pid)));
             }
             b'R' | 0x81 => {
-                let args = stack.pop().ok_or_else(|| bad(at, "REDUCE on empty stack"))?;
-                let callable = stack.pop().ok_or_else(|| bad(at, "REDUCE on empty stack"))?;
+                let args = stack
+                    .pop()
+                    .ok_or_else(|| bad(at, "REDUCE on empty stack"))?;
+                let callable = stack
+                    .pop()
+                    .ok_or_else(|| bad(at, "REDUCE on empty stack"))?;
                 stack.push(reduce(callable, args));
             }
             b'b' => {
@@ -294,14 +341,21 @@ fn reduce(callable: Value, args: Value) -> Value {
             }
         }
     }
-    Value::Object { callable: Box::new(callable), args: Box::new(args), state: None }
+    Value::Object {
+        callable: Box::new(callable),
+        args: Box::new(args),
+        state: None,
+    }
 }
 
 impl Value {
     /// Looks up a string key in a dict.
     pub fn get(&self, key: &str) -> Option<&Value> {
         match self {
-            Value::Dict(d) => d.iter().find(|(k, _)| matches!(k, Value::Str(s) if s == key)).map(|(_, v)| v),
+            Value::Dict(d) => d
+                .iter()
+                .find(|(k, _)| matches!(k, Value::Str(s) if s == key))
+                .map(|(_, v)| v),
             _ => None,
         }
     }
@@ -334,15 +388,27 @@ mod tests {
         let data: &[u8] = b"\x80\x02}q\x00(X\x01\x00\x00\x00aq\x01K\x01X\x01\x00\x00\x00bq\x02]q\x03(G?\xf8\x00\x00\x00\x00\x00\x00X\x01\x00\x00\x00xq\x04eX\x01\x00\x00\x00cq\x05\x88N\x86q\x06u.";
         let v = unpickle(data).unwrap();
         assert_eq!(v.get("a"), Some(&Value::Int(1)));
-        assert_eq!(v.get("b"), Some(&Value::List(vec![Value::Float(1.5), Value::Str("x".into())])));
-        assert_eq!(v.get("c"), Some(&Value::Tuple(vec![Value::Bool(true), Value::None])));
+        assert_eq!(
+            v.get("b"),
+            Some(&Value::List(vec![
+                Value::Float(1.5),
+                Value::Str("x".into())
+            ]))
+        );
+        assert_eq!(
+            v.get("c"),
+            Some(&Value::Tuple(vec![Value::Bool(true), Value::None]))
+        );
     }
 
     #[test]
     fn rejects_garbage_without_panicking() {
         assert!(unpickle(b"").is_err());
         assert!(unpickle(b"\x80\x02}q\x00(X\xff\xff\xff\x7f").is_err());
-        assert!(matches!(unpickle(b"\x80\x02\xff"), Err(PickleError::Opcode(0xff, 2))));
+        assert!(matches!(
+            unpickle(b"\x80\x02\xff"),
+            Err(PickleError::Opcode(0xff, 2))
+        ));
         assert!(unpickle(b"u.").is_err());
     }
 }

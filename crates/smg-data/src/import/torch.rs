@@ -18,7 +18,9 @@ pub struct Array {
 #[derive(Debug, thiserror::Error)]
 pub enum TorchError {
     /// Not a zip archive (legacy, pre-1.6 `torch.save` files are not supported).
-    #[error("not a PyTorch zip archive ({0}); re-save it with torch ≥ 1.6 (`torch.save(obj, path)`)")]
+    #[error(
+        "not a PyTorch zip archive ({0}); re-save it with torch ≥ 1.6 (`torch.save(obj, path)`)"
+    )]
     Zip(String),
     /// No `data.pkl` inside.
     #[error("the archive has no */data.pkl entry")]
@@ -47,14 +49,21 @@ pub struct TorchFile {
 impl TorchFile {
     /// Opens a torch zip archive from bytes.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, TorchError> {
-        let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| TorchError::Zip(e.to_string()))?;
+        let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
+            .map_err(|e| TorchError::Zip(e.to_string()))?;
         let mut pickle = None;
         let mut storages = std::collections::HashMap::new();
         for i in 0..zip.len() {
-            let mut f = zip.by_index(i).map_err(|e| TorchError::Zip(e.to_string()))?;
-            let name = f.name().map_err(|e| TorchError::Zip(e.to_string()))?.to_string();
+            let mut f = zip
+                .by_index(i)
+                .map_err(|e| TorchError::Zip(e.to_string()))?;
+            let name = f
+                .name()
+                .map_err(|e| TorchError::Zip(e.to_string()))?
+                .to_string();
             let mut buf = Vec::new();
-            f.read_to_end(&mut buf).map_err(|e| TorchError::Zip(e.to_string()))?;
+            f.read_to_end(&mut buf)
+                .map_err(|e| TorchError::Zip(e.to_string()))?;
             if name.ends_with("/data.pkl") || name == "data.pkl" {
                 pickle = Some(buf);
             } else if let Some(pos) = name.find("/data/") {
@@ -67,8 +76,17 @@ impl TorchFile {
 
     /// Converts a value to an array if it is a tensor or a NumPy array.
     pub fn array(&self, v: &Value) -> Result<Option<Array>, TorchError> {
-        let Value::Object { callable, args, state } = v else { return Ok(None) };
-        let Value::Global(m, n) = callable.as_ref() else { return Ok(None) };
+        let Value::Object {
+            callable,
+            args,
+            state,
+        } = v
+        else {
+            return Ok(None);
+        };
+        let Value::Global(m, n) = callable.as_ref() else {
+            return Ok(None);
+        };
         if m == "torch._utils" && n == "_rebuild_tensor_v2" {
             return self.tensor(args).map(Some);
         }
@@ -80,9 +98,15 @@ impl TorchFile {
 
     fn tensor(&self, args: &Value) -> Result<Array, TorchError> {
         let bad = |m: &str| TorchError::Tensor(m.to_string());
-        let a = args.items().ok_or_else(|| bad("arguments are not a tuple"))?;
-        let Some(Value::Persistent(pid)) = a.first() else { return Err(bad("no storage")) };
-        let p = pid.items().ok_or_else(|| bad("storage id is not a tuple"))?;
+        let a = args
+            .items()
+            .ok_or_else(|| bad("arguments are not a tuple"))?;
+        let Some(Value::Persistent(pid)) = a.first() else {
+            return Err(bad("no storage"));
+        };
+        let p = pid
+            .items()
+            .ok_or_else(|| bad("storage id is not a tuple"))?;
         let dtype = match p.get(1) {
             Some(Value::Global(_, name)) => name.clone(),
             _ => return Err(bad("storage type missing")),
@@ -91,15 +115,37 @@ impl TorchFile {
             Some(Value::Str(k)) => k.clone(),
             _ => return Err(bad("storage key missing")),
         };
-        let offset = a.get(1).and_then(|v| v.as_int()).ok_or_else(|| bad("offset"))? as usize;
-        let size: Vec<usize> = a.get(2).and_then(|v| v.items()).ok_or_else(|| bad("size"))?.iter().map(|v| v.as_int().unwrap_or(0).max(0) as usize).collect();
-        let stride: Vec<usize> = a.get(3).and_then(|v| v.items()).ok_or_else(|| bad("stride"))?.iter().map(|v| v.as_int().unwrap_or(0).max(0) as usize).collect();
-        let raw = self.storages.get(&key).ok_or_else(|| TorchError::Storage(key.clone()))?;
+        let offset = a
+            .get(1)
+            .and_then(|v| v.as_int())
+            .ok_or_else(|| bad("offset"))? as usize;
+        let size: Vec<usize> = a
+            .get(2)
+            .and_then(|v| v.items())
+            .ok_or_else(|| bad("size"))?
+            .iter()
+            .map(|v| v.as_int().unwrap_or(0).max(0) as usize)
+            .collect();
+        let stride: Vec<usize> = a
+            .get(3)
+            .and_then(|v| v.items())
+            .ok_or_else(|| bad("stride"))?
+            .iter()
+            .map(|v| v.as_int().unwrap_or(0).max(0) as usize)
+            .collect();
+        let raw = self
+            .storages
+            .get(&key)
+            .ok_or_else(|| TorchError::Storage(key.clone()))?;
         let (width, read): (usize, fn(&[u8]) -> f64) = match dtype.as_str() {
             "FloatStorage" => (4, |b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64),
-            "DoubleStorage" => (8, |b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]])),
+            "DoubleStorage" => (8, |b| {
+                f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]])
+            }),
             "HalfStorage" => (2, |b| half_to_f32(u16::from_le_bytes([b[0], b[1]])) as f64),
-            "LongStorage" => (8, |b| i64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]) as f64),
+            "LongStorage" => (8, |b| {
+                i64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]) as f64
+            }),
             "IntStorage" => (4, |b| i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64),
             "ByteStorage" => (1, |b| b[0] as f64),
             "BoolStorage" => (1, |b| (b[0] != 0) as u8 as f64),
@@ -110,7 +156,9 @@ impl TorchFile {
         let mut idx = vec![0usize; size.len()];
         for _ in 0..count {
             let e = offset + idx.iter().zip(&stride).map(|(i, s)| i * s).sum::<usize>();
-            let b = raw.get(e * width..(e + 1) * width).ok_or_else(|| TorchError::Storage(key.clone()))?;
+            let b = raw
+                .get(e * width..(e + 1) * width)
+                .ok_or_else(|| TorchError::Storage(key.clone()))?;
             data.push(read(b));
             for d in (0..idx.len()).rev() {
                 idx[d] += 1;
@@ -126,8 +174,16 @@ impl TorchFile {
 
 fn numpy_array(state: Option<&Value>) -> Result<Array, TorchError> {
     let bad = |m: &str| TorchError::Tensor(format!("numpy array: {m}"));
-    let s = state.and_then(|s| s.items()).ok_or_else(|| bad("no state"))?;
-    let shape: Vec<usize> = s.get(1).and_then(|v| v.items()).ok_or_else(|| bad("shape"))?.iter().map(|v| v.as_int().unwrap_or(0).max(0) as usize).collect();
+    let s = state
+        .and_then(|s| s.items())
+        .ok_or_else(|| bad("no state"))?;
+    let shape: Vec<usize> = s
+        .get(1)
+        .and_then(|v| v.items())
+        .ok_or_else(|| bad("shape"))?
+        .iter()
+        .map(|v| v.as_int().unwrap_or(0).max(0) as usize)
+        .collect();
     let code = match s.get(2) {
         Some(Value::Object { args, .. }) => match args.items().and_then(|a| a.first()) {
             Some(Value::Str(c)) => c.clone(),
@@ -144,10 +200,22 @@ fn numpy_array(state: Option<&Value>) -> Result<Array, TorchError> {
         _ => return Err(bad("data")),
     };
     let data: Vec<f64> = match code.as_str() {
-        "f4" => raw.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64).collect(),
-        "f8" => raw.chunks_exact(8).map(|b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]])).collect(),
-        "i8" => raw.chunks_exact(8).map(|b| i64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]) as f64).collect(),
-        "i4" => raw.chunks_exact(4).map(|b| i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64).collect(),
+        "f4" => raw
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64)
+            .collect(),
+        "f8" => raw
+            .chunks_exact(8)
+            .map(|b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]))
+            .collect(),
+        "i8" => raw
+            .chunks_exact(8)
+            .map(|b| i64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]) as f64)
+            .collect(),
+        "i4" => raw
+            .chunks_exact(4)
+            .map(|b| i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64)
+            .collect(),
         other => return Err(TorchError::Dtype(format!("numpy {other}"))),
     };
     if data.len() != shape.iter().product::<usize>() {

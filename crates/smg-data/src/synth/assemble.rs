@@ -58,7 +58,14 @@ pub struct ClipPlan {
 
 impl ClipPlan {
     /// A plan with default overrides.
-    pub fn new(style: PlayerStyle, skill: Skill, trick: Option<Trick>, path: Vec<RootKey>, feet: [FootTrack; 2], ball: BallTrack) -> Self {
+    pub fn new(
+        style: PlayerStyle,
+        skill: Skill,
+        trick: Option<Trick>,
+        path: Vec<RootKey>,
+        feet: [FootTrack; 2],
+        ball: BallTrack,
+    ) -> Self {
         let n = path.len();
         ClipPlan {
             skeleton: style.skeleton(),
@@ -76,7 +83,17 @@ impl ClipPlan {
 
 /// Gait phase in [0, 1) per frame from the left foot's touch-downs.
 fn gait_phase(left: &FootTrack, frames: usize) -> Vec<f32> {
-    let tds: Vec<f32> = left.segs.iter().filter_map(|s| if let FootSeg::Plant(p) = s { Some(p.t0) } else { None }).collect();
+    let tds: Vec<f32> = left
+        .segs
+        .iter()
+        .filter_map(|s| {
+            if let FootSeg::Plant(p) = s {
+                Some(p.t0)
+            } else {
+                None
+            }
+        })
+        .collect();
     (0..frames)
         .map(|i| {
             let t = i as f32 / FPS;
@@ -108,7 +125,13 @@ impl JointNoise {
         let terms = (0..JOINT_COUNT * 3)
             .map(|k| {
                 let w = weight(k / 3) * amplitude;
-                [0, 1, 2].map(|_| (w * r.range(0.3, 1.0) / 1.7, r.range(0.15, 1.1) * std::f32::consts::TAU, r.range(0.0, 6.283)))
+                [0, 1, 2].map(|_| {
+                    (
+                        w * r.range(0.3, 1.0) / 1.7,
+                        r.range(0.15, 1.1) * std::f32::consts::TAU,
+                        r.range(0.0, 6.283),
+                    )
+                })
             })
             .collect();
         JointNoise { terms }
@@ -117,7 +140,12 @@ impl JointNoise {
     fn at(&self, t: f32) -> [Vec3; JOINT_COUNT] {
         let mut out = [Vec3::ZERO; JOINT_COUNT];
         for (j, o) in out.iter_mut().enumerate() {
-            let axis = |a: usize| self.terms[j * 3 + a].iter().map(|(amp, w, ph)| amp * (w * t + ph).sin()).sum::<f32>();
+            let axis = |a: usize| {
+                self.terms[j * 3 + a]
+                    .iter()
+                    .map(|(amp, w, ph)| amp * (w * t + ph).sin())
+                    .sum::<f32>()
+            };
             *o = Vec3::new(axis(0), axis(1), axis(2));
         }
         out
@@ -129,7 +157,12 @@ impl JointNoise {
 fn erode_blur(limit: &[f32], radius: usize) -> Vec<f32> {
     let n = limit.len();
     let eroded: Vec<f32> = (0..n)
-        .map(|i| limit[i.saturating_sub(radius)..(i + radius + 1).min(n)].iter().copied().fold(f32::INFINITY, f32::min))
+        .map(|i| {
+            limit[i.saturating_sub(radius)..(i + radius + 1).min(n)]
+                .iter()
+                .copied()
+                .fold(f32::INFINITY, f32::min)
+        })
         .collect();
     (0..n)
         .map(|i| {
@@ -156,10 +189,12 @@ pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
     let skel = &plan.skeleton;
     let style = &plan.style;
     let balls = plan.ball.sample(n);
-    let keys: Vec<[_; 2]> = (0..n).map(|i| {
-        let t = i as f32 / FPS;
-        [plan.feet[0].eval(t), plan.feet[1].eval(t)]
-    }).collect();
+    let keys: Vec<[_; 2]> = (0..n)
+        .map(|i| {
+            let t = i as f32 / FPS;
+            [plan.feet[0].eval(t), plan.feet[1].eval(t)]
+        })
+        .collect();
     let phase = gait_phase(&plan.feet[0], n);
     // Pelvis height: preference (crouch with speed, bob) under the reach limit.
     let rest = skel.pelvis_height();
@@ -183,13 +218,18 @@ pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
             f32::INFINITY
         } else {
             let standing = max_pelvis_height(skel, xz, r.yaw, &keys[i], planted, 0.995);
-            let touching = max_pelvis_height(skel, xz, r.yaw, &keys[i], on_ball, 0.995) + BALL_FOOT_SLACK_M;
+            let touching =
+                max_pelvis_height(skel, xz, r.yaw, &keys[i], on_ball, 0.995) + BALL_FOOT_SLACK_M;
             standing.min(touching)
         };
     }
     // The pelvis never drops below 70 % of its rest height: a foot left out of
     // reach slides (and is measured) rather than folding the body into the ground.
-    let capped: Vec<f32> = pref.iter().zip(&limit).map(|(p, l)| p.min(l.max(0.7 * rest))).collect();
+    let capped: Vec<f32> = pref
+        .iter()
+        .zip(&limit)
+        .map(|(p, l)| p.min(l.max(0.7 * rest)))
+        .collect();
     let heights = erode_blur(&capped, 2);
     let noise = JointNoise::new(style.seed ^ (n as u64).wrapping_mul(0x9E37), style.noise);
     let mut frames = Vec::with_capacity(n);
@@ -204,17 +244,28 @@ pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
         let turn = yaw_rate(&plan.path, i);
         let [lk, rk] = keys[i];
         // Legs lead the pelvis twist; the chest counters; the arms swing with the opposite leg.
-        let foot_fwd = |k: &super::feet::FootKey| Vec2::new(k.ankle.x - r.position.x, k.ankle.z - r.position.y).dot(fwd);
+        let foot_fwd = |k: &super::feet::FootKey| {
+            Vec2::new(k.ankle.x - r.position.x, k.ankle.z - r.position.y).dot(fwd)
+        };
         let stride = foot_fwd(&lk) - foot_fwd(&rk);
         let swing_amp = (0.45 + 0.12 * speed.min(6.0)) * style.arm_swing;
         let arm_swing = (stride * swing_amp).clamp(-0.9, 0.9);
         let elbow = style.elbow + 0.22 * speed.min(6.0);
         // Elbows flex on the forward swing and open on the back swing, by the
         // player's own amount, so arms do not swing as rigid levers.
-        let elbow_at = |swing: f32| (elbow + style.elbow_swing * swing - 0.1 * (-swing).max(0.0)).max(0.15);
+        let elbow_at =
+            |swing: f32| (elbow + style.elbow_swing * swing - 0.1 * (-swing).max(0.0)).max(0.15);
         let mut arms = [
-            ArmPose { swing: -arm_swing, raise: 0.12 + 0.02 * speed, elbow: elbow_at(-arm_swing) },
-            ArmPose { swing: arm_swing, raise: 0.12 + 0.02 * speed, elbow: elbow_at(arm_swing) },
+            ArmPose {
+                swing: -arm_swing,
+                raise: 0.12 + 0.02 * speed,
+                elbow: elbow_at(-arm_swing),
+            },
+            ArmPose {
+                swing: arm_swing,
+                raise: 0.12 + 0.02 * speed,
+                elbow: elbow_at(arm_swing),
+            },
         ];
         if let Some(target) = o.arms {
             let w = o.arm_weight.clamp(0.0, 1.0);
@@ -247,7 +298,15 @@ pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
             yaw: r.yaw,
             pelvis_twist: (0.22 * stride).clamp(-0.25, 0.25),
             pelvis_tilt: 0.04 + 0.015 * speed.min(6.0),
-            pelvis_roll: 0.04 * (if lk.toe_contact && !rk.toe_contact { 1.0 } else if rk.toe_contact && !lk.toe_contact { -1.0 } else { 0.0 }) * (1.0 - speed / 4.0).max(0.0),
+            pelvis_roll: 0.04
+                * (if lk.toe_contact && !rk.toe_contact {
+                    1.0
+                } else if rk.toe_contact && !lk.toe_contact {
+                    -1.0
+                } else {
+                    0.0
+                })
+                * (1.0 - speed / 4.0).max(0.0),
             lean: lean.clamp(-0.3, 0.6),
             side_lean: side * 0.8 + o.side_lean,
             chest_twist: (-0.12 * stride).clamp(-0.2, 0.2),
@@ -258,7 +317,15 @@ pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
             noise: noise.at(t),
         };
         let pose = solve(skel, &bf);
-        let contacts = ContactLabels { ground: [lk.ankle_contact, rk.ankle_contact, lk.toe_contact, rk.toe_contact], ball: balls[i].contact };
+        let contacts = ContactLabels {
+            ground: [
+                lk.ankle_contact,
+                rk.ankle_contact,
+                lk.toe_contact,
+                rk.toe_contact,
+            ],
+            ball: balls[i].contact,
+        };
         frames.push(FrameState {
             pose,
             ball_position: balls[i].state.position,
@@ -267,5 +334,12 @@ pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
             contacts,
         });
     }
-    Clip { name, player: style.id, skill: plan.skill, trick: plan.trick, skeleton: skel.clone(), frames }
+    Clip {
+        name,
+        player: style.id,
+        skill: plan.skill,
+        trick: plan.trick,
+        skeleton: skel.clone(),
+        frames,
+    }
 }

@@ -63,7 +63,11 @@ pub struct BallSample {
 impl BallTrack {
     /// A ball that starts in `initial`.
     pub fn new(params: BallParams, initial: BallState) -> Self {
-        BallTrack { params, initial, events: Vec::new() }
+        BallTrack {
+            params,
+            initial,
+            events: Vec::new(),
+        }
     }
 
     /// End time of the last event (0 if none).
@@ -101,9 +105,12 @@ impl BallTrack {
 
     /// A sole hold over `path` (at least two samples, in time order).
     pub fn hold(&mut self, foot: Side, path: Vec<(f32, Vec3)>) {
-        let (Some(&(t0, _)), Some(&(t1, _))) = (path.first(), path.last()) else { return };
+        let (Some(&(t0, _)), Some(&(t1, _))) = (path.first(), path.last()) else {
+            return;
+        };
         let end = hold_state(&path, t1, self.params.radius);
-        self.events.push((BallEvent::Hold { t0, t1, foot, path }, end));
+        self.events
+            .push((BallEvent::Hold { t0, t1, foot, path }, end));
     }
 
     /// The ground velocity a touch at `t` must give so that the rolling ball is
@@ -111,7 +118,11 @@ impl BallTrack {
     /// on the speed against the simulator itself. Aims straight at the target.
     pub fn solve_roll(&self, t: f32, target: Vec3, t_target: f32) -> Vec3 {
         let start = self.state_at(t);
-        let to = Vec3::new(target.x - start.position.x, 0.0, target.z - start.position.z);
+        let to = Vec3::new(
+            target.x - start.position.x,
+            0.0,
+            target.z - start.position.z,
+        );
         let dist = to.length();
         if dist < 1e-3 {
             return Vec3::ZERO;
@@ -119,7 +130,14 @@ impl BallTrack {
         let dir = to / dist;
         let dur = (t_target - t).max(1.0 / FPS);
         let travelled = |speed: f32| {
-            let mut sim = BallSim::new(self.params, BallState { velocity: dir * speed, spin: rolling_spin(dir * speed, self.params.radius), ..start });
+            let mut sim = BallSim::new(
+                self.params,
+                BallState {
+                    velocity: dir * speed,
+                    spin: rolling_spin(dir * speed, self.params.radius),
+                    ..start
+                },
+            );
             sim.advance(dur);
             (sim.state.position - start.position).dot(dir)
         };
@@ -138,7 +156,10 @@ impl BallTrack {
     /// Samples `frames` frames at 30 Hz with event contacts.
     pub fn sample(&self, frames: usize) -> Vec<BallSample> {
         let mut out: Vec<BallSample> = (0..frames)
-            .map(|i| BallSample { state: self.state_at(i as f32 / FPS), contact: [false; 2] })
+            .map(|i| BallSample {
+                state: self.state_at(i as f32 / FPS),
+                contact: [false; 2],
+            })
             .collect();
         for (e, _) in &self.events {
             match e {
@@ -151,7 +172,11 @@ impl BallTrack {
                 BallEvent::Hold { t0, t1, foot, .. } => {
                     let a = (t0 * FPS).round() as usize;
                     let b = (t1 * FPS).round() as usize;
-                    for s in out.iter_mut().take(b.min(frames.saturating_sub(1)) + 1).skip(a) {
+                    for s in out
+                        .iter_mut()
+                        .take(b.min(frames.saturating_sub(1)) + 1)
+                        .skip(a)
+                    {
                         s.contact[foot.index()] = true;
                     }
                 }
@@ -162,15 +187,32 @@ impl BallTrack {
 }
 
 fn hold_state(path: &[(f32, Vec3)], t: f32, radius: f32) -> BallState {
-    let k = path.iter().rposition(|(pt, _)| *pt <= t).unwrap_or(0).min(path.len().saturating_sub(2));
+    let k = path
+        .iter()
+        .rposition(|(pt, _)| *pt <= t)
+        .unwrap_or(0)
+        .min(path.len().saturating_sub(2));
     let (ta, a) = path[k];
     let (tb, b) = path[(k + 1).min(path.len() - 1)];
-    let u = if tb > ta { ((t - ta) / (tb - ta)).clamp(0.0, 1.0) } else { 0.0 };
+    let u = if tb > ta {
+        ((t - ta) / (tb - ta)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let mut position = a.lerp(b, u);
     position.y = radius;
-    let mut velocity = if tb > ta { (b - a) / (tb - ta) } else { Vec3::ZERO };
+    let mut velocity = if tb > ta {
+        (b - a) / (tb - ta)
+    } else {
+        Vec3::ZERO
+    };
     velocity.y = 0.0;
-    BallState { position, velocity, spin: rolling_spin(velocity, radius), rotation: glam::Quat::IDENTITY }
+    BallState {
+        position,
+        velocity,
+        spin: rolling_spin(velocity, radius),
+        rotation: glam::Quat::IDENTITY,
+    }
 }
 
 #[cfg(test)]
@@ -195,7 +237,13 @@ mod tests {
     fn holds_carry_the_ball_and_release_it() {
         let p = BallParams::grass();
         let mut b = BallTrack::new(p, BallState::resting(0.0, 0.0, &p));
-        b.hold(Side::Left, vec![(0.5, Vec3::new(0.0, 0.11, 0.0)), (1.0, Vec3::new(0.0, 0.11, -0.5))]);
+        b.hold(
+            Side::Left,
+            vec![
+                (0.5, Vec3::new(0.0, 0.11, 0.0)),
+                (1.0, Vec3::new(0.0, 0.11, -0.5)),
+            ],
+        );
         assert!((b.state_at(0.75).position.z + 0.25).abs() < 1e-5);
         let after = b.state_at(1.2);
         assert!(after.position.z < -0.5 && after.velocity.z < 0.0);

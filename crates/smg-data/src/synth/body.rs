@@ -58,7 +58,10 @@ pub fn solve(skel: &Skeleton, f: &BodyFrame) -> Pose {
     let mut p = [Vec3::ZERO; JOINT_COUNT];
     let noise = |j: usize| Quat::from_scaled_axis(f.noise[j]);
     let yaw_q = Quat::from_rotation_y(f.yaw);
-    g[PELVIS] = yaw_q * Quat::from_rotation_y(f.pelvis_twist) * Quat::from_rotation_x(f.pelvis_tilt) * Quat::from_rotation_z(f.pelvis_roll);
+    g[PELVIS] = yaw_q
+        * Quat::from_rotation_y(f.pelvis_twist)
+        * Quat::from_rotation_x(f.pelvis_tilt)
+        * Quat::from_rotation_z(f.pelvis_roll);
     p[PELVIS] = f.pelvis;
     let place = |j: usize, g: &[Quat; JOINT_COUNT], p: &mut [Vec3; JOINT_COUNT]| {
         let par = PARENTS[j] as usize;
@@ -75,20 +78,31 @@ pub fn solve(skel: &Skeleton, f: &BodyFrame) -> Pose {
         place(j, &g, &mut p);
     }
     // Neck and head: level the head, look where asked (limited).
-    let look = yaw_q * Quat::from_rotation_y(f.look_yaw.clamp(-1.3, 1.3)) * Quat::from_rotation_x(f.look_pitch.clamp(-0.6, 0.9));
+    let look = yaw_q
+        * Quat::from_rotation_y(f.look_yaw.clamp(-1.3, 1.3))
+        * Quat::from_rotation_x(f.look_pitch.clamp(-0.6, 0.9));
     g[NECK] = g[SPINE3].slerp(look, 0.5) * noise(NECK);
     place(NECK, &g, &mut p);
     g[HEAD] = look * noise(HEAD);
     place(HEAD, &g, &mut p);
     // Legs.
-    let chain = [(Side::Left, L_HIP, L_KNEE, L_ANKLE, L_FOOT), (Side::Right, R_HIP, R_KNEE, R_ANKLE, R_FOOT)];
+    let chain = [
+        (Side::Left, L_HIP, L_KNEE, L_ANKLE, L_FOOT),
+        (Side::Right, R_HIP, R_KNEE, R_ANKLE, R_FOOT),
+    ];
     for (side, hip, knee, ankle, foot) in chain {
         place(hip, &g, &mut p);
         let key = &f.feet[side.index()];
         let foot_rot = key.rotation();
         // Knees point along the foot, a little outwards.
         let pole = foot_rot * Vec3::new(side.sign() * 0.15, 0.0, 1.0) + g[PELVIS] * Vec3::Z * 0.5;
-        let (kp, _) = two_bone(p[hip], key.ankle, skel.bone_length(knee), skel.bone_length(ankle), pole);
+        let (kp, _) = two_bone(
+            p[hip],
+            key.ankle,
+            skel.bone_length(knee),
+            skel.bone_length(ankle),
+            pole,
+        );
         g[hip] = bone_rotation(skel.offsets[knee], Vec3::Z, kp - p[hip], pole);
         place(knee, &g, &mut p);
         g[knee] = bone_rotation(skel.offsets[ankle], Vec3::Z, key.ankle - p[knee], pole);
@@ -98,7 +112,10 @@ pub fn solve(skel: &Skeleton, f: &BodyFrame) -> Pose {
         g[foot] = foot_rot * Quat::from_rotation_x(key.toe_flex);
     }
     // Arms.
-    let arms = [(Side::Left, L_COLLAR, L_SHOULDER, L_ELBOW, L_WRIST, L_HAND), (Side::Right, R_COLLAR, R_SHOULDER, R_ELBOW, R_WRIST, R_HAND)];
+    let arms = [
+        (Side::Left, L_COLLAR, L_SHOULDER, L_ELBOW, L_WRIST, L_HAND),
+        (Side::Right, R_COLLAR, R_SHOULDER, R_ELBOW, R_WRIST, R_HAND),
+    ];
     for (side, collar, shoulder, elbow, wrist, hand) in arms {
         let a = &f.arms[side.index()];
         let s = side.sign();
@@ -107,10 +124,14 @@ pub fn solve(skel: &Skeleton, f: &BodyFrame) -> Pose {
         place(collar, &g, &mut p);
         place(shoulder, &g, &mut p);
         let chest = g[SPINE3];
-        let d1_local = Quat::from_rotation_z(s * a.raise) * (Quat::from_rotation_x(-a.swing) * Vec3::NEG_Y);
+        let d1_local =
+            Quat::from_rotation_z(s * a.raise) * (Quat::from_rotation_x(-a.swing) * Vec3::NEG_Y);
         let d1 = chest * d1_local;
         let fwd = chest * Vec3::Z;
-        let hinge = d1.cross(fwd).try_normalize().unwrap_or_else(|| d1.cross(chest * Vec3::Y).normalize());
+        let hinge = d1
+            .cross(fwd)
+            .try_normalize()
+            .unwrap_or_else(|| d1.cross(chest * Vec3::Y).normalize());
         // Upper arm: rest offset along ±X, rest hint +Z turned towards the bend.
         let bend_dir = Quat::from_axis_angle(hinge, std::f32::consts::FRAC_PI_2) * d1;
         g[shoulder] = bone_rotation(skel.offsets[elbow], Vec3::Z, d1, bend_dir) * noise(shoulder);
@@ -123,14 +144,28 @@ pub fn solve(skel: &Skeleton, f: &BodyFrame) -> Pose {
     }
     let mut rotations = [Quat::IDENTITY; JOINT_COUNT];
     for j in 0..JOINT_COUNT {
-        rotations[j] = if PARENTS[j] < 0 { canonical(g[j]) } else { canonical(g[PARENTS[j] as usize].inverse() * g[j]) };
+        rotations[j] = if PARENTS[j] < 0 {
+            canonical(g[j])
+        } else {
+            canonical(g[PARENTS[j] as usize].inverse() * g[j])
+        };
     }
-    Pose { root: f.pelvis, rotations }
+    Pose {
+        root: f.pelvis,
+        rotations,
+    }
 }
 
 /// The highest pelvis that lets each planted foot be reached with the leg at
 /// `reach` of its full length, given the pelvis ground position and facing.
-pub fn max_pelvis_height(skel: &Skeleton, pelvis_xz: Vec3, yaw: f32, feet: &[FootKey; 2], planted: [bool; 2], reach: f32) -> f32 {
+pub fn max_pelvis_height(
+    skel: &Skeleton,
+    pelvis_xz: Vec3,
+    yaw: f32,
+    feet: &[FootKey; 2],
+    planted: [bool; 2],
+    reach: f32,
+) -> f32 {
     let leg = (skel.thigh() + skel.shank()) * reach;
     let q = Quat::from_rotation_y(yaw);
     let mut best = f32::INFINITY;
@@ -142,7 +177,11 @@ pub fn max_pelvis_height(skel: &Skeleton, pelvis_xz: Vec3, yaw: f32, feet: &[Foo
         let hip_xz = Vec3::new(pelvis_xz.x + off.x, 0.0, pelvis_xz.z + off.z);
         let a = feet[k].ankle;
         let dh = Vec3::new(a.x - hip_xz.x, 0.0, a.z - hip_xz.z).length();
-        let h = if dh < leg { (leg * leg - dh * dh).sqrt() } else { 0.0 };
+        let h = if dh < leg {
+            (leg * leg - dh * dh).sqrt()
+        } else {
+            0.0
+        };
         best = best.min(a.y + h - off.y);
     }
     best
@@ -157,7 +196,14 @@ mod tests {
     fn feet_land_where_asked() {
         let skel = Skeleton::reference();
         let ah = skel.ankle_height();
-        let foot = |x: f32, z: f32| FootKey { ankle: Vec3::new(x, ah, z), yaw: 0.0, pitch: 0.0, toe_flex: 0.0, ankle_contact: true, toe_contact: true };
+        let foot = |x: f32, z: f32| FootKey {
+            ankle: Vec3::new(x, ah, z),
+            yaw: 0.0,
+            pitch: 0.0,
+            toe_flex: 0.0,
+            ankle_contact: true,
+            toe_contact: true,
+        };
         let f = BodyFrame {
             pelvis: Vec3::new(0.0, skel.pelvis_height() - 0.05, 0.0),
             yaw: 0.0,
@@ -170,7 +216,18 @@ mod tests {
             look_yaw: 0.3,
             look_pitch: 0.2,
             feet: [foot(0.1, 0.2), foot(-0.1, -0.2)],
-            arms: [ArmPose { swing: 0.3, raise: 0.2, elbow: 0.5 }, ArmPose { swing: -0.3, raise: 0.2, elbow: 0.5 }],
+            arms: [
+                ArmPose {
+                    swing: 0.3,
+                    raise: 0.2,
+                    elbow: 0.5,
+                },
+                ArmPose {
+                    swing: -0.3,
+                    raise: 0.2,
+                    elbow: 0.5,
+                },
+            ],
             noise: [Vec3::ZERO; JOINT_COUNT],
         };
         let pose = solve(&skel, &f);
@@ -179,7 +236,10 @@ mod tests {
         assert!((g.positions[R_ANKLE] - f.feet[1].ankle).length() < 1e-4);
         // Knees in front of the line hip–ankle, hands below the shoulders and in front for the forward arm.
         assert!(g.positions[L_KNEE].z > 0.5 * (g.positions[L_HIP].z + g.positions[L_ANKLE].z));
-        assert!(g.positions[L_WRIST].y < g.positions[L_SHOULDER].y && g.positions[L_WRIST].z > g.positions[R_WRIST].z);
+        assert!(
+            g.positions[L_WRIST].y < g.positions[L_SHOULDER].y
+                && g.positions[L_WRIST].z > g.positions[R_WRIST].z
+        );
         assert!(g.positions[L_WRIST].x > 0.0 && g.positions[R_WRIST].x < 0.0);
     }
 }

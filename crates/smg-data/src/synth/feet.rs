@@ -134,7 +134,14 @@ impl FootTrack {
     /// A track that starts planted at `ankle` (flat foot) with `yaw` at time `t0`.
     pub fn planted(ankle: Vec3, yaw: f32, t0: f32, toe_offset: Vec3) -> Self {
         FootTrack {
-            segs: vec![FootSeg::Plant(Plant { t0, t1: f32::INFINITY, ankle, yaw, heel_off: f32::INFINITY, max_pitch: 0.0 })],
+            segs: vec![FootSeg::Plant(Plant {
+                t0,
+                t1: f32::INFINITY,
+                ankle,
+                yaw,
+                heel_off: f32::INFINITY,
+                max_pitch: 0.0,
+            })],
             toe_offset,
             ankle_floor: ankle.y,
         }
@@ -152,14 +159,36 @@ impl FootTrack {
     /// seconds up to `max_pitch`), swings until `t_td` through `waypoints`
     /// (or with an apex `lift` if there are none) and plants at `ankle`, `yaw`.
     #[allow(clippy::too_many_arguments)]
-    pub fn step(&mut self, t_lo: f32, t_td: f32, waypoints: Vec<Waypoint>, lift: f32, ankle: Vec3, yaw: f32, heel_time: f32, max_pitch: f32) {
+    pub fn step(
+        &mut self,
+        t_lo: f32,
+        t_td: f32,
+        waypoints: Vec<Waypoint>,
+        lift: f32,
+        ankle: Vec3,
+        yaw: f32,
+        heel_time: f32,
+        max_pitch: f32,
+    ) {
         if let Some(FootSeg::Plant(p)) = self.segs.last_mut() {
             p.t1 = t_lo.max(p.t0);
             p.heel_off = (t_lo - heel_time).max(p.t0 + 0.5 * (t_lo - p.t0));
             p.max_pitch = max_pitch;
         }
-        self.segs.push(FootSeg::Swing(Swing { t0: t_lo, t1: t_td, waypoints, lift }));
-        self.segs.push(FootSeg::Plant(Plant { t0: t_td, t1: f32::INFINITY, ankle, yaw, heel_off: f32::INFINITY, max_pitch: 0.0 }));
+        self.segs.push(FootSeg::Swing(Swing {
+            t0: t_lo,
+            t1: t_td,
+            waypoints,
+            lift,
+        }));
+        self.segs.push(FootSeg::Plant(Plant {
+            t0: t_td,
+            t1: f32::INFINITY,
+            ankle,
+            yaw,
+            heel_off: f32::INFINITY,
+            max_pitch: 0.0,
+        }));
     }
 
     /// Cuts the track at time `t`: segments that start after `t` go, and a
@@ -206,14 +235,28 @@ impl FootTrack {
 
     fn plant_key(&self, p: &Plant, t: f32) -> FootKey {
         if t <= p.heel_off || p.max_pitch <= 0.0 {
-            return FootKey { ankle: p.ankle, yaw: p.yaw, pitch: 0.0, toe_flex: 0.0, ankle_contact: true, toe_contact: true };
+            return FootKey {
+                ankle: p.ankle,
+                yaw: p.yaw,
+                pitch: 0.0,
+                toe_flex: 0.0,
+                ankle_contact: true,
+                toe_contact: true,
+            };
         }
         let u = ((t - p.heel_off) / (p.t1 - p.heel_off).max(1e-4)).clamp(0.0, 1.0);
         let pitch = p.max_pitch * u * u;
         let yaw_q = Quat::from_rotation_y(p.yaw);
         let toe = p.ankle + yaw_q * self.toe_offset;
         let ankle = toe - yaw_q * (Quat::from_rotation_x(pitch) * self.toe_offset);
-        FootKey { ankle, yaw: p.yaw, pitch, toe_flex: -pitch, ankle_contact: pitch < 0.05, toe_contact: true }
+        FootKey {
+            ankle,
+            yaw: p.yaw,
+            pitch,
+            toe_flex: -pitch,
+            ankle_contact: pitch < 0.05,
+            toe_contact: true,
+        }
     }
 
     /// The foot's state at time `t` (held at the ends of the track).
@@ -258,7 +301,11 @@ impl FootTrack {
             }
         }
         keys.push((sw.t1, end.ankle, end.yaw, -0.1_f32.max(end.pitch.min(0.0))));
-        let k = keys.iter().rposition(|k| k.0 <= t).unwrap_or(0).min(keys.len() - 2);
+        let k = keys
+            .iter()
+            .rposition(|k| k.0 <= t)
+            .unwrap_or(0)
+            .min(keys.len() - 2);
         let (t0, p0, y0, a0) = keys[k];
         let (t1, p1, y1, a1) = keys[k + 1];
         let h = (t1 - t0).max(1e-4);
@@ -272,19 +319,30 @@ impl FootTrack {
         };
         let (m0, m1) = (tangent(k) * h, tangent(k + 1) * h);
         let (u2, u3) = (u * u, u * u * u);
-        let pos = p0 * (2.0 * u3 - 3.0 * u2 + 1.0) + m0 * (u3 - 2.0 * u2 + u) + p1 * (-2.0 * u3 + 3.0 * u2) + m1 * (u3 - u2);
+        let pos = p0 * (2.0 * u3 - 3.0 * u2 + 1.0)
+            + m0 * (u3 - 2.0 * u2 + u)
+            + p1 * (-2.0 * u3 + 3.0 * u2)
+            + m1 * (u3 - u2);
         let s = smooth(u);
         let yaw = lerp_angle(y0, y1, s);
         let pitch = a0 + (a1 - a0) * s;
         let mut ankle = pos;
         // Keep the toes above the ground as well as the ankle.
-        let toe = ankle + Quat::from_rotation_y(yaw) * (Quat::from_rotation_x(pitch) * self.toe_offset);
+        let toe =
+            ankle + Quat::from_rotation_y(yaw) * (Quat::from_rotation_x(pitch) * self.toe_offset);
         let toe_floor = self.ankle_floor + self.toe_offset.y;
         if toe.y < toe_floor {
             ankle.y += toe_floor - toe.y;
         }
         ankle.y = ankle.y.max(self.ankle_floor);
-        FootKey { ankle, yaw, pitch, toe_flex: 0.0, ankle_contact: false, toe_contact: false }
+        FootKey {
+            ankle,
+            yaw,
+            pitch,
+            toe_flex: 0.0,
+            ankle_contact: false,
+            toe_contact: false,
+        }
     }
 }
 
@@ -295,7 +353,16 @@ mod tests {
     fn track() -> FootTrack {
         let off = Vec3::new(0.01, -0.048, 0.14);
         let mut t = FootTrack::planted(Vec3::new(0.1, 0.07, 0.0), 0.0, 0.0, off);
-        t.step(0.5, 0.9, vec![], 0.12, Vec3::new(0.1, 0.07, 1.0), 0.0, 0.15, 0.5);
+        t.step(
+            0.5,
+            0.9,
+            vec![],
+            0.12,
+            Vec3::new(0.1, 0.07, 1.0),
+            0.0,
+            0.15,
+            0.5,
+        );
         t
     }
 
@@ -331,7 +398,12 @@ mod tests {
     #[test]
     fn waypoints_are_met() {
         let mut t = track();
-        let w = Waypoint { t: 0.75, ankle: Vec3::new(0.3, 0.12, 0.7), yaw: 0.3, pitch: 0.2 };
+        let w = Waypoint {
+            t: 0.75,
+            ankle: Vec3::new(0.3, 0.12, 0.7),
+            yaw: 0.3,
+            pitch: 0.2,
+        };
         assert!(t.add_waypoint(w));
         let k = t.eval(0.75);
         assert!((k.ankle - w.ankle).length() < 1e-4);

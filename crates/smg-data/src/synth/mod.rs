@@ -37,7 +37,11 @@ pub struct SynthConfig {
 
 impl Default for SynthConfig {
     fn default() -> Self {
-        SynthConfig { frames: 320_000, seed: 1, players: 32 }
+        SynthConfig {
+            frames: 320_000,
+            seed: 1,
+            players: 32,
+        }
     }
 }
 
@@ -101,7 +105,13 @@ pub fn plan_specs(cfg: &SynthConfig) -> Vec<ClipSpec> {
         let (lo, hi) = duration_range(skill);
         let seconds = (rng.range(lo, hi) * 30.0).round() / 30.0;
         let index = out.len();
-        out.push(ClipSpec { index, player: (index as u32 * 7 + rng.below(3) as u32) % cfg.players.max(1), skill, trick, seconds });
+        out.push(ClipSpec {
+            index,
+            player: (index as u32 * 7 + rng.below(3) as u32) % cfg.players.max(1),
+            skill,
+            trick,
+            seconds,
+        });
         total += (seconds * 30.0).round() as usize;
     }
     out
@@ -112,10 +122,19 @@ pub fn generate_clip(spec: &ClipSpec, seed: u64) -> Clip {
     let style = PlayerStyle::generate(spec.player, seed);
     let skel = style.skeleton();
     let mut rng = Rng::derive(seed, spec.index as u64 + 1);
-    let mut ctx = SkillCtx { rng: &mut rng, style: &style, skel: &skel, params: BallParams::grass() };
+    let mut ctx = SkillCtx {
+        rng: &mut rng,
+        style: &style,
+        skel: &skel,
+        params: BallParams::grass(),
+    };
     let plan = match spec.skill {
         Skill::Dribble => skills::dribble::build(&mut ctx, spec.seconds),
-        Skill::Trick => skills::trick::build(&mut ctx, spec.seconds, spec.trick.unwrap_or(Trick::StepOver)),
+        Skill::Trick => skills::trick::build(
+            &mut ctx,
+            spec.seconds,
+            spec.trick.unwrap_or(Trick::StepOver),
+        ),
         Skill::Shoot => skills::shoot::build(&mut ctx, spec.seconds),
         Skill::Stand => skills::stand::build(&mut ctx, spec.seconds),
         Skill::Celebrate => skills::celebrate::build(&mut ctx, spec.seconds),
@@ -125,7 +144,10 @@ pub fn generate_clip(spec: &ClipSpec, seed: u64) -> Clip {
         Some(t) => format!("{}_{}", spec.skill, t),
         None => spec.skill.to_string(),
     };
-    assemble::assemble(&plan, format!("synth/{:06}_{label}_p{:02}", spec.index, spec.player))
+    assemble::assemble(
+        &plan,
+        format!("synth/{:06}_{label}_p{:02}", spec.index, spec.player),
+    )
 }
 
 /// Generates a whole dataset in parallel; `progress` is called with the

@@ -66,9 +66,16 @@ pub fn integrate(
     let mut yaw = start_yaw;
     let mut yaw_rate = 0.0f32;
     let mut cmd_index = 0usize;
-    let mut cmd_left = commands.first().map(|c| c.duration).unwrap_or(f32::INFINITY);
+    let mut cmd_left = commands
+        .first()
+        .map(|c| c.duration)
+        .unwrap_or(f32::INFINITY);
     for _ in 0..frames {
-        out.push(RootKey { position: pos, velocity: Vec2::new(vx, vz), yaw });
+        out.push(RootKey {
+            position: pos,
+            velocity: Vec2::new(vx, vz),
+            yaw,
+        });
         while cmd_left <= 0.0 && cmd_index + 1 < commands.len() {
             cmd_index += 1;
             cmd_left += commands[cmd_index].duration;
@@ -131,11 +138,20 @@ mod tests {
 
     #[test]
     fn path_follows_commands_and_facing_follows_velocity() {
-        let cmds = [Command { duration: 3.0, velocity: Vec2::new(3.0, 0.0), facing: None, halflife: 0.3 }];
+        let cmds = [Command {
+            duration: 3.0,
+            velocity: Vec2::new(3.0, 0.0),
+            facing: None,
+            halflife: 0.3,
+        }];
         let p = integrate(&cmds, 90, Vec2::ZERO, 0.0, Vec2::ZERO, 0.15);
         let last = p.last().unwrap();
         assert!((last.speed() - 3.0).abs() < 0.05);
-        assert!((last.yaw - std::f32::consts::FRAC_PI_2).abs() < 0.05, "{}", last.yaw);
+        assert!(
+            (last.yaw - std::f32::consts::FRAC_PI_2).abs() < 0.05,
+            "{}",
+            last.yaw
+        );
         assert!(last.position.x > 6.0);
         // Positions are continuous.
         for w in p.windows(2) {

@@ -65,7 +65,11 @@ impl PlayerStyle {
             arm_swing: r.range(0.7, 1.3),
             crouch: r.range(0.02, 0.05),
             knee_lift: r.range(0.8, 1.25),
-            foot: if r.chance(0.72) { Side::Right } else { Side::Left },
+            foot: if r.chance(0.72) {
+                Side::Right
+            } else {
+                Side::Left
+            },
             foot_bias: r.range(0.6, 0.9),
             close_touch_strides: 1 + r.below(2) as u32,
             speed_touch_strides: 2 + r.below(2) as u32,
@@ -111,6 +115,9 @@ mod tests {
         }
         assert_eq!(PlayerStyle::generate(3, 1), PlayerStyle::generate(3, 1));
         let p = &players[0];
-        assert!(p.stride_frequency(1.0) < p.stride_frequency(3.0) && p.stride_frequency(3.0) < p.stride_frequency(6.0) + 1e-6);
+        assert!(
+            p.stride_frequency(1.0) < p.stride_frequency(3.0)
+                && p.stride_frequency(3.0) < p.stride_frequency(6.0) + 1e-6
+        );
     }
 }

@@ -4,7 +4,15 @@ use std::arch::x86_64::*;
 
 /// See [`super::block`]; `MR` = 6, `NR` = 16.
 #[target_feature(enable = "avx2,fma")]
-pub(super) unsafe fn block(rows: usize, k: usize, a: *const f32, b: *const f32, bias: *const f32, c: *mut f32, ldc: usize) {
+pub(super) unsafe fn block(
+    rows: usize,
+    k: usize,
+    a: *const f32,
+    b: *const f32,
+    bias: *const f32,
+    c: *mut f32,
+    ldc: usize,
+) {
     const MR: usize = 6;
     let z0 = _mm256_loadu_ps(bias);
     let z1 = _mm256_loadu_ps(bias.add(8));

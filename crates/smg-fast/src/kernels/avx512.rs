@@ -5,7 +5,15 @@ use std::arch::x86_64::*;
 
 /// See [`super::block`]; `MR` = 12 (6 when `rows` ≤ 6, matching
 /// [`super::Kernel::block_rows`]), `NR` = 32.
-pub(super) unsafe fn block(rows: usize, k: usize, a: *const f32, b: *const f32, bias: *const f32, c: *mut f32, ldc: usize) {
+pub(super) unsafe fn block(
+    rows: usize,
+    k: usize,
+    a: *const f32,
+    b: *const f32,
+    bias: *const f32,
+    c: *mut f32,
+    ldc: usize,
+) {
     if rows > 6 {
         rows_of::<12>(rows, k, a, b, bias, c, ldc)
     } else {
@@ -14,7 +22,15 @@ pub(super) unsafe fn block(rows: usize, k: usize, a: *const f32, b: *const f32, 
 }
 
 #[target_feature(enable = "avx512f")]
-unsafe fn rows_of<const MR: usize>(rows: usize, k: usize, a: *const f32, b: *const f32, bias: *const f32, c: *mut f32, ldc: usize) {
+unsafe fn rows_of<const MR: usize>(
+    rows: usize,
+    k: usize,
+    a: *const f32,
+    b: *const f32,
+    bias: *const f32,
+    c: *mut f32,
+    ldc: usize,
+) {
     let z0 = _mm512_loadu_ps(bias);
     let z1 = _mm512_loadu_ps(bias.add(16));
     let mut lo = [z0; MR];

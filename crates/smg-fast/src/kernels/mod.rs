@@ -30,7 +30,10 @@ pub enum Kernel {
 impl Kernel {
     /// The fastest kernel this CPU (or this wasm build) supports.
     pub fn detect() -> Kernel {
-        Kernel::available().into_iter().next().unwrap_or(Kernel::Scalar)
+        Kernel::available()
+            .into_iter()
+            .next()
+            .unwrap_or(Kernel::Scalar)
     }
 
     /// Every kernel this CPU (or this wasm build) can run, fastest first.
@@ -41,7 +44,9 @@ impl Kernel {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 out.push(Kernel::Avx512);
             }
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
                 out.push(Kernel::Avx2);
             }
         }
@@ -104,7 +109,16 @@ impl Kernel {
 /// `b` `k × NR` (one packed panel), `bias` `NR`; `c` must have room for
 /// `rows ≤ MR` rows of `NR` values at stride `ldc`.
 #[allow(clippy::too_many_arguments)]
-pub(crate) unsafe fn block(kernel: Kernel, rows: usize, k: usize, a: *const f32, b: *const f32, bias: *const f32, c: *mut f32, ldc: usize) {
+pub(crate) unsafe fn block(
+    kernel: Kernel,
+    rows: usize,
+    k: usize,
+    a: *const f32,
+    b: *const f32,
+    bias: *const f32,
+    c: *mut f32,
+    ldc: usize,
+) {
     match kernel {
         #[cfg(target_arch = "x86_64")]
         Kernel::Avx512 => avx512::block(rows, k, a, b, bias, c, ldc),

@@ -1,13 +1,24 @@
 //! Portable micro-kernel: 4 rows × 8 columns in plain Rust.
 
 /// See [`super::block`]; `MR` = 4, `NR` = 8.
-pub(super) unsafe fn block(rows: usize, k: usize, a: *const f32, b: *const f32, bias: *const f32, c: *mut f32, ldc: usize) {
+pub(super) unsafe fn block(
+    rows: usize,
+    k: usize,
+    a: *const f32,
+    b: *const f32,
+    bias: *const f32,
+    c: *mut f32,
+    ldc: usize,
+) {
     const MR: usize = 4;
     const NR: usize = 8;
     let mut z = [0.0f32; NR];
     z.copy_from_slice(std::slice::from_raw_parts(bias, NR));
     let mut acc = [z; MR];
-    let (av, bv) = (std::slice::from_raw_parts(a, k * MR), std::slice::from_raw_parts(b, k * NR));
+    let (av, bv) = (
+        std::slice::from_raw_parts(a, k * MR),
+        std::slice::from_raw_parts(b, k * NR),
+    );
     for (ar, br) in av.chunks_exact(MR).zip(bv.chunks_exact(NR)) {
         for r in 0..MR {
             for j in 0..NR {

@@ -4,7 +4,15 @@
 use std::arch::wasm32::*;
 
 /// See [`super::block`]; `MR` = 4, `NR` = 8.
-pub(super) unsafe fn block(rows: usize, k: usize, a: *const f32, b: *const f32, bias: *const f32, c: *mut f32, ldc: usize) {
+pub(super) unsafe fn block(
+    rows: usize,
+    k: usize,
+    a: *const f32,
+    b: *const f32,
+    bias: *const f32,
+    c: *mut f32,
+    ldc: usize,
+) {
     const MR: usize = 4;
     let z0 = v128_load(bias as *const v128);
     let z1 = v128_load(bias.add(4) as *const v128);

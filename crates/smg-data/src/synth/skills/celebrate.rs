@@ -31,15 +31,35 @@ fn ramp(t: f32, a: f32, b: f32, fade: f32) -> f32 {
 
 /// Builds a celebration clip of about `seconds`.
 pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
-    let variant = *ctx.rng.pick(&[Celebration::ArmsRaised, Celebration::FistPump, Celebration::Jump, Celebration::Airplane]);
+    let variant = *ctx.rng.pick(&[
+        Celebration::ArmsRaised,
+        Celebration::FistPump,
+        Celebration::Jump,
+        Celebration::Airplane,
+    ]);
     let (start, yaw) = random_start(ctx.rng);
     let n = frames_for(seconds);
     let cmds = match variant {
         Celebration::ArmsRaised => vec![
-            Command { duration: ctx.rng.range(1.0, 2.0), velocity: dir2(yaw) * ctx.rng.range(1.5, 3.0), facing: None, halflife: 0.4 },
-            Command { duration: seconds, velocity: Vec2::ZERO, facing: None, halflife: 0.5 },
+            Command {
+                duration: ctx.rng.range(1.0, 2.0),
+                velocity: dir2(yaw) * ctx.rng.range(1.5, 3.0),
+                facing: None,
+                halflife: 0.4,
+            },
+            Command {
+                duration: seconds,
+                velocity: Vec2::ZERO,
+                facing: None,
+                halflife: 0.5,
+            },
         ],
-        Celebration::FistPump | Celebration::Jump => vec![Command { duration: seconds, velocity: Vec2::ZERO, facing: None, halflife: 0.5 }],
+        Celebration::FistPump | Celebration::Jump => vec![Command {
+            duration: seconds,
+            velocity: Vec2::ZERO,
+            facing: None,
+            halflife: 0.5,
+        }],
         Celebration::Airplane => {
             let rate = ctx.rng.sign() * ctx.rng.range(0.35, 0.8);
             let v = ctx.rng.range(2.8, 4.5);
@@ -48,13 +68,27 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
             let run = (seconds - 1.5).max(2.0);
             for _ in 0..(run / 0.2) as usize {
                 h += rate * 0.2;
-                c.push(Command { duration: 0.2, velocity: dir2(h) * v, facing: None, halflife: 0.4 });
+                c.push(Command {
+                    duration: 0.2,
+                    velocity: dir2(h) * v,
+                    facing: None,
+                    halflife: 0.4,
+                });
             }
-            c.push(Command { duration: seconds, velocity: Vec2::ZERO, facing: None, halflife: 0.45 });
+            c.push(Command {
+                duration: seconds,
+                velocity: Vec2::ZERO,
+                facing: None,
+                halflife: 0.45,
+            });
             c
         }
     };
-    let v0 = if variant == Celebration::Airplane { cmds[0].velocity * 0.7 } else { Vec2::ZERO };
+    let v0 = if variant == Celebration::Airplane {
+        cmds[0].velocity * 0.7
+    } else {
+        Vec2::ZERO
+    };
     let path = integrate(&cmds, n, start, yaw, v0, 0.15);
     let mut feet = initial_feet(&path, ctx.style, ctx.skel);
     let mut overrides_jumps = Vec::new();
@@ -71,9 +105,16 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
             plan(&path, ctx.style, ctx.skel, &mut feet, from, t - 0.05);
             let apex = 9.81 * flight * flight / 8.0;
             for side in [Side::Left, Side::Right] {
-                let Some(p) = feet[side.index()].last_plant().copied() else { continue };
+                let Some(p) = feet[side.index()].last_plant().copied() else {
+                    continue;
+                };
                 let tuck = 0.06 + 0.15 * ctx.rng.uniform();
-                let w = crate::synth::feet::Waypoint { t: 0.5 * (t_to + t_la), ankle: p.ankle + Vec3::Y * (apex + tuck), yaw: p.yaw, pitch: 0.4 };
+                let w = crate::synth::feet::Waypoint {
+                    t: 0.5 * (t_to + t_la),
+                    ankle: p.ankle + Vec3::Y * (apex + tuck),
+                    yaw: p.yaw,
+                    pitch: 0.4,
+                };
                 feet[side.index()].step(t_to, t_la, vec![w], 0.0, p.ankle, p.yaw, 0.08, 0.5);
             }
             overrides_jumps.push((t, t_to, t_la, apex));
@@ -92,29 +133,53 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     plan.watch_ball = false;
     let t_a = ctx.rng.range(0.3, 1.2);
     let t_b = (seconds - ctx.rng.range(0.5, 1.5)).max(t_a + 1.5);
-    let pump_side = if ctx.rng.chance(0.7) { ctx.style.foot } else { ctx.style.foot.other() };
+    let pump_side = if ctx.rng.chance(0.7) {
+        ctx.style.foot
+    } else {
+        ctx.style.foot.other()
+    };
     let pump_rate = ctx.rng.range(1.4, 2.2);
     for i in 0..n {
         let t = i as f32 / FPS;
         let o = &mut plan.overrides[i];
         match variant {
             Celebration::ArmsRaised => {
-                o.arms = Some([ArmPose { swing: 0.35, raise: 2.55, elbow: 0.25 }; 2]);
+                o.arms = Some(
+                    [ArmPose {
+                        swing: 0.35,
+                        raise: 2.55,
+                        elbow: 0.25,
+                    }; 2],
+                );
                 o.arm_weight = ramp(t, t_a + 0.8, t_b, 0.4);
                 o.look = Some((0.0, -0.35 * o.arm_weight));
                 o.lean = -0.1 * o.arm_weight;
             }
             Celebration::FistPump => {
                 let ph = (t - t_a) * pump_rate * std::f32::consts::TAU;
-                let mut arms = [ArmPose { swing: 0.1, raise: 0.35, elbow: 0.5 }; 2];
-                arms[pump_side.index()] = ArmPose { swing: 0.9 + 0.35 * ph.sin(), raise: 0.35, elbow: 1.7 - 0.5 * ph.sin() };
+                let mut arms = [ArmPose {
+                    swing: 0.1,
+                    raise: 0.35,
+                    elbow: 0.5,
+                }; 2];
+                arms[pump_side.index()] = ArmPose {
+                    swing: 0.9 + 0.35 * ph.sin(),
+                    raise: 0.35,
+                    elbow: 1.7 - 0.5 * ph.sin(),
+                };
                 o.arms = Some(arms);
                 o.arm_weight = ramp(t, t_a, t_b, 0.3);
                 o.lean = 0.08 * o.arm_weight * (0.5 + 0.5 * ph.sin());
                 o.pelvis_dy = -0.04 * o.arm_weight;
             }
             Celebration::Airplane => {
-                o.arms = Some([ArmPose { swing: 0.0, raise: 1.5, elbow: 0.12 }; 2]);
+                o.arms = Some(
+                    [ArmPose {
+                        swing: 0.0,
+                        raise: 1.5,
+                        elbow: 0.12,
+                    }; 2],
+                );
                 o.arm_weight = ramp(t, t_a, t_b.min(seconds - 1.3), 0.4);
                 o.look = Some((0.0, -0.1));
             }
@@ -125,12 +190,24 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
         for i in 0..n {
             let t = i as f32 / FPS;
             let o = &mut plan.overrides[i];
-            let up = ArmPose { swing: 0.3, raise: 2.6, elbow: 0.3 };
+            let up = ArmPose {
+                swing: 0.3,
+                raise: 2.6,
+                elbow: 0.3,
+            };
             if t >= t0 && t < t_to {
                 // Crouch to load the jump.
                 let u = (t - t0) / (t_to - t0);
-                o.pelvis_dy += -0.16 * (u * std::f32::consts::PI).sin().max(0.0) * if u < 0.8 { 1.0 } else { 0.6 };
-                o.arms = Some([ArmPose { swing: -0.6, raise: 0.3, elbow: 0.4 }; 2]);
+                o.pelvis_dy += -0.16
+                    * (u * std::f32::consts::PI).sin().max(0.0)
+                    * if u < 0.8 { 1.0 } else { 0.6 };
+                o.arms = Some(
+                    [ArmPose {
+                        swing: -0.6,
+                        raise: 0.3,
+                        elbow: 0.4,
+                    }; 2],
+                );
                 o.arm_weight = u;
             } else if t >= t_to && t < t_la {
                 let u = (t - t_to) / (t_la - t_to);

@@ -33,7 +33,10 @@ pub fn snap(t: f32) -> f32 {
 
 /// A random start position near the origin and a random heading.
 pub fn random_start(rng: &mut Rng) -> (Vec2, f32) {
-    (Vec2::new(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0)), rng.range(-3.14159, 3.14159))
+    (
+        Vec2::new(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0)),
+        rng.range(-3.14159, 3.14159),
+    )
 }
 
 /// Unit ground vector of a yaw.
@@ -44,7 +47,11 @@ pub fn dir2(yaw: f32) -> Vec2 {
 /// The ground direction of travel at time `t` (facing if nearly still).
 pub fn travel_dir(path: &[RootKey], t: f32) -> Vec3 {
     let r = root_at(path, t);
-    let d = if r.speed() > 0.4 { r.velocity.normalize() } else { dir2(r.yaw) };
+    let d = if r.speed() > 0.4 {
+        r.velocity.normalize()
+    } else {
+        dir2(r.yaw)
+    };
     Vec3::new(d.x, 0.0, d.y)
 }
 
@@ -61,7 +68,12 @@ pub fn ankle_for_toe(track: &FootTrack, toe: Vec3, yaw: f32, pitch: f32) -> Vec3
 
 /// A waypoint that puts the ball of the foot at `toe`.
 pub fn toe_waypoint(track: &FootTrack, t: f32, toe: Vec3, yaw: f32, pitch: f32) -> Waypoint {
-    Waypoint { t, ankle: ankle_for_toe(track, toe, yaw, pitch), yaw, pitch }
+    Waypoint {
+        t,
+        ankle: ankle_for_toe(track, toe, yaw, pitch),
+        yaw,
+        pitch,
+    }
 }
 
 /// Yaw of a ground direction.
@@ -90,28 +102,69 @@ pub fn random_program(rng: &mut Rng, seconds: f32, start_yaw: f32, fast: bool) -
     let mut cmds = Vec::new();
     let mut t = 0.0;
     let mut heading = start_yaw;
-    let speed = |rng: &mut Rng| if fast { rng.range(3.5, 6.3) } else { rng.range(1.2, 3.2) };
+    let speed = |rng: &mut Rng| {
+        if fast {
+            rng.range(3.5, 6.3)
+        } else {
+            rng.range(1.2, 3.2)
+        }
+    };
     while t < seconds {
         let seg = rng.range(1.4, 3.0);
         let v = speed(rng);
         let kind = rng.uniform();
         if kind < 0.35 {
-            cmds.push(Command { duration: seg, velocity: dir2(heading) * v, facing: None, halflife: rng.range(0.3, 0.6) });
+            cmds.push(Command {
+                duration: seg,
+                velocity: dir2(heading) * v,
+                facing: None,
+                halflife: rng.range(0.3, 0.6),
+            });
         } else if kind < 0.68 {
-            let rate = rng.sign() * if fast { rng.range(0.25, 0.7) } else { rng.range(0.4, 1.3) };
+            let rate = rng.sign()
+                * if fast {
+                    rng.range(0.25, 0.7)
+                } else {
+                    rng.range(0.4, 1.3)
+                };
             let steps = (seg / 0.2).ceil() as usize;
             for _ in 0..steps {
                 heading += rate * 0.2;
-                cmds.push(Command { duration: 0.2, velocity: dir2(heading) * v, facing: None, halflife: 0.35 });
+                cmds.push(Command {
+                    duration: 0.2,
+                    velocity: dir2(heading) * v,
+                    facing: None,
+                    halflife: 0.35,
+                });
             }
         } else if kind < 0.88 {
             // Sharp turn: brake, plant, go.
-            cmds.push(Command { duration: 0.45, velocity: dir2(heading) * 0.6, facing: None, halflife: 0.22 });
+            cmds.push(Command {
+                duration: 0.45,
+                velocity: dir2(heading) * 0.6,
+                facing: None,
+                halflife: 0.22,
+            });
             heading += rng.sign() * rng.range(1.4, 2.7);
-            cmds.push(Command { duration: seg, velocity: dir2(heading) * v, facing: None, halflife: 0.3 });
+            cmds.push(Command {
+                duration: seg,
+                velocity: dir2(heading) * v,
+                facing: None,
+                halflife: 0.3,
+            });
         } else {
-            cmds.push(Command { duration: rng.range(0.8, 1.5), velocity: Vec2::ZERO, facing: None, halflife: 0.35 });
-            cmds.push(Command { duration: seg, velocity: dir2(heading) * v, facing: None, halflife: 0.45 });
+            cmds.push(Command {
+                duration: rng.range(0.8, 1.5),
+                velocity: Vec2::ZERO,
+                facing: None,
+                halflife: 0.35,
+            });
+            cmds.push(Command {
+                duration: seg,
+                velocity: dir2(heading) * v,
+                facing: None,
+                halflife: 0.45,
+            });
         }
         t = cmds.iter().map(|c| c.duration).sum::<f32>();
     }
@@ -139,7 +192,11 @@ pub fn plan_touches(
     let style = ctx.style;
     let mut chosen: Vec<(Side, f32)> = Vec::new();
     let mut last = f32::NEG_INFINITY;
-    let mut want = if ctx.rng.chance(style.foot_bias) { style.foot } else { style.foot.other() };
+    let mut want = if ctx.rng.chance(style.foot_bias) {
+        style.foot
+    } else {
+        style.foot.other()
+    };
     for (side, t0, t1) in swings(feet) {
         let tc = snap(t0 + 0.72 * (t1 - t0));
         if tc < from || tc > until || t1 - t0 < 0.18 || tc <= t0 || tc >= t1 {
@@ -151,7 +208,11 @@ pub fn plan_touches(
             continue;
         }
         let freq = style.stride_frequency(speed);
-        let strides = if speed < 3.3 { style.close_touch_strides } else { style.speed_touch_strides } as f32;
+        let strides = if speed < 3.3 {
+            style.close_touch_strides
+        } else {
+            style.speed_touch_strides
+        } as f32;
         if tc - last < (strides - 0.5) / freq {
             continue;
         }
@@ -169,7 +230,11 @@ pub fn plan_touches(
         }
         chosen.push((side, tc));
         last = tc;
-        want = if ctx.rng.chance(style.foot_bias) { style.foot } else { style.foot.other() };
+        want = if ctx.rng.chance(style.foot_bias) {
+            style.foot
+        } else {
+            style.foot.other()
+        };
     }
     // Targets from the nominal feet: the ball just in front of the toe.
     let targets: Vec<Vec3> = chosen
@@ -184,7 +249,13 @@ pub fn plan_touches(
         if let (Some(&(_, t0)), Some(&c0)) = (chosen.first(), targets.first()) {
             let r0 = path[0];
             let d = travel_dir(path, 0.0);
-            ball.initial = ball_rolling_into(&ctx.params, c0, t0, d, (0.3 + r0.speed() * t0 * 0.9).min(1.6));
+            ball.initial = ball_rolling_into(
+                &ctx.params,
+                c0,
+                t0,
+                d,
+                (0.3 + r0.speed() * t0 * 0.9).min(1.6),
+            );
         }
     }
     let foot_h = ctx.skel.foot_height() + 0.04;
@@ -200,7 +271,11 @@ pub fn plan_touches(
             }),
         };
         let v = ball.solve_roll(*tc, next_pos, next_t);
-        let kick = if v.length() > 1e-3 { v.normalize() } else { travel_dir(path, *tc) };
+        let kick = if v.length() > 1e-3 {
+            v.normalize()
+        } else {
+            travel_dir(path, *tc)
+        };
         let inside = ctx.rng.chance(0.6);
         let yaw = yaw_of_dir(kick) + if inside { side.sign() * 0.55 } else { 0.0 };
         let toe = Vec3::new(at.x - kick.x * 0.115, foot_h, at.z - kick.z * 0.115);
@@ -214,7 +289,13 @@ pub fn plan_touches(
 
 /// A ball placed so that, rolling freely from t = 0, it reaches `target` at
 /// `t_target`, starting `lead` metres behind the target along `dir`.
-pub fn ball_rolling_into(params: &BallParams, target: Vec3, t_target: f32, dir: Vec3, lead: f32) -> BallState {
+pub fn ball_rolling_into(
+    params: &BallParams,
+    target: Vec3,
+    t_target: f32,
+    dir: Vec3,
+    lead: f32,
+) -> BallState {
     let start = target - dir * lead;
     let probe = BallTrack::new(*params, BallState::resting(start.x, start.z, params));
     let v = probe.solve_roll(0.0, target, t_target);

@@ -15,7 +15,11 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     let fast = ctx.rng.chance(0.5);
     let (start, yaw) = random_start(ctx.rng);
     let program = random_program(ctx.rng, seconds, yaw, fast);
-    let v0 = if ctx.rng.chance(0.6) { program[0].velocity * 0.8 } else { glam::Vec2::ZERO };
+    let v0 = if ctx.rng.chance(0.6) {
+        program[0].velocity * 0.8
+    } else {
+        glam::Vec2::ZERO
+    };
     let n = frames_for(seconds);
     let path = integrate(&program, n, start, yaw, v0, 0.14);
     let mut feet = initial_feet(&path, ctx.style, ctx.skel);
@@ -30,7 +34,11 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     for i in 0..n {
         let t = i as f32 / FPS;
         if t >= next_change {
-            goal = if ctx.rng.chance(0.35) { 0.0 } else { ctx.rng.range(-1.2, 1.2) };
+            goal = if ctx.rng.chance(0.35) {
+                0.0
+            } else {
+                ctx.rng.range(-1.2, 1.2)
+            };
             next_change = t + ctx.rng.range(0.7, 2.0);
         }
         spring_step(&mut look, &mut look_v, goal, 0.15, 1.0 / FPS);

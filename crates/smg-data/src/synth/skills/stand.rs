@@ -4,7 +4,7 @@
 use super::common::*;
 use crate::synth::assemble::ClipPlan;
 use crate::synth::ball::BallTrack;
-use crate::synth::gait::{default_step, initial_feet, natural_ankle, plan, root_at, half_width};
+use crate::synth::gait::{default_step, half_width, initial_feet, natural_ankle, plan, root_at};
 use crate::synth::path::{integrate, spring_step, Command};
 use glam::{Vec2, Vec3};
 use smg_core::{Skill, FPS};
@@ -24,12 +24,21 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
             yaw += ctx.rng.sign() * ctx.rng.range(0.3, 0.9);
         }
         let drift = dir2(ctx.rng.range(-3.1, 3.1)) * ctx.rng.range(0.0, 0.12);
-        cmds.push(Command { duration: d, velocity: drift, facing: Some(yaw), halflife: 0.5 });
+        cmds.push(Command {
+            duration: d,
+            velocity: drift,
+            facing: Some(yaw),
+            halflife: 0.5,
+        });
         t += d;
     }
     let mut path = integrate(&cmds, n, start, yaw0, Vec2::ZERO, 0.35);
     // Weight shifts: the pelvis sways slowly from foot to foot.
-    let (amp, period, phase) = (ctx.rng.range(0.015, 0.04), ctx.rng.range(3.0, 6.0), ctx.rng.range(0.0, 6.28));
+    let (amp, period, phase) = (
+        ctx.rng.range(0.015, 0.04),
+        ctx.rng.range(3.0, 6.0),
+        ctx.rng.range(0.0, 6.28),
+    );
     for (i, k) in path.iter_mut().enumerate() {
         let t = i as f32 / FPS;
         let side = Vec2::new(k.yaw.cos(), -k.yaw.sin());
@@ -56,7 +65,11 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     let r2 = 2.0 * ctx.params.radius;
     for &ta in &windows {
         plan(&path, ctx.style, ctx.skel, &mut feet, from, ta);
-        let side = if ctx.rng.chance(0.7) { ctx.style.foot } else { ctx.style.foot.other() };
+        let side = if ctx.rng.chance(0.7) {
+            ctx.style.foot
+        } else {
+            ctx.style.foot.other()
+        };
         let track_ok = feet[side.index()].last_plant().is_some();
         if !track_ok {
             from = ta;
@@ -88,8 +101,23 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
             toe_waypoint(track, t4, top(b + delta * 1.2 - fwd * 0.08, 0.07), yaw, 0.1),
         ];
         let land = root_at(&path, tb + 0.2);
-        let ankle = natural_ankle(&land, side, half_width(ctx.style, 0.0), ctx.skel.ankle_height());
-        default_step(&mut feet, ctx.style, ctx.skel, side, ta, tb, ankle, land.yaw + side.sign() * ctx.style.toe_out, wps);
+        let ankle = natural_ankle(
+            &land,
+            side,
+            half_width(ctx.style, 0.0),
+            ctx.skel.ankle_height(),
+        );
+        default_step(
+            &mut feet,
+            ctx.style,
+            ctx.skel,
+            side,
+            ta,
+            tb,
+            ankle,
+            land.yaw + side.sign() * ctx.style.toe_out,
+            wps,
+        );
         // The ball follows the sole while it rests on top.
         let track = &feet[side.index()];
         let mut samples = Vec::new();
@@ -115,7 +143,11 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     for i in 0..n {
         let t = i as f32 / FPS;
         if t >= next {
-            goal = if ctx.rng.chance(0.5) { Some(ctx.rng.range(-1.1, 1.1)) } else { None };
+            goal = if ctx.rng.chance(0.5) {
+                Some(ctx.rng.range(-1.1, 1.1))
+            } else {
+                None
+            };
             next = t + ctx.rng.range(0.8, 2.5);
         }
         if windows.iter().any(|&w| t > w - 0.3 && t < w + 1.4) {
