@@ -2,6 +2,10 @@
 # Runs every test of the project. Used by CI (.ci/run) and by developers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# The style gate: rustfmt (rustfmt.toml) and clippy with every warning an error
+# (the workspace's lint set is in Cargo.toml's [workspace.lints]).
+cargo fmt --all -- --check
+cargo clippy --workspace --all-targets --release --locked -- -D warnings
 cargo test --workspace --release --locked
 cargo build --release --locked -p smg-cli
 # The representation and physics crates must build for the browser.

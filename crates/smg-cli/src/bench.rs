@@ -52,7 +52,7 @@ pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
         }
         let ((tm, tp), (mm, mp)) = (median(tt), median(mt));
         let ad = dev.clone().autodiff();
-        let train_rate = |f: &dyn Fn() -> ()| {
+        let train_rate = |f: &dyn Fn()| {
             let t0 = Instant::now();
             for _ in 0..2 {
                 f();

@@ -61,7 +61,7 @@ impl TrainObserver for Observer {
         );
         if self.bar.is_hidden() {
             // No terminal (a log file): a plain line every 50 steps and at epoch ends.
-            if p.held_out.is_some() || p.step % 50 == 0 {
+            if p.held_out.is_some() || p.step.is_multiple_of(50) {
                 eprintln!("{line}");
             }
         } else if p.held_out.is_some() {

@@ -210,7 +210,7 @@ mod tests {
             rng.range(0.7, 1.0),
             rng.range(-20.0, 20.0),
         );
-        let a = rng.range(0.0, 6.28);
+        let a = rng.range(0.0, std::f32::consts::TAU);
         FrameState {
             pose: Pose { root, rotations },
             ball_position: root

@@ -314,9 +314,7 @@ mod tests {
                     0.9
                 } else if c == CONTROL_WEIGHT {
                     0.6
-                } else if c % 6 == 0 && c < 144 {
-                    1.0
-                } else if c % 6 == 4 && c < 144 {
+                } else if (c % 6 == 0 || c % 6 == 4) && c < 144 {
                     1.0
                 } else {
                     0.0

@@ -320,7 +320,7 @@ impl Session {
         if next.steps != now.steps {
             let options = PlannerOptions {
                 steps: Some(next.steps),
-                ..self.planner.options().clone()
+                ..*self.planner.options()
             };
             self.planner.set_options(options)?;
             // The old timings were for the old steps.

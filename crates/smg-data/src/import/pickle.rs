@@ -282,7 +282,7 @@ pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
                     .pop()
                     .ok_or_else(|| bad(at, "SETITEMS without MARK"))?;
                 let items = stack.split_off(m);
-                if items.len() % 2 != 0 {
+                if !items.len().is_multiple_of(2) {
                     return Err(bad(at, "SETITEMS with an odd number of items"));
                 }
                 match stack.last_mut() {

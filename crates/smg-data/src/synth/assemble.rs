@@ -129,7 +129,7 @@ impl JointNoise {
                     (
                         w * r.range(0.3, 1.0) / 1.7,
                         r.range(0.15, 1.1) * std::f32::consts::TAU,
-                        r.range(0.0, 6.283),
+                        r.range(0.0, std::f32::consts::TAU),
                     )
                 })
             })

@@ -300,7 +300,7 @@ impl FootTrack {
                 keys.push((w.t, w.ankle, w.yaw, w.pitch));
             }
         }
-        keys.push((sw.t1, end.ankle, end.yaw, -0.1_f32.max(end.pitch.min(0.0))));
+        keys.push((sw.t1, end.ankle, end.yaw, end.pitch.clamp(-0.1, 0.0)));
         let k = keys
             .iter()
             .rposition(|k| k.0 <= t)

@@ -49,7 +49,7 @@ pub struct PlayerStyle {
 impl PlayerStyle {
     /// The style of player `id`; deterministic in `(id, seed)`.
     pub fn generate(id: u32, seed: u64) -> Self {
-        let mut r = Rng::derive(seed ^ 0x5EED_0F_91A7E5, id as u64);
+        let mut r = Rng::derive(seed ^ 0x5EED_0F91_A7E5, id as u64);
         let height = r.range(1.65, 1.95);
         PlayerStyle {
             id,

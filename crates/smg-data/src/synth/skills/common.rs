@@ -35,7 +35,7 @@ pub fn snap(t: f32) -> f32 {
 pub fn random_start(rng: &mut Rng) -> (Vec2, f32) {
     (
         Vec2::new(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0)),
-        rng.range(-3.14159, 3.14159),
+        rng.range(-std::f32::consts::PI, std::f32::consts::PI),
     )
 }
 

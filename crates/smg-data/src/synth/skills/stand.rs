@@ -37,7 +37,7 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     let (amp, period, phase) = (
         ctx.rng.range(0.015, 0.04),
         ctx.rng.range(3.0, 6.0),
-        ctx.rng.range(0.0, 6.28),
+        ctx.rng.range(0.0, std::f32::consts::TAU),
     );
     for (i, k) in path.iter_mut().enumerate() {
         let t = i as f32 / FPS;
