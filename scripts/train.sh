@@ -1,9 +1,26 @@
 #!/usr/bin/env bash
-# The shipped default training of both networks on the CPU (reduced schedule; see configs/*.json).
-# Pass --full to use the paper's schedule (a GPU build is needed for that to be practical).
+# Makes the shipped weights on the CPU: the v2 training data, then both networks
+# warm-started from the weights in weights/ with the long schedules
+# (configs/*_long.json; about 1.5 h each on 2 cores, run side by side with
+# RAYON_NUM_THREADS=1). The manifests record the exact commands.
+#   ./scripts/train.sh            # as shipped
+#   ./scripts/train.sh --scratch  # from random initialisation instead of weights/
+#   ./scripts/train.sh --full     # the paper's schedule (use a GPU build: --backend wgpu)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --locked -p smg-cli
-[ -f data/synth.safetensors ] || ./target/release/smg data synth --frames 320000 --seed 1 --out data/synth.safetensors
-./target/release/smg train tgm --data data/synth.safetensors --out weights "$@"
-./target/release/smg train mdm --data data/synth.safetensors --out weights "$@"
+[ -f data/synth.safetensors ] || ./target/release/smg data synth --frames 640000 --seed 11 --players 48 --out data/synth.safetensors
+init_tgm=(--init weights/tgm.safetensors)
+init_mdm=(--init weights/mdm.safetensors)
+args=()
+for a in "$@"; do
+  if [ "$a" = "--scratch" ]; then init_tgm=(); init_mdm=(); else args+=("$a"); fi
+done
+mkdir -p checkpoints
+RAYON_NUM_THREADS=1 ./target/release/smg train tgm --config configs/tgm_long.json "${init_tgm[@]}" --data data/synth.safetensors --out weights "${args[@]}" > checkpoints/tgm.log 2>&1 &
+tgm=$!
+RAYON_NUM_THREADS=1 ./target/release/smg train mdm --config configs/mdm_long.json "${init_mdm[@]}" --data data/synth.safetensors --out weights "${args[@]}" > checkpoints/mdm.log 2>&1 &
+mdm=$!
+echo "training both networks; logs in checkpoints/tgm.log and checkpoints/mdm.log"
+wait $tgm
+wait $mdm

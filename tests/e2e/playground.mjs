@@ -12,6 +12,9 @@ import { createRequire } from 'node:module';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const repo = resolve(here, '../..');
+// Screenshots and the report go to an ignored folder; `UPDATE_DOCS=1` (or
+// `./scripts/update-screenshots.sh`) writes them into docs/screenshots instead.
+const shots = process.env.UPDATE_DOCS ? join(repo, 'docs', 'screenshots') : join(repo, 'target', 'e2e');
 const require = createRequire(join(repo, 'web', 'package.json'));
 const { chromium } = require('playwright-core');
 const dist = join(repo, 'web', 'dist');
@@ -103,16 +106,16 @@ async function main() {
   const ballDist = Math.hypot(after.ball[0] - after.root[0], after.ball[1] - after.root[1]);
   check('holding ArrowRight for 3 s moves the player ≥ 2 m along +x', dx >= 2, `moved ${dx.toFixed(2)} m in x, ${(after.root[1] - before.root[1]).toFixed(2)} m in z; replan median ${during.stats?.medianPlanMs?.toFixed(0)} ms with ${during.stats?.steps} steps every ${during.stats?.replanEvery} frames, resolution ${Math.round(during.renderScale * 100)} %`);
   check('the ball stays within 2 m', ballDist <= 2, `ball ${ballDist.toFixed(2)} m from the root`);
-  await mkdir(join(repo, 'docs', 'screenshots'), { recursive: true });
-  await page.screenshot({ path: join(repo, 'docs', 'screenshots', 'playground.png') });
+  await mkdir(shots, { recursive: true });
+  await page.screenshot({ path: join(shots, 'playground.png') });
   // The page as it looks here (dynamic resolution: software WebGL), and the
   // same frame at full resolution through the page's picture button API.
   const frame = await page.evaluate(async () => {
     const blob = await document.querySelector('smg-playground').snapshot(1);
     return Array.from(new Uint8Array(await blob.arrayBuffer()));
   });
-  await writeFile(join(repo, 'docs', 'screenshots', 'playground-frame.png'), Buffer.from(frame));
-  check('screenshot saved', frame.length > 10000, `docs/screenshots/playground.png (the page), docs/screenshots/playground-frame.png (the frame at full resolution, ${(frame.length / 1024).toFixed(0)} KiB)`);
+  await writeFile(join(shots, 'playground-frame.png'), Buffer.from(frame));
+  check('screenshot saved', frame.length > 10000, `${shots}/playground.png (the page), playground-frame.png (the frame at full resolution, ${(frame.length / 1024).toFixed(0)} KiB)`);
 
   // 2. The shoot key.
   await page.keyboard.down('ArrowUp');
@@ -126,7 +129,7 @@ async function main() {
   }
   await page.keyboard.up('ArrowUp');
   check('the shoot key sends the ball off faster than 10 m/s', fastest > 10, `fastest ball ${fastest.toFixed(1)} m/s within 6 s`);
-  await page.screenshot({ path: join(repo, 'docs', 'screenshots', 'playground-shot.png') });
+  await page.screenshot({ path: join(shots, 'playground-shot.png') });
 
   // 3. Soak: random input, no NaN, no render gap over 100 ms, wasm memory that stops growing.
   const soak = Number(process.env.SOAK_SECONDS ?? 600);
@@ -183,9 +186,10 @@ async function main() {
   const b = await waitReady(bad, 60000);
   const text = await bad.evaluate(() => document.querySelector('smg-playground').shadowRoot.querySelector('.status').textContent);
   check('a wrong weights file shows a clear message', b.errors.length > 0 && /could not start/.test(text) && /trajectory|sha|weights/i.test(text), text.slice(0, 200));
-  await bad.screenshot({ path: join(repo, 'docs', 'screenshots', 'bad-weights.png') });
+  await mkdir(shots, { recursive: true });
+  await bad.screenshot({ path: join(shots, 'bad-weights.png') });
 
-  await writeFile(join(repo, 'docs', 'screenshots', 'e2e-report.json'), JSON.stringify({ date: new Date().toISOString(), results }, null, 2));
+  await writeFile(join(shots, 'e2e-report.json'), JSON.stringify({ date: new Date().toISOString(), results }, null, 2));
   await ctx.close();
   server.close();
   console.log(failures ? `${failures} e2e check(s) failed` : 'all e2e checks passed');

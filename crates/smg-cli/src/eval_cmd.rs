@@ -63,7 +63,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         (a.clips, a.seconds, a.seeds)
     };
     let frames = (seconds * smg_core::FPS) as usize;
-    let ds = Dataset::load(&a.data).map_err(|e| e.to_string())?;
+    let ds = crate::load_dataset(&a.data)?;
     let device = Device::flex();
     let bytes = std::fs::read(a.weights.join("classifier.safetensors")).map_err(|e| {
         format!(
@@ -274,7 +274,7 @@ fn steps_svg(rows: &[Row]) -> String {
 
 /// `smg train classifier`.
 pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> Result<(), String> {
-    let ds = Dataset::load(data).map_err(|e| e.to_string())?;
+    let ds = crate::load_dataset(data)?;
     let t0 = Instant::now();
     let (model, log) = smg_eval::train_classifier::train(&ds, steps, 1, &Device::flex());
     let acc = log.last().map(|l| l.2).unwrap_or(0.0);

@@ -354,8 +354,24 @@ fn import(a: &ImportArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// The command that makes the default dataset (the data of the shipped weights).
+pub const DEFAULT_DATA_COMMAND: &str =
+    "smg data synth --frames 640000 --seed 11 --players 48 --out data/synth.safetensors";
+
+/// Loads a dataset; a missing file's error says how to make one.
+pub fn load_dataset(path: &std::path::Path) -> Result<Dataset, String> {
+    if !path.exists() {
+        return Err(format!(
+            "{}: no such dataset file; make it with `{DEFAULT_DATA_COMMAND}` \
+             (or `./scripts/train.sh`), or import Soccer-X clips with `smg data import`",
+            path.display()
+        ));
+    }
+    Dataset::load(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 fn stats(a: &StatsArgs) -> Result<(), String> {
-    let ds = Dataset::load(&a.file).map_err(|e| e.to_string())?;
+    let ds = load_dataset(&a.file)?;
     let s = smg_data::stats::compute(&ds);
     if a.json {
         println!(
@@ -374,7 +390,7 @@ fn stats(a: &StatsArgs) -> Result<(), String> {
 }
 
 fn preview(a: &PreviewArgs) -> Result<(), String> {
-    let ds = Dataset::load(&a.file).map_err(|e| e.to_string())?;
+    let ds = load_dataset(&a.file)?;
     let index = match a.clip.parse::<usize>() {
         Ok(i) if i < ds.clips.len() => i,
         Ok(i) => {

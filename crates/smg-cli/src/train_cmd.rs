@@ -3,7 +3,6 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
-use smg_data::dataset::Dataset;
 use smg_model::losses::MdmLossWeights;
 use smg_model::train::{
     train_mdm, train_tgm, LogPoint, MdmTrainConfig, OptimSchedule, Progress, Resume,
@@ -177,7 +176,7 @@ fn read_resume(dir: &Path) -> Result<(Vec<u8>, Vec<u8>, Progress), String> {
 /// Runs `smg train`.
 pub fn run(a: &TrainArgs) -> Result<(), String> {
     let device = crate::backend::device(&a.backend)?;
-    let ds = Dataset::load(&a.data).map_err(|e| e.to_string())?;
+    let ds = crate::load_dataset(&a.data)?;
     let text =
         std::fs::read_to_string(&a.config).map_err(|e| format!("{}: {e}", a.config.display()))?;
     let kind = match a.model.as_str() {
