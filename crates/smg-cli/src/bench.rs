@@ -225,3 +225,64 @@ fn rayon_threads() -> usize {
         .filter(|&n| n > 0)
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
+
+/// `smg bench gemm`: GFLOP/s of the matrix products of one MDM training step
+/// (batch 32 × 102 tokens = 3264 rows, d = 256, feed-forward 1024) with the
+/// AMX bf16 tiles (f32 sums) beside the packed f32 kernels, on every core
+/// the rayon pool has.
+pub fn gemm(reps: usize) -> Result<(), String> {
+    use smg_fast::amx::{self, PackedBf16};
+    use smg_fast::{matmul, Kernel, PackedMatrix};
+    let shapes = [
+        (3264, 256, 768),
+        (3264, 256, 1024),
+        (3264, 1024, 256),
+        (3264, 256, 256),
+    ];
+    println!("| m × k × n | AMX bf16 GFLOP/s (median) | packed f32 GFLOP/s per kernel (median) |");
+    println!("|---|---|---|");
+    for (m, k, n) in shapes {
+        let a: Vec<f32> = (0..m * k)
+            .map(|i| ((i * 7919) % 1000) as f32 / 1000.0 - 0.5)
+            .collect();
+        let b: Vec<f32> = (0..k * n)
+            .map(|i| ((i * 104_729) % 1000) as f32 / 1000.0 - 0.5)
+            .collect();
+        let mut c = vec![0f32; m * n];
+        let flop = 2.0 * (m * k * n) as f64;
+        let time = |f: &mut dyn FnMut()| {
+            let mut t = Vec::new();
+            for i in 0..reps + 2 {
+                let t0 = Instant::now();
+                f();
+                if i >= 2 {
+                    t.push(t0.elapsed().as_secs_f64());
+                }
+            }
+            flop / median(t).0 / 1e9
+        };
+        let amx_cell = if amx::available() {
+            let packed = PackedBf16::from_rows(&b, k, n);
+            let mut ok = true;
+            let g = time(&mut || ok &= amx::matmul_bf16(&a, m, &packed, &mut c).is_ok());
+            if ok {
+                format!("{g:.0}")
+            } else {
+                "failed".into()
+            }
+        } else {
+            "not available".into()
+        };
+        let mut f32_cells = Vec::new();
+        for kernel in Kernel::available() {
+            let packed = PackedMatrix::from_rows(kernel, &b, k, n, None);
+            let g = time(&mut || matmul(&a, k, m, &packed, &mut c, n));
+            f32_cells.push(format!("{} {g:.0}", kernel.name()));
+        }
+        println!(
+            "| {m} × {k} × {n} | {amx_cell} | {} |",
+            f32_cells.join(", ")
+        );
+    }
+    Ok(())
+}

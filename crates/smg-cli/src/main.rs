@@ -8,6 +8,7 @@
 //! smg data start-motion --out weights/start.json
 //! smg rollout --script inputs.json --seconds 10 --out clip.bvh [--json frames.json]
 //! smg bench replan [--backends flex]
+//! smg bench gemm
 //! ```
 
 mod backend;
@@ -43,7 +44,7 @@ enum Command {
     Data(DataCommand),
     /// Train a network: `smg train tgm`, `smg train mdm` or `smg train classifier`.
     Train(TrainCli),
-    /// Benchmarks: `smg bench models`, `smg bench replan`.
+    /// Benchmarks: `smg bench models`, `smg bench replan`, `smg bench gemm`.
     Bench(BenchCli),
     /// The paper's Tables 1–4 on the held-out split (writes docs/results.md with --out).
     Eval(EvalCli),
@@ -121,7 +122,7 @@ struct RolloutCli {
 
 #[derive(Args)]
 struct BenchCli {
-    /// What to measure: models.
+    /// What to measure: models, replan or gemm.
     what: String,
     /// Backends to measure.
     #[arg(long, default_value = "flex")]
@@ -441,7 +442,11 @@ fn main() -> ExitCode {
         Command::Bench(b) if b.what == "replan" => {
             bench::replan(&b.backends, b.reps, &b.weights, b.steps)
         }
-        Command::Bench(b) => Err(format!("unknown benchmark {:?} (models, replan)", b.what)),
+        Command::Bench(b) if b.what == "gemm" => bench::gemm(b.reps),
+        Command::Bench(b) => Err(format!(
+            "unknown benchmark {:?} (models, replan, gemm)",
+            b.what
+        )),
         Command::Rollout(r) => rollout_cmd::run(&rollout_cmd::RolloutArgs {
             script: r.script.clone(),
             seconds: r.seconds,

@@ -15,6 +15,7 @@
 //! two agree. Results are bit-for-bit repeatable for a given kernel (the
 //! thread split is by output columns, so the sums do not change).
 
+pub mod amx;
 pub mod encoder;
 pub mod gemm;
 pub mod kernels;

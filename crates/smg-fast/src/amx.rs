@@ -1,0 +1,438 @@
+//! bf16 matrix products on Intel AMX tiles, with f32 accumulation: the
+//! product kernel of the CPU trainer's fast path (x86-64 with `amx_bf16`,
+//! Sapphire Rapids and later; Linux 5.16+).
+//!
+//! `C[m × n] = A[m × k] · B[k × n]`: A and B are rounded to bf16 (round to
+//! nearest even), every product is summed in f32 by `tdpbf16ps`. A is packed
+//! per call into 16-row tiles of 32 bf16; B is packed once into 16-column
+//! panels in the pair-interleaved ("VNNI") layout the instruction reads: one
+//! tile row holds `B[2i][j], B[2i+1][j]` for 16 columns `j`. Each step of the
+//! micro-kernel keeps a 32 × 32 block of C in four tile registers and feeds
+//! it two A tiles and two B tiles (32 values of k).
+//!
+//! The process must ask Linux for the tile state once
+//! (`arch_prctl(ARCH_REQ_XCOMP_PERM, XFEATURE_XTILEDATA)`); [`available`]
+//! does that and answers false where the CPU or the kernel says no, so
+//! callers fall back to the f32 kernels in [`crate::gemm`].
+
+/// Rounds an f32 to bf16 (nearest, ties to even; NaN stays NaN).
+#[inline]
+pub fn to_bf16(x: f32) -> u16 {
+    // Branch-free so that packing loops vectorise.
+    let bits = x.to_bits();
+    let rounded = (bits.wrapping_add(0x7FFF + ((bits >> 16) & 1)) >> 16) as u16;
+    let quiet_nan = ((bits >> 16) as u16) | 0x0040;
+    if x.is_nan() {
+        quiet_nan
+    } else {
+        rounded
+    }
+}
+
+/// The f32 value of a bf16.
+pub fn from_bf16(h: u16) -> f32 {
+    f32::from_bits((h as u32) << 16)
+}
+
+/// Rows and k values of one A tile, columns of one B panel.
+const TILE_ROWS: usize = 16;
+/// bf16 values of k in one tile row (64 bytes).
+const TILE_K: usize = 32;
+/// Rows and columns of C per micro-kernel step (2 × 2 tiles).
+const BLOCK: usize = 32;
+
+/// B packed once for [`matmul_bf16`]: 16-column panels, pair-interleaved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PackedBf16 {
+    k: usize,
+    n: usize,
+    k_pad: usize,
+    n_pad: usize,
+    data: Vec<u16>,
+}
+
+impl PackedBf16 {
+    /// Packs a row-major `b[k × n]`.
+    ///
+    /// Panics if `b` is shorter than `k * n`.
+    pub fn from_rows(b: &[f32], k: usize, n: usize) -> PackedBf16 {
+        assert!(b.len() >= k * n, "B is not k × n");
+        let k_pad = k.div_ceil(TILE_K) * TILE_K;
+        let n_pad = n.div_ceil(BLOCK) * BLOCK;
+        let panels = n_pad / TILE_ROWS;
+        let panel_len = (k_pad / 2) * TILE_ROWS * 2;
+        let mut data = vec![0u16; panels * panel_len];
+        for p in 0..panels {
+            for pair in 0..k_pad / 2 {
+                for col in 0..TILE_ROWS {
+                    let j = p * TILE_ROWS + col;
+                    for h in 0..2 {
+                        let row = 2 * pair + h;
+                        if row < k && j < n {
+                            data[p * panel_len + pair * 32 + col * 2 + h] = to_bf16(b[row * n + j]);
+                        }
+                    }
+                }
+            }
+        }
+        PackedBf16 {
+            k,
+            n,
+            k_pad,
+            n_pad,
+            data,
+        }
+    }
+
+    /// Rows of B (the product's k).
+    pub fn k(&self) -> usize {
+        self.k
+    }
+
+    /// Columns of B.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+}
+
+/// Whether this CPU and OS run AMX bf16 tiles; asks Linux for the tile
+/// state the first time (the permission holds for the whole process).
+pub fn available() -> bool {
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    {
+        static AVAILABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        *AVAILABLE.get_or_init(x86::request_tiles)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
+    {
+        false
+    }
+}
+
+/// Errors of the AMX path.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum AmxError {
+    /// The CPU or the OS does not run AMX bf16 tiles.
+    #[error("AMX bf16 tiles are not available on this machine")]
+    Unavailable,
+    /// Slices too short for the shapes.
+    #[error("matrix product shapes: {0}")]
+    Shape(String),
+}
+
+/// `c[m × n] = a[m × k] · b` (row-major, `c` overwritten), bf16 products
+/// with f32 sums; on two threads with the `parallel` feature (split by
+/// 32-row blocks, so the result does not depend on the split).
+pub fn matmul_bf16(a: &[f32], m: usize, b: &PackedBf16, c: &mut [f32]) -> Result<(), AmxError> {
+    if !available() {
+        return Err(AmxError::Unavailable);
+    }
+    if a.len() < m * b.k {
+        return Err(AmxError::Shape(format!(
+            "A has {} values, not {m} × {}",
+            a.len(),
+            b.k
+        )));
+    }
+    if c.len() < m * b.n {
+        return Err(AmxError::Shape(format!(
+            "C has {} values, not {m} × {}",
+            c.len(),
+            b.n
+        )));
+    }
+    if m == 0 || b.n == 0 {
+        return Ok(());
+    }
+    let row_blocks = m.div_ceil(BLOCK);
+    let run = |first_block: usize, blocks: usize, c_rows: &mut [f32]| {
+        let rows = (blocks * BLOCK).min(m - first_block * BLOCK);
+        let a_rows = &a[first_block * BLOCK * b.k..(first_block * BLOCK + rows) * b.k];
+        product_rows(a_rows, rows, b, c_rows);
+    };
+    #[cfg(feature = "parallel")]
+    {
+        if row_blocks >= 4 {
+            let split = row_blocks / 2;
+            let (top, bottom) = c[..m * b.n].split_at_mut(split * BLOCK * b.n);
+            rayon::join(
+                || run(0, split, top),
+                || run(split, row_blocks - split, bottom),
+            );
+            return Ok(());
+        }
+    }
+    run(0, row_blocks, &mut c[..m * b.n]);
+    Ok(())
+}
+
+/// One thread's rows: pack A, run the tiles, copy C out of its padding.
+fn product_rows(a: &[f32], m: usize, b: &PackedBf16, c: &mut [f32]) {
+    let m_pad = m.div_ceil(BLOCK) * BLOCK;
+    let mut a16 = vec![0u16; m_pad * b.k_pad];
+    for i in 0..m {
+        for (dst, src) in a16[i * b.k_pad..i * b.k_pad + b.k]
+            .iter_mut()
+            .zip(&a[i * b.k..(i + 1) * b.k])
+        {
+            *dst = to_bf16(*src);
+        }
+    }
+    // Tiles store straight into C when its shape needs no padding.
+    let direct = m == m_pad && b.n == b.n_pad;
+    let mut c_pad = if direct {
+        Vec::new()
+    } else {
+        vec![0f32; m_pad * b.n_pad]
+    };
+    let target: &mut [f32] = if direct {
+        &mut c[..m * b.n]
+    } else {
+        &mut c_pad
+    };
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `available()` was true (checked by the caller), and the
+    // buffers hold m_pad × k_pad, the packed panels and m_pad × n_pad values.
+    unsafe {
+        x86::tiles(&a16, m_pad, b, target)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = target;
+    if !direct {
+        for i in 0..m {
+            c[i * b.n..(i + 1) * b.n].copy_from_slice(&c_pad[i * b.n_pad..i * b.n_pad + b.n]);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{PackedBf16, BLOCK, TILE_K, TILE_ROWS};
+    use std::arch::asm;
+
+    /// `arch_prctl(ARCH_REQ_XCOMP_PERM, XFEATURE_XTILEDATA)` after checking
+    /// CPUID for AMX-TILE and AMX-BF16.
+    #[cfg(target_os = "linux")]
+    pub fn request_tiles() -> bool {
+        let leaf7 = std::arch::x86_64::__cpuid_count(7, 0);
+        let amx_bf16 = leaf7.edx & (1 << 22) != 0;
+        let amx_tile = leaf7.edx & (1 << 24) != 0;
+        if !(amx_bf16 && amx_tile) {
+            return false;
+        }
+        const SYS_ARCH_PRCTL: usize = 158;
+        const ARCH_REQ_XCOMP_PERM: usize = 0x1023;
+        const XFEATURE_XTILEDATA: usize = 18;
+        let ret: isize;
+        // SAFETY: a plain Linux system call that only changes this
+        // process's permitted extended state.
+        unsafe {
+            asm!(
+                "syscall",
+                inlateout("rax") SYS_ARCH_PRCTL as isize => ret,
+                in("rdi") ARCH_REQ_XCOMP_PERM,
+                in("rsi") XFEATURE_XTILEDATA,
+                lateout("rcx") _,
+                lateout("r11") _,
+                options(nostack),
+            );
+        }
+        ret == 0
+    }
+
+    /// The tile configuration: palette 1, eight tiles of 16 rows × 64 bytes
+    /// (C: 16 × 16 f32; A: 16 × 32 bf16; B: 16 pairs × 16 columns × 2 bf16).
+    fn config() -> [u8; 64] {
+        let mut cfg = [0u8; 64];
+        cfg[0] = 1;
+        for t in 0..8 {
+            cfg[16 + 2 * t..18 + 2 * t].copy_from_slice(&64u16.to_le_bytes());
+            cfg[48 + t] = TILE_ROWS as u8;
+        }
+        cfg
+    }
+
+    /// `c_pad[m_pad × n_pad] = a16[m_pad × k_pad] · b` on tiles.
+    ///
+    /// # Safety
+    /// The process must have the tile permission ([`request_tiles`]), and the
+    /// buffers must have the padded sizes.
+    pub unsafe fn tiles(a16: &[u16], m_pad: usize, b: &PackedBf16, c_pad: &mut [f32]) {
+        debug_assert!(a16.len() >= m_pad * b.k_pad && c_pad.len() >= m_pad * b.n_pad);
+        let cfg = config();
+        let a_stride = b.k_pad * 2;
+        let c_stride = b.n_pad * 4;
+        let panel_len = (b.k_pad / 2) * TILE_ROWS * 2;
+        let k_blocks = b.k_pad / TILE_K;
+        // SAFETY (whole body): every tile load reads 16 rows of 64 bytes
+        // inside the padded buffers; stores write 16 rows of 64 bytes of C.
+        unsafe {
+            asm!("ldtilecfg [{}]", in(reg) cfg.as_ptr(), options(nostack));
+            for rb in 0..m_pad / BLOCK {
+                let a0 = a16.as_ptr().add(rb * BLOCK * b.k_pad);
+                let a1 = a0.add(TILE_ROWS * b.k_pad);
+                for cb in 0..b.n_pad / BLOCK {
+                    let b0 = b.data.as_ptr().add(2 * cb * panel_len);
+                    let b1 = b0.add(panel_len);
+                    asm!(
+                        "tilezero tmm0",
+                        "tilezero tmm1",
+                        "tilezero tmm2",
+                        "tilezero tmm3",
+                        options(nostack)
+                    );
+                    for kb in 0..k_blocks {
+                        asm!(
+                            "tileloadd tmm4, [{a0} + {sa}*1]",
+                            "tileloadd tmm5, [{a1} + {sa}*1]",
+                            "tileloadd tmm6, [{b0} + {sb}*1]",
+                            "tileloadd tmm7, [{b1} + {sb}*1]",
+                            "tdpbf16ps tmm0, tmm4, tmm6",
+                            "tdpbf16ps tmm1, tmm4, tmm7",
+                            "tdpbf16ps tmm2, tmm5, tmm6",
+                            "tdpbf16ps tmm3, tmm5, tmm7",
+                            a0 = in(reg) a0.add(kb * TILE_K),
+                            a1 = in(reg) a1.add(kb * TILE_K),
+                            b0 = in(reg) b0.add(kb * TILE_ROWS * 32),
+                            b1 = in(reg) b1.add(kb * TILE_ROWS * 32),
+                            sa = in(reg) a_stride,
+                            sb = in(reg) 64usize,
+                            options(nostack)
+                        );
+                    }
+                    let c00 = c_pad.as_mut_ptr().add(rb * BLOCK * b.n_pad + cb * BLOCK);
+                    let c01 = c00.add(TILE_ROWS);
+                    let c10 = c00.add(TILE_ROWS * b.n_pad);
+                    let c11 = c10.add(TILE_ROWS);
+                    asm!(
+                        "tilestored [{c00} + {sc}*1], tmm0",
+                        "tilestored [{c01} + {sc}*1], tmm1",
+                        "tilestored [{c10} + {sc}*1], tmm2",
+                        "tilestored [{c11} + {sc}*1], tmm3",
+                        c00 = in(reg) c00,
+                        c01 = in(reg) c01,
+                        c10 = in(reg) c10,
+                        c11 = in(reg) c11,
+                        sc = in(reg) c_stride,
+                        options(nostack)
+                    );
+                }
+            }
+            asm!("tilerelease", options(nostack));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn random(n: usize, seed: u32) -> Vec<f32> {
+        let mut s = seed.wrapping_mul(2_654_435_761).wrapping_add(1);
+        (0..n)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 17;
+                s ^= s << 5;
+                (s as f32 / u32::MAX as f32) * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    /// The product of the bf16-rounded inputs in f64.
+    fn reference(a: &[f32], b: &[f32], m: usize, k: usize, n: usize) -> (Vec<f64>, Vec<f64>) {
+        let mut c = vec![0f64; m * n];
+        let mut mag = vec![0f64; m * n];
+        for i in 0..m {
+            for p in 0..k {
+                let x = from_bf16(to_bf16(a[i * k + p])) as f64;
+                for j in 0..n {
+                    let y = from_bf16(to_bf16(b[p * n + j])) as f64;
+                    c[i * n + j] += x * y;
+                    mag[i * n + j] += (x * y).abs();
+                }
+            }
+        }
+        (c, mag)
+    }
+
+    #[test]
+    fn bf16_rounding_is_nearest_even() {
+        assert_eq!(to_bf16(1.0), 0x3F80);
+        assert_eq!(from_bf16(to_bf16(-2.5)), -2.5);
+        // 1 + 2^-8 is exactly between 1 and 1 + 2^-7: ties to the even 1.0.
+        assert_eq!(from_bf16(to_bf16(1.0 + 1.0 / 256.0)), 1.0);
+        assert_eq!(from_bf16(to_bf16(1.0 + 3.0 / 256.0)), 1.0 + 4.0 / 256.0);
+        assert!(from_bf16(to_bf16(f32::NAN)).is_nan());
+        assert_eq!(from_bf16(to_bf16(f32::INFINITY)), f32::INFINITY);
+    }
+
+    #[test]
+    fn products_match_the_reference_on_odd_shapes() {
+        if !available() {
+            eprintln!("AMX not available here: the AMX product is not exercised");
+            assert_eq!(
+                matmul_bf16(&[0.0], 1, &PackedBf16::from_rows(&[0.0], 1, 1), &mut [0.0]),
+                Err(AmxError::Unavailable)
+            );
+            return;
+        }
+        for &(m, k, n) in &[
+            (1, 1, 1),
+            (17, 33, 15),
+            (64, 256, 96),
+            (135, 70, 257),
+            (200, 512, 64),
+        ] {
+            let a = random(m * k, (m * 7 + k) as u32);
+            let b = random(k * n, (n * 3 + k) as u32);
+            let packed = PackedBf16::from_rows(&b, k, n);
+            let mut c = vec![f32::NAN; m * n];
+            matmul_bf16(&a, m, &packed, &mut c).expect("product");
+            let (want, mag) = reference(&a, &b, m, k, n);
+            for idx in 0..m * n {
+                let err = (c[idx] as f64 - want[idx]).abs();
+                assert!(
+                    err <= 1e-5 * mag[idx] + 1e-6,
+                    "{m}×{k}×{n} at {idx}: {} vs {} (err {err})",
+                    c[idx],
+                    want[idx]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn short_slices_are_refused() {
+        if !available() {
+            return;
+        }
+        let b = PackedBf16::from_rows(&random(8 * 4, 1), 8, 4);
+        let mut c = vec![0.0; 3 * 4];
+        assert!(matches!(
+            matmul_bf16(&random(2 * 8, 2), 3, &b, &mut c),
+            Err(AmxError::Shape(_))
+        ));
+        let mut short_c = vec![0.0; 5];
+        assert!(matches!(
+            matmul_bf16(&random(3 * 8, 2), 3, &b, &mut short_c),
+            Err(AmxError::Shape(_))
+        ));
+    }
+
+    #[test]
+    fn the_result_does_not_depend_on_the_thread_split() {
+        if !available() {
+            return;
+        }
+        let (k, n) = (96, 48);
+        let b = PackedBf16::from_rows(&random(k * n, 9), k, n);
+        let a = random(160 * k, 4);
+        let mut whole = vec![0.0; 160 * n];
+        matmul_bf16(&a, 160, &b, &mut whole).expect("product");
+        // The first 32 rows on their own (one block, one thread).
+        let mut part = vec![0.0; 32 * n];
+        matmul_bf16(&a[..32 * k], 32, &b, &mut part).expect("product");
+        assert_eq!(&whole[..32 * n], &part[..]);
+    }
+}
