@@ -9,7 +9,7 @@ use smg_eval::evaluate::{evaluate, table, window_features, Reference, Row};
 use smg_eval::frechet::Gaussian;
 use smg_eval::mm::MotionMatcher;
 use smg_eval::runner::{Method, Sequence};
-use smg_runtime::{GuidanceSchedule, PlannerOptions};
+use smg_runtime::{ControllerOptions, GuidanceSchedule, PlannerOptions};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -112,22 +112,25 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     no_cgm.guidance.schedule = GuidanceSchedule::NONE;
     let mut no_tgm = base;
     no_tgm.use_tgm = false;
-    let row = |name: &str, o: PlannerOptions| -> Result<Row, String> {
-        let p = planner(o)?;
-        let t = Instant::now();
-        let r = evaluate(
-            name,
-            Some(&Method::Diffusion(&p)),
-            &clips,
-            frames,
-            seeds,
-            &classifier,
-            &reference,
-            &device,
-        );
-        eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
-        Ok(r)
-    };
+    let rules = ControllerOptions::default();
+    let row_with =
+        |name: &str, o: PlannerOptions, rules: ControllerOptions| -> Result<Row, String> {
+            let p = planner(o)?;
+            let t = Instant::now();
+            let r = evaluate(
+                name,
+                Some(&Method::Diffusion(&p, rules)),
+                &clips,
+                frames,
+                seeds,
+                &classifier,
+                &reference,
+                &device,
+            );
+            eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
+            Ok(r)
+        };
+    let row = |name: &str, o: PlannerOptions| row_with(name, o, rules);
     let gt = evaluate(
         "ground truth (held-out)",
         None,
@@ -193,6 +196,44 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             .replace('+', " + ");
         sched_rows.push(row(&label, o)?);
     }
+    // Table 5: the runtime rules that exist because the model was weak, each
+    // switched off on its own.
+    let mut rule_rows = vec![{
+        let mut r = ours.clone();
+        r.name = "all runtime rules (shipped)".into();
+        r
+    }];
+    let mut no_continuity = base;
+    no_continuity.continuity = false;
+    rule_rows.push(row_with(
+        "w/o continuity correction of the TGM's first sample",
+        no_continuity,
+        rules,
+    )?);
+    rule_rows.push(row_with(
+        "w/o the model's ball kept on the ground",
+        base,
+        ControllerOptions {
+            ball_on_ground: false,
+            ..rules
+        },
+    )?);
+    rule_rows.push(row_with(
+        "w/o the shoot-strike rule",
+        base,
+        ControllerOptions {
+            strikes: false,
+            ..rules
+        },
+    )?);
+    rule_rows.push(row_with(
+        "w/o the ball acquisition radius",
+        base,
+        ControllerOptions {
+            acquire_radius: f32::INFINITY,
+            ..rules
+        },
+    )?);
     let mode = if a.quick {
         " --quick".to_string()
     } else {
@@ -210,7 +251,9 @@ Foot sliding is CAMDM's ratio (toe slide per contact frame / root motion per fra
 ## Table 1: ground truth vs ours vs motion matching\n\n{t1}\n\
 ## Table 2: ablations\n\n{t2}\n\
 ## Table 3: denoising steps\n\n{t3}\n16 steps: not run — it needs a model trained with T = 16 (`configs/mdm.json` with `\"steps\": 16`, ≈ 40 min of CPU training); the shipped model has T = 8 and fewer steps are respaced from it.\n\n\
-## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n",
+## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n\
+## Table 5: runtime rules, each switched off on its own\n\n\
+The controller keeps the model's ball on the ground, corrects the TGM's first sample towards the past, strikes the ball in the shoot skill when a fast foot meets it, and lets the model take the ball only within 0.75 m of it (docs/runtime.md). The ball-height column is the median height of the ball within 1 m of the pelvis.\n\n{t5}\n",
         data = a.data.display(),
         n = clips.len(),
         secs = t0.elapsed().as_secs_f32(),
@@ -218,6 +261,7 @@ Foot sliding is CAMDM's ratio (toe slide per contact frame / root motion per fra
         t2 = table(&[ours.clone(), wo_tgm, wo_cgm]),
         t3 = table(&steps_rows),
         t4 = table(&sched_rows),
+        t5 = table(&rule_rows),
     );
     println!("{md}");
     if let Some(out) = &a.out {

@@ -38,6 +38,21 @@ pub struct Row {
     pub missed_contacts: f32,
     /// Median ms per replan (diffusion).
     pub ms_per_replan: Option<f64>,
+    /// Median height of the ball while it is within 1 m (horizontally) of
+    /// the pelvis, m (None without ball skills).
+    pub ball_height_near_m: Option<f32>,
+}
+
+/// Ball heights of the frames whose ball is within 1 m of the pelvis.
+fn ball_heights_near(seq: &Sequence, out: &mut Vec<f32>) {
+    for (j, b) in seq.joints.iter().zip(&seq.balls) {
+        if let Some(b) = b {
+            let d = glam::Vec2::new(b.x - j[0].x, b.z - j[0].z).length();
+            if d < 1.0 {
+                out.push(b.y);
+            }
+        }
+    }
 }
 
 /// Classifier features of 60-frame windows of a sequence (stride 30), with their skill.
@@ -111,6 +126,7 @@ pub fn evaluate(
     let mut feats = BTreeMap::new();
     let mut labels = Vec::new();
     let mut ms = Vec::new();
+    let mut ball_heights = Vec::new();
     for clip in clips {
         let (velocity, yaws) = controls(clip);
         let runs: Vec<Sequence> = match method {
@@ -147,6 +163,7 @@ pub fn evaluate(
         }
         if clip.skill.has_ball() {
             missed.push(missed_contact_rate(&seq.joints, &seq.balls).0);
+            ball_heights_near(seq, &mut ball_heights);
         }
         window_features(classifier, seq, clip.skill, device, &mut feats, &mut labels);
     }
@@ -167,6 +184,7 @@ pub fn evaluate(
         })
         .count();
     ms.sort_by(|a, b| a.total_cmp(b));
+    ball_heights.sort_by(|a, b| a.total_cmp(b));
     Row {
         name: name.into(),
         fid: if fids.is_empty() {
@@ -183,16 +201,17 @@ pub fn evaluate(
         skill_accuracy: right as f32 / labels.len().max(1) as f32,
         missed_contacts: mean(&missed),
         ms_per_replan: ms.get(ms.len() / 2).copied(),
+        ball_height_near_m: ball_heights.get(ball_heights.len() / 2).copied(),
     }
 }
 
 /// Markdown table of rows.
 pub fn table(rows: &[Row]) -> String {
-    let mut s = String::from("| method | FID ↓ | foot sliding ↓ (toe cm/frame) | accel. m/s² | diversity m² ↑ | traj. err. ° ↓ | orient. err. ° ↓ | skill acc. ↑ | missed contacts ↓ | ms / replan |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut s = String::from("| method | FID ↓ | foot sliding ↓ (toe cm/frame) | accel. m/s² | diversity m² ↑ | traj. err. ° ↓ | orient. err. ° ↓ | skill acc. ↑ | missed contacts ↓ | ball height m | ms / replan |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
         s +=
             &format!(
-            "| {} | {} | {:.3} ({:.2}) | {:.2} | {} | {:.1} | {:.1} | {:.0} % | {:.1} % | {} |\n",
+            "| {} | {} | {:.3} ({:.2}) | {:.2} | {} | {:.1} | {:.1} | {:.0} % | {:.1} % | {} | {} |\n",
             r.name,
             if r.fid.is_finite() { format!("{:.3}", r.fid) } else { "– (too few windows)".into() },
             r.foot_sliding,
@@ -203,6 +222,7 @@ pub fn table(rows: &[Row]) -> String {
             r.orientation_error,
             r.skill_accuracy * 100.0,
             r.missed_contacts * 100.0,
+            r.ball_height_near_m.map(|h| format!("{h:.2}")).unwrap_or("–".into()),
             r.ms_per_replan.map(|m| format!("{m:.0}")).unwrap_or("–".into())
         );
     }

@@ -14,8 +14,9 @@ use smg_runtime::{Controller, ControllerOptions, Planner, StartMotion};
 
 /// What generates the motion.
 pub enum Method<'a> {
-    /// SMGDiff: TGM + guided MDM.
-    Diffusion(&'a Planner),
+    /// SMGDiff: TGM + guided MDM, behind a controller with these runtime
+    /// rules (seed, replan interval and recording are set per rollout).
+    Diffusion(&'a Planner, ControllerOptions),
     /// The motion-matching baseline.
     MotionMatching(&'a MotionMatcher),
 }
@@ -82,9 +83,9 @@ pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequen
         source: clip.name.clone(),
         frames: clip.frames[..PAST_FRAMES].to_vec(),
     };
-    let (skeleton, k) = match method {
-        Method::Diffusion(p) => (p.skeleton().clone(), 15),
-        Method::MotionMatching(m) => (m.skeleton().clone(), 3),
+    let (skeleton, k, rules) = match method {
+        Method::Diffusion(p, rules) => (p.skeleton().clone(), 15, *rules),
+        Method::MotionMatching(m) => (m.skeleton().clone(), 3, ControllerOptions::default()),
     };
     let mut c = Controller::new(
         &start,
@@ -93,7 +94,7 @@ pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequen
             seed,
             replan_every: k,
             record_seconds: 1.0,
-            ..Default::default()
+            ..rules
         },
     );
     let mut out = Sequence::default();
@@ -106,7 +107,7 @@ pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequen
         if c.needs_plan() {
             let req = c.plan_request();
             let plan = match method {
-                Method::Diffusion(p) => p.plan_blocking(&req).ok(),
+                Method::Diffusion(p, _) => p.plan_blocking(&req).ok(),
                 Method::MotionMatching(m) => m.plan(&req),
             };
             if let Some(plan) = plan {

@@ -32,6 +32,7 @@ pub const DT: f32 = 1.0 / FPS;
 
 /// Controller settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ControllerOptions {
     /// Frames played from each plan before the next replan (k; CAMDM: 15, range 4–30).
     pub replan_every: usize,
@@ -54,6 +55,13 @@ pub struct ControllerOptions {
     pub strike_foot_speed: f32,
     /// Strike reach, metres (foot joint to ball centre).
     pub strike_reach: f32,
+    /// The strike rule (`strike_foot_speed`, `strike_reach`) is applied; off,
+    /// a shot leaves only at the speed the model gives the ball.
+    pub strikes: bool,
+    /// How far (horizontally, metres) the free ball may be from where a plan
+    /// puts the controlled ball for the model to take it over
+    /// ([`ACQUIRE_RADIUS`]; infinite: the model takes any ball).
+    pub acquire_radius: f32,
 }
 
 impl Default for ControllerOptions {
@@ -68,6 +76,8 @@ impl Default for ControllerOptions {
             ball_on_ground: true,
             strike_foot_speed: 2.5,
             strike_reach: 0.3,
+            strikes: true,
+            acquire_radius: ACQUIRE_RADIUS,
         }
     }
 }
@@ -164,7 +174,8 @@ pub struct Controller {
 }
 
 /// How far (horizontally, metres) the free ball may be from where a plan
-/// puts the controlled ball for the model to take it over.
+/// puts the controlled ball for the model to take it over (the default of
+/// [`ControllerOptions::acquire_radius`]).
 pub const ACQUIRE_RADIUS: f32 = 0.75;
 
 fn horizontal_distance(a: Vec3, b: Vec3) -> f32 {
@@ -437,7 +448,7 @@ impl Controller {
                     BallEstimate::Controlled { position } => {
                         self.ball_controlled
                             || horizontal_distance(position, self.ball.state.position)
-                                <= ACQUIRE_RADIUS
+                                <= self.options.acquire_radius
                     }
                     BallEstimate::Free => false,
                 };
@@ -517,7 +528,7 @@ impl Controller {
             (Quat::from_scaled_axis(spin * DT) * self.ball.state.rotation).normalize();
 
         let joints = forward_kinematics(&self.skeleton, &pose).positions;
-        if skill == Skill::Shoot && !in_flight {
+        if skill == Skill::Shoot && !in_flight && self.options.strikes {
             self.try_strike(&joints, &pose);
         }
         let ball_pos = self.ball.state.position;
