@@ -9,11 +9,13 @@
 //! smg rollout --script inputs.json --seconds 10 --out clip.bvh [--json frames.json]
 //! smg bench replan [--backends flex]
 //! smg bench gemm
+//! smg bench latency [--seeds 3]
 //! ```
 
 mod backend;
 mod bench;
 mod eval_cmd;
+mod latency;
 mod rollout_cmd;
 mod train_cmd;
 
@@ -44,7 +46,7 @@ enum Command {
     Data(DataCommand),
     /// Train a network: `smg train tgm`, `smg train mdm` or `smg train classifier`.
     Train(TrainCli),
-    /// Benchmarks: `smg bench models`, `smg bench replan`, `smg bench gemm`.
+    /// Benchmarks: `smg bench models`, `smg bench replan`, `smg bench gemm`, `smg bench latency`.
     Bench(BenchCli),
     /// The paper's Tables 1–4 on the held-out split (writes docs/results.md with --out).
     Eval(EvalCli),
@@ -122,7 +124,8 @@ struct RolloutCli {
 
 #[derive(Args)]
 struct BenchCli {
-    /// What to measure: models, replan or gemm.
+    /// What to measure: models, replan, gemm or latency (frames from an
+    /// input change to the motion's response, diffusion vs motion matching).
     what: String,
     /// Backends to measure.
     #[arg(long, default_value = "flex")]
@@ -136,6 +139,12 @@ struct BenchCli {
     /// Denoising steps (for `replan`; default: the model's).
     #[arg(long)]
     steps: Option<usize>,
+    /// Dataset whose training clips the motion matcher searches (for `latency`).
+    #[arg(long, default_value = "data/synth.safetensors")]
+    data: PathBuf,
+    /// Seeds per scenario (for `latency`).
+    #[arg(long, default_value_t = 3)]
+    seeds: usize,
 }
 
 #[derive(Args)]
@@ -443,8 +452,9 @@ fn main() -> ExitCode {
             bench::replan(&b.backends, b.reps, &b.weights, b.steps)
         }
         Command::Bench(b) if b.what == "gemm" => bench::gemm(b.reps),
+        Command::Bench(b) if b.what == "latency" => latency::run(&b.weights, &b.data, b.seeds),
         Command::Bench(b) => Err(format!(
-            "unknown benchmark {:?} (models, replan, gemm)",
+            "unknown benchmark {:?} (models, replan, gemm, latency)",
             b.what
         )),
         Command::Rollout(r) => rollout_cmd::run(&rollout_cmd::RolloutArgs {

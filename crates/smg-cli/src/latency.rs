@@ -1,0 +1,273 @@
+//! `smg bench latency`: control-to-response inside the controller, with no
+//! page: frames from an input change until the generated motion answers.
+//!
+//! Each scenario dribbles up (−Z) for three seconds, then changes the input:
+//! four turns (90° right and left, 135°, 180°), a stop (keys released), a
+//! skill change (dribble → trick) and a shot. Turns report the frames until
+//! the root's travel direction has moved 15° from the old one and until it is
+//! within 45° of the new one; the stop, the frames until the root is under
+//! 0.5 m/s; the shot, until the ball is faster than 10 and than 15 m/s (dribble
+//! touches stay under 8 m/s); the skill change, until the first frame of a plan
+//! asked for after the change is played (natively that plan is made at once). The
+//! same controller drives the diffusion planner (packed CPU engine, replan on
+//! input change, as the page does) and the motion-matching baseline; the
+//! third column is the controller's own smoothed request (what it asks the
+//! trajectory model for), which bounds what any model can show.
+
+use glam::Vec2;
+use smg_core::{Skill, FPS};
+use smg_eval::mm::MotionMatcher;
+use smg_runtime::input::{ControlInput, Direction8};
+use smg_runtime::{Controller, ControllerOptions, Planner, StartMotion};
+use std::path::Path;
+
+/// Frames of dribbling before the input changes.
+const LEAD_IN_FRAMES: usize = 90;
+/// Frames watched after the change.
+const WATCH_FRAMES: usize = 75;
+/// Ball speed that marks a shot's first response, m/s (dribble touches stay
+/// under it: 2.8–7.7 m/s in the data).
+const SHOT_FIRST_M_PER_S: f32 = 10.0;
+/// Ball speed of a shot that is away, m/s.
+const SHOT_FULL_M_PER_S: f32 = 15.0;
+/// Frames over which the travel direction is measured.
+const HEADING_SPAN: usize = 5;
+
+/// What changes at the event.
+#[derive(Clone, Copy)]
+enum Event {
+    Turn(Direction8),
+    Stop,
+    Skill(Skill),
+    Shot,
+}
+
+impl Event {
+    fn name(self) -> String {
+        match self {
+            Event::Turn(Direction8::Right) => "turn 90° right".into(),
+            Event::Turn(Direction8::Left) => "turn 90° left".into(),
+            Event::Turn(Direction8::DownRight) => "turn 135° right".into(),
+            Event::Turn(Direction8::Down) => "turn 180°".into(),
+            Event::Turn(d) => format!("turn to {d:?}"),
+            Event::Stop => "stop (keys released)".into(),
+            Event::Skill(s) => format!("skill change to {}", s.name()),
+            Event::Shot => "shot".into(),
+        }
+    }
+
+    fn input_after(self) -> ControlInput {
+        match self {
+            Event::Turn(d) => ControlInput {
+                direction: Some(d),
+                skill: Skill::Dribble,
+            },
+            Event::Stop => ControlInput {
+                direction: None,
+                skill: Skill::Dribble,
+            },
+            Event::Skill(s) => ControlInput {
+                direction: Some(Direction8::Up),
+                skill: s,
+            },
+            Event::Shot => ControlInput {
+                direction: Some(Direction8::Up),
+                skill: Skill::Shoot,
+            },
+        }
+    }
+}
+
+/// How a scenario's motion is generated.
+enum Generator<'a> {
+    Diffusion(&'a Planner),
+    MotionMatching(&'a MotionMatcher),
+}
+
+/// Frames to the first response and to the full response (None: not within
+/// the watched frames).
+type Response = (Option<usize>, Option<usize>);
+
+fn angle_between(a: Vec2, b: Vec2) -> f32 {
+    let (a, b) = (a.normalize_or_zero(), b.normalize_or_zero());
+    a.perp_dot(b).atan2(a.dot(b)).abs().to_degrees()
+}
+
+/// Plays one scenario; `requested` measures the controller's smoothed
+/// request instead of the generated root.
+fn scenario(generator: &Generator, event: Event, seed: u64, requested: bool) -> Response {
+    let skeleton = match generator {
+        Generator::Diffusion(p) => p.skeleton().clone(),
+        Generator::MotionMatching(m) => m.skeleton().clone(),
+    };
+    let k = match generator {
+        Generator::Diffusion(_) => 15,
+        Generator::MotionMatching(_) => 3,
+    };
+    let mut c = Controller::new(
+        &StartMotion::standing(),
+        skeleton,
+        ControllerOptions {
+            seed,
+            replan_every: k,
+            record_seconds: 1.0,
+            ..Default::default()
+        },
+    );
+    c.set_replan_on_change(true);
+    let before = ControlInput {
+        direction: Some(Direction8::Up),
+        skill: Skill::Dribble,
+    };
+    let mut roots: Vec<Vec2> = Vec::new();
+    let mut first = None;
+    let mut full = None;
+    let mut old_heading = Direction8::Up.vector();
+    let mut plan_after_change_at: Option<u64> = None;
+    for frame in 0..LEAD_IN_FRAMES + WATCH_FRAMES {
+        let after = frame >= LEAD_IN_FRAMES;
+        c.set_input(if after { event.input_after() } else { before });
+        if c.needs_plan() {
+            let req = c.plan_request();
+            let plan = match generator {
+                Generator::Diffusion(p) => p.plan_blocking(&req).ok(),
+                Generator::MotionMatching(m) => m.plan(&req),
+            };
+            if let Some(plan) = plan {
+                if c.accept(plan).is_ok() && after && plan_after_change_at.is_none() {
+                    plan_after_change_at = Some(c.next_frame());
+                }
+            }
+        }
+        let played = c.advance();
+        let root = played.world_root();
+        roots.push(Vec2::new(root.x as f32, root.z as f32));
+        let since = frame.saturating_sub(LEAD_IN_FRAMES);
+        let heading = if requested {
+            c.velocities().0
+        } else if roots.len() > HEADING_SPAN {
+            (roots[roots.len() - 1] - roots[roots.len() - 1 - HEADING_SPAN]) * FPS
+                / HEADING_SPAN as f32
+        } else {
+            Vec2::ZERO
+        };
+        if frame + 1 == LEAD_IN_FRAMES && heading.length() > 0.3 {
+            old_heading = heading;
+        }
+        if !after {
+            continue;
+        }
+        match event {
+            Event::Turn(d) => {
+                if heading.length() > 0.3 {
+                    if first.is_none() && angle_between(heading, old_heading) >= 15.0 {
+                        first = Some(since);
+                    }
+                    if full.is_none() && angle_between(heading, d.vector()) <= 45.0 {
+                        full = Some(since);
+                    }
+                }
+            }
+            Event::Stop => {
+                if first.is_none() && heading.length() < 0.8 * old_heading.length().max(0.5) {
+                    first = Some(since);
+                }
+                if full.is_none() && heading.length() < 0.5 {
+                    full = Some(since);
+                }
+            }
+            Event::Skill(_) => {
+                if let Some(at) = plan_after_change_at {
+                    if played.index >= at && first.is_none() {
+                        first = Some(since);
+                        full = first;
+                    }
+                }
+            }
+            Event::Shot => {
+                let v = played.state.ball_velocity.length();
+                if first.is_none() && v > SHOT_FIRST_M_PER_S {
+                    first = Some(since);
+                }
+                if full.is_none() && v > SHOT_FULL_M_PER_S {
+                    full = Some(since);
+                }
+            }
+        }
+    }
+    (first, full)
+}
+
+fn median(mut v: Vec<usize>) -> Option<usize> {
+    v.sort_unstable();
+    v.get(v.len() / 2).copied()
+}
+
+/// Median over seeds of the first and full responses, and how many seeds never responded.
+fn summarise(runs: &[Response]) -> String {
+    let first: Vec<usize> = runs.iter().filter_map(|r| r.0).collect();
+    let full: Vec<usize> = runs.iter().filter_map(|r| r.1).collect();
+    let cell = |v: Option<usize>| {
+        v.map(|f| format!("{f} ({:.0} ms)", f as f32 * 1000.0 / FPS))
+            .unwrap_or("–".into())
+    };
+    let missing = runs.len() - full.len();
+    let note = if missing > 0 {
+        format!(", {missing} of {} never", runs.len())
+    } else {
+        String::new()
+    };
+    format!("{} / {}{note}", cell(median(first)), cell(median(full)))
+}
+
+/// Runs the benchmark, printing a Markdown table.
+pub fn run(weights: &Path, data: &Path, seeds: usize) -> Result<(), String> {
+    let device = burn::tensor::Device::flex();
+    let planner =
+        crate::rollout_cmd::load_planner(weights, &device, smg_runtime::PlannerOptions::default())?;
+    let ds = crate::load_dataset(data)?;
+    let train = ds
+        .clips
+        .iter()
+        .zip(&ds.split)
+        .filter(|(_, s)| **s == smg_data::dataset::Split::Train)
+        .map(|(c, _)| c.clone())
+        .collect();
+    let matcher = MotionMatcher::new(train);
+    let events = [
+        Event::Turn(Direction8::Right),
+        Event::Turn(Direction8::Left),
+        Event::Turn(Direction8::DownRight),
+        Event::Turn(Direction8::Down),
+        Event::Stop,
+        Event::Skill(Skill::Trick),
+        Event::Shot,
+    ];
+    println!(
+        "Frames (at 30 fps) from the input change to the first response / the full response, median of {seeds} seeds; see `smg bench latency --help` for what each means.\n"
+    );
+    println!("| event | SMGDiff (packed engine) | motion matching | the controller's request |");
+    println!("|---|---|---|---|");
+    for event in events {
+        let per = |g: &Generator, requested: bool| -> Vec<Response> {
+            (0..seeds.max(1))
+                .map(|s| scenario(g, event, s as u64 + 1, requested))
+                .collect()
+        };
+        let diffusion = per(&Generator::Diffusion(&planner), false);
+        let mm = per(&Generator::MotionMatching(&matcher), false);
+        let request = match event {
+            Event::Turn(_) | Event::Stop => {
+                summarise(&per(&Generator::MotionMatching(&matcher), true))
+            }
+            _ => "–".into(),
+        };
+        println!(
+            "| {} | {} | {} | {request} |",
+            event.name(),
+            summarise(&diffusion),
+            summarise(&mm)
+        );
+    }
+    Ok(())
+}
