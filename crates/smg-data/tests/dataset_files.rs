@@ -42,7 +42,9 @@ fn round_trip_and_split() {
             assert_eq!(fa.ball_position, fb.ball_position);
             assert_eq!(fa.contacts, fb.contacts);
             for (qa, qb) in fa.pose.rotations.iter().zip(&fb.pose.rotations) {
-                assert!(qa.dot(*qb).abs() > 1.0 - 1e-6);
+                // The file stores axis-angle: what comes back is the unit rotation.
+                let (qa, qb) = (qa.normalize(), qb.normalize());
+                assert!(qa.dot(qb).abs() > 1.0 - 1e-6, "{qa:?} vs {qb:?}");
             }
         }
     }

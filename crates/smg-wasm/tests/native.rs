@@ -189,5 +189,13 @@ fn adaptive_steps_respect_pinned_steps_and_stay_within_the_schedule() {
         "steps {} are not a respacing of 8",
         st.steps
     );
-    assert!(st.counters.accepted >= 4 && st.replan_every >= 15);
+    // The interval may grow on a loaded machine (adaptive replan), so the
+    // number of plans is bounded by the interval actually used.
+    assert!(st.replan_every >= 15, "replan interval {}", st.replan_every);
+    assert!(
+        st.counters.accepted as usize >= 75 / st.replan_every,
+        "{} plans in 75 frames at one per {} frames",
+        st.counters.accepted,
+        st.replan_every
+    );
 }

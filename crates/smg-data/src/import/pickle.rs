@@ -102,6 +102,12 @@ impl<'a> Reader<'a> {
     }
 }
 
+/// The items pushed since a MARK at depth `mark`, or `None` when the stack
+/// has since been popped below it (a malformed file).
+fn after_mark(stack: &mut Vec<Value>, mark: usize) -> Option<Vec<Value>> {
+    (mark <= stack.len()).then(|| stack.split_off(mark))
+}
+
 /// Unpickles `data` into a [`Value`].
 pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
     let mut r = Reader { data, pos: 0 };
@@ -237,7 +243,8 @@ pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
             }
             b't' => {
                 let m = marks.pop().ok_or_else(|| bad(at, "TUPLE without MARK"))?;
-                let items = stack.split_off(m);
+                let items =
+                    after_mark(&mut stack, m).ok_or_else(|| bad(at, "TUPLE below its MARK"))?;
                 stack.push(Value::Tuple(items));
             }
             0x85..=0x87 => {
@@ -259,7 +266,8 @@ pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
             }
             b'e' => {
                 let m = marks.pop().ok_or_else(|| bad(at, "APPENDS without MARK"))?;
-                let items = stack.split_off(m);
+                let items =
+                    after_mark(&mut stack, m).ok_or_else(|| bad(at, "APPENDS below its MARK"))?;
                 match stack.last_mut() {
                     Some(Value::List(l)) => l.extend(items),
                     _ => return Err(bad(at, "APPENDS to a non-list")),
@@ -281,7 +289,8 @@ pub fn unpickle(data: &[u8]) -> Result<Value, PickleError> {
                 let m = marks
                     .pop()
                     .ok_or_else(|| bad(at, "SETITEMS without MARK"))?;
-                let items = stack.split_off(m);
+                let items =
+                    after_mark(&mut stack, m).ok_or_else(|| bad(at, "SETITEMS below its MARK"))?;
                 if !items.len().is_multiple_of(2) {
                     return Err(bad(at, "SETITEMS with an odd number of items"));
                 }
@@ -381,6 +390,15 @@ impl Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mark_popped_away_is_an_error_not_a_panic() {
+        // NONE, MARK, NONE, POP, POP (now below the mark), TUPLE, STOP.
+        for op in [b't', b'e', b'u'] {
+            let data = [b'N', b'(', b'N', b'0', b'0', op, b'.'];
+            assert!(unpickle(&data).is_err(), "opcode {}", op as char);
+        }
+    }
 
     #[test]
     fn reads_a_protocol_2_dict() {
