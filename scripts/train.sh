@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Makes the shipped weights on the CPU: the v2 training data, then both networks
-# warm-started from the weights in weights/ with the long schedules
+# The long CPU run: the v2 training data, then both networks warm-started from
+# the weights in weights/ with the long schedules
 # (configs/*_long.json; about 1.5 h each on 2 cores, run side by side with
 # RAYON_NUM_THREADS=1). The manifests record the exact commands.
-#   ./scripts/train.sh            # as shipped
+#   ./scripts/train.sh --out weights/candidate   # as run in December 2026
 #   ./scripts/train.sh --scratch  # from random initialisation instead of weights/
 #   ./scripts/train.sh --full     # the paper's schedule (use a GPU build: --backend wgpu)
 set -euo pipefail
@@ -13,13 +13,19 @@ cargo build --release --locked -p smg-cli
 init_tgm=(--init weights/tgm.safetensors)
 init_mdm=(--init weights/mdm.safetensors)
 args=()
-for a in "$@"; do
-  if [ "$a" = "--scratch" ]; then init_tgm=(); init_mdm=(); else args+=("$a"); fi
+out=weights
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --scratch) init_tgm=(); init_mdm=() ;;
+    --out) out="$2"; shift ;;
+    *) args+=("$1") ;;
+  esac
+  shift
 done
 mkdir -p checkpoints
-RAYON_NUM_THREADS=1 ./target/release/smg train tgm --config configs/tgm_long.json "${init_tgm[@]}" --data data/synth.safetensors --out weights "${args[@]}" > checkpoints/tgm.log 2>&1 &
+RAYON_NUM_THREADS=1 ./target/release/smg train tgm --config configs/tgm_long.json "${init_tgm[@]}" --data data/synth.safetensors --out "$out" "${args[@]}" > checkpoints/tgm.log 2>&1 &
 tgm=$!
-RAYON_NUM_THREADS=1 ./target/release/smg train mdm --config configs/mdm_long.json "${init_mdm[@]}" --data data/synth.safetensors --out weights "${args[@]}" > checkpoints/mdm.log 2>&1 &
+RAYON_NUM_THREADS=1 ./target/release/smg train mdm --config configs/mdm_long.json "${init_mdm[@]}" --data data/synth.safetensors --out "$out" "${args[@]}" > checkpoints/mdm.log 2>&1 &
 mdm=$!
 echo "training both networks; logs in checkpoints/tgm.log and checkpoints/mdm.log"
 wait $tgm
