@@ -74,6 +74,7 @@ async function waitReady(page, timeoutMs = 120000) {
 }
 
 async function main() {
+  await mkdir(shots, { recursive: true });
   if (!existsSync(join(dist, 'index.html'))) throw new Error('web/dist is missing: run ./scripts/build-web.sh first');
   const { server, base } = await serve();
   const ctx = await launch();
@@ -106,7 +107,6 @@ async function main() {
   const ballDist = Math.hypot(after.ball[0] - after.root[0], after.ball[1] - after.root[1]);
   check('holding ArrowRight for 3 s moves the player ≥ 2 m along +x', dx >= 2, `moved ${dx.toFixed(2)} m in x, ${(after.root[1] - before.root[1]).toFixed(2)} m in z; replan median ${during.stats?.medianPlanMs?.toFixed(0)} ms with ${during.stats?.steps} steps every ${during.stats?.replanEvery} frames, resolution ${Math.round(during.renderScale * 100)} %`);
   check('the ball stays within 2 m', ballDist <= 2, `ball ${ballDist.toFixed(2)} m from the root`);
-  await mkdir(shots, { recursive: true });
   await page.screenshot({ path: join(shots, 'playground.png') });
   // The page as it looks here (dynamic resolution: software WebGL), and the
   // same frame at full resolution through the page's picture button API.
@@ -186,7 +186,6 @@ async function main() {
   const b = await waitReady(bad, 60000);
   const text = await bad.evaluate(() => document.querySelector('smg-playground').shadowRoot.querySelector('.status').textContent);
   check('a wrong weights file shows a clear message', b.errors.length > 0 && /could not start/.test(text) && /trajectory|sha|weights/i.test(text), text.slice(0, 200));
-  await mkdir(shots, { recursive: true });
   await bad.screenshot({ path: join(shots, 'bad-weights.png') });
 
   await writeFile(join(shots, 'e2e-report.json'), JSON.stringify({ date: new Date().toISOString(), results }, null, 2));

@@ -222,7 +222,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         "w/o the shoot-strike rule",
         base,
         ControllerOptions {
-            strikes: false,
+            strike_foot_speed: f32::INFINITY,
             ..rules
         },
     )?);

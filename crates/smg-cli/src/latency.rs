@@ -17,8 +17,9 @@
 use glam::Vec2;
 use smg_core::{Skill, FPS};
 use smg_eval::mm::MotionMatcher;
+use smg_eval::runner::Method;
 use smg_runtime::input::{ControlInput, Direction8};
-use smg_runtime::{Controller, ControllerOptions, Planner, StartMotion};
+use smg_runtime::{ControllerOptions, StartMotion};
 use std::path::Path;
 
 /// Frames of dribbling before the input changes.
@@ -78,12 +79,6 @@ impl Event {
     }
 }
 
-/// How a scenario's motion is generated.
-enum Generator<'a> {
-    Diffusion(&'a Planner),
-    MotionMatching(&'a MotionMatcher),
-}
-
 /// Frames to the first response and to the full response (None: not within
 /// the watched frames).
 type Response = (Option<usize>, Option<usize>);
@@ -95,25 +90,8 @@ fn angle_between(a: Vec2, b: Vec2) -> f32 {
 
 /// Plays one scenario; `requested` measures the controller's smoothed
 /// request instead of the generated root.
-fn scenario(generator: &Generator, event: Event, seed: u64, requested: bool) -> Response {
-    let skeleton = match generator {
-        Generator::Diffusion(p) => p.skeleton().clone(),
-        Generator::MotionMatching(m) => m.skeleton().clone(),
-    };
-    let k = match generator {
-        Generator::Diffusion(_) => 15,
-        Generator::MotionMatching(_) => 3,
-    };
-    let mut c = Controller::new(
-        &StartMotion::standing(),
-        skeleton,
-        ControllerOptions {
-            seed,
-            replan_every: k,
-            record_seconds: 1.0,
-            ..Default::default()
-        },
-    );
+fn scenario(method: &Method, event: Event, seed: u64, requested: bool) -> Response {
+    let mut c = method.controller(&StartMotion::standing(), seed);
     c.set_replan_on_change(true);
     let before = ControlInput {
         direction: Some(Direction8::Up),
@@ -129,11 +107,7 @@ fn scenario(generator: &Generator, event: Event, seed: u64, requested: bool) -> 
         c.set_input(if after { event.input_after() } else { before });
         if c.needs_plan() {
             let req = c.plan_request();
-            let plan = match generator {
-                Generator::Diffusion(p) => p.plan_blocking(&req).ok(),
-                Generator::MotionMatching(m) => m.plan(&req),
-            };
-            if let Some(plan) = plan {
+            if let Some(plan) = method.plan(&req) {
                 if c.accept(plan).is_ok() && after && plan_after_change_at.is_none() {
                     plan_after_change_at = Some(c.next_frame());
                 }
@@ -244,21 +218,24 @@ pub fn run(weights: &Path, data: &Path, seeds: usize) -> Result<(), String> {
         Event::Shot,
     ];
     println!(
-        "Frames (at 30 fps) from the input change to the first response / the full response, median of {seeds} seeds; see `smg bench latency --help` for what each means.\n"
+        "Frames (at 30 fps) from the input change to the first response / the full response, median of {seeds} seeds; what each means: docs/runtime.md and crates/smg-cli/src/latency.rs.\n"
     );
     println!("| event | SMGDiff (packed engine) | motion matching | the controller's request |");
     println!("|---|---|---|---|");
     for event in events {
-        let per = |g: &Generator, requested: bool| -> Vec<Response> {
+        let per = |g: &Method, requested: bool| -> Vec<Response> {
             (0..seeds.max(1))
                 .map(|s| scenario(g, event, s as u64 + 1, requested))
                 .collect()
         };
-        let diffusion = per(&Generator::Diffusion(&planner), false);
-        let mm = per(&Generator::MotionMatching(&matcher), false);
+        let diffusion = per(
+            &Method::Diffusion(&planner, ControllerOptions::default()),
+            false,
+        );
+        let mm = per(&Method::MotionMatching(&matcher), false);
         let request = match event {
             Event::Turn(_) | Event::Stop => {
-                summarise(&per(&Generator::MotionMatching(&matcher), true))
+                summarise(&per(&Method::MotionMatching(&matcher), true))
             }
             _ => "–".into(),
         };

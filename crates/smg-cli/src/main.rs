@@ -368,7 +368,8 @@ fn import(a: &ImportArgs) -> Result<(), String> {
 pub const DEFAULT_DATA_COMMAND: &str =
     "smg data synth --frames 640000 --seed 11 --players 48 --out data/synth.safetensors";
 
-/// Loads a dataset; a missing file's error says how to make one.
+/// Loads a dataset; a missing file's error says how to make one (the
+/// loader's own errors already name the file).
 pub fn load_dataset(path: &std::path::Path) -> Result<Dataset, String> {
     if !path.exists() {
         return Err(format!(
@@ -377,7 +378,7 @@ pub fn load_dataset(path: &std::path::Path) -> Result<Dataset, String> {
             path.display()
         ));
     }
-    Dataset::load(path).map_err(|e| format!("{}: {e}", path.display()))
+    Dataset::load(path).map_err(|e| e.to_string())
 }
 
 fn stats(a: &StatsArgs) -> Result<(), String> {

@@ -2,6 +2,7 @@
 //! by the paper's metric, penetration, contact rates and their agreement with
 //! the threshold rule, ball speeds, and the split.
 
+use crate::clip::Clip;
 use crate::dataset::{Dataset, Split};
 use crate::quality::{measure, FootSlideSums};
 use rayon::prelude::*;
@@ -132,9 +133,8 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
             for k in 0..6 {
                 agree[k] += q.agreement[k] as f64 * c.len() as f64;
             }
-            let standing_pelvis_m = c.skeleton.pelvis_height().max(1e-3);
+            pelvis_shares.extend(pelvis_shares_of(c));
             for (i, f) in c.frames.iter().enumerate() {
-                pelvis_shares.push(f.pose.root.y / standing_pelvis_m);
                 for (k, v) in f.contacts.to_array().iter().enumerate() {
                     contacts[k] += *v as f64;
                 }
@@ -172,9 +172,7 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
             0.0
         };
         s.root_speed_mean = (root_sum / n) as f32;
-        s.pelvis_height_share_mean = pelvis_shares.iter().map(|v| *v as f64).sum::<f64>() as f32
-            / pelvis_shares.len().max(1) as f32;
-        s.pelvis_height_share_p10 = percentile(&mut pelvis_shares, 0.1);
+        (s.pelvis_height_share_mean, s.pelvis_height_share_p10) = mean_and_p10(&mut pelvis_shares);
         s.ball_distance_at_speed_m = if lead_n > 0 {
             (lead_sum / lead_n as f64) as f32
         } else {
@@ -202,28 +200,32 @@ pub fn compute(ds: &Dataset) -> DatasetStats {
                 .clips
                 .iter()
                 .filter(|c| c.trick == Some(*t))
-                .flat_map(|c| {
-                    let standing_pelvis_m = c.skeleton.pelvis_height().max(1e-3);
-                    c.frames
-                        .iter()
-                        .map(move |f| f.pose.root.y / standing_pelvis_m)
-                })
+                .flat_map(pelvis_shares_of)
                 .collect();
-            let mean = shares.iter().sum::<f32>() / shares.len().max(1) as f32;
-            (t.name().to_string(), mean, percentile(&mut shares, 0.1))
+            let (mean, p10) = mean_and_p10(&mut shares);
+            (t.name().to_string(), mean, p10)
         })
         .collect();
     out
 }
 
-/// The `q` quantile (0–1) of `values` (sorted in place); 0 when empty.
-fn percentile(values: &mut [f32], q: f32) -> f32 {
+/// Each frame's pelvis height as a share of the clip's standing pelvis height.
+fn pelvis_shares_of(c: &Clip) -> impl Iterator<Item = f32> + '_ {
+    let standing_pelvis_m = c.skeleton.pelvis_height().max(1e-3);
+    c.frames
+        .iter()
+        .map(move |f| f.pose.root.y / standing_pelvis_m)
+}
+
+/// The mean and the 10th percentile of `values` (sorted in place); zeros when empty.
+fn mean_and_p10(values: &mut [f32]) -> (f32, f32) {
     if values.is_empty() {
-        return 0.0;
+        return (0.0, 0.0);
     }
+    let mean = values.iter().map(|v| *v as f64).sum::<f64>() / values.len() as f64;
     values.sort_unstable_by(f32::total_cmp);
-    let i = ((values.len() - 1) as f32 * q.clamp(0.0, 1.0)).round() as usize;
-    values[i]
+    let p10 = values[((values.len() - 1) as f32 * 0.1).round() as usize];
+    (mean as f32, p10)
 }
 
 impl DatasetStats {

@@ -7,10 +7,10 @@ use crate::metrics::Joints;
 use crate::mm::MotionMatcher;
 use glam::{Vec2, Vec3};
 use smg_core::rotation::yaw_of;
-use smg_core::{forward_kinematics, FPS, PAST_FRAMES};
+use smg_core::{forward_kinematics, Skeleton, FPS, PAST_FRAMES};
 use smg_data::clip::Clip;
 use smg_runtime::input::ControlInput;
-use smg_runtime::{Controller, ControllerOptions, Planner, StartMotion};
+use smg_runtime::{Controller, ControllerOptions, Plan, PlanRequest, Planner, StartMotion};
 
 /// What generates the motion.
 pub enum Method<'a> {
@@ -19,6 +19,44 @@ pub enum Method<'a> {
     Diffusion(&'a Planner, ControllerOptions),
     /// The motion-matching baseline.
     MotionMatching(&'a MotionMatcher),
+}
+
+impl Method<'_> {
+    /// The skeleton the method's motion is made for.
+    pub fn skeleton(&self) -> &Skeleton {
+        match self {
+            Method::Diffusion(p, _) => p.skeleton(),
+            Method::MotionMatching(m) => m.skeleton(),
+        }
+    }
+
+    /// A controller for this method: its runtime rules, the seed, and its
+    /// replan interval (diffusion every 15 frames, motion matching's search
+    /// every 3, 0.1 s), recording one second.
+    pub fn controller(&self, start: &StartMotion, seed: u64) -> Controller {
+        let (replan_every, rules) = match self {
+            Method::Diffusion(_, rules) => (15, *rules),
+            Method::MotionMatching(_) => (3, ControllerOptions::default()),
+        };
+        Controller::new(
+            start,
+            self.skeleton().clone(),
+            ControllerOptions {
+                seed,
+                replan_every,
+                record_seconds: 1.0,
+                ..rules
+            },
+        )
+    }
+
+    /// The method's plan for a request, if it makes one.
+    pub fn plan(&self, req: &PlanRequest) -> Option<Plan> {
+        match self {
+            Method::Diffusion(p, _) => p.plan_blocking(req).ok(),
+            Method::MotionMatching(m) => m.plan(req),
+        }
+    }
 }
 
 /// A generated (or ground-truth) sequence, world coordinates.
@@ -83,20 +121,7 @@ pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequen
         source: clip.name.clone(),
         frames: clip.frames[..PAST_FRAMES].to_vec(),
     };
-    let (skeleton, k, rules) = match method {
-        Method::Diffusion(p, rules) => (p.skeleton().clone(), 15, *rules),
-        Method::MotionMatching(m) => (m.skeleton().clone(), 3, ControllerOptions::default()),
-    };
-    let mut c = Controller::new(
-        &start,
-        skeleton,
-        ControllerOptions {
-            seed,
-            replan_every: k,
-            record_seconds: 1.0,
-            ..rules
-        },
-    );
+    let mut c = method.controller(&start, seed);
     let mut out = Sequence::default();
     for t in 0..frames.min(clip.len().saturating_sub(PAST_FRAMES)) {
         c.set_input(ControlInput {
@@ -106,11 +131,7 @@ pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequen
         c.set_velocity_override(Some(velocity[PAST_FRAMES + t - 1]));
         if c.needs_plan() {
             let req = c.plan_request();
-            let plan = match method {
-                Method::Diffusion(p, _) => p.plan_blocking(&req).ok(),
-                Method::MotionMatching(m) => m.plan(&req),
-            };
-            if let Some(plan) = plan {
+            if let Some(plan) = method.plan(&req) {
                 out.plan_ms.push(plan.timings.total_ms);
                 let _ = c.accept(plan);
             }

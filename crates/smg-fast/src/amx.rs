@@ -326,18 +326,7 @@ mod x86 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn random(n: usize, seed: u32) -> Vec<f32> {
-        let mut s = seed.wrapping_mul(2_654_435_761).wrapping_add(1);
-        (0..n)
-            .map(|_| {
-                s ^= s << 13;
-                s ^= s >> 17;
-                s ^= s << 5;
-                (s as f32 / u32::MAX as f32) * 2.0 - 1.0
-            })
-            .collect()
-    }
+    use crate::gemm::tests::data;
 
     /// The product of the bf16-rounded inputs in f64.
     fn reference(a: &[f32], b: &[f32], m: usize, k: usize, n: usize) -> (Vec<f64>, Vec<f64>) {
@@ -384,8 +373,8 @@ mod tests {
             (135, 70, 257),
             (200, 512, 64),
         ] {
-            let a = random(m * k, (m * 7 + k) as u32);
-            let b = random(k * n, (n * 3 + k) as u32);
+            let a = data(m * k, (m * 7 + k) as u32);
+            let b = data(k * n, (n * 3 + k) as u32);
             let packed = PackedBf16::from_rows(&b, k, n);
             let mut c = vec![f32::NAN; m * n];
             matmul_bf16(&a, m, &packed, &mut c).expect("product");
@@ -407,15 +396,15 @@ mod tests {
         if !available() {
             return;
         }
-        let b = PackedBf16::from_rows(&random(8 * 4, 1), 8, 4);
+        let b = PackedBf16::from_rows(&data(8 * 4, 1), 8, 4);
         let mut c = vec![0.0; 3 * 4];
         assert!(matches!(
-            matmul_bf16(&random(2 * 8, 2), 3, &b, &mut c),
+            matmul_bf16(&data(2 * 8, 2), 3, &b, &mut c),
             Err(AmxError::Shape(_))
         ));
         let mut short_c = vec![0.0; 5];
         assert!(matches!(
-            matmul_bf16(&random(3 * 8, 2), 3, &b, &mut short_c),
+            matmul_bf16(&data(3 * 8, 2), 3, &b, &mut short_c),
             Err(AmxError::Shape(_))
         ));
     }
@@ -426,8 +415,8 @@ mod tests {
             return;
         }
         let (k, n) = (96, 48);
-        let b = PackedBf16::from_rows(&random(k * n, 9), k, n);
-        let a = random(160 * k, 4);
+        let b = PackedBf16::from_rows(&data(k * n, 9), k, n);
+        let a = data(160 * k, 4);
         let mut whole = vec![0.0; 160 * n];
         matmul_bf16(&a, 160, &b, &mut whole).expect("product");
         // The first 32 rows on their own (one block, one thread).

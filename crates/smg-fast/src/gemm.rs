@@ -274,7 +274,7 @@ unsafe fn matmul_panels(packed_a: &[f32], m: usize, b: &PackedMatrix, c: *mut f3
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn reference(a: &[f32], m: usize, k: usize, w: &[f32], n: usize, bias: &[f32]) -> Vec<f32> {
@@ -291,7 +291,8 @@ mod tests {
         c.into_iter().map(|v| v as f32).collect()
     }
 
-    fn data(len: usize, seed: u32) -> Vec<f32> {
+    /// Seeded values in [−1, 1) for the engine's tests.
+    pub(crate) fn data(len: usize, seed: u32) -> Vec<f32> {
         let mut s = seed.wrapping_mul(2654435761).wrapping_add(1);
         (0..len)
             .map(|_| {

@@ -51,13 +51,11 @@ pub struct ControllerOptions {
     /// horizontal position still comes from the model. Lifts come from strikes.
     pub ball_on_ground: bool,
     /// In the shoot skill, a foot faster than this (m/s) within `strike_reach`
-    /// of the ball strikes it: the simulator takes over at shot speed.
+    /// of the ball strikes it: the simulator takes over at shot speed
+    /// (infinite: no strike rule, a shot leaves at the model's ball speed).
     pub strike_foot_speed: f32,
     /// Strike reach, metres (foot joint to ball centre).
     pub strike_reach: f32,
-    /// The strike rule (`strike_foot_speed`, `strike_reach`) is applied; off,
-    /// a shot leaves only at the speed the model gives the ball.
-    pub strikes: bool,
     /// How far (horizontally, metres) the free ball may be from where a plan
     /// puts the controlled ball for the model to take it over
     /// ([`ACQUIRE_RADIUS`]; infinite: the model takes any ball).
@@ -76,7 +74,6 @@ impl Default for ControllerOptions {
             ball_on_ground: true,
             strike_foot_speed: 2.5,
             strike_reach: 0.3,
-            strikes: true,
             acquire_radius: ACQUIRE_RADIUS,
         }
     }
@@ -528,7 +525,7 @@ impl Controller {
             (Quat::from_scaled_axis(spin * DT) * self.ball.state.rotation).normalize();
 
         let joints = forward_kinematics(&self.skeleton, &pose).positions;
-        if skill == Skill::Shoot && !in_flight && self.options.strikes {
+        if skill == Skill::Shoot && !in_flight {
             self.try_strike(&joints, &pose);
         }
         let ball_pos = self.ball.state.position;

@@ -206,8 +206,6 @@ pub fn assemble(plan: &ClipPlan, name: String) -> Clip {
         let crouch = 0.012 + style.crouch * (speed / 4.0).min(1.2);
         let bob = 0.018 * (speed / 3.0).min(1.0) * (phase[i] * 2.0 * std::f32::consts::TAU).cos();
         pref[i] = rest * (1.0 - crouch) + bob + plan.overrides[i].pelvis_dy;
-        // Planted feet, and swinging feet near the ground (touches, sole
-        // contacts), must be reachable.
         // Weight-bearing feet must be reached exactly; a foot on the ball may
         // fall up to BALL_FOOT_SLACK_M short (the touch is within 0.15 m anyway),
         // so a touch to the side does not pull the whole body down.

@@ -70,7 +70,7 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
             halflife: 0.12,
         },
         // Follow-through: the player settles, then moves on as players do
-        // after a shot (jogs after it, or turns and walks back), not frozen.
+        // after a shot (jogs after it or drifts to one side), not frozen.
         Command {
             duration: 0.7,
             velocity: Vec2::ZERO,

@@ -204,7 +204,8 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
         )
     };
     let yaw_f = yaw0 + f.sign() * 0.2;
-    let mut lean: Vec<(f32, f32, f32, f32)> = Vec::new(); // (t0, t1, side lean, pelvis dy)
+    // (t0, t1, side lean, pelvis dy); the dips are small: players stay tall over the ball.
+    let mut lean: Vec<(f32, f32, f32, f32)> = Vec::new();
     match trick {
         Trick::StepOver => {
             let b = ball.state_at(w0 + 0.3).position;
@@ -239,7 +240,7 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
                 yaw0 + f.sign() * 0.35,
                 wps,
             );
-            lean.push((w0 + 0.2, w0 + 0.75, f.sign() * 0.22, -0.07));
+            lean.push((w0 + 0.2, w0 + 0.75, f.sign() * 0.22, -0.035));
             // The other foot takes the ball away with its outside.
             let tx = snap(w0 + 0.86);
             let bx = ball.state_at(tx).position;
@@ -313,8 +314,8 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
                 wps,
             );
             ball.touch(t2, f, v2, None);
-            lean.push((w0 + 0.1, t1 + 0.1, f.sign() * 0.15, -0.04));
-            lean.push((t1 + 0.1, w1, -f.sign() * 0.2, -0.04));
+            lean.push((w0 + 0.1, t1 + 0.1, f.sign() * 0.15, -0.02));
+            lean.push((t1 + 0.1, w1, -f.sign() * 0.2, -0.02));
         }
         Trick::DragBack => {
             let t = w0 + 0.05;
@@ -365,7 +366,7 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
                 ly,
                 vec![],
             );
-            lean.push((w0 + 0.3, w1, 0.0, -0.05));
+            lean.push((w0 + 0.3, w1, 0.0, -0.025));
         }
         Trick::Cruyff => {
             // Support foot steps beside the ball.
@@ -436,7 +437,7 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
                 ly,
                 vec![],
             );
-            lean.push((w0 + 0.35, tc, -f.sign() * 0.08, -0.05));
+            lean.push((w0 + 0.35, tc, -f.sign() * 0.08, -0.025));
         }
         Trick::Roulette => {
             let t = w0 + 0.05;
@@ -501,7 +502,7 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
                 wps,
             );
             ball.hold(o, sole_path(&feet[o.index()], g0, g1, r));
-            lean.push((w0 + 0.1, w1, 0.0, -0.05));
+            lean.push((w0 + 0.1, w1, 0.0, -0.025));
         }
     }
     plan(&path, ctx.style, ctx.skel, &mut feet, w1, f32::INFINITY);
@@ -528,8 +529,7 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32, trick: Trick) -> ClipPlan {
         for &(a, b, side, dy) in &lean {
             let w = ((t - a) / 0.15).clamp(0.0, 1.0) * ((b - t) / 0.15).clamp(0.0, 1.0);
             plan.overrides[i].side_lean += side * w;
-            // Tricks dip the pelvis only a little: real players stay tall over the ball.
-            plan.overrides[i].pelvis_dy += 0.5 * dy * w;
+            plan.overrides[i].pelvis_dy += dy * w;
         }
     }
     plan
