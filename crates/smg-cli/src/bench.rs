@@ -218,7 +218,7 @@ pub fn replan(
 }
 
 /// Threads of the pool the packed engine splits its products over.
-fn rayon_threads() -> usize {
+pub(crate) fn rayon_threads() -> usize {
     std::env::var("RAYON_NUM_THREADS")
         .ok()
         .and_then(|v| v.parse().ok())

@@ -9,11 +9,13 @@
 //! smg rollout --script inputs.json --seconds 10 --out clip.bvh [--json frames.json]
 //! smg bench replan [--backends flex]
 //! smg bench gemm
+//! smg bench train
 //! smg bench latency [--seeds 3]
 //! ```
 
 mod backend;
 mod bench;
+mod bench_train;
 mod eval_cmd;
 mod latency;
 mod rollout_cmd;
@@ -46,7 +48,7 @@ enum Command {
     Data(DataCommand),
     /// Train a network: `smg train tgm`, `smg train mdm` or `smg train classifier`.
     Train(TrainCli),
-    /// Benchmarks: `smg bench models`, `smg bench replan`, `smg bench gemm`, `smg bench latency`.
+    /// Benchmarks: `smg bench models`, `smg bench replan`, `smg bench gemm`, `smg bench latency`, `smg bench train`.
     Bench(BenchCli),
     /// The paper's Tables 1–4 on the held-out split (writes docs/results.md with --out).
     Eval(EvalCli),
@@ -179,6 +181,15 @@ struct TrainCli {
     /// Backend: flex (CPU).
     #[arg(long, default_value = "flex")]
     backend: String,
+    /// Trainer: `cpu` (smg-fast's forward/backward, losses in burn; the
+    /// default on the flex backend) or `burn` (burn autodiff end to end;
+    /// the default, and the only choice, on GPU backends).
+    #[arg(long, default_value = "auto")]
+    trainer: String,
+    /// Products of the CPU trainer: `bf16` (AMX tiles, f32 sums; the
+    /// default where the CPU has AMX) or `f32`.
+    #[arg(long, default_value = "auto")]
+    precision: String,
 }
 
 #[derive(Subcommand)]
@@ -453,9 +464,10 @@ fn main() -> ExitCode {
             bench::replan(&b.backends, b.reps, &b.weights, b.steps)
         }
         Command::Bench(b) if b.what == "gemm" => bench::gemm(b.reps),
+        Command::Bench(b) if b.what == "train" => bench_train::run(&b.data, b.reps),
         Command::Bench(b) if b.what == "latency" => latency::run(&b.weights, &b.data, b.seeds),
         Command::Bench(b) => Err(format!(
-            "unknown benchmark {:?} (models, replan, gemm, latency)",
+            "unknown benchmark {:?} (models, replan, gemm, latency, train)",
             b.what
         )),
         Command::Rollout(r) => rollout_cmd::run(&rollout_cmd::RolloutArgs {
@@ -499,6 +511,8 @@ fn main() -> ExitCode {
             full: t.full,
             steps: t.steps,
             backend: t.backend.clone(),
+            trainer: t.trainer.clone(),
+            precision: t.precision.clone(),
         }),
     };
     match r {

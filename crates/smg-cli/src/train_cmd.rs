@@ -3,12 +3,14 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
+use smg_fast::train::Precision;
+use smg_model::fast_train::{train_mdm_fast, train_tgm_fast};
 use smg_model::losses::MdmLossWeights;
 use smg_model::train::{
     train_mdm, train_tgm, LogPoint, MdmTrainConfig, OptimSchedule, Progress, Resume,
     TgmTrainConfig, TrainObserver,
 };
-use smg_model::weights::{save, sha256_hex, ModelKind, Precision, WeightsMeta};
+use smg_model::weights::{save, sha256_hex, ModelKind, Precision as FilePrecision, WeightsMeta};
 use smg_model::{MdmConfig, TgmConfig};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -33,6 +35,33 @@ pub struct TrainArgs {
     pub full: bool,
     pub steps: Option<usize>,
     pub backend: String,
+    /// `cpu`, `burn` or `auto` (cpu on flex).
+    pub trainer: String,
+    /// `bf16`, `f32` or `auto`.
+    pub precision: String,
+}
+
+/// Which trainer runs, and in what precision (None: burn autodiff).
+fn cpu_trainer(a: &TrainArgs) -> Result<Option<Precision>, String> {
+    let cpu = match (a.trainer.as_str(), a.backend.as_str()) {
+        ("auto", "flex") | ("cpu", "flex") => true,
+        ("auto", _) | ("burn", _) => false,
+        ("cpu", other) => {
+            return Err(format!(
+                "the CPU trainer runs on the flex backend only, not {other:?} (use --trainer burn)"
+            ))
+        }
+        (other, _) => return Err(format!("unknown trainer {other:?} (cpu, burn or auto)")),
+    };
+    if !cpu {
+        return Ok(None);
+    }
+    Ok(Some(match a.precision.as_str() {
+        "auto" => Precision::fastest(),
+        "f32" => Precision::F32,
+        "bf16" => Precision::Bf16,
+        other => return Err(format!("unknown precision {other:?} (bf16, f32 or auto)")),
+    }))
 }
 
 struct Observer {
@@ -76,6 +105,9 @@ impl TrainObserver for Observer {
             self.dir.join("progress.json"),
             serde_json::to_string_pretty(progress).unwrap_or_default(),
         );
+    }
+    fn optimizer_state(&mut self, bytes: &[u8]) {
+        let _ = std::fs::write(self.dir.join("optimizer.safetensors"), bytes);
     }
 }
 
@@ -185,6 +217,16 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         other => return Err(format!("unknown model {other:?} (tgm or mdm)")),
     };
     let ckpt = a.checkpoints.join(kind.name());
+    let trainer = cpu_trainer(a)?;
+    let backend_label = match trainer {
+        Some(p) => format!("{} (CPU trainer, {} products)", a.backend, p.name()),
+        None => format!("{} (burn autodiff)", a.backend),
+    };
+    // The optimizer's moments continue a resumed CPU run (burn's are not saved).
+    let optimizer = match (a.resume, trainer) {
+        (true, Some(_)) => std::fs::read(ckpt.join("optimizer.safetensors")).ok(),
+        _ => None,
+    };
     let resume_bytes = match (&a.init, a.resume) {
         (Some(init), _) => {
             let w = std::fs::read(init).map_err(|e| format!("{}: {e}", init.display()))?;
@@ -247,9 +289,20 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
                 model: cf.model,
                 optim: pick(cf.optim, cf.paper_schedule),
             };
-            let (model, progress) =
-                train_tgm(&ds, &cfg, &device, resume, &mut obs, provenance.clone())
-                    .map_err(|e| e.to_string())?;
+            let (model, progress) = match trainer {
+                Some(p) => train_tgm_fast(
+                    &ds,
+                    &cfg,
+                    &device,
+                    resume,
+                    optimizer.as_deref(),
+                    &mut obs,
+                    provenance.clone(),
+                    p,
+                ),
+                None => train_tgm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()),
+            }
+            .map_err(|e| e.to_string())?;
             let meta = WeightsMeta {
                 config: cfg.model.clone(),
                 motion_norm: ds.norm.motion.clone(),
@@ -257,7 +310,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
                 provenance,
             };
             (
-                save(&model, kind, &meta, Precision::F16).map_err(|e| e.to_string())?,
+                save(&model, kind, &meta, FilePrecision::F16).map_err(|e| e.to_string())?,
                 progress.history,
                 cfg.optim,
                 serde_json::to_value(&cfg.model).unwrap_or_default(),
@@ -273,9 +326,20 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
                 optim: pick(cf.optim, cf.paper_schedule),
                 loss: cf.loss.unwrap_or_default(),
             };
-            let (model, progress) =
-                train_mdm(&ds, &cfg, &device, resume, &mut obs, provenance.clone())
-                    .map_err(|e| e.to_string())?;
+            let (model, progress) = match trainer {
+                Some(p) => train_mdm_fast(
+                    &ds,
+                    &cfg,
+                    &device,
+                    resume,
+                    optimizer.as_deref(),
+                    &mut obs,
+                    provenance.clone(),
+                    p,
+                ),
+                None => train_mdm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()),
+            }
+            .map_err(|e| e.to_string())?;
             let meta = WeightsMeta {
                 config: cfg.model.clone(),
                 motion_norm: ds.norm.motion.clone(),
@@ -283,7 +347,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
                 provenance,
             };
             (
-                save(&model, kind, &meta, Precision::F16).map_err(|e| e.to_string())?,
+                save(&model, kind, &meta, FilePrecision::F16).map_err(|e| e.to_string())?,
                 progress.history,
                 cfg.optim,
                 serde_json::to_value(&cfg.model).unwrap_or_default(),
@@ -330,7 +394,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
             .find(|p| p.train.is_finite())
             .map(|p| p.train),
         final_held_out_loss: history.iter().rev().find_map(|p| p.held_out),
-        backend: &a.backend,
+        backend: &backend_label,
         command,
     };
     std::fs::write(

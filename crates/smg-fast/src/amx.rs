@@ -57,6 +57,20 @@ impl PackedBf16 {
     /// Panics if `b` is shorter than `k * n`.
     pub fn from_rows(b: &[f32], k: usize, n: usize) -> PackedBf16 {
         assert!(b.len() >= k * n, "B is not k × n");
+        PackedBf16::pack_with(k, n, |row, col| b[row * n + col])
+    }
+
+    /// Packs the transpose of a row-major `src[n × k]`: B = srcᵀ (`k × n`),
+    /// the right-hand side of `A · Wᵀ` in a backward pass.
+    ///
+    /// Panics if `src` is shorter than `n * k`.
+    pub fn from_transposed(src: &[f32], k: usize, n: usize) -> PackedBf16 {
+        assert!(src.len() >= k * n, "B is not n × k");
+        PackedBf16::pack_with(k, n, |row, col| src[col * k + row])
+    }
+
+    /// Packs `k × n` values given by `value(row, col)`.
+    pub fn pack_with(k: usize, n: usize, value: impl Fn(usize, usize) -> f32) -> PackedBf16 {
         let k_pad = k.div_ceil(TILE_K) * TILE_K;
         let n_pad = n.div_ceil(BLOCK) * BLOCK;
         let panels = n_pad / TILE_ROWS;
@@ -69,7 +83,7 @@ impl PackedBf16 {
                     for h in 0..2 {
                         let row = 2 * pair + h;
                         if row < k && j < n {
-                            data[p * panel_len + pair * 32 + col * 2 + h] = to_bf16(b[row * n + j]);
+                            data[p * panel_len + pair * 32 + col * 2 + h] = to_bf16(value(row, j));
                         }
                     }
                 }

@@ -21,6 +21,7 @@ pub mod gemm;
 pub mod kernels;
 pub mod models;
 pub mod ops;
+pub mod train;
 
 pub use encoder::{Encoder, EncoderLayerWeights, EncoderWeights, LinearWeights, NormWeights};
 pub use gemm::{matmul, PackedMatrix};

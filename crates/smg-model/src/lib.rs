@@ -5,6 +5,8 @@
 pub mod batch;
 pub mod config;
 pub mod fast;
+#[cfg(feature = "train")]
+pub mod fast_train;
 pub mod fk;
 #[cfg(feature = "train")]
 pub mod losses;

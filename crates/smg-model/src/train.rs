@@ -100,9 +100,11 @@ pub trait TrainObserver {
     fn log(&mut self, point: &LogPoint, total_steps: usize);
     /// After each epoch: the current (f32) and EMA weights, and the progress.
     fn checkpoint(&mut self, model_f32: &[u8], ema: &[u8], progress: &Progress);
+    /// After each epoch's checkpoint: the optimizer's moments (CPU trainer).
+    fn optimizer_state(&mut self, _bytes: &[u8]) {}
 }
 
-fn lr_at(o: &OptimSchedule, step: usize) -> f64 {
+pub(crate) fn lr_at(o: &OptimSchedule, step: usize) -> f64 {
     if step < o.warmup {
         return o.lr * (step + 1) as f64 / o.warmup as f64;
     }
@@ -214,6 +216,57 @@ pub fn mdm_condition(b: &HostBatch, drop_past: &[bool], device: &Device) -> MdmC
     }
 }
 
+/// The noised inputs of one MDM batch.
+pub struct MdmNoising {
+    /// Diffusion step per window.
+    pub steps: Vec<usize>,
+    /// `x_t` by q(x_t | x_0), `[b, 45, 168]`.
+    pub x_t: Vec<f32>,
+    /// Whether each window's past motion is dropped.
+    pub drop_past: Vec<bool>,
+}
+
+/// Draws t (uniform, or `fixed_t + i` for held-out batches), the noise and
+/// the past-motion dropout (none when `train` is false) of a batch, in the
+/// order both trainers use.
+pub fn mdm_noising(
+    cfg: &MdmTrainConfig,
+    schedule: &Schedule,
+    b: &HostBatch,
+    rng: &mut Rng,
+    train: bool,
+    fixed_t: Option<usize>,
+) -> MdmNoising {
+    let n = b.size;
+    let per = FUTURE_FRAMES * NET_FRAME_DIM;
+    let steps: Vec<usize> = (0..n)
+        .map(|i| {
+            fixed_t
+                .map(|t| (t + i) % schedule.steps)
+                .unwrap_or_else(|| rng.below(schedule.steps))
+        })
+        .collect();
+    let noise = gaussian(rng, n * per);
+    let mut x_t = vec![0.0f32; n * per];
+    for i in 0..n {
+        let (a, s) = (
+            schedule.sqrt_alphas_cumprod[steps[i]] as f32,
+            schedule.sqrt_one_minus_alphas_cumprod[steps[i]] as f32,
+        );
+        for k in i * per..(i + 1) * per {
+            x_t[k] = a * b.future_motion[k] + s * noise[k];
+        }
+    }
+    let drop_past: Vec<bool> = (0..n)
+        .map(|_| train && rng.chance(cfg.model.past_dropout))
+        .collect();
+    MdmNoising {
+        steps,
+        x_t,
+        drop_past,
+    }
+}
+
 /// One MDM loss on a host batch: t uniform, x_t by q(x_t | x_0), past dropped
 /// with the configured probability (none when `train` is false).
 #[allow(clippy::too_many_arguments)]
@@ -230,28 +283,11 @@ pub fn mdm_batch_loss(
     device: &Device,
 ) -> (Tensor<1>, Vec<(&'static str, Tensor<1>)>) {
     let n = b.size;
-    let per = FUTURE_FRAMES * NET_FRAME_DIM;
-    let ts: Vec<usize> = (0..n)
-        .map(|i| {
-            fixed_t
-                .map(|t| (t + i) % schedule.steps)
-                .unwrap_or_else(|| rng.below(schedule.steps))
-        })
-        .collect();
-    let noise = gaussian(rng, n * per);
-    let mut x_t = vec![0.0f32; n * per];
-    for i in 0..n {
-        let (a, s) = (
-            schedule.sqrt_alphas_cumprod[ts[i]] as f32,
-            schedule.sqrt_one_minus_alphas_cumprod[ts[i]] as f32,
-        );
-        for k in i * per..(i + 1) * per {
-            x_t[k] = a * b.future_motion[k] + s * noise[k];
-        }
-    }
-    let drop: Vec<bool> = (0..n)
-        .map(|_| train && rng.chance(cfg.model.past_dropout))
-        .collect();
+    let MdmNoising {
+        steps: ts,
+        x_t,
+        drop_past: drop,
+    } = mdm_noising(cfg, schedule, b, rng, train, fixed_t);
     let cond = mdm_condition(b, &drop, device);
     let time = model.time_features(&ts, device);
     let pred = model.forward(
@@ -270,7 +306,7 @@ pub fn mdm_batch_loss(
     mdm_loss(pred, target, contacts, norm, skeleton, &cfg.loss, device)
 }
 
-fn scalar(t: Tensor<1>) -> f32 {
+pub(crate) fn scalar(t: Tensor<1>) -> f32 {
     t.into_data()
         .convert::<f32>()
         .try_to_vec::<f32>()
@@ -394,7 +430,7 @@ macro_rules! training_loop {
 
 /// The model, EMA and progress to start from: fresh, or a checkpoint's
 /// (weights and EMA checked against `fresh`'s parameters and `kind`).
-fn start<M: Module, C: serde::de::DeserializeOwned>(
+pub(crate) fn start<M: Module, C: serde::de::DeserializeOwned>(
     fresh: M,
     kind: ModelKind,
     resume: Option<Resume>,

@@ -1,0 +1,749 @@
+//! A token network with a forward pass that keeps its activations and a
+//! backward pass to every parameter: groups of input rows each embedded by
+//! a dense layer (or a dense–SiLU–dense MLP) into tokens, a fixed
+//! positional encoding, post-norm encoder layers, and a dense output head
+//! on the last tokens. Both SMGDiff networks have this shape.
+//!
+//! A batch is split into two halves that run on the two threads of the
+//! rayon pool (feature `parallel`); their gradients are summed, so the
+//! result does not depend on the thread count.
+
+use super::layers::{
+    apply_keep, attention_backward, attention_forward, gelu_backward, gelu_forward,
+    layer_norm_backward, layer_norm_forward, silu_backward, silu_forward, AttentionShape,
+    AttentionTape, MaskRng, NormTape,
+};
+use super::products::{add_column_sums, nn, nt, tn, Precision};
+use crate::FastError;
+
+/// A dense layer's parameters (burn's layout: `weight[d_in × d_out]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dense {
+    /// Input features.
+    pub d_in: usize,
+    /// Output features.
+    pub d_out: usize,
+    /// `d_in × d_out`, row-major.
+    pub weight: Vec<f32>,
+    /// `d_out`.
+    pub bias: Vec<f32>,
+}
+
+impl Dense {
+    fn zeros_like(&self) -> Dense {
+        Dense {
+            d_in: self.d_in,
+            d_out: self.d_out,
+            weight: vec![0.0; self.weight.len()],
+            bias: vec![0.0; self.bias.len()],
+        }
+    }
+
+    fn check(&self, name: &str) -> Result<(), FastError> {
+        if self.weight.len() != self.d_in * self.d_out || self.bias.len() != self.d_out {
+            return Err(FastError::Shape(format!(
+                "{name}: {} weights and {} biases for {} × {}",
+                self.weight.len(),
+                self.bias.len(),
+                self.d_in,
+                self.d_out
+            )));
+        }
+        Ok(())
+    }
+
+    /// `y = x·W + b` for `rows` rows.
+    fn forward(&self, p: Precision, x: &[f32], rows: usize) -> Vec<f32> {
+        let mut y = vec![0.0f32; rows * self.d_out];
+        nn(p, x, rows, self.d_in, &self.weight, self.d_out, &mut y);
+        for row in y.chunks_exact_mut(self.d_out) {
+            for (v, b) in row.iter_mut().zip(&self.bias) {
+                *v += b;
+            }
+        }
+        y
+    }
+
+    /// Writes the parameter gradients into `grad` and returns `dx` when asked.
+    fn backward(
+        &self,
+        p: Precision,
+        x: &[f32],
+        dy: &[f32],
+        rows: usize,
+        grad: &mut Dense,
+        want_dx: bool,
+    ) -> Option<Vec<f32>> {
+        tn(p, x, rows, self.d_in, dy, self.d_out, &mut grad.weight);
+        add_column_sums(dy, self.d_out, &mut grad.bias);
+        want_dx.then(|| {
+            let mut dx = vec![0.0f32; rows * self.d_in];
+            nt(p, dy, rows, self.d_out, &self.weight, self.d_in, &mut dx);
+            dx
+        })
+    }
+}
+
+/// How a group of input rows becomes tokens.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Embed {
+    /// One dense layer.
+    Linear(Dense),
+    /// Dense, SiLU, dense (the diffusion timestep's MLP).
+    Mlp(Dense, Dense),
+}
+
+impl Embed {
+    fn d_in(&self) -> usize {
+        match self {
+            Embed::Linear(l) | Embed::Mlp(l, _) => l.d_in,
+        }
+    }
+
+    fn d_out(&self) -> usize {
+        match self {
+            Embed::Linear(l) | Embed::Mlp(_, l) => l.d_out,
+        }
+    }
+}
+
+/// One group of tokens: `tokens` input rows per window, embedded alike.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Group {
+    /// Tokens per window.
+    pub tokens: usize,
+    /// The embedding.
+    pub embed: Embed,
+}
+
+/// One post-norm encoder layer's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layer {
+    /// Query projection.
+    pub query: Dense,
+    /// Key projection.
+    pub key: Dense,
+    /// Value projection.
+    pub value: Dense,
+    /// Attention output projection.
+    pub output: Dense,
+    /// Feed-forward, `d → d_ff`.
+    pub ff_inner: Dense,
+    /// Feed-forward, `d_ff → d`.
+    pub ff_outer: Dense,
+    /// Norm after attention: scale.
+    pub norm_1_gamma: Vec<f32>,
+    /// Norm after attention: shift.
+    pub norm_1_beta: Vec<f32>,
+    /// Norm after the feed-forward: scale.
+    pub norm_2_gamma: Vec<f32>,
+    /// Norm after the feed-forward: shift.
+    pub norm_2_beta: Vec<f32>,
+}
+
+/// A trainable token network (parameters, or gradients of the same shape).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TokenNet {
+    /// Input groups, in token order.
+    pub groups: Vec<Group>,
+    /// Positional encoding, `tokens × d` (a constant, not trained).
+    pub positions: Vec<f32>,
+    /// Encoder layers.
+    pub layers: Vec<Layer>,
+    /// Output head on the last `out_tokens` tokens.
+    pub out: Dense,
+    /// Tokens that go through the head (the last ones of each window).
+    pub out_tokens: usize,
+    /// Attention heads.
+    pub heads: usize,
+    /// Layer-norm epsilon.
+    pub eps: f32,
+    /// Dropout probability in every encoder layer (burn's four places).
+    pub dropout: f32,
+}
+
+/// The activations of one half batch.
+struct LayerTape {
+    x0: Vec<f32>,
+    qkv: Vec<f32>,
+    attention: AttentionTape,
+    ctx: Vec<f32>,
+    keep_attention_out: Vec<f32>,
+    norm_1: NormTape,
+    x1: Vec<f32>,
+    pre: Vec<f32>,
+    act: Vec<f32>,
+    keep_act: Vec<f32>,
+    keep_ff_out: Vec<f32>,
+    norm_2: NormTape,
+}
+
+struct ChunkTape {
+    windows: usize,
+    inputs: Vec<Vec<f32>>,
+    mlp: Vec<Option<(Vec<f32>, Vec<f32>)>>,
+    layers: Vec<LayerTape>,
+    top: Vec<f32>,
+}
+
+/// What a forward pass keeps for its backward pass.
+pub struct Tape {
+    chunks: Vec<ChunkTape>,
+    fused: Vec<Dense>,
+    precision: Precision,
+}
+
+impl TokenNet {
+    /// Model width.
+    pub fn d_model(&self) -> usize {
+        self.out.d_in
+    }
+
+    /// Tokens per window.
+    pub fn tokens(&self) -> usize {
+        self.groups.iter().map(|g| g.tokens).sum()
+    }
+
+    /// Output values per window.
+    pub fn output_len(&self) -> usize {
+        self.out_tokens * self.out.d_out
+    }
+
+    /// Input values per window of group `g`.
+    pub fn input_len(&self, g: usize) -> usize {
+        self.groups[g].tokens * self.groups[g].embed.d_in()
+    }
+
+    /// Checks every shape.
+    pub fn check(&self) -> Result<(), FastError> {
+        let d = self.d_model();
+        if self.heads == 0 || !d.is_multiple_of(self.heads) {
+            return Err(FastError::Shape(format!(
+                "{} heads for d = {d}",
+                self.heads
+            )));
+        }
+        if self.positions.len() < self.tokens() * d {
+            return Err(FastError::Shape("positional encoding too short".into()));
+        }
+        if self.out_tokens > self.tokens() {
+            return Err(FastError::Shape("more output tokens than tokens".into()));
+        }
+        for (i, g) in self.groups.iter().enumerate() {
+            match &g.embed {
+                Embed::Linear(l) => l.check(&format!("group {i}"))?,
+                Embed::Mlp(a, b) => {
+                    a.check(&format!("group {i} (first)"))?;
+                    b.check(&format!("group {i} (second)"))?;
+                }
+            }
+            if g.embed.d_out() != d {
+                return Err(FastError::Shape(format!(
+                    "group {i} embeds to {} ≠ {d}",
+                    g.embed.d_out()
+                )));
+            }
+        }
+        for (i, l) in self.layers.iter().enumerate() {
+            for (n, x) in [
+                ("query", &l.query),
+                ("key", &l.key),
+                ("value", &l.value),
+                ("output", &l.output),
+                ("ff_inner", &l.ff_inner),
+                ("ff_outer", &l.ff_outer),
+            ] {
+                x.check(&format!("layer {i} {n}"))?;
+            }
+        }
+        self.out.check("out")
+    }
+
+    /// The same network with every parameter zero (a gradient accumulator).
+    pub fn zeros_like(&self) -> TokenNet {
+        let mut z = self.clone();
+        for t in z.params_mut() {
+            t.iter_mut().for_each(|v| *v = 0.0);
+        }
+        z
+    }
+
+    /// Every trained tensor, in a fixed order (positions excluded).
+    pub fn params(&self) -> Vec<&Vec<f32>> {
+        let mut v: Vec<&Vec<f32>> = Vec::new();
+        for g in &self.groups {
+            match &g.embed {
+                Embed::Linear(l) => v.extend([&l.weight, &l.bias]),
+                Embed::Mlp(a, b) => v.extend([&a.weight, &a.bias, &b.weight, &b.bias]),
+            }
+        }
+        for l in &self.layers {
+            for x in [
+                &l.query,
+                &l.key,
+                &l.value,
+                &l.output,
+                &l.ff_inner,
+                &l.ff_outer,
+            ] {
+                v.extend([&x.weight, &x.bias]);
+            }
+            v.extend([
+                &l.norm_1_gamma,
+                &l.norm_1_beta,
+                &l.norm_2_gamma,
+                &l.norm_2_beta,
+            ]);
+        }
+        v.extend([&self.out.weight, &self.out.bias]);
+        v
+    }
+
+    /// Every trained tensor, mutable, in the order of [`TokenNet::params`].
+    pub fn params_mut(&mut self) -> Vec<&mut Vec<f32>> {
+        let mut v: Vec<&mut Vec<f32>> = Vec::new();
+        for g in &mut self.groups {
+            match &mut g.embed {
+                Embed::Linear(l) => v.extend([&mut l.weight, &mut l.bias]),
+                Embed::Mlp(a, b) => {
+                    v.extend([&mut a.weight, &mut a.bias, &mut b.weight, &mut b.bias])
+                }
+            }
+        }
+        for l in &mut self.layers {
+            for x in [
+                &mut l.query,
+                &mut l.key,
+                &mut l.value,
+                &mut l.output,
+                &mut l.ff_inner,
+                &mut l.ff_outer,
+            ] {
+                v.extend([&mut x.weight, &mut x.bias]);
+            }
+            v.extend([
+                &mut l.norm_1_gamma,
+                &mut l.norm_1_beta,
+                &mut l.norm_2_gamma,
+                &mut l.norm_2_beta,
+            ]);
+        }
+        v.extend([&mut self.out.weight, &mut self.out.bias]);
+        v
+    }
+
+    /// Multiply-adds of one forward pass over `windows` windows.
+    pub fn forward_macs(&self, windows: usize) -> usize {
+        let (d, t) = (self.d_model(), self.tokens());
+        let embed: usize = self
+            .groups
+            .iter()
+            .map(|g| match &g.embed {
+                Embed::Linear(l) => g.tokens * l.d_in * l.d_out,
+                Embed::Mlp(a, b) => g.tokens * (a.d_in * a.d_out + b.d_in * b.d_out),
+            })
+            .sum();
+        let layer = |l: &Layer| t * (4 * d * d + 2 * d * l.ff_inner.d_out) + 2 * t * t * d;
+        windows
+            * (embed
+                + self.layers.iter().map(layer).sum::<usize>()
+                + self.out_tokens * d * self.out.d_out)
+    }
+
+    fn fused_qkv(&self) -> Vec<Dense> {
+        let d = self.d_model();
+        self.layers
+            .iter()
+            .map(|l| {
+                let mut weight = vec![0.0f32; d * 3 * d];
+                let mut bias = vec![0.0f32; 3 * d];
+                for (part, lin) in [&l.query, &l.key, &l.value].into_iter().enumerate() {
+                    for row in 0..d {
+                        weight[row * 3 * d + part * d..row * 3 * d + (part + 1) * d]
+                            .copy_from_slice(&lin.weight[row * d..(row + 1) * d]);
+                    }
+                    bias[part * d..(part + 1) * d].copy_from_slice(&lin.bias);
+                }
+                Dense {
+                    d_in: d,
+                    d_out: 3 * d,
+                    weight,
+                    bias,
+                }
+            })
+            .collect()
+    }
+
+    /// Runs `windows` windows (`inputs[g]` holds group g's rows of every
+    /// window), with dropout masks drawn from `seed` when `train`; returns
+    /// the output (`windows × out_tokens × d_out`) and the tape.
+    pub fn forward(
+        &self,
+        p: Precision,
+        inputs: &[&[f32]],
+        windows: usize,
+        train: bool,
+        seed: u64,
+    ) -> Result<(Vec<f32>, Tape), FastError> {
+        if inputs.len() != self.groups.len() {
+            return Err(FastError::Input(format!(
+                "{} input groups, {} expected",
+                inputs.len(),
+                self.groups.len()
+            )));
+        }
+        for (g, x) in inputs.iter().enumerate() {
+            if x.len() != windows * self.input_len(g) {
+                return Err(FastError::Input(format!(
+                    "group {g}: {} values, {} expected",
+                    x.len(),
+                    windows * self.input_len(g)
+                )));
+            }
+        }
+        let fused = self.fused_qkv();
+        let splits = split(windows);
+        let run = |(start, n): (usize, usize), chunk: u64| {
+            let part: Vec<Vec<f32>> = inputs
+                .iter()
+                .enumerate()
+                .map(|(g, x)| {
+                    x[start * self.input_len(g)..(start + n) * self.input_len(g)].to_vec()
+                })
+                .collect();
+            self.forward_chunk(
+                p,
+                &fused,
+                part,
+                n,
+                train,
+                seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ chunk,
+            )
+        };
+        let chunks: Vec<(Vec<f32>, ChunkTape)> = if splits.len() == 2 {
+            #[cfg(feature = "parallel")]
+            {
+                let (a, b) = rayon::join(|| run(splits[0], 0), || run(splits[1], 1));
+                vec![a, b]
+            }
+            #[cfg(not(feature = "parallel"))]
+            {
+                vec![run(splits[0], 0), run(splits[1], 1)]
+            }
+        } else {
+            splits
+                .iter()
+                .enumerate()
+                .map(|(i, s)| run(*s, i as u64))
+                .collect()
+        };
+        let mut out = Vec::with_capacity(windows * self.output_len());
+        let mut tapes = Vec::new();
+        for (o, t) in chunks {
+            out.extend(o);
+            tapes.push(t);
+        }
+        Ok((
+            out,
+            Tape {
+                chunks: tapes,
+                fused,
+                precision: p,
+            },
+        ))
+    }
+
+    fn forward_chunk(
+        &self,
+        p: Precision,
+        fused: &[Dense],
+        inputs: Vec<Vec<f32>>,
+        n: usize,
+        train: bool,
+        seed: u64,
+    ) -> (Vec<f32>, ChunkTape) {
+        let (d, s) = (self.d_model(), self.tokens());
+        let rows = n * s;
+        let mut x = vec![0.0f32; rows * d];
+        let mut mlp = Vec::new();
+        let mut offset = 0;
+        for (g, group) in self.groups.iter().enumerate() {
+            let r = n * group.tokens;
+            let (e, cache) = match &group.embed {
+                Embed::Linear(l) => (l.forward(p, &inputs[g], r), None),
+                Embed::Mlp(a, b) => {
+                    let pre = a.forward(p, &inputs[g], r);
+                    let act = silu_forward(&pre);
+                    (b.forward(p, &act, r), Some((pre, act)))
+                }
+            };
+            mlp.push(cache);
+            for w in 0..n {
+                for j in 0..group.tokens {
+                    let dst = (w * s + offset + j) * d;
+                    x[dst..dst + d].copy_from_slice(
+                        &e[(w * group.tokens + j) * d..(w * group.tokens + j + 1) * d],
+                    );
+                }
+            }
+            offset += group.tokens;
+        }
+        for row in x.chunks_exact_mut(s * d) {
+            for (v, q) in row.iter_mut().zip(&self.positions) {
+                *v += q;
+            }
+        }
+        let mut rng = MaskRng::new(seed);
+        let drop = if train { self.dropout } else { 0.0 };
+        let mut keep = |len: usize| {
+            if drop > 0.0 {
+                rng.keep_factors(len, drop)
+            } else {
+                Vec::new()
+            }
+        };
+        let shape = AttentionShape {
+            windows: n,
+            tokens: s,
+            d,
+            heads: self.heads,
+        };
+        let mut layers = Vec::with_capacity(self.layers.len());
+        for (l, qkv_w) in self.layers.iter().zip(fused) {
+            let x0 = x.clone();
+            let qkv = qkv_w.forward(p, &x0, rows);
+            let mut ctx = vec![0.0f32; rows * d];
+            let attention = attention_forward(shape, &qkv, keep(n * self.heads * s * s), &mut ctx);
+            let mut a = l.output.forward(p, &ctx, rows);
+            let keep_attention_out = keep(rows * d);
+            apply_keep(&mut a, &keep_attention_out);
+            for (v, r) in x.iter_mut().zip(&a) {
+                *v += r;
+            }
+            let norm_1 = layer_norm_forward(&mut x, d, &l.norm_1_gamma, &l.norm_1_beta, self.eps);
+            let x1 = x.clone();
+            let pre = l.ff_inner.forward(p, &x1, rows);
+            let mut act = gelu_forward(&pre);
+            let keep_act = keep(act.len());
+            apply_keep(&mut act, &keep_act);
+            let mut f = l.ff_outer.forward(p, &act, rows);
+            let keep_ff_out = keep(rows * d);
+            apply_keep(&mut f, &keep_ff_out);
+            for (v, r) in x.iter_mut().zip(&f) {
+                *v += r;
+            }
+            let norm_2 = layer_norm_forward(&mut x, d, &l.norm_2_gamma, &l.norm_2_beta, self.eps);
+            layers.push(LayerTape {
+                x0,
+                qkv,
+                attention,
+                ctx,
+                keep_attention_out,
+                norm_1,
+                x1,
+                pre,
+                act,
+                keep_act,
+                keep_ff_out,
+                norm_2,
+            });
+        }
+        let mut top = Vec::with_capacity(n * self.out_tokens * d);
+        for w in 0..n {
+            top.extend_from_slice(&x[(w * s + s - self.out_tokens) * d..(w + 1) * s * d]);
+        }
+        let y = self.out.forward(p, &top, n * self.out_tokens);
+        (
+            y,
+            ChunkTape {
+                windows: n,
+                inputs,
+                mlp,
+                layers,
+                top,
+            },
+        )
+    }
+
+    /// Gradients of every parameter from the output gradient `d_out`
+    /// (same layout as the forward's output).
+    pub fn backward(&self, tape: &Tape, d_out: &[f32]) -> Result<TokenNet, FastError> {
+        let windows: usize = tape.chunks.iter().map(|c| c.windows).sum();
+        if d_out.len() != windows * self.output_len() {
+            return Err(FastError::Input(format!(
+                "output gradient: {} values, {} expected",
+                d_out.len(),
+                windows * self.output_len()
+            )));
+        }
+        let mut starts = Vec::new();
+        let mut at = 0;
+        for c in &tape.chunks {
+            starts.push(at);
+            at += c.windows * self.output_len();
+        }
+        let run = |i: usize| {
+            let c = &tape.chunks[i];
+            self.backward_chunk(
+                tape.precision,
+                &tape.fused,
+                c,
+                &d_out[starts[i]..starts[i] + c.windows * self.output_len()],
+            )
+        };
+        let mut grads: Vec<TokenNet> = if tape.chunks.len() == 2 {
+            #[cfg(feature = "parallel")]
+            {
+                let (a, b) = rayon::join(|| run(0), || run(1));
+                vec![a, b]
+            }
+            #[cfg(not(feature = "parallel"))]
+            {
+                vec![run(0), run(1)]
+            }
+        } else {
+            (0..tape.chunks.len()).map(run).collect()
+        };
+        let mut total = grads.remove(0);
+        for g in grads {
+            for (a, b) in total.params_mut().into_iter().zip(g.params()) {
+                for (x, y) in a.iter_mut().zip(b) {
+                    *x += y;
+                }
+            }
+        }
+        Ok(total)
+    }
+
+    fn backward_chunk(
+        &self,
+        p: Precision,
+        fused: &[Dense],
+        c: &ChunkTape,
+        d_out: &[f32],
+    ) -> TokenNet {
+        let (d, s, n) = (self.d_model(), self.tokens(), c.windows);
+        let rows = n * s;
+        let mut g = self.zeros_like();
+        let d_top = self
+            .out
+            .backward(p, &c.top, d_out, n * self.out_tokens, &mut g.out, true)
+            .unwrap_or_default();
+        let mut dx = vec![0.0f32; rows * d];
+        for w in 0..n {
+            let dst = (w * s + s - self.out_tokens) * d;
+            dx[dst..dst + self.out_tokens * d]
+                .copy_from_slice(&d_top[w * self.out_tokens * d..(w + 1) * self.out_tokens * d]);
+        }
+        let shape = AttentionShape {
+            windows: n,
+            tokens: s,
+            d,
+            heads: self.heads,
+        };
+        for (i, (l, t)) in self.layers.iter().zip(&c.layers).enumerate().rev() {
+            let gl = &mut g.layers[i];
+            layer_norm_backward(
+                &mut dx,
+                d,
+                &l.norm_2_gamma,
+                &t.norm_2,
+                &mut gl.norm_2_gamma,
+                &mut gl.norm_2_beta,
+            );
+            // dx is now d(x1 + f'); the feed-forward branch:
+            let mut df = dx.clone();
+            apply_keep(&mut df, &t.keep_ff_out);
+            let mut d_act = l
+                .ff_outer
+                .backward(p, &t.act, &df, rows, &mut gl.ff_outer, true)
+                .unwrap_or_default();
+            apply_keep(&mut d_act, &t.keep_act);
+            gelu_backward(&mut d_act, &t.pre);
+            let d_x1 = l
+                .ff_inner
+                .backward(p, &t.x1, &d_act, rows, &mut gl.ff_inner, true)
+                .unwrap_or_default();
+            for (a, b) in dx.iter_mut().zip(&d_x1) {
+                *a += b;
+            }
+            layer_norm_backward(
+                &mut dx,
+                d,
+                &l.norm_1_gamma,
+                &t.norm_1,
+                &mut gl.norm_1_gamma,
+                &mut gl.norm_1_beta,
+            );
+            // dx is now d(x0 + a'); the attention branch:
+            let mut da = dx.clone();
+            apply_keep(&mut da, &t.keep_attention_out);
+            let d_ctx = l
+                .output
+                .backward(p, &t.ctx, &da, rows, &mut gl.output, true)
+                .unwrap_or_default();
+            let mut dqkv = vec![0.0f32; rows * 3 * d];
+            attention_backward(shape, &t.qkv, &t.attention, &d_ctx, &mut dqkv);
+            let mut g_fused = fused[i].zeros_like();
+            let d_x0 = fused[i]
+                .backward(p, &t.x0, &dqkv, rows, &mut g_fused, true)
+                .unwrap_or_default();
+            for row in 0..d {
+                for (part, target) in [&mut gl.query, &mut gl.key, &mut gl.value]
+                    .into_iter()
+                    .enumerate()
+                {
+                    target.weight[row * d..(row + 1) * d].copy_from_slice(
+                        &g_fused.weight[row * 3 * d + part * d..row * 3 * d + (part + 1) * d],
+                    );
+                }
+            }
+            for (part, target) in [&mut gl.query, &mut gl.key, &mut gl.value]
+                .into_iter()
+                .enumerate()
+            {
+                target
+                    .bias
+                    .copy_from_slice(&g_fused.bias[part * d..(part + 1) * d]);
+            }
+            for (a, b) in dx.iter_mut().zip(&d_x0) {
+                *a += b;
+            }
+        }
+        let mut offset = 0;
+        for (gi, group) in self.groups.iter().enumerate() {
+            let r = n * group.tokens;
+            let mut de = vec![0.0f32; r * d];
+            for w in 0..n {
+                for j in 0..group.tokens {
+                    let src = (w * s + offset + j) * d;
+                    de[(w * group.tokens + j) * d..(w * group.tokens + j + 1) * d]
+                        .copy_from_slice(&dx[src..src + d]);
+                }
+            }
+            match (&group.embed, &mut g.groups[gi].embed, &c.mlp[gi]) {
+                (Embed::Linear(l), Embed::Linear(gl), _) => {
+                    l.backward(p, &c.inputs[gi], &de, r, gl, false);
+                }
+                (Embed::Mlp(a, b), Embed::Mlp(ga, gb), Some((pre, act))) => {
+                    let mut d_act = b.backward(p, act, &de, r, gb, true).unwrap_or_default();
+                    silu_backward(&mut d_act, pre);
+                    a.backward(p, &c.inputs[gi], &d_act, r, ga, false);
+                }
+                _ => {}
+            }
+            offset += group.tokens;
+        }
+        g
+    }
+}
+
+/// Half batches (one window stays whole).
+fn split(windows: usize) -> Vec<(usize, usize)> {
+    if windows >= 2 {
+        let a = windows / 2;
+        vec![(0, a), (a, windows - a)]
+    } else {
+        vec![(0, windows)]
+    }
+}

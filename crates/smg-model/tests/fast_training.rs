@@ -1,0 +1,263 @@
+//! The CPU trainer against burn: the same parameters after a round trip,
+//! the same gradients of the full training step (f32 to 1e-4 relative on
+//! every tensor; bf16 within a stated bound) and the same loss curve.
+
+use burn::module::Module;
+use burn::tensor::Device;
+use smg_core::{Rng, Skeleton};
+use smg_data::dataset::{Dataset, Split};
+use smg_data::synth::{generate, SynthConfig};
+use smg_fast::train::{Precision, TokenNet};
+use smg_model::batch::{make_batch, HostBatch, WindowIndex};
+use smg_model::fast_train::*;
+use smg_model::losses::{norm_tensors, MdmLossWeights};
+use smg_model::train::*;
+use smg_model::*;
+use std::sync::OnceLock;
+
+fn tiny_dataset() -> &'static Dataset {
+    static DS: OnceLock<Dataset> = OnceLock::new();
+    DS.get_or_init(|| {
+        let clips = generate(
+            &SynthConfig {
+                frames: 6_000,
+                seed: 23,
+                players: 16,
+            },
+            &|_| {},
+        );
+        Dataset::build(clips, 23, "test".into()).unwrap()
+    })
+}
+
+fn batch(n: usize, seed: u64) -> HostBatch {
+    let ds = tiny_dataset();
+    let idx = WindowIndex::new(ds, Split::Train, 3);
+    make_batch(ds, &idx.sample(&mut Rng::new(seed), n))
+}
+
+fn paper_mdm() -> MdmConfig {
+    MdmConfig {
+        dropout: 0.0,
+        ..MdmConfig::default()
+    }
+}
+
+fn paper_tgm() -> TgmConfig {
+    TgmConfig {
+        dropout: 0.0,
+        ..TgmConfig::default()
+    }
+}
+
+fn mdm_train_config(model: MdmConfig, steps: usize) -> MdmTrainConfig {
+    MdmTrainConfig {
+        model,
+        optim: OptimSchedule {
+            steps,
+            batch_size: 6,
+            lr: 1e-3,
+            weight_decay: 0.01,
+            warmup: 3,
+            ema_decay: 0.9,
+            epoch_steps: steps,
+            eval_windows: 8,
+            stride: 4,
+            seed: 9,
+            grad_clip: 1.0,
+        },
+        loss: MdmLossWeights::official(),
+    }
+}
+
+/// Worst per-tensor relative difference `‖a − b‖ / ‖b‖`, with its index.
+/// Tensors whose gradient is zero in exact arithmetic (the key biases:
+/// softmax ignores a constant per row) are measured against 1e-4 of the
+/// largest tensor's norm instead of their own rounding noise.
+fn worst_relative(a: &TokenNet, b: &TokenNet) -> (f64, usize) {
+    let norm = |y: &Vec<f32>| y.iter().map(|q| (*q as f64).powi(2)).sum::<f64>().sqrt();
+    let floor = 1e-4 * b.params().into_iter().map(norm).fold(0.0, f64::max);
+    let mut worst = (0.0f64, 0usize);
+    for (i, (x, y)) in a.params().into_iter().zip(b.params()).enumerate() {
+        let diff: f64 = x
+            .iter()
+            .zip(y)
+            .map(|(p, q)| ((p - q) as f64).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let rel = diff / norm(y).max(floor).max(1e-12);
+        if rel > worst.0 {
+            worst = (rel, i);
+        }
+    }
+    worst
+}
+
+#[test]
+fn token_nets_round_trip_through_the_burn_models() {
+    let dev = Device::flex();
+    let mdm = paper_mdm().init(&dev);
+    let net = mdm.token_net(0.0).unwrap();
+    let back = paper_mdm().init(&dev).with_token_net(&net, &dev).unwrap();
+    assert_eq!(back.token_net(0.0).unwrap(), net);
+    let tgm = paper_tgm().init(&dev);
+    let net = tgm.token_net(0.0).unwrap();
+    let back = paper_tgm().init(&dev).with_token_net(&net, &dev).unwrap();
+    assert_eq!(back.token_net(0.0).unwrap(), net);
+}
+
+/// burn's gradients of the full MDM step (every loss) as a token net.
+fn burn_mdm_gradients(model: &Mdm, cfg: &MdmTrainConfig, b: &HostBatch, seed: u64) -> TokenNet {
+    let dev = Device::flex();
+    let ad = dev.clone().autodiff();
+    let schedule = Schedule::cosine(cfg.model.steps).unwrap();
+    let norm = norm_tensors(
+        &tiny_dataset().norm.motion,
+        smg_core::frame::NET_FRAME_DIM,
+        &ad,
+    );
+    let mut rng = Rng::new(seed);
+    let (loss, _) = mdm_batch_loss(
+        model,
+        cfg,
+        &schedule,
+        &norm,
+        &Skeleton::reference(),
+        b,
+        &mut rng,
+        true,
+        None,
+        &ad,
+    );
+    let grads = loss.backward();
+    let g = model.clone().map(&mut GradientsAsParams {
+        grads: &grads,
+        device: &dev,
+    });
+    g.token_net(0.0).unwrap()
+}
+
+#[test]
+fn the_mdm_steps_gradients_match_burn_autodiff_on_every_tensor() {
+    let cfg = mdm_train_config(paper_mdm(), 1);
+    let model = cfg.model.init(&Device::flex().autodiff());
+    let b = batch(5, 3);
+    let want = burn_mdm_gradients(&model, &cfg, &b, 11);
+    let net = model.token_net(0.0).unwrap();
+    let (_, got) = mdm_gradients(
+        &net,
+        &cfg,
+        &tiny_dataset().norm.motion,
+        &b,
+        11,
+        true,
+        Precision::F32,
+    )
+    .unwrap();
+    let (rel, at) = worst_relative(&got.unwrap(), &want);
+    assert!(
+        rel < 1e-4,
+        "f32 gradients differ from burn's by {rel:.2e} (tensor {at})"
+    );
+}
+
+#[test]
+fn bf16_gradients_stay_within_two_percent_of_f32() {
+    if Precision::fastest() != Precision::Bf16 {
+        eprintln!("no AMX on this CPU: the bf16 path falls back to f32");
+    }
+    let dev = Device::flex();
+    let cfg = mdm_train_config(paper_mdm(), 1);
+    let net = cfg.model.init(&dev).token_net(0.0).unwrap();
+    let b = batch(6, 4);
+    let norm = &tiny_dataset().norm.motion;
+    let (_, f32_grads) = mdm_gradients(&net, &cfg, norm, &b, 12, true, Precision::F32).unwrap();
+    let (_, bf16_grads) = mdm_gradients(&net, &cfg, norm, &b, 12, true, Precision::Bf16).unwrap();
+    let (rel, at) = worst_relative(&bf16_grads.unwrap(), &f32_grads.unwrap());
+    eprintln!("bf16 vs f32 gradients: worst tensor {at}, {rel:.2e}");
+    assert!(
+        rel < 2e-2,
+        "bf16 gradients differ from f32 by {rel:.2e} (tensor {at})"
+    );
+}
+
+#[test]
+fn the_tgm_gradients_match_burn_autodiff_on_every_tensor() {
+    let dev = Device::flex();
+    let ad = dev.clone().autodiff();
+    let model = paper_tgm().init(&ad);
+    let b = batch(5, 5);
+    let burn_model = model.clone();
+    let mut rng = Rng::new(13);
+    let (loss, _) = tgm_batch_loss(&burn_model, &b, &mut rng, &ad);
+    let grads = loss.backward();
+    let want = burn_model
+        .map(&mut GradientsAsParams {
+            grads: &grads,
+            device: &dev,
+        })
+        .token_net(0.0)
+        .unwrap();
+    let (_, got) = tgm_gradients(&model.token_net(0.0).unwrap(), &b, 13, Precision::F32).unwrap();
+    let (rel, at) = worst_relative(&got.unwrap(), &want);
+    assert!(
+        rel < 1e-4,
+        "f32 gradients differ from burn's by {rel:.2e} (tensor {at})"
+    );
+}
+
+struct Curve(Vec<LogPoint>);
+impl TrainObserver for Curve {
+    fn log(&mut self, p: &LogPoint, _: usize) {
+        self.0.push(p.clone());
+    }
+    fn checkpoint(&mut self, _: &[u8], _: &[u8], _: &Progress) {}
+}
+
+#[test]
+fn the_cpu_trainer_follows_burns_loss_curve_and_writes_the_same_model() {
+    let ds = tiny_dataset();
+    let small = MdmConfig {
+        layers: 2,
+        heads: 2,
+        d_model: 32,
+        d_ff: 64,
+        dropout: 0.0,
+        steps: 4,
+        past_dropout: 0.15,
+    };
+    let cfg = mdm_train_config(small, 30);
+    let dev = Device::flex();
+    let mut burn_curve = Curve(Vec::new());
+    let (burn_model, _) = train_mdm(ds, &cfg, &dev, None, &mut burn_curve, String::new()).unwrap();
+    let mut fast_curve = Curve(Vec::new());
+    let (fast_model, progress) = train_mdm_fast(
+        ds,
+        &cfg,
+        &dev,
+        None,
+        None,
+        &mut fast_curve,
+        String::new(),
+        Precision::F32,
+    )
+    .unwrap();
+    assert_eq!(progress.step, 30);
+    for (a, b) in burn_curve.0.iter().zip(&fast_curve.0) {
+        assert!(
+            (a.train - b.train).abs() < 2e-3 * a.train.abs().max(1.0),
+            "step {}: burn {} vs CPU trainer {}",
+            a.step,
+            a.train,
+            b.train
+        );
+    }
+    let (rel, at) = worst_relative(
+        &fast_model.token_net(0.0).unwrap(),
+        &burn_model.token_net(0.0).unwrap(),
+    );
+    assert!(
+        rel < 1e-3,
+        "EMA weights after 30 steps differ by {rel:.2e} (tensor {at})"
+    );
+}
