@@ -66,7 +66,12 @@ fn network_step(
 }
 
 /// Runs the benchmark, printing a Markdown table.
-pub fn run(data: &Path, reps: usize) -> Result<(), String> {
+pub fn run(
+    data: &Path,
+    reps: usize,
+    precisions: &[String],
+    batches: &[usize],
+) -> Result<(), String> {
     let dev = Device::flex();
     let ds = crate::load_dataset(data)?;
     let index = WindowIndex::new(&ds, smg_data::dataset::Split::Train, 2);
@@ -97,12 +102,17 @@ pub fn run(data: &Path, reps: usize) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     println!("| network | step | precision | batch | samples/s | GFLOP/s (3 × forward) |");
     println!("|---|---|---|---|---|---|");
-    let mut precisions = vec![Precision::F32];
-    if Precision::fastest() == Precision::Bf16 {
-        precisions.push(Precision::Bf16);
+    let mut chosen = Vec::new();
+    for name in precisions {
+        match name.as_str() {
+            "f32" => chosen.push(Precision::F32),
+            "bf16" if Precision::fastest() == Precision::Bf16 => chosen.push(Precision::Bf16),
+            "bf16" => eprintln!("no AMX bf16 on this CPU: skipping bf16"),
+            other => return Err(format!("unknown precision {other:?} (f32, bf16)")),
+        }
     }
-    for p in precisions {
-        for batch in [32usize, 64] {
+    for p in chosen {
+        for &batch in batches {
             for (name, base) in [("MDM", &mdm), ("TGM", &tgm)] {
                 let mut net = base.clone();
                 let mut opt = optimizer(&net);

@@ -147,6 +147,12 @@ struct BenchCli {
     /// Seeds per scenario (for `latency`).
     #[arg(long, default_value_t = 3)]
     seeds: usize,
+    /// Precisions of the CPU trainer to measure (for `train`): f32, bf16.
+    #[arg(long, value_delimiter = ',', default_values_t = vec!["f32".to_string(), "bf16".to_string()])]
+    precision: Vec<String>,
+    /// Batch sizes (for `train`).
+    #[arg(long, value_delimiter = ',', default_values_t = vec![32usize, 64])]
+    batch: Vec<usize>,
 }
 
 #[derive(Args)]
@@ -464,7 +470,9 @@ fn main() -> ExitCode {
             bench::replan(&b.backends, b.reps, &b.weights, b.steps)
         }
         Command::Bench(b) if b.what == "gemm" => bench::gemm(b.reps),
-        Command::Bench(b) if b.what == "train" => bench_train::run(&b.data, b.reps),
+        Command::Bench(b) if b.what == "train" => {
+            bench_train::run(&b.data, b.reps, &b.precision, &b.batch)
+        }
         Command::Bench(b) if b.what == "latency" => latency::run(&b.weights, &b.data, b.seeds),
         Command::Bench(b) => Err(format!(
             "unknown benchmark {:?} (models, replan, gemm, latency, train)",

@@ -34,6 +34,53 @@ pub fn from_bf16(h: u16) -> f32 {
     f32::from_bits((h as u32) << 16)
 }
 
+crate::ops::multiversion! {
+/// Writes rows `2i` and `2i+1` of B (`r0`, `r1`) into every panel at
+/// `offset`: 16 columns × (r0, r1) pairs per panel.
+pub fn interleave_pair(data: &mut [u16], offset: usize, panel_len: usize, r0: &[f32], r1: &[f32]) {
+    for (p, (c0, c1)) in r0.chunks(TILE_ROWS).zip(r1.chunks(TILE_ROWS)).enumerate() {
+        let dst = &mut data[p * panel_len + offset..p * panel_len + offset + 2 * TILE_ROWS];
+        for ((pair, a), b) in dst.chunks_exact_mut(2).zip(c0).zip(c1) {
+            pair[0] = to_bf16(*a);
+            pair[1] = to_bf16(*b);
+        }
+    }
+}
+}
+
+crate::ops::multiversion! {
+/// Writes one column of B (`values`, k of them) into a panel at `offset`.
+pub fn scatter_column(panel: &mut [u16], offset: usize, values: &[f32]) {
+    for (row, v) in values.iter().enumerate() {
+        panel[(row / 2) * 32 + offset + row % 2] = to_bf16(*v);
+    }
+}
+}
+
+crate::ops::multiversion! {
+/// Rounds a row of A to bf16.
+pub fn round_row(dst: &mut [u16], src: &[f32]) {
+    for (d, v) in dst.iter_mut().zip(src) {
+        *d = to_bf16(*v);
+    }
+}
+}
+
+crate::ops::multiversion! {
+/// Rows `first..first + dst.len() / k_pad` of Aᵀ from `at` (`k × m_total`),
+/// rounded to bf16, in blocks of 32 values of k.
+pub fn round_transposed(dst: &mut [u16], at: &[f32], k: usize, k_pad: usize, m_total: usize, first: usize, m: usize) {
+    for l0 in (0..k).step_by(TILE_K) {
+        for i in 0..m {
+            let row = &mut dst[i * k_pad..i * k_pad + k];
+            for l in l0..(l0 + TILE_K).min(k) {
+                row[l] = to_bf16(at[l * m_total + first + i]);
+            }
+        }
+    }
+}
+}
+
 /// Rows and k values of one A tile, columns of one B panel.
 const TILE_ROWS: usize = 16;
 /// bf16 values of k in one tile row (64 bytes).
@@ -57,7 +104,7 @@ impl PackedBf16 {
     /// Panics if `b` is shorter than `k * n`.
     pub fn from_rows(b: &[f32], k: usize, n: usize) -> PackedBf16 {
         assert!(b.len() >= k * n, "B is not k × n");
-        PackedBf16::pack_with(k, n, |row, col| b[row * n + col])
+        PackedBf16::pack_rows(b, k, n)
     }
 
     /// Packs the transpose of a row-major `src[n × k]`: B = srcᵀ (`k × n`),
@@ -66,36 +113,77 @@ impl PackedBf16 {
     /// Panics if `src` is shorter than `n * k`.
     pub fn from_transposed(src: &[f32], k: usize, n: usize) -> PackedBf16 {
         assert!(src.len() >= k * n, "B is not n × k");
-        PackedBf16::pack_with(k, n, |row, col| src[col * k + row])
+        PackedBf16::pack_transposed(src, k, n)
     }
 
     /// Packs `k × n` values given by `value(row, col)`.
     pub fn pack_with(k: usize, n: usize, value: impl Fn(usize, usize) -> f32) -> PackedBf16 {
-        let k_pad = k.div_ceil(TILE_K) * TILE_K;
-        let n_pad = n.div_ceil(BLOCK) * BLOCK;
-        let panels = n_pad / TILE_ROWS;
-        let panel_len = (k_pad / 2) * TILE_ROWS * 2;
-        let mut data = vec![0u16; panels * panel_len];
-        for p in 0..panels {
-            for pair in 0..k_pad / 2 {
+        let mut packed = PackedBf16::zeroed(k, n);
+        let panel_len = packed.panel_len();
+        for p in 0..packed.n_pad / TILE_ROWS {
+            for pair in 0..k.div_ceil(2) {
                 for col in 0..TILE_ROWS {
                     let j = p * TILE_ROWS + col;
                     for h in 0..2 {
                         let row = 2 * pair + h;
                         if row < k && j < n {
-                            data[p * panel_len + pair * 32 + col * 2 + h] = to_bf16(value(row, j));
+                            packed.data[p * panel_len + pair * 32 + col * 2 + h] =
+                                to_bf16(value(row, j));
                         }
                     }
                 }
             }
         }
+        packed
+    }
+
+    /// Packs a row-major `b[k × n]` (pairs of rows read in order; the fast
+    /// path of [`PackedBf16::from_rows`]).
+    fn pack_rows(b: &[f32], k: usize, n: usize) -> PackedBf16 {
+        let mut packed = PackedBf16::zeroed(k, n);
+        let panel_len = packed.panel_len();
+        let zeros = vec![0.0f32; n];
+        for pair in 0..k.div_ceil(2) {
+            let r0 = &b[2 * pair * n..(2 * pair + 1) * n];
+            let r1 = if 2 * pair + 1 < k {
+                &b[(2 * pair + 1) * n..(2 * pair + 2) * n]
+            } else {
+                &zeros[..]
+            };
+            interleave_pair(&mut packed.data, pair * 32, panel_len, r0, r1);
+        }
+        packed
+    }
+
+    /// Packs the transpose of a row-major `src[n × k]` (each column of B is
+    /// a row of `src`, read in order).
+    fn pack_transposed(src: &[f32], k: usize, n: usize) -> PackedBf16 {
+        let mut packed = PackedBf16::zeroed(k, n);
+        let panel_len = packed.panel_len();
+        for j in 0..n {
+            let (p, col) = (j / TILE_ROWS, j % TILE_ROWS);
+            let panel = &mut packed.data[p * panel_len..(p + 1) * panel_len];
+            scatter_column(panel, col * 2, &src[j * k..(j + 1) * k]);
+        }
+        packed
+    }
+
+    fn zeroed(k: usize, n: usize) -> PackedBf16 {
+        let k_pad = k.div_ceil(TILE_K) * TILE_K;
+        let n_pad = n.div_ceil(BLOCK) * BLOCK;
+        let panels = n_pad / TILE_ROWS;
+        let panel_len = (k_pad / 2) * TILE_ROWS * 2;
         PackedBf16 {
             k,
             n,
             k_pad,
             n_pad,
-            data,
+            data: vec![0u16; panels * panel_len],
         }
+    }
+
+    fn panel_len(&self) -> usize {
+        (self.k_pad / 2) * TILE_ROWS * 2
     }
 
     /// Rows of B (the product's k).
@@ -134,17 +222,44 @@ pub enum AmxError {
     Shape(String),
 }
 
+/// The left operand of a product: A itself, or the matrix whose transpose A is.
+#[derive(Clone, Copy)]
+enum Left<'a> {
+    /// A row-major `m × k`.
+    Rows(&'a [f32]),
+    /// A row-major `k × m`, read as its transpose.
+    Transposed(&'a [f32]),
+}
+
 /// `c[m × n] = a[m × k] · b` (row-major, `c` overwritten), bf16 products
 /// with f32 sums; on two threads with the `parallel` feature (split by
 /// 32-row blocks, so the result does not depend on the split).
 pub fn matmul_bf16(a: &[f32], m: usize, b: &PackedBf16, c: &mut [f32]) -> Result<(), AmxError> {
+    product(Left::Rows(a), m, b, c)
+}
+
+/// `c[m × n] = atᵀ · b` where `at` is row-major `k × m` (a weight gradient
+/// `Xᵀ·dY` without materialising `Xᵀ`: the transpose happens while A is
+/// rounded to bf16).
+pub fn matmul_bf16_transposed(
+    at: &[f32],
+    m: usize,
+    b: &PackedBf16,
+    c: &mut [f32],
+) -> Result<(), AmxError> {
+    product(Left::Transposed(at), m, b, c)
+}
+
+fn product(a: Left, m: usize, b: &PackedBf16, c: &mut [f32]) -> Result<(), AmxError> {
     if !available() {
         return Err(AmxError::Unavailable);
     }
-    if a.len() < m * b.k {
+    let a_len = match a {
+        Left::Rows(x) | Left::Transposed(x) => x.len(),
+    };
+    if a_len < m * b.k {
         return Err(AmxError::Shape(format!(
-            "A has {} values, not {m} × {}",
-            a.len(),
+            "A has {a_len} values, not {m} × {}",
             b.k
         )));
     }
@@ -160,9 +275,9 @@ pub fn matmul_bf16(a: &[f32], m: usize, b: &PackedBf16, c: &mut [f32]) -> Result
     }
     let row_blocks = m.div_ceil(BLOCK);
     let run = |first_block: usize, blocks: usize, c_rows: &mut [f32]| {
-        let rows = (blocks * BLOCK).min(m - first_block * BLOCK);
-        let a_rows = &a[first_block * BLOCK * b.k..(first_block * BLOCK + rows) * b.k];
-        product_rows(a_rows, rows, b, c_rows);
+        let first = first_block * BLOCK;
+        let rows = (blocks * BLOCK).min(m - first);
+        product_rows(a, m, first, rows, b, c_rows);
     };
     #[cfg(feature = "parallel")]
     {
@@ -180,17 +295,21 @@ pub fn matmul_bf16(a: &[f32], m: usize, b: &PackedBf16, c: &mut [f32]) -> Result
     Ok(())
 }
 
-/// One thread's rows: pack A, run the tiles, copy C out of its padding.
-fn product_rows(a: &[f32], m: usize, b: &PackedBf16, c: &mut [f32]) {
+/// One thread's rows `first..first + m` of A (of `m_total`): round A to
+/// bf16 into tile rows, run the tiles, copy C out of its padding.
+fn product_rows(a: Left, m_total: usize, first: usize, m: usize, b: &PackedBf16, c: &mut [f32]) {
     let m_pad = m.div_ceil(BLOCK) * BLOCK;
     let mut a16 = vec![0u16; m_pad * b.k_pad];
-    for i in 0..m {
-        for (dst, src) in a16[i * b.k_pad..i * b.k_pad + b.k]
-            .iter_mut()
-            .zip(&a[i * b.k..(i + 1) * b.k])
-        {
-            *dst = to_bf16(*src);
+    match a {
+        Left::Rows(a) => {
+            for i in 0..m {
+                round_row(
+                    &mut a16[i * b.k_pad..i * b.k_pad + b.k],
+                    &a[(first + i) * b.k..(first + i + 1) * b.k],
+                );
+            }
         }
+        Left::Transposed(at) => round_transposed(&mut a16, at, b.k, b.k_pad, m_total, first, m),
     }
     // Tiles store straight into C when its shape needs no padding.
     let direct = m == m_pad && b.n == b.n_pad;
@@ -402,6 +521,46 @@ mod tests {
                     want[idx]
                 );
             }
+        }
+    }
+
+    #[test]
+    fn transposed_operands_and_both_packings_agree_with_the_plain_product() {
+        if !available() {
+            return;
+        }
+        let (m, k, n) = (70, 45, 37);
+        let a = data(m * k, 3);
+        let b = data(k * n, 4);
+        let mut want = vec![0.0; m * n];
+        matmul_bf16(
+            &a,
+            m,
+            &PackedBf16::pack_with(k, n, |r, c| b[r * n + c]),
+            &mut want,
+        )
+        .expect("product");
+        let mut at = vec![0.0; k * m];
+        for i in 0..m {
+            for l in 0..k {
+                at[l * m + i] = a[i * k + l];
+            }
+        }
+        let mut bt = vec![0.0; n * k];
+        for r in 0..k {
+            for c in 0..n {
+                bt[c * k + r] = b[r * n + c];
+            }
+        }
+        for (name, packed) in [
+            ("rows", PackedBf16::from_rows(&b, k, n)),
+            ("transposed", PackedBf16::from_transposed(&bt, k, n)),
+        ] {
+            let mut got = vec![0.0; m * n];
+            matmul_bf16(&a, m, &packed, &mut got).expect("product");
+            assert_eq!(got, want, "{name} packing");
+            matmul_bf16_transposed(&at, m, &packed, &mut got).expect("product");
+            assert_eq!(got, want, "{name} packing, transposed A");
         }
     }
 

@@ -6,7 +6,7 @@
 use super::products::transpose;
 use crate::gemm::{matmul, PackedMatrix};
 use crate::kernels::Kernel;
-use crate::ops::{erf, exp};
+use crate::ops::{erf, exp, multiversion};
 
 /// A seeded SplitMix64 stream for dropout masks.
 #[derive(Clone, Debug)]
@@ -26,23 +26,37 @@ impl MaskRng {
         z ^ (z >> 31)
     }
 
-    /// `n` inverted-dropout factors: 0 with probability `p`, else `1/(1−p)`.
+    /// `n` inverted-dropout factors: 0 with probability `p` (to 1/65536),
+    /// else `1/(1−p)`; four draws per 64-bit number.
     pub fn keep_factors(&mut self, n: usize, p: f32) -> Vec<f32> {
         let keep = 1.0 / (1.0 - p);
-        let threshold = (p as f64 * (1u64 << 32) as f64) as u64;
-        let mut out = Vec::with_capacity(n);
-        while out.len() < n {
+        let threshold = (p as f64 * 65536.0).round().min(65535.0) as u32;
+        let mut draws: Vec<u16> = Vec::with_capacity(n + 3);
+        while draws.len() < n {
             let r = self.next_u64();
-            for half in [r & 0xFFFF_FFFF, r >> 32] {
-                if out.len() < n {
-                    out.push(if half < threshold { 0.0 } else { keep });
-                }
-            }
+            draws.extend([
+                r as u16,
+                (r >> 16) as u16,
+                (r >> 32) as u16,
+                (r >> 48) as u16,
+            ]);
         }
+        let mut out = vec![0.0f32; n];
+        keep_from_draws(&mut out, &draws, threshold as u16, keep);
         out
     }
 }
 
+multiversion! {
+/// Dropout factors from 16-bit draws: 0 below `threshold`, else `keep`.
+pub fn keep_from_draws(out: &mut [f32], draws: &[u16], threshold: u16, keep: f32) {
+    for (v, d) in out.iter_mut().zip(draws) {
+        *v = if *d < threshold { 0.0 } else { keep };
+    }
+}
+}
+
+multiversion! {
 /// Multiplies `x` by dropout factors (none when `keep` is empty).
 pub fn apply_keep(x: &mut [f32], keep: &[f32]) {
     if keep.is_empty() {
@@ -51,6 +65,7 @@ pub fn apply_keep(x: &mut [f32], keep: &[f32]) {
     for (v, k) in x.iter_mut().zip(keep) {
         *v *= k;
     }
+}
 }
 
 /// What a layer norm keeps for its backward pass.
@@ -70,25 +85,39 @@ pub fn layer_norm_forward(
     beta: &[f32],
     eps: f32,
 ) -> NormTape {
-    let rows = x.len() / d;
     let mut tape = NormTape {
         normalized: vec![0.0; x.len()],
-        inv_std: vec![0.0; rows],
+        inv_std: vec![0.0; x.len() / d],
     };
-    for (r, row) in x.chunks_exact_mut(d).enumerate() {
+    layer_norm_rows(
+        x,
+        d,
+        gamma,
+        beta,
+        eps,
+        &mut tape.normalized,
+        &mut tape.inv_std,
+    );
+    tape
+}
+
+multiversion! {
+/// The rows of [`layer_norm_forward`].
+pub fn layer_norm_rows(x: &mut [f32], d: usize, gamma: &[f32], beta: &[f32], eps: f32, normalized: &mut [f32], inv_std: &mut [f32]) {
+    for ((row, norm), inv_out) in x.chunks_exact_mut(d).zip(normalized.chunks_exact_mut(d)).zip(inv_std.iter_mut()) {
         let mean = row.iter().sum::<f32>() / d as f32;
         let var = row.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / d as f32;
         let inv = 1.0 / (var + eps).sqrt();
-        tape.inv_std[r] = inv;
-        let norm = &mut tape.normalized[r * d..(r + 1) * d];
-        for (((v, n), g), b) in row.iter_mut().zip(norm).zip(gamma).zip(beta) {
+        *inv_out = inv;
+        for (((v, n), g), b) in row.iter_mut().zip(norm.iter_mut()).zip(gamma).zip(beta) {
             *n = (*v - mean) * inv;
             *v = *n * g + b;
         }
     }
-    tape
+}
 }
 
+multiversion! {
 /// Layer-norm backward: `dy` (in place) becomes the input gradient; the
 /// scale and shift gradients are added to `d_gamma`, `d_beta`.
 pub fn layer_norm_backward(
@@ -99,40 +128,51 @@ pub fn layer_norm_backward(
     d_gamma: &mut [f32],
     d_beta: &mut [f32],
 ) {
-    for (r, row) in dy.chunks_exact_mut(d).enumerate() {
-        let norm = &tape.normalized[r * d..(r + 1) * d];
-        let (mut mean_g, mut mean_gn) = (0.0f32, 0.0f32);
-        for i in 0..d {
-            d_gamma[i] += row[i] * norm[i];
-            d_beta[i] += row[i];
-            let g = row[i] * gamma[i];
-            mean_g += g;
-            mean_gn += g * norm[i];
+    for ((row, norm), inv) in dy.chunks_exact_mut(d).zip(tape.normalized.chunks_exact(d)).zip(&tape.inv_std) {
+        let (mut sum_g, mut sum_gn) = (0.0f32, 0.0f32);
+        for ((((y, n), g), dg), db) in row.iter().zip(norm).zip(gamma).zip(d_gamma.iter_mut()).zip(d_beta.iter_mut()) {
+            *dg += y * n;
+            *db += y;
+            let gy = y * g;
+            sum_g += gy;
+            sum_gn += gy * n;
         }
-        mean_g /= d as f32;
-        mean_gn /= d as f32;
-        let inv = tape.inv_std[r];
-        for i in 0..d {
-            row[i] = inv * (row[i] * gamma[i] - mean_g - norm[i] * mean_gn);
+        let (mean_g, mean_gn) = (sum_g / d as f32, sum_gn / d as f32);
+        for ((y, n), g) in row.iter_mut().zip(norm).zip(gamma) {
+            *y = inv * (*y * g - mean_g - n * mean_gn);
         }
     }
 }
-
-/// GELU (erf form) of `pre` into a new vector.
-pub fn gelu_forward(pre: &[f32]) -> Vec<f32> {
-    pre.iter()
-        .map(|x| x * 0.5 * (1.0 + erf(x * std::f32::consts::FRAC_1_SQRT_2)))
-        .collect()
 }
 
-/// Multiplies `dy` by GELU's derivative at `pre`: `Φ(x) + x·φ(x)`.
-pub fn gelu_backward(dy: &mut [f32], pre: &[f32]) {
+/// GELU (erf form) of `pre` and its derivative `Φ(x) + x·φ(x)` (kept for
+/// the backward pass instead of the input).
+pub fn gelu_forward(pre: &[f32]) -> (Vec<f32>, Vec<f32>) {
+    let mut act = vec![0.0f32; pre.len()];
+    let mut grad = vec![0.0f32; pre.len()];
+    gelu_with_derivative(pre, &mut act, &mut grad);
+    (act, grad)
+}
+
+multiversion! {
+/// GELU of `pre` into `act`, its derivative into `grad`.
+pub fn gelu_with_derivative(pre: &[f32], act: &mut [f32], grad: &mut [f32]) {
     const INV_SQRT_2PI: f32 = 0.398_942_3;
-    for (g, x) in dy.iter_mut().zip(pre) {
+    for ((x, a), g) in pre.iter().zip(act.iter_mut()).zip(grad.iter_mut()) {
         let cdf = 0.5 * (1.0 + erf(x * std::f32::consts::FRAC_1_SQRT_2));
-        let pdf = INV_SQRT_2PI * exp(-0.5 * x * x);
-        *g *= cdf + x * pdf;
+        *a = x * cdf;
+        *g = cdf + x * INV_SQRT_2PI * exp(-0.5 * x * x);
     }
+}
+}
+
+multiversion! {
+/// Multiplies `dy` by GELU's derivative (from [`gelu_forward`]).
+pub fn gelu_backward(dy: &mut [f32], derivative: &[f32]) {
+    for (g, d) in dy.iter_mut().zip(derivative) {
+        *g *= d;
+    }
+}
 }
 
 /// SiLU of `pre` into a new vector.
@@ -339,9 +379,10 @@ mod tests {
         check("layer norm", &x, &g, loss);
 
         let mut g = weights.clone();
-        gelu_backward(&mut g, &x);
+        gelu_backward(&mut g, &gelu_forward(&x).1);
         check("gelu", &x, &g, |x| {
             gelu_forward(x)
+                .0
                 .iter()
                 .zip(&weights)
                 .map(|(a, b)| (a * b) as f64)

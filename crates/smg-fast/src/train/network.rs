@@ -171,7 +171,7 @@ struct LayerTape {
     keep_attention_out: Vec<f32>,
     norm_1: NormTape,
     x1: Vec<f32>,
-    pre: Vec<f32>,
+    gelu_grad: Vec<f32>,
     act: Vec<f32>,
     keep_act: Vec<f32>,
     keep_ff_out: Vec<f32>,
@@ -523,7 +523,7 @@ impl TokenNet {
             let norm_1 = layer_norm_forward(&mut x, d, &l.norm_1_gamma, &l.norm_1_beta, self.eps);
             let x1 = x.clone();
             let pre = l.ff_inner.forward(p, &x1, rows);
-            let mut act = gelu_forward(&pre);
+            let (mut act, gelu_grad) = gelu_forward(&pre);
             let keep_act = keep(act.len());
             apply_keep(&mut act, &keep_act);
             let mut f = l.ff_outer.forward(p, &act, rows);
@@ -541,7 +541,7 @@ impl TokenNet {
                 keep_attention_out,
                 norm_1,
                 x1,
-                pre,
+                gelu_grad,
                 act,
                 keep_act,
                 keep_ff_out,
@@ -552,7 +552,9 @@ impl TokenNet {
         for w in 0..n {
             top.extend_from_slice(&x[(w * s + s - self.out_tokens) * d..(w + 1) * s * d]);
         }
-        let y = self.out.forward(p, &top, n * self.out_tokens);
+        // The head stays in f32: its output is the prediction the loss compares
+        // with a close target, where bf16 rounding would dominate the gradient.
+        let y = self.out.forward(Precision::F32, &top, n * self.out_tokens);
         (
             y,
             ChunkTape {
@@ -627,7 +629,14 @@ impl TokenNet {
         let mut g = self.zeros_like();
         let d_top = self
             .out
-            .backward(p, &c.top, d_out, n * self.out_tokens, &mut g.out, true)
+            .backward(
+                Precision::F32,
+                &c.top,
+                d_out,
+                n * self.out_tokens,
+                &mut g.out,
+                true,
+            )
             .unwrap_or_default();
         let mut dx = vec![0.0f32; rows * d];
         for w in 0..n {
@@ -659,7 +668,7 @@ impl TokenNet {
                 .backward(p, &t.act, &df, rows, &mut gl.ff_outer, true)
                 .unwrap_or_default();
             apply_keep(&mut d_act, &t.keep_act);
-            gelu_backward(&mut d_act, &t.pre);
+            gelu_backward(&mut d_act, &t.gelu_grad);
             let d_x1 = l
                 .ff_inner
                 .backward(p, &t.x1, &d_act, rows, &mut gl.ff_inner, true)

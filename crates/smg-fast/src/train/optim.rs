@@ -74,15 +74,22 @@ impl AdamW {
                 g.iter_mut().for_each(|v| *v *= coef);
             }
             let (m, v) = (&mut self.moment_1[i], &mut self.moment_2[i]);
-            for k in 0..p.len() {
-                let gk = g[k];
-                m[k] = s.beta_1 * m[k] + (1.0 - s.beta_1) * gk;
-                v[k] = s.beta_2 * v[k] + (1.0 - s.beta_2) * gk * gk;
-                let update = (m[k] / c1) / ((v[k] / c2).sqrt() + s.epsilon);
-                p[k] = p[k] * decay - lr * update;
-            }
+            adamw_update(p, g, m, v, s, [c1, c2, decay, lr]);
         }
     }
+}
+
+crate::ops::multiversion! {
+/// One tensor's AdamW update; `k = [1 − β₁ᵗ, 1 − β₂ᵗ, 1 − lr·λ, lr]`.
+pub fn adamw_update(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], s: AdamWSettings, k: [f32; 4]) {
+    let [c1, c2, decay, lr] = k;
+    for (((pk, gk), mk), vk) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+        *mk = s.beta_1 * *mk + (1.0 - s.beta_1) * gk;
+        *vk = s.beta_2 * *vk + (1.0 - s.beta_2) * gk * gk;
+        let update = (*mk / c1) / ((*vk / c2).sqrt() + s.epsilon);
+        *pk = *pk * decay - lr * update;
+    }
+}
 }
 
 /// Folds `current` into `average` as `every` steps of decay `decay`.

@@ -72,6 +72,12 @@ pub fn tn(p: Precision, a: &[f32], k: usize, m: usize, b: &[f32], n: usize, c: &
     if m == 0 || n == 0 {
         return;
     }
+    if p == Precision::Bf16 && amx::available() {
+        let packed = PackedBf16::from_rows(b, k, n);
+        if amx::matmul_bf16_transposed(a, m, &packed, c).is_ok() {
+            return;
+        }
+    }
     let at = transpose(a, k, m);
     nn(p, &at, m, k, b, n, c);
 }
@@ -124,12 +130,21 @@ mod tests {
 
     #[test]
     fn the_three_products_agree_with_the_definition() {
-        let (m, k, n) = (37, 45, 29);
+        for (m, k, n) in [(37, 45, 29), (256, 306, 200), (160, 64, 768)] {
+            products_agree(m, k, n);
+        }
+    }
+
+    fn products_agree(m: usize, k: usize, n: usize) {
         let a = data(m * k, 1);
         let b = data(k * n, 2);
         let want = reference(&a, m, k, &b, n);
         for p in [Precision::F32, Precision::fastest()] {
-            let tol = if p == Precision::F32 { 1e-4 } else { 0.05 };
+            let tol = if p == Precision::F32 {
+                1e-4
+            } else {
+                0.02 * (k as f32).sqrt()
+            };
             let mut c = vec![0.0; m * n];
             nn(p, &a, m, k, &b, n, &mut c);
             let worst = c
