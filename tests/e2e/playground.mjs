@@ -73,6 +73,58 @@ async function waitReady(page, timeoutMs = 120000) {
   }
 }
 
+/** Drives five 90° turns and a stop; returns the figures (see section 2b). */
+async function turnLatency(page) {
+  const arrows = ['ArrowRight', 'ArrowUp', 'ArrowLeft', 'ArrowDown', 'ArrowRight', 'ArrowUp'];
+  const samples = [];
+  const changes = [];
+  const t0 = Date.now();
+  const sample = async () => {
+    const x = await state(page);
+    if (x.root) samples.push({ t: Date.now() - t0, x: x.root[0], z: x.root[1] });
+    return x;
+  };
+  const before = await sample();
+  for (const key of arrows) {
+    changes.push(Date.now() - t0);
+    await page.keyboard.down(key);
+    const until = Date.now() + 3000;
+    while (Date.now() < until) { await sample(); await page.waitForTimeout(30); }
+    await page.keyboard.up(key);
+  }
+  const released = Date.now() - t0;
+  const untilStop = Date.now() + 4000;
+  while (Date.now() < untilStop) { await sample(); await page.waitForTimeout(30); }
+  const after = await state(page);
+  const at = (t) => samples.reduce((best, s) => (Math.abs(s.t - t) < Math.abs(best.t - t) ? s : best), samples[0]);
+  const direction = (a, b) => { const dx = b.x - a.x, dz = b.z - a.z; const n = Math.hypot(dx, dz); return n > 0.03 ? [dx / n, dz / n] : null; };
+  const angle = (u, v) => (Math.acos(Math.max(-1, Math.min(1, u[0] * v[0] + u[1] * v[1]))) * 180) / Math.PI;
+  const steady = (end) => direction(at(end - 1000), at(end));
+  const turns = [];
+  for (let k = 1; k < arrows.length; k++) {
+    const start = changes[k];
+    const old = steady(start);
+    const next = steady(k + 1 < changes.length ? changes[k + 1] : released);
+    let firstMs = NaN, within45Ms = NaN;
+    for (const s of samples.filter((s) => s.t > start + 250 && s.t < start + 3000)) {
+      const h = direction(at(s.t - 250), s);
+      if (!h || !old || !next) continue;
+      if (!Number.isFinite(firstMs) && angle(h, old) >= 15) firstMs = s.t - start;
+      if (!Number.isFinite(within45Ms) && angle(h, next) <= 45) within45Ms = s.t - start;
+    }
+    turns.push({ firstMs, within45Ms });
+  }
+  let stopMs = NaN;
+  for (const s of samples.filter((s) => s.t > released + 200)) {
+    const p = at(s.t - 200);
+    if (Math.hypot(s.x - p.x, s.z - p.z) / 0.2 < 0.5) { stopMs = s.t - released; break; }
+  }
+  const splices = (after.stats?.splices ?? 0) - (before.stats?.splices ?? 0);
+  const replaced = (after.stats?.replacedFrames ?? 0) - (before.stats?.replacedFrames ?? 0);
+  const discarded = (after.stats?.counters.rejected ?? 0) - (before.stats?.counters.rejected ?? 0);
+  return { turns, stopMs, splices, replaced, discarded };
+}
+
 async function main() {
   await mkdir(shots, { recursive: true });
   if (!existsSync(join(dist, 'index.html'))) throw new Error('web/dist is missing: run ./scripts/build-web.sh first');
@@ -130,6 +182,20 @@ async function main() {
   await page.keyboard.up('ArrowUp');
   check('the shoot key sends the ball off faster than 10 m/s', fastest > 10, `fastest ball ${fastest.toFixed(1)} m/s within 6 s`);
   await page.screenshot({ path: join(shots, 'playground-shot.png') });
+
+  // 2b. Control to response, as a person plays: hold one arrow for 3 s, then
+  // the next (five 90° turns), then let go; the path on screen is sampled
+  // through debugState. First response: the heading (displacement over the
+  // last 0.25 s) leaves the old direction by 15°; 45°: it is within 45° of
+  // the new direction (both directions measured over the last second of
+  // their holds). The bound is loose (a slow CI machine must not fail it);
+  // the figures are printed.
+  const latency = await turnLatency(page);
+  const median = (a) => { const v = a.filter(Number.isFinite).sort((x, y) => x - y); return v.length ? v[Math.floor(v.length / 2)] : NaN; };
+  const first = latency.turns.map((t) => t.firstMs);
+  const within = latency.turns.map((t) => t.within45Ms);
+  check('a 90° turn shows on screen within 1.5 s of the key (median of five)', median(first) <= 1500,
+    `first response ${first.map((v) => Number.isFinite(v) ? Math.round(v) : 'none').join(', ')} ms (median ${Math.round(median(first))}); within 45° after ${within.map((v) => Number.isFinite(v) ? Math.round(v) : 'none').join(', ')} ms (median ${Math.round(median(within))}); stop (under 0.5 m/s after letting go) ${Number.isFinite(latency.stopMs) ? Math.round(latency.stopMs) : 'never'} ms; splices ${latency.splices}, frames replaced ${latency.replaced}, plans discarded ${latency.discarded}`);
 
   // 3. Soak: random input, no NaN, no render gap over 100 ms, wasm memory that stops growing.
   const soak = Number(process.env.SOAK_SECONDS ?? 600);

@@ -25,6 +25,10 @@ export interface Stats {
   engine?: string;
   /** Denoising steps per replan now (they adapt to the machine). */
   steps?: number;
+  /** Input changes that replaced frames generated but not yet shown. */
+  splices?: number;
+  /** Frames those replaced. */
+  replacedFrames?: number;
 }
 
 /** Where the start-up time went in the worker, ms from the init message. */
@@ -45,7 +49,9 @@ export interface Startup {
 
 export type ToWorker =
   | { type: 'init'; weightsBase: string; backend: 'auto' | 'cpu' | 'webgpu'; options: Record<string, unknown> }
-  | { type: 'input'; direction: string; skill: string }
+  /** `shown`: the index of the frame on screen; frames generated beyond
+   *  it and a replan's margin are replaced (a 'frames' reply restarts there). */
+  | { type: 'input'; direction: string; skill: string; shown: number }
   | { type: 'need'; count: number }
   | { type: 'bvh'; seconds: number };
 

@@ -57,6 +57,8 @@ export class SmgPlayground extends HTMLElement {
   private worker?: Worker;
   private controls?: Controls;
   private queue: Frame[] = [];
+  /** Queued frames dropped because an input change replaced them. */
+  private replacedInPage = 0;
   private pending = false;
   private last?: Frame;
   private stats?: Stats;
@@ -209,7 +211,7 @@ export class SmgPlayground extends HTMLElement {
       case 'frames':
         this.pending = false;
         this.workerMs = m.workerMs;
-        this.queue.push(...m.frames);
+        this.enqueue(m.frames);
         this.stats = m.stats;
         if (!this.firstFrameMs) {
           this.firstFrameMs = performance.now() - this.startedAt;
@@ -241,12 +243,35 @@ export class SmgPlayground extends HTMLElement {
 
   private sendInput() {
     if (!this.ready || !this.controls) return;
-    this.post({ type: 'input', direction: this.controls.direction(), skill: this.controls.skill });
+    this.post({ type: 'input', direction: this.controls.direction(), skill: this.controls.skill, shown: this.last?.index ?? 0 });
   }
 
-  /** Keeps about half a second of frames queued: enough to hide a replan. */
+  /** Frames from the worker: a batch that starts at or before the queue's
+   *  end replaces the queued frames from its first index on (an input
+   *  change spliced there); frames already shown are dropped. */
+  private enqueue(frames: Frame[]) {
+    const shown = this.last?.index ?? -1;
+    const fresh = frames.filter((f) => f.index > shown);
+    if (!fresh.length) return;
+    const from = fresh[0].index;
+    const keep = this.queue.findIndex((f) => f.index >= from);
+    if (keep >= 0) {
+      this.replacedInPage += this.queue.length - keep;
+      this.queue.length = keep;
+    }
+    this.queue.push(...fresh);
+  }
+
+  /** Frames to keep queued: enough to hide the next replan (measured), at
+   *  least 6, at most 20 — deeper only delays nothing now that input
+   *  changes splice, but starves less on a slow machine. */
+  private queueTarget(): number {
+    const ms = this.stats?.medianPlanMs ?? 0;
+    return Math.max(6, Math.min(20, Math.ceil((1.5 * ms) / (1000 / 30)) + 3));
+  }
+
   private request() {
-    if (!this.ready || this.pending || this.queue.length > 20) return;
+    if (!this.ready || this.pending || this.queue.length > this.queueTarget()) return;
     this.pending = true;
     this.post({ type: 'need', count: 10 });
   }
@@ -256,7 +281,7 @@ export class SmgPlayground extends HTMLElement {
     this.autoplayT += dt;
     const dirs = ['right', 'up-right', 'up', 'left', 'down', ''];
     const d = dirs[Math.floor(this.autoplayT / 2.5) % dirs.length];
-    if (d !== this.autoplayDirection) { this.autoplayDirection = d; this.post({ type: 'input', direction: d, skill: this.controls.skill }); }
+    if (d !== this.autoplayDirection) { this.autoplayDirection = d; this.post({ type: 'input', direction: d, skill: this.controls.skill, shown: this.last?.index ?? 0 }); }
   }
 
   private loop(t: number) {
@@ -315,7 +340,7 @@ export class SmgPlayground extends HTMLElement {
         `skill ${this.controls?.skill ?? s.skill}   speed ${s.speed.toFixed(1)} m/s\n` +
         `backend ${s.backend}${s.engine && s.engine !== 'burn' ? ` (${s.engine})` : ''}   replan ${s.medianPlanMs.toFixed(0)} ms, ${s.steps ?? '?'} steps, every ${s.replanEvery} frames\n` +
         `fps ${this.fps.toFixed(0)}   resolution ${Math.round(this.governor.scale * 100)} %\n` +
-        `plans ${s.counters.accepted} (discarded ${s.counters.rejected})   buffer ${this.queue.length}`;
+        `plans ${s.counters.accepted} (discarded ${s.counters.rejected})   buffer ${this.queue.length}   splices ${s.splices ?? 0}`;
     }
     this.loopWork.add(performance.now() - workStart);
   }
@@ -352,6 +377,7 @@ export class SmgPlayground extends HTMLElement {
       loopWork: { meanMs: this.loopWork.sum / Math.max(1, this.loopWork.n), maxMs: this.loopWork.max, renderMeanMs: this.renderWork.sum / Math.max(1, this.loopWork.n), renderMaxMs: this.renderWork.max },
       workerMs: this.workerMs,
       queued: this.queue.length,
+      replacedInPage: this.replacedInPage,
       errors: [...this.errors],
     };
   }

@@ -110,7 +110,9 @@ async function handle(m: ToWorker) {
       break;
     }
     case 'input':
-      pg?.setInput(m.direction, m.skill);
+      // Replans from a frame just ahead of the one on screen: the frames
+      // generated beyond it are replaced (the page drops its copies).
+      pg?.setInputAt(m.direction, m.skill, m.shown);
       break;
     case 'need': {
       if (!pg) return;
@@ -142,7 +144,7 @@ async function pump() {
 }
 
 self.onmessage = (e: MessageEvent<ToWorker>) => {
-  // Inputs jump the queue so a held key takes effect at the next replan.
+  // Inputs jump the queue so a key takes effect before more frames are made.
   if (e.data.type === 'input') queue.unshift(e.data); else queue.push(e.data);
   void pump();
 };

@@ -133,6 +133,7 @@ impl PlayedFrame {
     }
 }
 
+#[derive(Clone)]
 struct ActivePlan {
     plan: Plan,
 }
@@ -145,7 +146,9 @@ impl ActivePlan {
     }
 }
 
-/// The controller.
+/// The controller. Cloning it snapshots the whole state, so a session can
+/// rewind to a frame it generated but has not shown yet.
+#[derive(Clone)]
 pub struct Controller {
     options: ControllerOptions,
     skeleton: Skeleton,
@@ -271,6 +274,13 @@ impl Controller {
             self.replan_now = true;
         }
         self.control = input;
+    }
+
+    /// Replan at the next frame, whatever k says (after a rewind, so the
+    /// frames from here on are planned with the input now held).
+    pub fn request_replan(&mut self) {
+        self.replan_now = true;
+        self.retry_at = 0;
     }
 
     /// Replan at the next frame whenever the input changes, rather than at

@@ -304,6 +304,16 @@ fn the_loss_tensor_matches_its_host_twin_and_has_a_gradient() {
             contacts: Default::default(),
         };
         let mut v = smg_core::frame::encode(&state, &reference, true);
+        // The plan's own ball state, not one re-derived from the position:
+        // w_b as the model predicted it (0 for a free ball), b' = w_b · (ball − root).
+        let w = match f.ball {
+            BallEstimate::Controlled { .. } => f.control_weight,
+            BallEstimate::Free => 0.0,
+        };
+        let rel = reference.to_local_vector(ball - f.pose.root) * w;
+        v[smg_core::frame::BALL_REL..smg_core::frame::BALL_REL + 3]
+            .copy_from_slice(&rel.to_array());
+        v[smg_core::frame::CONTROL_WEIGHT] = w;
         meta.motion_norm.normalize(&mut v);
         rows.extend_from_slice(&v[..NET_FRAME_DIM]);
     }

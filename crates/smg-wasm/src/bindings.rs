@@ -64,6 +64,27 @@ impl Playground {
             .map_err(|e| JsError::new(&e))
     }
 
+    /// Sets the input so that it takes effect a replan after `shownFrame`
+    /// (the frame on screen), replacing the frames generated beyond that;
+    /// returns the index of the first replaced frame, or -1 if none was.
+    #[wasm_bindgen(js_name = setInputAt)]
+    pub fn set_input_at(
+        &mut self,
+        direction: String,
+        skill: String,
+        shown_frame: f64,
+    ) -> Result<f64, JsError> {
+        let shown = if shown_frame.is_finite() && shown_frame >= 0.0 {
+            shown_frame as u64
+        } else {
+            0
+        };
+        self.session
+            .set_input_at(&direction, &skill, shown)
+            .map(|first| first.map_or(-1.0, |f| f as f64))
+            .map_err(|e| JsError::new(&e))
+    }
+
     /// Plays `n` frames (replanning when due) and returns them packed in one
     /// `Float64Array` of `n × frameStride()` numbers (layout: `session::pack_frames`).
     pub async fn advance(&mut self, n: u32) -> Result<js_sys::Float64Array, JsError> {

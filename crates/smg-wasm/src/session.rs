@@ -106,6 +106,9 @@ pub fn pack_frames(frames: &[FrameOut]) -> Vec<f64> {
     out
 }
 
+/// Frames of controller snapshots a session keeps for splicing (3 s).
+pub const SNAPSHOT_FRAMES: usize = 90;
+
 /// Figures the HUD shows.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
@@ -128,6 +131,10 @@ pub struct SessionStats {
     pub engine: String,
     /// Denoising steps per replan now.
     pub steps: usize,
+    /// Input changes that rewound the session to a frame not yet shown.
+    pub splices: u64,
+    /// Generated frames those rewinds replaced.
+    pub replaced_frames: u64,
 }
 
 /// Timings of [`Session::bench_replans`], ms.
@@ -164,6 +171,11 @@ fn median_p90(mut v: Vec<f64>) -> (f64, f64) {
 pub struct Session {
     planner: Planner,
     controller: Controller,
+    /// The controller as it was before each of the last frames it played
+    /// (oldest first): what [`Session::splice`] rewinds to.
+    snapshots: std::collections::VecDeque<Controller>,
+    splices: u64,
+    replaced_frames: u64,
     pacing: Pacing,
     backend: String,
     last_plan: Option<PlanTimings>,
@@ -236,6 +248,9 @@ impl Session {
         Ok(Session {
             planner,
             controller,
+            snapshots: std::collections::VecDeque::new(),
+            splices: 0,
+            replaced_frames: 0,
             pacing,
             backend: backend.to_string(),
             last_plan: None,
@@ -257,6 +272,10 @@ impl Session {
     pub async fn advance(&mut self, n: usize) -> Result<Vec<FrameOut>, SessionError> {
         let mut out = Vec::with_capacity(n);
         for _ in 0..n {
+            if self.snapshots.len() == SNAPSHOT_FRAMES {
+                self.snapshots.pop_front();
+            }
+            self.snapshots.push_back(self.controller.clone());
             if self.controller.needs_plan() {
                 let req = self.controller.plan_request();
                 let plan = self.planner.plan(&req).await?;
@@ -291,6 +310,58 @@ impl Session {
     }
 
     /// Applies the pacing policy after a replan.
+    /// Sets the input as [`Session::set_input`] does, and makes it take
+    /// effect at frame `shown + margin` rather than after every frame already
+    /// generated: `shown` is the frame on screen, the margin covers a replan
+    /// ([`Session::splice_margin`]). Frames from there on are replanned with
+    /// the new input; returns the index of the first replaced frame, or
+    /// `None` when no generated frame lies that far ahead.
+    pub fn set_input_at(
+        &mut self,
+        direction: &str,
+        skill: &str,
+        shown: u64,
+    ) -> Result<Option<u64>, String> {
+        let before = *self.controller.input();
+        self.set_input(direction, skill)?;
+        if *self.controller.input() == before {
+            return Ok(None);
+        }
+        let input = *self.controller.input();
+        let first = shown + self.splice_margin();
+        let spliced = self.splice(first);
+        // The rewound controller held the old input: give it the new one.
+        self.controller.set_input(input);
+        self.controller.request_replan();
+        Ok(spliced)
+    }
+
+    /// Frames between the one on screen and the first one a splice
+    /// replaces: enough for the message to wait out a replan in progress and
+    /// for the new replan itself (two median replans, plus two frames).
+    pub fn splice_margin(&self) -> u64 {
+        let frame_ms = 1000.0 / smg_core::FPS as f64;
+        ((2.0 * self.median_plan_ms() / frame_ms).ceil() as u64 + 2).clamp(3, 30)
+    }
+
+    /// Rewinds to the state before frame `first` if that frame was generated
+    /// and its snapshot is kept; returns `first` then, else `None`.
+    pub fn splice(&mut self, first: u64) -> Option<u64> {
+        let next = self.controller.next_frame();
+        if first >= next {
+            return None;
+        }
+        let pos = self
+            .snapshots
+            .iter()
+            .position(|c| c.next_frame() == first)?;
+        let restored = self.snapshots.drain(pos..).next()?;
+        self.controller = restored;
+        self.splices += 1;
+        self.replaced_frames += next - first;
+        Some(first)
+    }
+
     fn repace(&mut self) -> Result<(), SessionError> {
         let now = Pace {
             steps: self.planner.steps(),
@@ -354,6 +425,8 @@ impl Session {
             replan_every: self.controller.options().replan_every,
             engine: self.engine(),
             steps: self.planner.steps(),
+            splices: self.splices,
+            replaced_frames: self.replaced_frames,
         }
     }
 

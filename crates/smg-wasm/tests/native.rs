@@ -199,3 +199,59 @@ fn adaptive_steps_respect_pinned_steps_and_stay_within_the_schedule() {
         st.replan_every
     );
 }
+
+#[test]
+fn an_input_change_replaces_the_frames_not_yet_shown_and_plays_on_smoothly() {
+    let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+    let opts = golden::options();
+    let mut a = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
+    let ahead = futures_lite::future::block_on(a.advance(40)).unwrap();
+    // The page shows frame 10 when the player presses right.
+    let first = a.set_input_at("right", "dribble", 10).unwrap();
+    let margin = a.splice_margin();
+    assert_eq!(
+        first,
+        Some(10 + margin),
+        "the frames after the margin are replaced"
+    );
+    let replaced = futures_lite::future::block_on(a.advance(20)).unwrap();
+    assert_eq!(
+        replaced[0].index,
+        10 + margin,
+        "frames resume at the splice"
+    );
+    let stats = a.stats();
+    assert_eq!(
+        (stats.splices, stats.replaced_frames),
+        (1, 40 - 10 - margin)
+    );
+    // Up to the splice the motion is what was generated before: the first
+    // new frame continues the last kept one (no jump), and differs from the
+    // frame it replaces only by what the new plan does in one frame.
+    let kept = &ahead[(9 + margin) as usize];
+    let jump = |x: &[f32], y: &[f32]| {
+        x.chunks(3)
+            .zip(y.chunks(3))
+            .map(|(p, q)| {
+                ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+            })
+            .fold(0.0f32, f32::max)
+    };
+    assert!(
+        jump(&kept.joints, &replaced[0].joints) < 0.12,
+        "a joint jumps {:.2} m at the splice",
+        jump(&kept.joints, &replaced[0].joints)
+    );
+    // Same seed, same presses: the same frames.
+    let mut b = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
+    futures_lite::future::block_on(b.advance(40)).unwrap();
+    b.set_input_at("right", "dribble", 10).unwrap();
+    assert_eq!(
+        futures_lite::future::block_on(b.advance(20)).unwrap(),
+        replaced
+    );
+    // Holding the same input again changes nothing; a press beyond what was
+    // generated replaces nothing (it applies from the next frame played).
+    assert_eq!(a.set_input_at("right", "dribble", 25).unwrap(), None);
+    assert_eq!(a.set_input_at("left", "dribble", 500).unwrap(), None);
+}
