@@ -18,8 +18,10 @@ const shots = process.env.UPDATE_DOCS ? join(repo, 'docs', 'screenshots') : join
 const require = createRequire(join(repo, 'web', 'package.json'));
 const { chromium } = require('playwright-core');
 const dist = join(repo, 'web', 'dist');
-const MIME = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.json': 'application/json', '.css': 'text/css', '.safetensors': 'application/octet-stream', '.png': 'image/png' };
+const MIME = { '.svg': 'image/svg+xml', '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.json': 'application/json', '.css': 'text/css', '.safetensors': 'application/octet-stream', '.png': 'image/png' };
 const results = [];
+/** The policy of issue 15: what an embedding site with a strict CSP allows. */
+const STRICT_CSP = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; worker-src 'self'";
 let failures = 0;
 
 function check(name, ok, detail) {
@@ -32,6 +34,21 @@ async function serve() {
   const server = createServer(async (req, res) => {
     const url = new URL(req.url, 'http://x');
     let path = decodeURIComponent(url.pathname);
+    // Hostile weight folders for the bad-parameter cases.
+    const hostile = /^\/(missing|html|zeros|wrong)\/(.*)$/.exec(path);
+    if (hostile) {
+      const [, kind, name] = hostile;
+      if (kind === 'missing') { res.writeHead(404); return res.end('not found'); }
+      if (kind === 'html') { res.writeHead(200, { 'content-type': 'text/html' }); return res.end('<!doctype html><title>Not the weights</title><p>A web page, not a weights file.</p>'); }
+      const real = await readFile(join(dist, 'weights', name));
+      const body = kind === 'zeros' && name.endsWith('.safetensors') ? Buffer.alloc(real.length)
+        : kind === 'wrong' && name === 'tgm.safetensors' ? await readFile(join(dist, 'weights', 'mdm.safetensors')) : real;
+      res.writeHead(200, { 'content-type': MIME[extname(name)] ?? 'application/octet-stream', 'content-length': body.length });
+      return res.end(body);
+    }
+    // The built site under a strict Content-Security-Policy.
+    const csp = path.startsWith('/csp/');
+    if (csp) path = path.slice(4);
     if (path.startsWith('/bad/')) {
       // A wrong weights file: the first 4 KB of the real one (truncated).
       const real = await readFile(join(dist, 'weights', path.slice(5)));
@@ -43,7 +60,9 @@ async function serve() {
     const file = join(dist, path);
     if (!file.startsWith(dist) || !existsSync(file)) { res.writeHead(404); return res.end('not found'); }
     const body = await readFile(file);
-    res.writeHead(200, { 'content-type': MIME[extname(file)] ?? 'application/octet-stream', 'content-length': body.length });
+    const headers = { 'content-type': MIME[extname(file)] ?? 'application/octet-stream', 'content-length': body.length };
+    if (csp) headers['content-security-policy'] = STRICT_CSP;
+    res.writeHead(200, headers);
     res.end(body);
   });
   await new Promise((r) => server.listen(0, '127.0.0.1', r));
@@ -197,6 +216,37 @@ async function main() {
   check('a 90° turn shows on screen within 1.5 s of the key (median of five)', median(first) <= 1500,
     `first response ${first.map((v) => Number.isFinite(v) ? Math.round(v) : 'none').join(', ')} ms (median ${Math.round(median(first))}); within 45° after ${within.map((v) => Number.isFinite(v) ? Math.round(v) : 'none').join(', ')} ms (median ${Math.round(median(within))}); stop (under 0.5 m/s after letting go) ${Number.isFinite(latency.stopMs) ? Math.round(latency.stopMs) : 'never'} ms; splices ${latency.splices}, frames replaced ${latency.replaced}, plans discarded ${latency.discarded}`);
 
+  // 2c. A hidden tab: 30 s in the background, then back. The widget stops
+  // (no frames played or planned) and resumes within a replan, where it was.
+  const hide = (hidden) => page.evaluate((h) => {
+    Object.defineProperty(document, 'visibilityState', { value: h ? 'hidden' : 'visible', configurable: true });
+    Object.defineProperty(document, 'hidden', { value: h, configurable: true });
+    document.dispatchEvent(new Event('visibilitychange'));
+  }, hidden);
+  await page.keyboard.down('ArrowLeft');
+  await page.waitForTimeout(1500);
+  await hide(true);
+  await page.waitForTimeout(1000);
+  const hiddenAt = await state(page);
+  await page.waitForTimeout(29000);
+  const hiddenEnd = await state(page);
+  await hide(false);
+  const resumedAt = Date.now();
+  let resumed = hiddenEnd;
+  while (Date.now() - resumedAt < 5000) {
+    resumed = await state(page);
+    if (resumed.frames > hiddenEnd.frames) break;
+    await page.waitForTimeout(30);
+  }
+  const resumeMs = Date.now() - resumedAt;
+  await page.waitForTimeout(1000);
+  const after1s = await state(page);
+  await page.keyboard.up('ArrowLeft');
+  const jump = Math.hypot(resumed.root[0] - hiddenEnd.root[0], resumed.root[1] - hiddenEnd.root[1]);
+  const played = after1s.frames - hiddenEnd.frames;
+  check('a hidden tab pauses and resumes within a replan, where it was', hiddenEnd.frames === hiddenAt.frames && resumeMs < 1500 && jump < 0.5 && played <= 40,
+    `frames while hidden ${hiddenEnd.frames - hiddenAt.frames} (must be 0), resumed after ${resumeMs} ms, root moved ${jump.toFixed(2)} m at the resume, ${played} frames in the next second (no backlog), pauses ${after1s.pauses}`);
+
   // 3. Soak: random input, no NaN, no render gap over 100 ms, wasm memory that stops growing.
   const soak = Number(process.env.SOAK_SECONDS ?? 600);
   if (soak > 0) {
@@ -216,6 +266,7 @@ async function main() {
     await page.evaluate(() => document.querySelector('smg-playground').resetGaps());
     const keys = ['ArrowUp', 'ArrowDown', 'ArrowLeft', 'ArrowRight'];
     const mem = [];
+    const wasm = [];
     let bad = null;
     const start = Date.now();
     let seed = 12345;
@@ -231,6 +282,7 @@ async function main() {
       if (x.errors.length) bad = `error: ${x.errors[0]}`;
       const m = await page.evaluate(() => (performance.memory ? performance.memory.usedJSHeapSize : 0));
       mem.push(m);
+      wasm.push(x.wasmBytes ?? 0);
     }
     const end = await state(page);
     const third = Math.max(1, Math.floor(mem.length / 3));
@@ -242,7 +294,8 @@ async function main() {
     // (the report gives the exact figures; with a GPU the floor is 100 ms for every frame).
     const slowShare = end.slowFrames / Math.max(1, end.renderFrames);
     check(`soak ${soak} s: render loop keeps its frames within 100 ms`, slowShare <= 0.05 && end.maxFrameGapMs <= 2000, `${end.renderFrames} render frames, ${end.slowFrames} over 100 ms (${(slowShare * 100).toFixed(2)} %), largest gap ${end.maxFrameGapMs.toFixed(1)} ms; ${end.draws} drawn, ${end.slowDraws} drawn more than 100 ms after the last, playback out of frames ${end.stalls} times (${(end.stalledMs / 1000).toFixed(1)} s); resolution ${Math.round(end.renderScale * 100)} % (changed ${end.scaleChanges} times, the longest change ${end.maxScaleChangeMs.toFixed(0)} ms), the loop's own work ${end.loopWork.meanMs.toFixed(1)} ms a frame (longest ${end.loopWork.maxMs.toFixed(0)} ms), ${end.stats?.steps} denoising steps, replan ${end.stats?.medianPlanMs?.toFixed(0)} ms every ${end.stats?.replanEvery} frames`);
-    check(`soak ${soak} s: memory stops growing`, growth < 0.25, `JS heap last third vs middle third: ${(growth * 100).toFixed(1)} %`);
+    const wasmGrowth = (avg(wasm.slice(-third)) - avg(wasm.slice(third, 2 * third))) / Math.max(1, avg(wasm.slice(third, 2 * third)));
+    check(`soak ${soak} s: memory stops growing`, growth < 0.25 && wasmGrowth < 0.25 && wasm[wasm.length - 1] > 0, `JS heap last third vs middle third: ${(growth * 100).toFixed(1)} %; wasm memory ${(wasm[third] / 2 ** 20).toFixed(0)} → ${(wasm[wasm.length - 1] / 2 ** 20).toFixed(0)} MiB (last third vs middle third ${(wasmGrowth * 100).toFixed(1)} %)`);
   }
   check('no console errors', consoleErrors.length === 0, consoleErrors.slice(0, 3).join(' | '));
 
@@ -253,6 +306,43 @@ async function main() {
   const text = await bad.evaluate(() => document.querySelector('smg-playground').shadowRoot.querySelector('.status').textContent);
   check('a wrong weights file shows a clear message', b.errors.length > 0 && /could not start/.test(text) && /trajectory|sha|weights/i.test(text), text.slice(0, 200));
   await bad.screenshot({ path: join(shots, 'bad-weights.png') });
+
+  // 5. The built site under a strict Content-Security-Policy plays, with no violations.
+  const cspPage = await ctx.newPage();
+  const cspErrors = [];
+  cspPage.on('console', (m) => { if (m.type() === 'error') cspErrors.push(m.text()); });
+  cspPage.on('pageerror', (e) => cspErrors.push(String(e)));
+  await cspPage.goto(`${base}/csp/index.html?seed=1&quality=low`);
+  const c0 = await waitReady(cspPage);
+  await cspPage.waitForTimeout(3000);
+  const c1 = await state(cspPage);
+  check(`the site plays under "${STRICT_CSP}"`, c0.ready && !c1.errors.length && c1.frames > c0.frames && cspErrors.length === 0,
+    `${c1.frames - c0.frames} frames in 3 s; console errors ${JSON.stringify(cspErrors.slice(0, 2))}; page errors ${JSON.stringify(c1.errors)}`);
+  await cspPage.close();
+
+  // 6. Bad parameters: a clear message or a documented fallback, never a hang.
+  const cases = [
+    { q: 'steps=1000', want: 'error', match: /denoising steps/ },
+    { q: 'seed=abc', want: 'warning', match: /seed "abc"/ },
+    { q: 'backend=tpu', want: 'warning', match: /unknown backend "tpu"/ },
+    { q: `weights=${encodeURIComponent(base + '/missing')}`, want: 'error', match: /HTTP 404/ },
+    { q: `weights=${encodeURIComponent(base + '/html')}`, want: 'error', match: /weights|safetensors|header/i },
+    { q: `weights=${encodeURIComponent(base + '/wrong')}`, want: 'error', match: /sha|trajectory|model/i },
+    { q: `weights=${encodeURIComponent(base + '/zeros')}`, want: 'error', match: /weights|safetensors|header/i },
+  ];
+  for (const c of cases) {
+    const p = await ctx.newPage();
+    await p.goto(`${base}/index.html?quality=low&${c.q}`);
+    const r = await waitReady(p, 90000);
+    const status = await p.evaluate(() => document.querySelector('smg-playground').shadowRoot.querySelector('.status').textContent);
+    const note = await p.evaluate(() => document.querySelector('smg-playground').shadowRoot.querySelector('.note').textContent);
+    const ok = c.want === 'error'
+      ? r.errors.length > 0 && /could not start/.test(status) && c.match.test(status)
+      : r.ready && !r.errors.length && r.warnings.some((w) => c.match.test(w)) && c.match.test(note);
+    check(`?${c.q.split('=')[0]}=${c.q.includes('weights') ? decodeURIComponent(c.q.split('=')[1]).replace(base, '') : c.q.split('=')[1]}: ${c.want === 'error' ? 'a clear message' : 'plays with a note'}`, ok,
+      c.want === 'error' ? status.slice(0, 180) : `note: ${note.slice(0, 180)}`);
+    await p.close();
+  }
 
   await writeFile(join(shots, 'e2e-report.json'), JSON.stringify({ date: new Date().toISOString(), results }, null, 2));
   await ctx.close();

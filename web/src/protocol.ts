@@ -16,7 +16,7 @@ export interface Frame {
 
 export interface Stats {
   backend: string;
-  counters: { frames: number; accepted: number; rejected: number; starved: number; ball_returns: number; recentred: number; last_rejection?: string | null };
+  counters: { frames: number; accepted: number; rejected: number; starved: number; ball_returns: number; recentred: number; last_rejection?: string | null; shots?: number; goals?: number; woodwork?: number; last_shot_mps?: number };
   lastPlan?: { total_ms: number; tgm_ms: number; mdm_steps_ms: number[] } | null;
   medianPlanMs: number;
   replanEvery: number;
@@ -59,7 +59,8 @@ export type FromWorker =
   | { type: 'booted' }
   | { type: 'progress'; file: string; loaded: number; total: number }
   | { type: 'ready'; backend: string; note: string; startup: Startup }
-  | { type: 'frames'; frames: Frame[]; stats: Stats; workerMs: number }
+  /** `wasmBytes`: the worker's wasm linear memory, bytes. */
+  | { type: 'frames'; frames: Frame[]; stats: Stats; workerMs: number; wasmBytes: number }
   | { type: 'bvh'; text: string }
   | { type: 'error'; message: string };
 

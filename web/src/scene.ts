@@ -44,6 +44,38 @@ function ballTexture(): THREE.CanvasTexture {
   return t;
 }
 
+/** Goal sizes, m (as in crates/smg-physics/src/goal.rs). */
+const GOAL = { width: 7.32, height: 2.44, post: 0.06, depth: 2.0 };
+
+/** Posts, crossbar and a net behind the line (the net towards +z). */
+function goalMesh(low: boolean): THREE.Group {
+  const g = new THREE.Group();
+  const white = low ? new THREE.MeshLambertMaterial({ color: '#f4f4f4' }) : new THREE.MeshStandardMaterial({ color: '#f4f4f4', roughness: 0.35 });
+  const half = GOAL.width / 2 + GOAL.post;
+  const top = GOAL.height + GOAL.post;
+  for (const side of [-1, 1]) {
+    const post = new THREE.Mesh(new THREE.CylinderGeometry(GOAL.post, GOAL.post, top + GOAL.post, 10), white);
+    post.position.set(side * half, (top + GOAL.post) / 2, 0);
+    post.castShadow = true;
+    g.add(post);
+  }
+  const bar = new THREE.Mesh(new THREE.CylinderGeometry(GOAL.post, GOAL.post, 2 * half + 2 * GOAL.post, 10), white);
+  bar.rotation.z = Math.PI / 2;
+  bar.position.set(0, top, 0);
+  bar.castShadow = true;
+  g.add(bar);
+  // The net: a mesh of lines over the back, the sides and the roof.
+  const pts: number[] = [];
+  const line = (a: number[], b: number[]) => pts.push(...a, ...b);
+  const w = GOAL.width / 2, h = GOAL.height, d = GOAL.depth, step = 0.25;
+  for (let x = -w; x <= w + 1e-6; x += step) { line([x, 0, d], [x, h, d]); line([x, h, 0], [x, h, d]); }
+  for (let y = 0; y <= h + 1e-6; y += step) { line([-w, y, d], [w, y, d]); for (const sx of [-w, w]) line([sx, y, 0], [sx, y, d]); }
+  for (let z = 0; z <= d + 1e-6; z += step) { line([-w, h, z], [w, h, z]); for (const sx of [-w, w]) line([sx, 0, z], [sx, h, z]); }
+  const net = new THREE.LineSegments(new THREE.BufferGeometry().setAttribute('position', new THREE.Float32BufferAttribute(pts, 3)), new THREE.LineBasicMaterial({ color: '#e8e8e8', transparent: true, opacity: 0.55 }));
+  g.add(net);
+  return g;
+}
+
 export class PlayScene {
   readonly renderer: THREE.WebGLRenderer;
   readonly scene = new THREE.Scene();
@@ -54,6 +86,8 @@ export class PlayScene {
   private head: THREE.Mesh;
   private ball: THREE.Mesh;
   private pitch: THREE.Mesh;
+  /** The pitch tile and its goals, moved together under the player. */
+  private field = new THREE.Group();
   private light: THREE.DirectionalLight;
   private target = new THREE.Vector3(0, 0.9, 0);
 
@@ -84,7 +118,15 @@ export class PlayScene {
     this.pitch = new THREE.Mesh(new THREE.PlaneGeometry(68, 105), material({ map: pitchTexture(), roughness: 0.95 }));
     this.pitch.rotation.x = -Math.PI / 2;
     this.pitch.receiveShadow = true;
-    this.scene.add(this.pitch);
+    this.field.add(this.pitch);
+    // A goal at each end (crates/smg-physics/src/goal.rs has the same sizes).
+    for (const end of [-1, 1]) {
+      const g = goalMesh(low);
+      g.position.set(0, 0, end * 52.5);
+      if (end < 0) g.rotation.y = Math.PI;
+      this.field.add(g);
+    }
+    this.scene.add(this.field);
 
     const skin = material({ color: '#e0b089', roughness: 0.6 });
     const kit = material({ color: '#c8102e', roughness: 0.5 });
@@ -164,7 +206,7 @@ export class PlayScene {
     this.target.lerp(new THREE.Vector3(root.x, 0.9, root.z), 0.15);
     this.camera.position.add(shift.multiplyScalar(0.15));
     this.controls.target.copy(this.target);
-    this.pitch.position.set(Math.round(root.x / 68) * 68, 0, Math.round(root.z / 105) * 105);
+    this.field.position.set(Math.round(root.x / 68) * 68, 0, Math.round(root.z / 105) * 105);
     this.light.position.set(root.x + 6, 12, root.z + 8);
     this.light.target.position.set(root.x, 0, root.z);
   }

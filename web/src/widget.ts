@@ -24,7 +24,8 @@ kbd { border: 1px solid #aaa; border-radius: 3px; padding: 0 4px; }
 const HELP = `<b>SMGDiff playground</b><br>
 <kbd>←</kbd><kbd>↑</kbd><kbd>→</kbd><kbd>↓</kbd> move (hold longer = faster, up to a sprint) ·
 <kbd>1</kbd> dribble <kbd>2</kbd> trick <kbd>3</kbd> shoot <kbd>4</kbd> stand <kbd>5</kbd> celebrate <kbd>6</kbd> move without the ball ·
-<kbd>Space</kbd> shoot now · <kbd>H</kbd> this help · drag to orbit, wheel to zoom · a gamepad works too (stick + A).<br>
+<kbd>Space</kbd> or <kbd>S</kbd> shoot now · <kbd>E</kbd> engine figures · <kbd>H</kbd> or <kbd>?</kbd> this help · drag to orbit, wheel to zoom · a gamepad works too (stick + A).<br>
+Goals stand at both ends of the pitch (105 m apart); a goal or a lost ball brings a new ball to the feet.<br>
 Every frame is generated live: a trajectory diffusion model and a motion diffusion model with contact guidance (8 denoising steps, respaced to 4 or 2 when the machine is slow), in Rust compiled to WebAssembly.`;
 
 /** Count, sum, largest value and how many were over `limit`, of a series of ms. */
@@ -90,7 +91,13 @@ export class SmgPlayground extends HTMLElement {
   private sceneTimer = 0;
   private firstBatchMs = 0;
   private errors: string[] = [];
+  /** Parameters that were not understood and the fallback taken (shown in the note). */
+  private warnings: string[] = [];
+  /** Whether the HUD shows the engine figures (key E, or the help panel's button). */
+  private showEngine = false;
   private workerMs = 0;
+  /** The worker's wasm linear memory, bytes (from its last batch). */
+  private wasmBytes = 0;
   private autoplayT = 0;
   private autoplayDirection?: string;
   private playClock = 0;
@@ -99,6 +106,14 @@ export class SmgPlayground extends HTMLElement {
   private note!: HTMLDivElement;
   private help!: HTMLDivElement;
   private onWindowKey = (e: KeyboardEvent) => this.onKey(e, e.type === 'keydown');
+  private intersection?: IntersectionObserver;
+  /** Whether any of the element is in the viewport. */
+  private onScreen = true;
+  /** Animation frames skipped while off screen or hidden. */
+  private pausedFrames = 0;
+  /** Times the widget paused (off screen or hidden) and resumed. */
+  private pauses = 0;
+  private wasActive = true;
 
   constructor() {
     super();
@@ -107,7 +122,15 @@ export class SmgPlayground extends HTMLElement {
 
   connectedCallback() {
     this.style.height = this.getAttribute('height') ?? '';
-    this.root.innerHTML = `<style>${STYLE}</style><div class="view"></div><div class="hud"></div>
+    // A constructed stylesheet, not a <style> element: pages with a strict
+    // Content-Security-Policy (no 'unsafe-inline' styles) allow it.
+    if ('adoptedStyleSheets' in this.root && typeof CSSStyleSheet !== 'undefined' && 'replaceSync' in CSSStyleSheet.prototype) {
+      const sheet = new CSSStyleSheet();
+      sheet.replaceSync(STYLE);
+      this.root.adoptedStyleSheets = [sheet];
+    }
+    const fallbackStyle = this.root.adoptedStyleSheets?.length ? '' : `<style>${STYLE}</style>`;
+    this.root.innerHTML = `${fallbackStyle}<div class="view"></div><div class="hud"></div>
       <div class="bar"><button class="png" title="Download this frame as a PNG at full resolution">PNG</button><button class="bvh" title="Download the last 10 s as BVH">BVH</button><button class="helpbtn">?</button></div>
       <div class="help">${HELP}</div><div class="note"></div><div class="status">Loading the playground…</div>`;
     this.hud = this.root.querySelector('.hud')!;
@@ -137,6 +160,12 @@ export class SmgPlayground extends HTMLElement {
       }
     }
     new ResizeObserver(() => this.scene?.resize()).observe(this);
+    // Off screen (scrolled away on a docs page) or in a background tab, the
+    // widget neither plans nor draws; it resumes where it was.
+    this.intersection = new IntersectionObserver((entries) => {
+      for (const e of entries) this.onScreen = e.isIntersecting;
+    });
+    this.intersection.observe(this);
     // Ask for the first frames now: the worker plans them as soon as the
     // session exists, without waiting for this thread (busy with the scene).
     this.pending = true;
@@ -146,6 +175,7 @@ export class SmgPlayground extends HTMLElement {
 
   disconnectedCallback() {
     cancelAnimationFrame(this.raf);
+    this.intersection?.disconnect();
     window.clearTimeout(this.sceneTimer);
     this.worker?.terminate();
     this.scene?.dispose();
@@ -185,10 +215,23 @@ export class SmgPlayground extends HTMLElement {
     worker.onmessage = (e: MessageEvent<FromWorker>) => this.onMessage(e.data);
     const params = new URLSearchParams(location.search);
     const base = this.getAttribute('weights') ?? params.get('weights') ?? new URL('./weights', document.baseURI).href.replace(/\/$/, '');
-    const backend = (this.getAttribute('backend') ?? params.get('backend') ?? 'auto') as 'auto' | 'cpu' | 'webgpu';
-    const seed = Number(this.getAttribute('seed') ?? params.get('seed') ?? 0) || 0;
-    const steps = Number(this.getAttribute('steps') ?? params.get('steps') ?? 0) || undefined;
+    const wantedBackend = this.getAttribute('backend') ?? params.get('backend') ?? 'auto';
+    const backend = (['auto', 'cpu', 'webgpu'].includes(wantedBackend) ? wantedBackend : 'auto') as 'auto' | 'cpu' | 'webgpu';
+    if (backend !== wantedBackend) this.warnings.push(`unknown backend "${wantedBackend}" (auto, cpu or webgpu): using auto`);
+    const seed = this.integerParam('seed', params, 0) ?? 0;
+    const steps = this.integerParam('steps', params, 1);
     this.post({ type: 'init', weightsBase: base, backend, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps } });
+  }
+
+  /** An integer attribute or URL parameter ≥ `min`; anything else is
+   *  ignored with a warning in the note (the default applies). */
+  private integerParam(name: string, params: URLSearchParams, min: number): number | undefined {
+    const raw = this.getAttribute(name) ?? params.get(name);
+    if (raw === null || raw === '') return undefined;
+    const v = Number(raw);
+    if (Number.isInteger(v) && v >= min) return v;
+    this.warnings.push(`${name} "${raw}" is not a whole number ≥ ${min}: using the default`);
+    return undefined;
   }
 
   private onMessage(m: FromWorker) {
@@ -203,7 +246,7 @@ export class SmgPlayground extends HTMLElement {
         this.ready = true;
         this.startup = m.startup;
         this.readyMs = performance.now() - this.startedAt;
-        this.note.textContent = m.note;
+        this.note.textContent = [m.note, ...this.warnings].join(' · ');
         this.status.textContent = 'Generating the first frames…';
         this.sendInput();
         this.request();
@@ -211,6 +254,7 @@ export class SmgPlayground extends HTMLElement {
       case 'frames':
         this.pending = false;
         this.workerMs = m.workerMs;
+        this.wasmBytes = m.wasmBytes;
         this.enqueue(m.frames);
         this.stats = m.stats;
         if (!this.firstFrameMs) {
@@ -238,6 +282,7 @@ export class SmgPlayground extends HTMLElement {
 
   private onKey(e: KeyboardEvent, down: boolean) {
     if (down && (e.key === 'h' || e.key === 'H' || e.key === '?')) { this.help.classList.toggle('show'); return; }
+    if (down && (e.key === 'e' || e.key === 'E')) { this.showEngine = !this.showEngine; this.hudAt = 0; return; }
     if (this.controls?.key(e, down)) e.preventDefault();
   }
 
@@ -284,10 +329,31 @@ export class SmgPlayground extends HTMLElement {
     if (d !== this.autoplayDirection) { this.autoplayDirection = d; this.post({ type: 'input', direction: d, skill: this.controls.skill, shown: this.last?.index ?? 0 }); }
   }
 
+  /** Whether the widget plays: on screen in a visible tab. */
+  private active(): boolean {
+    return this.onScreen && document.visibilityState !== 'hidden';
+  }
+
   private loop(t: number) {
     this.raf = requestAnimationFrame((x) => this.loop(x));
+    if (!this.active()) {
+      // Paused: no plans requested, nothing drawn, no time accumulated.
+      if (this.wasActive) this.pauses++;
+      this.wasActive = false;
+      this.pausedFrames++;
+      this.lastFrameTime = 0;
+      return;
+    }
+    if (!this.wasActive) {
+      // Resume where it was: the queued frames continue the motion shown.
+      this.wasActive = true;
+      this.playClock = 0;
+      this.sendInput();
+    }
     const workStart = performance.now();
-    const dt = this.lastFrameTime ? (t - this.lastFrameTime) / 1000 : 0;
+    // A long gap (the tab came back, the machine stalled) does not play a
+    // backlog of frames at once: at most a tenth of a second catches up.
+    const dt = this.lastFrameTime ? Math.min(0.1, (t - this.lastFrameTime) / 1000) : 0;
     if (this.lastFrameTime) {
       this.frameIntervals.add(t - this.lastFrameTime);
       this.fps = this.fps * 0.95 + (dt > 0 ? 1 / dt : 0) * 0.05;
@@ -336,11 +402,16 @@ export class SmgPlayground extends HTMLElement {
     if (this.stats && this.last && t - this.hudAt > 250) {
       this.hudAt = t;
       const s = this.stats;
-      this.hud.textContent =
-        `skill ${this.controls?.skill ?? s.skill}   speed ${s.speed.toFixed(1)} m/s\n` +
-        `backend ${s.backend}${s.engine && s.engine !== 'burn' ? ` (${s.engine})` : ''}   replan ${s.medianPlanMs.toFixed(0)} ms, ${s.steps ?? '?'} steps, every ${s.replanEvery} frames\n` +
-        `fps ${this.fps.toFixed(0)}   resolution ${Math.round(this.governor.scale * 100)} %\n` +
-        `plans ${s.counters.accepted} (discarded ${s.counters.rejected})   buffer ${this.queue.length}   splices ${s.splices ?? 0}`;
+      const c = s.counters;
+      const player =
+        `${this.controls?.skill ?? s.skill}   ${s.speed.toFixed(1)} m/s\n` +
+        `shots ${c.shots ?? 0}   goals ${c.goals ?? 0}${c.last_shot_mps ? `   last shot ${c.last_shot_mps.toFixed(0)} m/s` : ''}`;
+      const engine = this.showEngine
+        ? `\n\nbackend ${s.backend}${s.engine && s.engine !== 'burn' ? ` (${s.engine})` : ''}   replan ${s.medianPlanMs.toFixed(0)} ms, ${s.steps ?? '?'} steps, every ${s.replanEvery} frames\n` +
+          `fps ${this.fps.toFixed(0)}   resolution ${Math.round(this.governor.scale * 100)} %\n` +
+          `plans ${c.accepted} (discarded ${c.rejected})   buffer ${this.queue.length}   splices ${s.splices ?? 0}`
+        : '';
+      this.hud.textContent = player + engine;
     }
     this.loopWork.add(performance.now() - workStart);
   }
@@ -376,9 +447,15 @@ export class SmgPlayground extends HTMLElement {
       stalledMs: this.stalledMs,
       loopWork: { meanMs: this.loopWork.sum / Math.max(1, this.loopWork.n), maxMs: this.loopWork.max, renderMeanMs: this.renderWork.sum / Math.max(1, this.loopWork.n), renderMaxMs: this.renderWork.max },
       workerMs: this.workerMs,
+      wasmBytes: this.wasmBytes,
       queued: this.queue.length,
       replacedInPage: this.replacedInPage,
+      pauses: this.pauses,
+      pausedFrames: this.pausedFrames,
+      active: this.active(),
       errors: [...this.errors],
+      warnings: [...this.warnings],
+      hud: this.hud?.textContent ?? '',
     };
   }
 

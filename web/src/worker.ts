@@ -6,6 +6,8 @@ import { SKILLS, type Frame, type FromWorker, type Stats, type ToWorker } from '
 /** When this worker started running (epoch ms), for the start-up report. */
 const bootAt = performance.timeOrigin + performance.now();
 let pg: Playground | null = null;
+/** The module's linear memory (its size is reported with every batch). */
+let wasmMemory: WebAssembly.Memory | null = null;
 let busy = false;
 const queue: ToWorker[] = [];
 const post = (m: FromWorker) => (self as unknown as Worker).postMessage(m);
@@ -92,7 +94,7 @@ async function handle(m: ToWorker) {
       let wasmMs = 0;
       let weightsMs = 0;
       const [, [tgmSha256, mdmSha256], [tgm, mdm], choice] = await Promise.all([
-        init().then(() => { wasmMs = performance.now() - t0; }),
+        init().then((exports) => { wasmMemory = exports.memory; wasmMs = performance.now() - t0; }),
         Promise.all([manifestSha(m.weightsBase, 'tgm'), manifestSha(m.weightsBase, 'mdm')]),
         Promise.all([
           fetchWithProgress(`${m.weightsBase}/tgm.safetensors`, 'tgm.safetensors'),
@@ -120,7 +122,7 @@ async function handle(m: ToWorker) {
       const packed = await pg.advance(m.count);
       const frames = unpack(packed, Playground.frameStride());
       const stats = JSON.parse(pg.stats()) as Stats;
-      post({ type: 'frames', frames, stats, workerMs: performance.now() - t0 });
+      post({ type: 'frames', frames, stats, workerMs: performance.now() - t0, wasmBytes: wasmMemory?.buffer.byteLength ?? 0 });
       break;
     }
     case 'bvh':

@@ -127,6 +127,7 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
     let frames = (a.seconds * smg_core::FPS).round() as usize;
     let mut played = Vec::with_capacity(frames);
     let mut plan_ms = Vec::new();
+    let mut rejections: Vec<String> = Vec::new();
     let t0 = std::time::Instant::now();
     for i in 0..frames {
         ctl.set_input(script.input_at(i as f32 / smg_core::FPS));
@@ -134,7 +135,13 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
             let req = ctl.plan_request();
             let plan = planner.plan_blocking(&req).map_err(|e| e.to_string())?;
             plan_ms.push(plan.timings.total_ms);
-            let _ = ctl.accept(plan);
+            if let Err(e) = ctl.accept(plan) {
+                rejections.push(format!(
+                    "{:.2} s ({}): {e}",
+                    i as f32 / smg_core::FPS,
+                    ctl.input().skill.name()
+                ));
+            }
         }
         played.push(ctl.advance());
     }
@@ -153,6 +160,9 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
         std::fs::write(j, text).map_err(|e| format!("{}: {e}", j.display()))?;
     }
     plan_ms.sort_by(|x, y| x.total_cmp(y));
+    for r in rejections.iter().take(12) {
+        eprintln!("discarded at {r}");
+    }
     let c = ctl.counters();
     let end = played.last().map(|f| f.world_root()).unwrap_or_default();
     eprintln!(

@@ -10,6 +10,8 @@
 //! bounce as well. The ball is a thin-shelled sphere (I = ⅔ m r²); friction at
 //! the contact point converts slip into spin until the ball rolls.
 
+pub mod goal;
+
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 

@@ -21,6 +21,7 @@ use smg_core::frame::BallEstimate;
 use smg_core::{
     FrameState, Skeleton, Skill, BALL_RADIUS, CONTROL_RADIUS, FPS, JOINT_COUNT, PAST_FRAMES,
 };
+use smg_physics::goal::{nearest_goal, Goal};
 use smg_physics::{rolling_spin, BallParams, BallSim, BallState};
 use std::collections::VecDeque;
 
@@ -100,6 +101,12 @@ pub struct Counters {
     pub recentred: u64,
     /// Shots struck (the ball handed to the simulator at shot speed).
     pub shots: u64,
+    /// Goals: the whole ball over a goal line, between the posts, under the bar.
+    pub goals: u64,
+    /// Times the free ball hit a post or the crossbar.
+    pub woodwork: u64,
+    /// Launch speed of the last shot, m/s (0 before the first).
+    pub last_shot_mps: f32,
 }
 
 /// One played frame.
@@ -171,7 +178,13 @@ pub struct Controller {
     replan_now: bool,
     shot_flight_s: f32,
     retry_at: u64,
+    /// How long the free ball has been in a goal, s (0 when it is not).
+    in_goal_s: f32,
 }
+
+/// Seconds a scored ball rests in the net before a new one is placed at the
+/// player's feet.
+pub const GOAL_RESTART_S: f32 = 1.5;
 
 /// How far (horizontally, metres) the free ball may be from where a plan
 /// puts the controlled ball for the model to take it over (the default of
@@ -247,6 +260,7 @@ impl Controller {
             ball,
             ball_controlled: true,
             ball_free_s: 0.0,
+            in_goal_s: 0.0,
             origin: DVec2::ZERO,
             frame: 0,
             counters: Counters::default(),
@@ -274,6 +288,25 @@ impl Controller {
             self.replan_now = true;
         }
         self.control = input;
+    }
+
+    /// The whole state except the export recording: what a session keeps
+    /// per generated frame to rewind to (the recording would make each copy
+    /// megabytes).
+    pub fn snapshot(&mut self) -> Controller {
+        let record = std::mem::take(&mut self.record);
+        let copy = self.clone();
+        self.record = record;
+        copy
+    }
+
+    /// Rewinds to a [`Controller::snapshot`], keeping the recording of the
+    /// frames played before it.
+    pub fn restore(&mut self, snapshot: Controller) {
+        let mut record = std::mem::take(&mut self.record);
+        record.retain(|f| f.index < snapshot.frame);
+        *self = snapshot;
+        self.record = record;
     }
 
     /// Replan at the next frame, whatever k says (after a rewind, so the
@@ -508,11 +541,30 @@ impl Controller {
                 };
                 self.ball.kick(v, rolling_spin(v, self.options.ball.radius));
             }
-            self.ball.advance(DT);
+            let goal = self.nearest_goal();
+            let contact = self.ball.advance_with_goal(DT, &goal);
+            if contact.post || contact.crossbar {
+                self.counters.woodwork += 1;
+            }
+            if contact.in_goal {
+                if self.in_goal_s == 0.0 {
+                    self.counters.goals += 1;
+                }
+                self.in_goal_s += DT;
+            } else {
+                self.in_goal_s = 0.0;
+            }
             self.ball_jump = None;
             self.ball_free_s += DT;
             let far = horizontal_distance(self.ball.state.position, pose.root) > CONTROL_RADIUS;
-            if skill.has_ball() && far && self.ball_free_s > self.options.ball_return_s {
+            // After a goal the ball rests in the net a moment, then a new one
+            // is placed at the player's feet (play restarts without a teleport).
+            let restart = self.in_goal_s > GOAL_RESTART_S;
+            if skill.has_ball()
+                && (far || restart)
+                && (self.ball_free_s > self.options.ball_return_s || restart)
+            {
+                self.in_goal_s = 0.0;
                 let fwd = pose.rotations[0] * Vec3::Z;
                 let fwd = Vec3::new(fwd.x, 0.0, fwd.z)
                     .try_normalize()
@@ -611,6 +663,20 @@ impl Controller {
         self.ball_controlled = false;
         self.shot_flight_s = 3.0;
         self.counters.shots += 1;
+        self.counters.last_shot_mps = ball_speed;
+    }
+
+    /// The goal nearest the ball, in play coordinates (goals sit at both
+    /// ends of the repeating 105 × 68 m pitch, in world coordinates).
+    fn nearest_goal(&self) -> Goal {
+        let p = self.ball.state.position;
+        let world = (p.x as f64 + self.origin.x, p.z as f64 + self.origin.y);
+        let g = nearest_goal(world.0 as f32, world.1 as f32);
+        Goal {
+            centre_x: (g.centre_x as f64 - self.origin.x) as f32,
+            line_z: (g.line_z as f64 - self.origin.y) as f32,
+            outward: g.outward,
+        }
     }
 
     /// Shifts play coordinates by whole metres when the player is far from
@@ -646,5 +712,66 @@ impl Controller {
             let _ = self.accept(plan);
         }
         Ok(self.advance())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn controller() -> Controller {
+        Controller::new(
+            &StartMotion::standing(),
+            Skeleton::reference(),
+            ControllerOptions::default(),
+        )
+    }
+
+    #[test]
+    fn a_shot_into_the_goal_counts_and_a_new_ball_comes_to_the_feet() {
+        let mut c = controller();
+        c.ball.state.position = Vec3::new(1.0, 0.3, 40.0);
+        c.ball.kick(Vec3::new(0.0, 3.0, 22.0), Vec3::ZERO);
+        let mut scored_at = None;
+        for i in 0..150 {
+            c.advance();
+            if c.counters.goals == 1 && scored_at.is_none() {
+                scored_at = Some(i);
+            }
+        }
+        let scored_at = scored_at.expect("the ball went in");
+        assert!(
+            scored_at < 30,
+            "a 22 m/s shot from 12.5 m is in within a second: frame {scored_at}"
+        );
+        assert_eq!(
+            c.counters.goals, 1,
+            "counted once while it rests in the net"
+        );
+        assert_eq!(c.counters.ball_returns, 1, "a new ball at the feet");
+        let feet = c.history.back().unwrap().pose.root;
+        assert!(horizontal_distance(c.ball.state.position, feet) < 1.0);
+    }
+
+    #[test]
+    fn a_snapshot_restores_the_state_but_keeps_the_recording() {
+        let mut c = controller();
+        for _ in 0..5 {
+            c.advance();
+        }
+        let snap = c.snapshot();
+        assert_eq!(snap.record.len(), 0, "snapshots leave the recording out");
+        for _ in 0..5 {
+            c.advance();
+        }
+        assert_eq!(c.record.len(), 10);
+        c.restore(snap);
+        assert_eq!(c.next_frame(), 5);
+        assert_eq!(
+            c.record.len(),
+            5,
+            "frames after the snapshot leave the recording"
+        );
+        assert_eq!(c.record.back().unwrap().index, 4);
     }
 }

@@ -275,7 +275,8 @@ impl Session {
             if self.snapshots.len() == SNAPSHOT_FRAMES {
                 self.snapshots.pop_front();
             }
-            self.snapshots.push_back(self.controller.clone());
+            let snapshot = self.controller.snapshot();
+            self.snapshots.push_back(snapshot);
             if self.controller.needs_plan() {
                 let req = self.controller.plan_request();
                 let plan = self.planner.plan(&req).await?;
@@ -309,7 +310,6 @@ impl Session {
         Ok(out)
     }
 
-    /// Applies the pacing policy after a replan.
     /// Sets the input as [`Session::set_input`] does, and makes it take
     /// effect at frame `shown + margin` rather than after every frame already
     /// generated: `shown` is the frame on screen, the margin covers a replan
@@ -356,7 +356,7 @@ impl Session {
             .iter()
             .position(|c| c.next_frame() == first)?;
         let restored = self.snapshots.drain(pos..).next()?;
-        self.controller = restored;
+        self.controller.restore(restored);
         self.splices += 1;
         self.replaced_frames += next - first;
         Some(first)
