@@ -1,11 +1,10 @@
-// The three.js scene: a pitch with markings, the skeleton as capsule bones
-// with joints and a head, a spinning ball, shadows, a following orbit camera.
+// The three.js scene: a pitch with markings and goals, the player as a
+// skinned body (or, as a view, capsule bones with joints and a head), a
+// spinning ball, shadows, a following orbit camera.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import type { Frame } from './protocol';
-
-// SMPL-24 parents (crates/smg-core/src/skeleton.rs).
-const PARENTS = [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21];
+import { HOME_KIT, PARENTS, PlayerBody } from './body';
 const HEAD = 15;
 const CONTACT_JOINTS = [7, 8, 10, 11];
 
@@ -90,11 +89,16 @@ export class PlayScene {
   private field = new THREE.Group();
   private light: THREE.DirectionalLight;
   private target = new THREE.Vector3(0, 0.9, 0);
+  private lastFrame?: Frame;
 
   private pixelRatio: number;
   private dirty = true;
+  /** The skinned player (made at the first frame, from its bone lengths). */
+  private body?: PlayerBody;
+  /** 'body' (the skinned player) or 'skeleton' (capsule bones and joints). */
+  private view: 'body' | 'skeleton' = 'body';
 
-  constructor(private host: HTMLElement, low = false) {
+  constructor(private host: HTMLElement, private low = false) {
     this.renderer = new THREE.WebGLRenderer({ antialias: !low, powerPreference: 'high-performance' });
     this.pixelRatio = low ? 1 : Math.min(window.devicePixelRatio, 1.5);
     this.renderer.setPixelRatio(this.pixelRatio);
@@ -153,6 +157,7 @@ export class PlayScene {
     this.controls.enableDamping = true;
     this.controls.maxPolarAngle = Math.PI * 0.48;
     this.controls.minDistance = 2; this.controls.maxDistance = 30;
+    this.applyView();
     this.resize();
   }
 
@@ -177,6 +182,44 @@ export class PlayScene {
     this.dirty = true;
     const [ox, oz] = f.origin;
     const p = (j: number) => new THREE.Vector3(f.joints[j * 3] + ox, f.joints[j * 3 + 1], f.joints[j * 3 + 2] + oz);
+    if (!this.body) {
+      this.body = new PlayerBody(f, HOME_KIT, this.low);
+      this.scene.add(this.body.mesh);
+      this.applyView();
+    }
+    if (this.view === 'body') this.body.pose(f, f.origin);
+    else this.showSkeleton(f, p);
+    this.ball.position.set(f.ball[0] + ox, f.ball[1], f.ball[2] + oz);
+    this.ball.quaternion.set(f.ballRotation[0], f.ballRotation[1], f.ballRotation[2], f.ballRotation[3]);
+    // Follow the player; keep the pitch under them (it tiles every 105 m).
+    const root = p(0);
+    const shift = root.clone().sub(this.target).setY(0);
+    this.target.lerp(new THREE.Vector3(root.x, 0.9, root.z), 0.15);
+    this.camera.position.add(shift.multiplyScalar(0.15));
+    this.controls.target.copy(this.target);
+    this.field.position.set(Math.round(root.x / 68) * 68, 0, Math.round(root.z / 105) * 105);
+    this.light.position.set(root.x + 6, 12, root.z + 8);
+    this.light.target.position.set(root.x, 0, root.z);
+    this.lastFrame = f;
+  }
+
+  /** Switches between the skinned body and the capsule skeleton. */
+  setView(view: 'body' | 'skeleton') {
+    this.view = view;
+    this.applyView();
+    if (this.lastFrame) this.show(this.lastFrame);
+  }
+
+  get currentView(): 'body' | 'skeleton' { return this.view; }
+
+  private applyView() {
+    const skeleton = this.view === 'skeleton';
+    if (this.body) this.body.mesh.visible = !skeleton;
+    for (const m of [...this.joints, ...this.bones, this.head]) m.visible = skeleton;
+    this.dirty = true;
+  }
+
+  private showSkeleton(f: Frame, p: (j: number) => THREE.Vector3) {
     const up = new THREE.Vector3(0, 1, 0);
     let b = 0;
     for (let j = 0; j < 24; j++) {
@@ -198,17 +241,6 @@ export class PlayScene {
     const h = p(HEAD);
     const q = new THREE.Quaternion(f.rotations[HEAD * 4], f.rotations[HEAD * 4 + 1], f.rotations[HEAD * 4 + 2], f.rotations[HEAD * 4 + 3]);
     this.head.position.copy(h).add(new THREE.Vector3(0, 0.09, 0.02).applyQuaternion(q));
-    this.ball.position.set(f.ball[0] + ox, f.ball[1], f.ball[2] + oz);
-    this.ball.quaternion.set(f.ballRotation[0], f.ballRotation[1], f.ballRotation[2], f.ballRotation[3]);
-    // Follow the player; keep the pitch under them (it tiles every 105 m).
-    const root = p(0);
-    const shift = root.clone().sub(this.target).setY(0);
-    this.target.lerp(new THREE.Vector3(root.x, 0.9, root.z), 0.15);
-    this.camera.position.add(shift.multiplyScalar(0.15));
-    this.controls.target.copy(this.target);
-    this.field.position.set(Math.round(root.x / 68) * 68, 0, Math.round(root.z / 105) * 105);
-    this.light.position.set(root.x + 6, 12, root.z + 8);
-    this.light.target.position.set(root.x, 0, root.z);
   }
 
   /**
@@ -237,6 +269,7 @@ export class PlayScene {
   }
 
   dispose() {
+    this.body?.dispose();
     this.renderer.dispose();
     this.renderer.domElement.remove();
   }

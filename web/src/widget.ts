@@ -1,6 +1,7 @@
 // <smg-playground>: the playground as a custom element (shadow DOM).
 // Attributes: skill, autoplay, height, controls (on/off), backend
-// (auto/cpu/webgpu), weights (base URL), seed, global-keys.
+// (auto/cpu/webgpu), weights (base URL), seed, steps, view (body/skeleton),
+// global-keys.
 import { PlayScene } from './scene';
 import { Controls } from './input';
 import { RenderGovernor } from './render-governor';
@@ -24,7 +25,7 @@ kbd { border: 1px solid #aaa; border-radius: 3px; padding: 0 4px; }
 const HELP = `<b>SMGDiff playground</b><br>
 <kbd>←</kbd><kbd>↑</kbd><kbd>→</kbd><kbd>↓</kbd> move (hold longer = faster, up to a sprint) ·
 <kbd>1</kbd> dribble <kbd>2</kbd> trick <kbd>3</kbd> shoot <kbd>4</kbd> stand <kbd>5</kbd> celebrate <kbd>6</kbd> move without the ball ·
-<kbd>Space</kbd> or <kbd>S</kbd> shoot now · <kbd>E</kbd> engine figures · <kbd>H</kbd> or <kbd>?</kbd> this help · drag to orbit, wheel to zoom · a gamepad works too (stick + A).<br>
+<kbd>Space</kbd> or <kbd>S</kbd> shoot now · <kbd>E</kbd> engine figures · <kbd>K</kbd> skeleton view · <kbd>H</kbd> or <kbd>?</kbd> this help · drag to orbit, wheel to zoom · a gamepad works too (stick + A).<br>
 Goals stand at both ends of the pitch (105 m apart); a goal or a lost ball brings a new ball to the feet.<br>
 Every frame is generated live: a trajectory diffusion model and a motion diffusion model with contact guidance (8 denoising steps, respaced to 4 or 2 when the machine is slow), in Rust compiled to WebAssembly.`;
 
@@ -200,6 +201,7 @@ export class SmgPlayground extends HTMLElement {
       const quality = this.getAttribute('quality') ?? new URLSearchParams(location.search).get('quality') ?? 'high';
       const s0 = performance.now();
       this.scene = new PlayScene(view, quality === 'low');
+      if (this.getAttribute('view') === 'skeleton') this.scene.setView('skeleton');
       this.scene.resize();
       this.sceneMs = performance.now() - s0;
     } catch (e) {
@@ -283,6 +285,7 @@ export class SmgPlayground extends HTMLElement {
   private onKey(e: KeyboardEvent, down: boolean) {
     if (down && (e.key === 'h' || e.key === 'H' || e.key === '?')) { this.help.classList.toggle('show'); return; }
     if (down && (e.key === 'e' || e.key === 'E')) { this.showEngine = !this.showEngine; this.hudAt = 0; return; }
+    if (down && (e.key === 'k' || e.key === 'K')) { this.scene?.setView(this.scene.currentView === 'body' ? 'skeleton' : 'body'); return; }
     if (this.controls?.key(e, down)) e.preventDefault();
   }
 
@@ -456,6 +459,7 @@ export class SmgPlayground extends HTMLElement {
       errors: [...this.errors],
       warnings: [...this.warnings],
       hud: this.hud?.textContent ?? '',
+      view: this.scene?.currentView ?? null,
     };
   }
 

@@ -5,6 +5,8 @@
 //! * [`input`]: arrows, hold-time speed, skills, smoothed target velocity;
 //! * [`hfte`]: blending the predicted path with the target velocity;
 //! * [`guidance`] and [`schedule`]: the contact loss, the DSG step and which steps are guided;
+//! * [`contact_gradient`]: the same loss and DSG step on the host, with a hand-written
+//!   backward (what the packed CPU engine, hence the page's CPU backend, runs);
 //! * [`planner`]: one replan on any burn device, as an `async fn`;
 //! * [`plan`]: planned frames and the safety check;
 //! * [`inertialize`]: blending each new plan in;

@@ -4,9 +4,12 @@
 //! Host ↔ device traffic per replan: one upload of the conditions and all
 //! the noise, one read of the trajectory model's 45 × 8 output (HFTE runs on
 //! the host), one upload of the blended trajectory, and one read of the
-//! final 45 × 168 motion. Guidance (FK, contact loss, gradient, DSG) stays
-//! on the device. Reads are `async` (`into_data_async`), so on WebGPU a
-//! replan is a future that never blocks the thread.
+//! final 45 × 168 motion. On a GPU device guidance (FK, contact loss,
+//! gradient, DSG) stays on the device (`guidance::contact_loss` through burn
+//! autodiff, `guidance::dsg_step`); on the packed CPU engine it runs on the
+//! host with a hand-written backward (`contact_gradient::HostLoss`,
+//! `contact_gradient::dsg_step_host`). Reads are `async` (`into_data_async`),
+//! so on WebGPU a replan is a future that never blocks the thread.
 
 use crate::contact_gradient::{dsg_step_host, HostLoss};
 use crate::guidance::{contact_loss, dsg_step, ContactLossParams, GradientVariant, LossTensors};
@@ -72,7 +75,8 @@ pub struct PlannerOptions {
     pub smoothing: bool,
     /// On the CPU (burn's flex device), run both networks on the packed
     /// engine of `smg-fast` instead of burn's generic kernels (same weights,
-    /// 2.5–3× faster; guidance still runs in burn). Ignored on other devices.
+    /// 2.5–3× faster; guidance on the host, `contact_gradient`). Ignored on
+    /// other devices.
     #[serde(default = "default_true")]
     pub packed_cpu: bool,
 }
