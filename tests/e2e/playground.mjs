@@ -188,6 +188,17 @@ async function main() {
   await writeFile(join(shots, 'playground-frame.png'), Buffer.from(frame));
   check('screenshot saved', frame.length > 10000, `${shots}/playground.png (the page), playground-frame.png (the frame at full resolution, ${(frame.length / 1024).toFixed(0)} KiB)`);
 
+  // The skeleton view (K) and back to the body.
+  await page.keyboard.press('k');
+  await page.waitForTimeout(400);
+  const skel = await state(page);
+  await page.screenshot({ path: join(shots, 'playground-skeleton.png') });
+  await page.keyboard.press('k');
+  await page.waitForTimeout(200);
+  const bodyAgain = await state(page);
+  check('K switches between the skinned body and the skeleton view', skel.view === 'skeleton' && bodyAgain.view === 'body', `views ${skel.view} → ${bodyAgain.view}; ${shots}/playground-skeleton.png`);
+  check('the HUD is for players: skill, speed, shots, goals', /m\/s/.test(bodyAgain.hud) && /shots \d+/.test(bodyAgain.hud) && /goals \d+/.test(bodyAgain.hud) && !/backend/.test(bodyAgain.hud), JSON.stringify(bodyAgain.hud));
+
   // 2. The shoot key.
   await page.keyboard.down('ArrowUp');
   await page.waitForTimeout(1200);

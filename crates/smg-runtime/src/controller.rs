@@ -61,7 +61,14 @@ pub struct ControllerOptions {
     /// puts the controlled ball for the model to take it over
     /// ([`ACQUIRE_RADIUS`]; infinite: the model takes any ball).
     pub acquire_radius: f32,
+    /// Keep every joint above the ground: when the model puts one below
+    /// [`GROUND_TOLERANCE_M`], the whole body is lifted at once by the
+    /// difference, and the lift eases back out over [`BLEND_TIME_S`].
+    pub ground_contact: bool,
 }
+
+/// How far below the ground a joint centre may go before the body is lifted, m.
+pub const GROUND_TOLERANCE_M: f32 = 0.02;
 
 impl Default for ControllerOptions {
     fn default() -> Self {
@@ -76,6 +83,7 @@ impl Default for ControllerOptions {
             strike_foot_speed: 2.5,
             strike_reach: 0.3,
             acquire_radius: ACQUIRE_RADIUS,
+            ground_contact: true,
         }
     }
 }
@@ -180,6 +188,8 @@ pub struct Controller {
     retry_at: u64,
     /// How long the free ball has been in a goal, s (0 when it is not).
     in_goal_s: f32,
+    /// Metres the body is lifted to keep its joints above the ground.
+    ground_lift: f32,
 }
 
 /// Seconds a scored ball rests in the net before a new one is placed at the
@@ -261,6 +271,7 @@ impl Controller {
             ball_controlled: true,
             ball_free_s: 0.0,
             in_goal_s: 0.0,
+            ground_lift: 0.0,
             origin: DVec2::ZERO,
             frame: 0,
             counters: Counters::default(),
@@ -586,7 +597,20 @@ impl Controller {
         self.ball.state.rotation =
             (Quat::from_scaled_axis(spin * DT) * self.ball.state.rotation).normalize();
 
-        let joints = forward_kinematics(&self.skeleton, &pose).positions;
+        let mut pose = pose;
+        let mut joints = forward_kinematics(&self.skeleton, &pose).positions;
+        if self.options.ground_contact {
+            let lowest = joints.iter().map(|j| j.y).fold(f32::INFINITY, f32::min);
+            let needed = (-GROUND_TOLERANCE_M - lowest).max(0.0);
+            let eased = self.ground_lift * (-DT / BLEND_TIME_S).exp();
+            self.ground_lift = needed.max(eased);
+            if self.ground_lift > 0.0 {
+                pose.root.y += self.ground_lift;
+                for j in joints.iter_mut() {
+                    j.y += self.ground_lift;
+                }
+            }
+        }
         if skill == Skill::Shoot && !in_flight {
             self.try_strike(&joints, &pose);
         }

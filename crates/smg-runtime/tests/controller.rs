@@ -538,3 +538,28 @@ fn after_a_shot_the_model_does_not_pull_the_ball_back_through_the_air() {
         }
     }
 }
+
+#[test]
+fn switching_skills_every_four_seconds_with_an_arrow_held_keeps_the_plans() {
+    // The page's sequence of issue 13: trick, stand, celebrate, move, dribble,
+    // shoot, dribble, … every 4 s, an arrow held and turned every 8 s.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/fixtures/rollout/skill_changes.json"
+    ))
+    .expect("fixture");
+    let script = smg_runtime::script::InputScript::from_json(&text).expect("script");
+    let p = planner(fast());
+    let (_, c) = run(&p, 3, 40 * 30, |i| script.input_at(i as f32 / FPS));
+    let n = c.counters();
+    let share = n.rejected as f32 / n.requested.max(1) as f32;
+    eprintln!("skill changes, 40 s: {n:?}");
+    assert!(
+        share <= 0.05,
+        "{} of {} plans discarded ({:.0} %); last: {:?}",
+        n.rejected,
+        n.requested,
+        share * 100.0,
+        n.last_rejection
+    );
+}

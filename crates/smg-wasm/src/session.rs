@@ -322,13 +322,25 @@ impl Session {
         skill: &str,
         shown: u64,
     ) -> Result<Option<u64>, String> {
+        let first = shown + self.splice_margin();
+        self.set_input_from(direction, skill, first)
+    }
+
+    /// [`Session::set_input_at`] with the first replaced frame given (the
+    /// margin depends on measured replan times; this does not, so a test
+    /// or a replay reproduces a session exactly).
+    pub fn set_input_from(
+        &mut self,
+        direction: &str,
+        skill: &str,
+        first: u64,
+    ) -> Result<Option<u64>, String> {
         let before = *self.controller.input();
         self.set_input(direction, skill)?;
         if *self.controller.input() == before {
             return Ok(None);
         }
         let input = *self.controller.input();
-        let first = shown + self.splice_margin();
         let spliced = self.splice(first);
         // The rewound controller held the old input: give it the new one.
         self.controller.set_input(input);

@@ -242,10 +242,11 @@ fn an_input_change_replaces_the_frames_not_yet_shown_and_plays_on_smoothly() {
         "a joint jumps {:.2} m at the splice",
         jump(&kept.joints, &replaced[0].joints)
     );
-    // Same seed, same presses: the same frames.
+    // Same seed, same presses at the same frames: the same frames (the
+    // margin follows measured replan times, so the replay names the frame).
     let mut b = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
     futures_lite::future::block_on(b.advance(40)).unwrap();
-    b.set_input_at("right", "dribble", 10).unwrap();
+    b.set_input_from("right", "dribble", 10 + margin).unwrap();
     assert_eq!(
         futures_lite::future::block_on(b.advance(20)).unwrap(),
         replaced
