@@ -528,6 +528,98 @@ fn adamw_for(o: &OptimSchedule, net: &TokenNet) -> AdamW {
     )
 }
 
+/// A burn model the CPU trainer trains: to and from a [`TokenNet`].
+trait TokenModel: burn::module::Module + Sized {
+    fn to_net(&self, dropout: f64) -> Result<TokenNet, FastError>;
+    fn with_net(self, net: &TokenNet, device: &Device) -> Result<Self, WeightsError>;
+}
+
+impl TokenModel for Mdm {
+    fn to_net(&self, dropout: f64) -> Result<TokenNet, FastError> {
+        self.token_net(dropout)
+    }
+    fn with_net(self, net: &TokenNet, device: &Device) -> Result<Self, WeightsError> {
+        self.with_token_net(net, device)
+    }
+}
+
+impl TokenModel for Tgm {
+    fn to_net(&self, dropout: f64) -> Result<TokenNet, FastError> {
+        self.token_net(dropout)
+    }
+    fn with_net(self, net: &TokenNet, device: &Device) -> Result<Self, WeightsError> {
+        self.with_token_net(net, device)
+    }
+}
+
+/// What both models' CPU runs share: the start (fresh, resumed or
+/// initialised, with the optimizer state), the loop, and the EMA model.
+struct FastRun<'a, C, M> {
+    ds: &'a Dataset,
+    optim: &'a OptimSchedule,
+    kind: ModelKind,
+    meta: WeightsMeta<C>,
+    dropout: f64,
+    fresh: &'a dyn Fn(&Device) -> M,
+}
+
+impl<C: serde::Serialize + serde::de::DeserializeOwned, M: TokenModel> FastRun<'_, C, M> {
+    /// `ad`: the autodiff device (seeded) the fresh model is initialised on.
+    fn run(
+        &self,
+        device: &Device,
+        ad: &Device,
+        resume: Option<Resume>,
+        optimizer: Option<&[u8]>,
+        observer: &mut dyn TrainObserver,
+        step_fn: &StepFn<'_>,
+    ) -> Result<(M, Progress), TrainError> {
+        let (model, ema, mut progress) = start::<_, C>(
+            (self.fresh)(ad),
+            self.kind,
+            resume,
+            self.optim.ema_decay,
+            ad,
+        )?;
+        let mut net = model.to_net(self.dropout).map_err(fast_err)?;
+        let mut ema_net = ema
+            .apply((self.fresh)(device), device)
+            .to_net(self.dropout)
+            .map_err(fast_err)?;
+        let mut opt = adamw_for(self.optim, &net);
+        if let Some(bytes) = optimizer {
+            load_optimizer(&mut opt, bytes)?;
+        }
+        let file_of = |n: &TokenNet| -> Result<Vec<u8>, TrainError> {
+            let m = (self.fresh)(device).with_net(n, device)?;
+            Ok(save(&m, self.kind, &self.meta, FilePrecision::F32)?)
+        };
+        FastLoop {
+            o: self.optim,
+            ds: self.ds,
+        }
+        .run(
+            &mut net,
+            &mut ema_net,
+            &mut opt,
+            &mut progress,
+            observer,
+            step_fn,
+            &file_of,
+        )?;
+        Ok(((self.fresh)(device).with_net(&ema_net, device)?, progress))
+    }
+}
+
+fn meta_of<C>(ds: &Dataset, config: C, provenance: String) -> WeightsMeta<C> {
+    WeightsMeta {
+        config,
+        motion_norm: ds.norm.motion.clone(),
+        traj_norm: ds.norm.trajectory.clone(),
+        provenance,
+    }
+}
+
 /// Trains the trajectory model on the CPU trainer; returns its EMA weights
 /// and the progress (as [`crate::train::train_tgm`]). `optimizer` is a
 /// saved optimizer state to resume from.
@@ -544,54 +636,19 @@ pub fn train_tgm_fast(
 ) -> Result<(Tgm, Progress), TrainError> {
     let ad = device.clone().autodiff();
     ad.seed(cfg.optim.seed);
-    let meta = WeightsMeta {
-        config: cfg.model.clone(),
-        motion_norm: ds.norm.motion.clone(),
-        traj_norm: ds.norm.trajectory.clone(),
-        provenance,
-    };
-    let (model, ema, mut progress) = start::<_, TgmConfig>(
-        cfg.model.init(&ad),
-        ModelKind::Tgm,
-        resume,
-        cfg.optim.ema_decay,
-        &ad,
-    )?;
-    let dropout = cfg.model.dropout;
-    let mut net = model.token_net(dropout).map_err(fast_err)?;
-    let mut ema_net = ema
-        .apply(cfg.model.init(device), device)
-        .token_net(dropout)
-        .map_err(fast_err)?;
-    let mut opt = adamw_for(&cfg.optim, &net);
-    if let Some(bytes) = optimizer {
-        load_optimizer(&mut opt, bytes)?;
-    }
     let step_fn =
         |n: &TokenNet, b: &HostBatch, rng: &mut Rng, train: bool, seed: u64, log: bool| {
             tgm_step(n, b, rng, train, precision, seed, log, &ad)
         };
-    let file_of = |n: &TokenNet| -> Result<Vec<u8>, TrainError> {
-        Ok(save(
-            &cfg.model.init(device).with_token_net(n, device)?,
-            ModelKind::Tgm,
-            &meta,
-            FilePrecision::F32,
-        )?)
-    };
-    FastLoop { o: &cfg.optim, ds }.run(
-        &mut net,
-        &mut ema_net,
-        &mut opt,
-        &mut progress,
-        observer,
-        &step_fn,
-        &file_of,
-    )?;
-    Ok((
-        cfg.model.init(device).with_token_net(&ema_net, device)?,
-        progress,
-    ))
+    FastRun::<TgmConfig, Tgm> {
+        ds,
+        optim: &cfg.optim,
+        kind: ModelKind::Tgm,
+        meta: meta_of(ds, cfg.model.clone(), provenance),
+        dropout: cfg.model.dropout,
+        fresh: &|d: &Device| cfg.model.init(d),
+    }
+    .run(device, &ad, resume, optimizer, observer, &step_fn)
 }
 
 /// Trains the motion model on the CPU trainer; returns its EMA weights and
@@ -613,29 +670,6 @@ pub fn train_mdm_fast(
         .map_err(|e| TrainError::Checkpoint(WeightsError::Config(e.to_string())))?;
     let skeleton = Skeleton::reference();
     let norm = norm_tensors(&ds.norm.motion, NET_FRAME_DIM, &ad);
-    let meta = WeightsMeta {
-        config: cfg.model.clone(),
-        motion_norm: ds.norm.motion.clone(),
-        traj_norm: ds.norm.trajectory.clone(),
-        provenance,
-    };
-    let (model, ema, mut progress) = start::<_, MdmConfig>(
-        cfg.model.init(&ad),
-        ModelKind::Mdm,
-        resume,
-        cfg.optim.ema_decay,
-        &ad,
-    )?;
-    let dropout = cfg.model.dropout;
-    let mut net = model.token_net(dropout).map_err(fast_err)?;
-    let mut ema_net = ema
-        .apply(cfg.model.init(device), device)
-        .token_net(dropout)
-        .map_err(fast_err)?;
-    let mut opt = adamw_for(&cfg.optim, &net);
-    if let Some(bytes) = optimizer {
-        load_optimizer(&mut opt, bytes)?;
-    }
     let step_fn =
         |n: &TokenNet, b: &HostBatch, rng: &mut Rng, train: bool, seed: u64, log: bool| {
             let fixed_t = if train { None } else { Some(0) };
@@ -644,27 +678,15 @@ pub fn train_mdm_fast(
                 &ad,
             )
         };
-    let file_of = |n: &TokenNet| -> Result<Vec<u8>, TrainError> {
-        Ok(save(
-            &cfg.model.init(device).with_token_net(n, device)?,
-            ModelKind::Mdm,
-            &meta,
-            FilePrecision::F32,
-        )?)
-    };
-    FastLoop { o: &cfg.optim, ds }.run(
-        &mut net,
-        &mut ema_net,
-        &mut opt,
-        &mut progress,
-        observer,
-        &step_fn,
-        &file_of,
-    )?;
-    Ok((
-        cfg.model.init(device).with_token_net(&ema_net, device)?,
-        progress,
-    ))
+    FastRun::<MdmConfig, Mdm> {
+        ds,
+        optim: &cfg.optim,
+        kind: ModelKind::Mdm,
+        meta: meta_of(ds, cfg.model.clone(), provenance),
+        dropout: cfg.model.dropout,
+        fresh: &|d: &Device| cfg.model.init(d),
+    }
+    .run(device, &ad, resume, optimizer, observer, &step_fn)
 }
 
 /// One training step's loss and gradients for a benchmark or a test: the
