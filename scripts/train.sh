@@ -3,7 +3,7 @@
 # the weights in weights/ with the long schedules
 # (configs/*_long.json; about 1.5 h each on 2 cores, run side by side with
 # RAYON_NUM_THREADS=1). The manifests record the exact commands.
-#   ./scripts/train.sh --out weights/candidate   # as run in December 2026
+#   ./scripts/train.sh --out DIR   # write the weights to DIR instead of weights/ (the December 2 h run: --out weights/candidate)
 #   ./scripts/train.sh --scratch  # from random initialisation instead of weights/
 #   ./scripts/train.sh --full     # the paper's schedule (use a GPU build: --backend wgpu)
 set -euo pipefail
