@@ -289,9 +289,9 @@ export class SmgPlayground extends HTMLElement {
     if (this.controls?.key(e, down)) e.preventDefault();
   }
 
-  private sendInput() {
-    if (!this.ready || !this.controls) return;
-    this.post({ type: 'input', direction: this.controls.direction(), skill: this.controls.skill, shown: this.last?.index ?? 0 });
+  private sendInput(direction = this.controls?.direction()) {
+    if (!this.ready || !this.controls || direction === undefined) return;
+    this.post({ type: 'input', direction, skill: this.controls.skill, shown: this.last?.index ?? 0 });
   }
 
   /** Frames from the worker: a batch that starts at or before the queue's
@@ -329,7 +329,7 @@ export class SmgPlayground extends HTMLElement {
     this.autoplayT += dt;
     const dirs = ['right', 'up-right', 'up', 'left', 'down', ''];
     const d = dirs[Math.floor(this.autoplayT / 2.5) % dirs.length];
-    if (d !== this.autoplayDirection) { this.autoplayDirection = d; this.post({ type: 'input', direction: d, skill: this.controls.skill, shown: this.last?.index ?? 0 }); }
+    if (d !== this.autoplayDirection) { this.autoplayDirection = d; this.sendInput(d); }
   }
 
   /** Whether the widget plays: on screen in a visible tab. */

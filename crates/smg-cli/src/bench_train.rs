@@ -16,15 +16,11 @@ use std::path::Path;
 use std::time::Instant;
 
 fn optimizer(net: &TokenNet) -> AdamW {
-    let lengths: Vec<usize> = net.params().iter().map(|p| p.len()).collect();
-    AdamW::new(
-        AdamWSettings {
-            weight_decay: 0.0,
-            clip_norm: 1.0,
-            ..Default::default()
-        },
-        &lengths,
-    )
+    net.adamw(AdamWSettings {
+        weight_decay: 0.0,
+        clip_norm: 1.0,
+        ..Default::default()
+    })
 }
 
 /// Seconds per call of `f`, best of `reps` after one warm-up.

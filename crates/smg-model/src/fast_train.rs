@@ -13,8 +13,8 @@ use crate::batch::{make_batch, HostBatch, WindowIndex};
 use crate::losses::{mdm_loss, norm_tensors, tgm_loss};
 use crate::tokens::{one_hot, sinusoid, tensor3};
 use crate::train::{
-    lr_at, mdm_noising, scalar, start, LogPoint, MdmNoising, MdmTrainConfig, OptimSchedule,
-    Progress, Resume, TgmTrainConfig, TrainError, TrainObserver,
+    lr_at, mdm_noising, past_with_dropout, scalar, start, LogPoint, MdmNoising, MdmTrainConfig,
+    OptimSchedule, Progress, Resume, TgmTrainConfig, TrainError, TrainObserver,
 };
 use crate::weights::{
     assign, save, ModelKind, Precision as FilePrecision, WeightsError, WeightsMeta,
@@ -261,18 +261,11 @@ fn mdm_inputs(b: &HostBatch, noising: &MdmNoising, d: usize) -> Vec<Vec<f32>> {
         .iter()
         .flat_map(|t| sinusoid(*t as f32, d))
         .collect();
-    let mut past = b.past_motion.clone();
-    let w = past.len() / b.size.max(1);
-    for (i, dropped) in noising.drop_past.iter().enumerate() {
-        if *dropped {
-            past[i * w..(i + 1) * w].iter_mut().for_each(|x| *x = 0.0);
-        }
-    }
     vec![
         time,
         one_hot(&b.skill, Skill::COUNT),
         b.future_traj.clone(),
-        past,
+        past_with_dropout(b, &noising.drop_past),
         noising.x_t.clone(),
     ]
 }
@@ -517,15 +510,11 @@ impl FastLoop<'_> {
 }
 
 fn adamw_for(o: &OptimSchedule, net: &TokenNet) -> AdamW {
-    let lengths: Vec<usize> = net.params().iter().map(|p| p.len()).collect();
-    AdamW::new(
-        AdamWSettings {
-            weight_decay: o.weight_decay,
-            clip_norm: o.grad_clip,
-            ..Default::default()
-        },
-        &lengths,
-    )
+    net.adamw(AdamWSettings {
+        weight_decay: o.weight_decay,
+        clip_norm: o.grad_clip,
+        ..Default::default()
+    })
 }
 
 /// A burn model the CPU trainer trains: to and from a [`TokenNet`].

@@ -194,8 +194,9 @@ pub fn tgm_batch_loss(
     (total, vec![("recon", recon), ("vel", vel)])
 }
 
-/// The conditions of a host batch (`drop_past[i]` zeroes window i's past motion).
-pub fn mdm_condition(b: &HostBatch, drop_past: &[bool], device: &Device) -> MdmCondition {
+/// A batch's past motion with the dropped windows' zeroed (normalised
+/// zeros: what the model sees when the past is dropped).
+pub fn past_with_dropout(b: &HostBatch, drop_past: &[bool]) -> Vec<f32> {
     let mut past = b.past_motion.clone();
     let w = PAST_FRAMES * NET_FRAME_DIM;
     for (i, d) in drop_past.iter().enumerate() {
@@ -203,6 +204,12 @@ pub fn mdm_condition(b: &HostBatch, drop_past: &[bool], device: &Device) -> MdmC
             past[i * w..(i + 1) * w].iter_mut().for_each(|x| *x = 0.0);
         }
     }
+    past
+}
+
+/// The conditions of a host batch (`drop_past[i]` zeroes window i's past motion).
+pub fn mdm_condition(b: &HostBatch, drop_past: &[bool], device: &Device) -> MdmCondition {
+    let past = past_with_dropout(b, drop_past);
     MdmCondition {
         skill: skills_tensor(b, device),
         trajectory: tensor3(

@@ -13,6 +13,7 @@ use super::layers::{
     layer_norm_backward, layer_norm_forward, silu_backward, silu_forward, AttentionShape,
     AttentionTape, MaskRng, NormTape,
 };
+use super::optim::{AdamW, AdamWSettings};
 use super::products::{add_column_sums, nn, nt, tn, Precision};
 use crate::FastError;
 
@@ -297,6 +298,12 @@ impl TokenNet {
         }
         v.extend([&self.out.weight, &self.out.bias]);
         v
+    }
+
+    /// AdamW with zero moments for this network's tensors.
+    pub fn adamw(&self, settings: AdamWSettings) -> AdamW {
+        let lengths: Vec<usize> = self.params().iter().map(|p| p.len()).collect();
+        AdamW::new(settings, &lengths)
     }
 
     /// Every trained tensor, mutable, in the order of [`TokenNet::params`].
