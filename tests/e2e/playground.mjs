@@ -1,27 +1,18 @@
 // End-to-end tests of the built page (web/dist) in headless Debian Chromium,
 // driven by playwright-core. Run: `node tests/e2e/playground.mjs` after
 // `./scripts/build-web.sh`. Env: SOAK_SECONDS (default 600; 0 skips the soak),
-// CHROMIUM (default /usr/bin/chromium).
-import { createServer } from 'node:http';
-import { readFile, mkdtemp, writeFile, mkdir } from 'node:fs/promises';
+// CHROMIUM (default /usr/bin/chromium). The hour-long soak is tests/e2e/soak.mjs.
+import { writeFile, mkdir } from 'node:fs/promises';
 import { existsSync } from 'node:fs';
-import { join, extname, resolve, dirname } from 'node:path';
-import { tmpdir } from 'node:os';
-import { fileURLToPath } from 'node:url';
-import { createRequire } from 'node:module';
+import { join } from 'node:path';
+import { repo, serve, launch, state, snap as snapTo, waitReady, STRICT_CSP } from './harness.mjs';
 
-const here = dirname(fileURLToPath(import.meta.url));
-const repo = resolve(here, '../..');
 // Screenshots and the report go to an ignored folder; `UPDATE_DOCS=1` (or
 // `./scripts/update-screenshots.sh`) writes them into docs/screenshots instead.
 const shots = process.env.UPDATE_DOCS ? join(repo, 'docs', 'screenshots') : join(repo, 'target', 'e2e');
-const require = createRequire(join(repo, 'web', 'package.json'));
-const { chromium } = require('playwright-core');
 const dist = join(repo, 'web', 'dist');
-const MIME = { '.svg': 'image/svg+xml', '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.json': 'application/json', '.css': 'text/css', '.safetensors': 'application/octet-stream', '.png': 'image/png' };
+const snap = (page, name) => snapTo(page, shots, name);
 const results = [];
-/** The policy of issue 15: what an embedding site with a strict CSP allows. */
-const STRICT_CSP = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; worker-src 'self'";
 let failures = 0;
 
 function check(name, ok, detail) {
@@ -30,71 +21,11 @@ function check(name, ok, detail) {
   console.log(`${ok ? 'ok  ' : 'FAIL'} ${name}${detail ? ` — ${detail}` : ''}`);
 }
 
-async function serve() {
-  const server = createServer(async (req, res) => {
-    const url = new URL(req.url, 'http://x');
-    let path = decodeURIComponent(url.pathname);
-    // Hostile weight folders for the bad-parameter cases.
-    const hostile = /^\/(missing|html|zeros|wrong)\/(.*)$/.exec(path);
-    if (hostile) {
-      const [, kind, name] = hostile;
-      if (kind === 'missing') { res.writeHead(404); return res.end('not found'); }
-      if (kind === 'html') { res.writeHead(200, { 'content-type': 'text/html' }); return res.end('<!doctype html><title>Not the weights</title><p>A web page, not a weights file.</p>'); }
-      const real = await readFile(join(dist, 'weights', name));
-      const body = kind === 'zeros' && name.endsWith('.safetensors') ? Buffer.alloc(real.length)
-        : kind === 'wrong' && name === 'tgm.safetensors' ? await readFile(join(dist, 'weights', 'mdm.safetensors')) : real;
-      res.writeHead(200, { 'content-type': MIME[extname(name)] ?? 'application/octet-stream', 'content-length': body.length });
-      return res.end(body);
-    }
-    // The built site under a strict Content-Security-Policy.
-    const csp = path.startsWith('/csp/');
-    if (csp) path = path.slice(4);
-    if (path.startsWith('/bad/')) {
-      // A wrong weights file: the first 4 KB of the real one (truncated).
-      const real = await readFile(join(dist, 'weights', path.slice(5)));
-      const body = path.endsWith('tgm.safetensors') ? real.subarray(0, 4096) : real;
-      res.writeHead(200, { 'content-type': MIME[extname(path)] ?? 'application/octet-stream', 'content-length': body.length });
-      return res.end(body);
-    }
-    if (path.endsWith('/')) path += 'index.html';
-    const file = join(dist, path);
-    if (!file.startsWith(dist) || !existsSync(file)) { res.writeHead(404); return res.end('not found'); }
-    const body = await readFile(file);
-    const headers = { 'content-type': MIME[extname(file)] ?? 'application/octet-stream', 'content-length': body.length };
-    if (csp) headers['content-security-policy'] = STRICT_CSP;
-    res.writeHead(200, headers);
-    res.end(body);
-  });
-  await new Promise((r) => server.listen(0, '127.0.0.1', r));
-  return { server, base: `http://127.0.0.1:${server.address().port}` };
-}
-
-async function launch() {
-  const userDataDir = await mkdtemp(join(tmpdir(), 'smg-chromium-'));
-  return chromium.launchPersistentContext(userDataDir, {
-    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
-    headless: true,
-    viewport: { width: 960, height: 540 },
-    args: ['--no-sandbox', '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run', '--enable-unsafe-webgpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
-  });
-}
-
-const state = (page) => page.evaluate(() => document.querySelector('smg-playground').debugState());
-
-async function waitReady(page, timeoutMs = 120000) {
-  const t0 = Date.now();
-  for (;;) {
-    const s = await state(page);
-    if (s.errors.length) return s;
-    if (s.ready && s.frames >= 0) return s;
-    if (Date.now() - t0 > timeoutMs) return s;
-    await page.waitForTimeout(100);
-  }
-}
-
 /** Drives five 90° turns and a stop; returns the figures (see section 2b). */
 async function turnLatency(page) {
-  const arrows = ['ArrowRight', 'ArrowUp', 'ArrowLeft', 'ArrowDown', 'ArrowRight', 'ArrowUp'];
+  // The arrows are relative to the camera, which swings behind the player:
+  // → then ← then → … turns 90° each time (a staircase).
+  const arrows = ['ArrowRight', 'ArrowLeft', 'ArrowRight', 'ArrowLeft', 'ArrowRight', 'ArrowLeft'];
   const samples = [];
   const changes = [];
   const t0 = Date.now();
@@ -147,7 +78,7 @@ async function turnLatency(page) {
 async function main() {
   await mkdir(shots, { recursive: true });
   if (!existsSync(join(dist, 'index.html'))) throw new Error('web/dist is missing: run ./scripts/build-web.sh first');
-  const { server, base } = await serve();
+  const { server, base } = await serve(dist);
   const ctx = await launch();
   let page = await ctx.newPage();
   const consoleErrors = [];
@@ -159,7 +90,7 @@ async function main() {
   // Software WebGL (no GPU here) competes with the worker for the two cores: render light.
   await page.goto(`${base}/index.html?seed=1&quality=low`);
   let s = await waitReady(page);
-  check('the page loads the weights and generates frames', s.ready && s.frames >= 0 && !s.errors.length, `first frame after ${Math.round(s.firstFrameMs)} ms in the page (${Date.now() - t0} ms from navigation); backend ${s.stats?.backend} (${s.stats?.engine}); start-up: worker running at ${Math.round(s.startup?.workerBootMs)} ms, init at ${Math.round(s.startup?.initMs)} ms, then wasm ${Math.round(s.startup?.wasmMs)} ms, weights ${Math.round(s.startup?.weightsMs)} ms, session ${Math.round(s.startup?.createMs)} ms, ready at ${Math.round(s.startup?.readyMs)} ms, first 10 frames (with the first replan) ${Math.round(s.startup?.firstBatchMs)} ms; scene set-up on the page's thread ${Math.round(s.startup?.sceneMs)} ms; errors ${JSON.stringify(s.errors)}`);
+  check('the page loads the weights and generates frames', s.ready && s.frames >= 0 && !s.errors.length, `first frame after ${Math.round(s.firstFrameMs)} ms in the page (${Date.now() - t0} ms from navigation); backend ${s.stats?.backend} (${s.stats?.engine}); start-up: worker running at ${Math.round(s.startup?.workerBootMs)} ms, module compiled and weights fetched (once per page) at ${Math.round(s.startup?.weightsMs)} ms, init at ${Math.round(s.startup?.initMs)} ms, then instantiation ${Math.round(s.startup?.wasmMs)} ms, session ${Math.round(s.startup?.createMs)} ms, ready at ${Math.round(s.startup?.readyMs)} ms, first 10 frames (with the first replan) ${Math.round(s.startup?.firstBatchMs)} ms; scene set-up on the page's thread ${Math.round(s.startup?.sceneMs)} ms; errors ${JSON.stringify(s.errors)}`);
   // Let V8 finish tiering up the wasm module (tens of seconds for 33 MB on two cores):
   // this test is about behaviour, start-up time is benchmarked elsewhere.
   for (let i = 0; i < 90; i++) {
@@ -167,6 +98,47 @@ async function main() {
     if ((w.stats?.counters.accepted ?? 0) >= 4) break;
     await page.waitForTimeout(1000);
   }
+  // 1b. A shot at a goal from 20 m straight on. The page starts with the
+  // camera looking along −Z, at the goal whose line is at z = −52.5: hold ↑,
+  // steer back onto the goal's axis with ← or → (the arrows are relative to
+  // the camera's heading when ↑ went down), shoot when 20 m out.
+  const g0 = await state(page);
+  await page.keyboard.down('ArrowUp');
+  let steer = null;
+  let from = g0;
+  const approachStart = Date.now();
+  for (;;) {
+    from = await state(page);
+    if (from.root[1] <= -32.5 || Date.now() - approachStart > 40000) break;
+    const want = from.root[0] > 0.5 ? 'ArrowLeft' : from.root[0] < -0.5 ? 'ArrowRight' : null;
+    if (want !== steer) {
+      if (steer) await page.keyboard.up(steer);
+      if (want) await page.keyboard.down(want);
+      steer = want;
+    }
+    await page.waitForTimeout(40);
+  }
+  if (steer) await page.keyboard.up(steer);
+  await page.keyboard.press('Space');
+  const shotAt = Date.now();
+  let scored = from;
+  let pictured = false;
+  while (Date.now() - shotAt < 8000) {
+    scored = await state(page);
+    if (!pictured && scored.ballSpeed > 10 && scored.ball[1] < -40) {
+      await page.screenshot({ path: join(shots, 'playground-goal.png') });
+      pictured = true;
+    }
+    if ((scored.stats?.counters.goals ?? 0) >= 1 && /goals 1/.test(scored.hud)) break;
+    await page.waitForTimeout(50);
+  }
+  await page.keyboard.up('ArrowUp');
+  const sc = scored.stats?.counters ?? {};
+  check('a shot from 20 m straight on scores and the goal counter shows 1', sc.goals === 1 && /goals 1/.test(scored.hud),
+    `shot from (${from.root[0].toFixed(1)}, ${from.root[1].toFixed(1)}) m, ${(-52.5 - from.root[1]).toFixed(1)} m from the line after ${((shotAt - approachStart) / 1000).toFixed(1)} s of approach; shots ${sc.shots}, goals ${sc.goals}, woodwork ${sc.woodwork}, last shot ${sc.last_shot_mps?.toFixed(1)} m/s; HUD ${JSON.stringify(scored.hud)}; ${shots}/playground-goal.png`);
+  // The new ball comes to the feet after the goal.
+  await page.waitForTimeout(2500);
+
   const before = await state(page);
   await page.keyboard.down('ArrowRight');
   await page.waitForTimeout(3000);
@@ -181,12 +153,53 @@ async function main() {
   await page.screenshot({ path: join(shots, 'playground.png') });
   // The page as it looks here (dynamic resolution: software WebGL), and the
   // same frame at full resolution through the page's picture button API.
-  const frame = await page.evaluate(async () => {
-    const blob = await document.querySelector('smg-playground').snapshot(1);
-    return Array.from(new Uint8Array(await blob.arrayBuffer()));
-  });
-  await writeFile(join(shots, 'playground-frame.png'), Buffer.from(frame));
-  check('screenshot saved', frame.length > 10000, `${shots}/playground.png (the page), playground-frame.png (the frame at full resolution, ${(frame.length / 1024).toFixed(0)} KiB)`);
+  const frameBytes = await snap(page, 'playground-frame.png');
+  check('screenshot saved', frameBytes > 10000, `${shots}/playground.png (the page), playground-frame.png (the frame at full resolution, ${(frameBytes / 1024).toFixed(0)} KiB)`);
+
+  // 1c. The camera: behind the player now (it ran along +x); dragging orbits
+  // it (side, then front), it holds there a few seconds, then follows
+  // again; C switches to the wide preset and back.
+  await page.waitForTimeout(1500);
+  const behind = await state(page);
+  await snap(page, 'body-back.png');
+  const drag = async (dx) => {
+    await page.mouse.move(480, 300);
+    await page.mouse.down();
+    for (let i = 1; i <= 10; i++) await page.mouse.move(480 + (dx * i) / 10, 300);
+    await page.mouse.up();
+    await page.waitForTimeout(700);
+  };
+  const turned = (a, b) => Math.abs(((b - a + 3 * Math.PI) % (2 * Math.PI)) - Math.PI) * 180 / Math.PI;
+  await drag(135);
+  const side = await state(page);
+  await snap(page, 'body-side.png');
+  await drag(135);
+  const front = await state(page);
+  await snap(page, 'body-front.png');
+  await page.waitForTimeout(5000);
+  const released = await state(page);
+  // Run across the view: the camera swings round behind again.
+  await page.keyboard.down('ArrowRight');
+  await page.waitForTimeout(3500);
+  const following = await state(page);
+  await page.keyboard.up('ArrowRight');
+  const travel = Math.atan2(following.root[0] - released.root[0], following.root[1] - released.root[1]);
+  check('dragging orbits the camera, which holds, then follows behind the travel again',
+    turned(behind.camera.heading, side.camera.heading) >= 45 && turned(behind.camera.heading, front.camera.heading) >= 120 && side.camera.manual && !released.camera.manual && turned(following.camera.heading, travel) <= 30,
+    `heading ${(behind.camera.heading * 180 / Math.PI).toFixed(0)}° behind, orbited by ${turned(behind.camera.heading, side.camera.heading).toFixed(0)}° and ${turned(behind.camera.heading, front.camera.heading).toFixed(0)}°; held ${side.camera.manual}, following again 5 s later ${!released.camera.manual}; after 3.5 s of → the camera is ${turned(following.camera.heading, travel).toFixed(0)}° off the direction of travel; ${shots}/body-back.png, body-side.png, body-front.png`);
+  await page.keyboard.press('c');
+  await page.waitForTimeout(2000);
+  const wide = await state(page);
+  await page.screenshot({ path: join(shots, 'playground-wide.png') });
+  await page.keyboard.press('c');
+  const camDist = (x) => Math.hypot(x.camera.position[0] - x.root[0], x.camera.position[2] - x.root[1]);
+  check('C switches the camera to the wide preset and back', wide.camera.preset === 'wide' && camDist(wide) > camDist(following) + 3 && (await state(page)).camera.preset === 'close',
+    `camera ${camDist(following).toFixed(1)} m from the player (close), ${camDist(wide).toFixed(1)} m (wide); ${shots}/playground-wide.png`);
+
+  // Draw cost of the skinned body against the capsule skeleton, same frame, same run.
+  const draw = await page.evaluate(() => document.querySelector('smg-playground').measureDraw(8, 4));
+  check('the skinned body draws no slower than the capsule skeleton (+10 % for noise)', draw && draw.bodyMs <= draw.skeletonMs * 1.1,
+    draw ? `${draw.width} × ${draw.height} (SwiftShader, quality low): body ${draw.bodyMs.toFixed(1)} ms, skeleton ${draw.skeletonMs.toFixed(1)} ms per draw (32 draws each, interleaved)` : 'no scene');
 
   // The skeleton view (K) and back to the body.
   await page.keyboard.press('k');
@@ -198,6 +211,22 @@ async function main() {
   const bodyAgain = await state(page);
   check('K switches between the skinned body and the skeleton view', skel.view === 'skeleton' && bodyAgain.view === 'body', `views ${skel.view} → ${bodyAgain.view}; ${shots}/playground-skeleton.png`);
   check('the HUD is for players: skill, speed, shots, goals', /m\/s/.test(bodyAgain.hud) && /shots \d+/.test(bodyAgain.hud) && /goals \d+/.test(bodyAgain.hud) && !/backend/.test(bodyAgain.hud), JSON.stringify(bodyAgain.hud));
+
+  // 2a. A lost WebGL context (a GPU reset) comes back and the scene draws again.
+  const ctxBefore = await state(page);
+  await page.evaluate(() => {
+    const c = document.querySelector('smg-playground').shadowRoot.querySelector('canvas');
+    globalThis.__smgLose = (c.getContext('webgl2') ?? c.getContext('webgl')).getExtension('WEBGL_lose_context');
+    globalThis.__smgLose.loseContext();
+  });
+  await page.waitForTimeout(1000);
+  const whileLost = await state(page);
+  await page.evaluate(() => globalThis.__smgLose.restoreContext());
+  await page.waitForTimeout(2500);
+  const restored = await state(page);
+  const restoredBytes = await snap(page, 'after-context-loss.png');
+  check('a lost WebGL context is restored and the scene draws again', whileLost.webgl?.lost && !restored.webgl?.lost && restored.webgl?.restores === 1 && restored.draws > whileLost.draws && restored.frames > ctxBefore.frames && restoredBytes > 10000 && !restored.errors.length,
+    `lost ${whileLost.webgl?.lost} → ${restored.webgl?.lost}; draws ${whileLost.draws} while lost → ${restored.draws} 2.5 s after the restore; frames kept playing (${ctxBefore.frames} → ${restored.frames}); picture after the restore ${(restoredBytes / 1024).toFixed(0)} KiB (${shots}/after-context-loss.png)`);
 
   // 2. The shoot key.
   await page.keyboard.down('ArrowUp');
@@ -330,6 +359,42 @@ async function main() {
   check(`the site plays under "${STRICT_CSP}"`, c0.ready && !c1.errors.length && c1.frames > c0.frames && cspErrors.length === 0,
     `${c1.frames - c0.frames} frames in 3 s; console errors ${JSON.stringify(cspErrors.slice(0, 2))}; page errors ${JSON.stringify(c1.errors)}`);
   await cspPage.close();
+
+  // 5b. A docs page with four widgets: the weights and the module are fetched
+  // once; off-screen widgets pause; the visible widget's render loop keeps the
+  // slow-frame share of a page with one widget (the same page with the other
+  // three removed, measured next in the same run).
+  const docs = await ctx.newPage();
+  const docsErrors = [];
+  docs.on('pageerror', (e) => docsErrors.push(String(e)));
+  await docs.goto(`${base}/docs-example.html?quality=low`);
+  const widgetState = (i) => docs.evaluate((k) => document.querySelectorAll('smg-playground')[k].debugState(), i);
+  for (let i = 0; i < 120; i++) {
+    const w = await widgetState(0);
+    if ((w.stats?.counters.accepted ?? 0) >= 4 || w.errors.length) break;
+    await docs.waitForTimeout(1000);
+  }
+  // Let the start-up of all four (sessions, first plans, V8's tier-up of the module) pass.
+  await docs.waitForTimeout(20000);
+  const fetched = await docs.evaluate(() => performance.getEntriesByType('resource').map((e) => e.name));
+  const count = (suffix) => fetched.filter((n) => n.endsWith(suffix)).length;
+  const measure = async (ms) => {
+    await docs.evaluate(() => document.querySelectorAll('smg-playground')[0].resetGaps());
+    const f0 = (await widgetState(0)).frames;
+    await docs.waitForTimeout(ms);
+    const w = await widgetState(0);
+    return { share: w.slowFrames / Math.max(1, w.renderFrames), frames: w.renderFrames, slow: w.slowFrames, played: w.frames - f0, gap: w.maxFrameGapMs };
+  };
+  const four = await measure(20000);
+  const others = await docs.evaluate(() => [...document.querySelectorAll('smg-playground')].map((w) => ({ active: w.debugState().active, ready: w.debugState().ready })));
+  await docs.evaluate(() => [...document.querySelectorAll('smg-playground')].slice(1).forEach((w) => w.remove()));
+  await docs.waitForTimeout(2000);
+  const one = await measure(20000);
+  const fmt = (m) => `${(m.share * 100).toFixed(1)} % of ${m.frames} render frames over 100 ms (largest gap ${m.gap.toFixed(0)} ms), ${m.played} motion frames played`;
+  check('a docs page with four widgets fetches the weights and the module once and keeps the visible widget as smooth as one widget',
+    count('mdm.safetensors') === 1 && count('tgm.safetensors') === 1 && count('.wasm') === 1 && four.share <= one.share + 0.02 && four.played >= 450 && docsErrors.length === 0,
+    `fetched mdm ${count('mdm.safetensors')}×, tgm ${count('tgm.safetensors')}×, wasm ${count('.wasm')}× for 4 widgets; widgets active ${JSON.stringify(others.map((o) => o.active))}; four widgets: ${fmt(four)}; one widget: ${fmt(one)}; page errors ${JSON.stringify(docsErrors.slice(0, 2))}`);
+  await docs.close();
 
   // 6. Bad parameters: a clear message or a documented fallback, never a hang.
   const cases = [

@@ -1,23 +1,25 @@
 // Keyboard and gamepad → direction name and skill. All speed logic (hold
 // time → speed) lives in Rust; the page only says what is held.
+//
+// The arrows are camera-relative: ↑ runs away from the camera. The camera's
+// heading is taken when the first arrow goes down and kept while any arrow
+// is held, so a held key keeps one world direction while the follow camera
+// swings round behind the player (no running in circles).
 import { SKILLS, type Skill } from './protocol';
+import { worldDirection } from './camera';
 
 const ARROWS = ['ArrowUp', 'ArrowDown', 'ArrowLeft', 'ArrowRight'];
-
-export function directionName(up: boolean, down: boolean, left: boolean, right: boolean): string {
-  const v = (down ? 1 : 0) - (up ? 1 : 0);
-  const h = (right ? 1 : 0) - (left ? 1 : 0);
-  const ns = v < 0 ? 'up' : v > 0 ? 'down' : '';
-  const ew = h > 0 ? 'right' : h < 0 ? 'left' : '';
-  return ns && ew ? `${ns}-${ew}` : ns || ew;
-}
 
 export class Controls {
   private held = new Set<string>();
   skill: Skill;
   private shootUntil = 0;
   private baseSkill: Skill;
+  /** The camera heading taken when the first arrow went down (undefined: none held). */
+  private latched?: number;
   onChange: () => void = () => {};
+  /** The camera's heading now (rad, camera.ts `headingOf`); π looks along world −Z. */
+  cameraHeading: () => number = () => Math.PI;
 
   constructor(skill: Skill) { this.skill = skill; this.baseSkill = skill; }
 
@@ -60,8 +62,14 @@ export class Controls {
     }
   }
 
+  /** The world direction of what is held ("up" is world −Z: crates/smg-runtime/src/input.rs). */
   direction(): string {
     const h = (k: string) => this.held.has(`Arrow${k}`) || this.held.has(`pad${k}`);
-    return directionName(h('Up'), h('Down'), h('Left'), h('Right'));
+    if (!this.held.size) {
+      this.latched = undefined;
+      return '';
+    }
+    this.latched ??= this.cameraHeading();
+    return worldDirection(h('Up'), h('Down'), h('Left'), h('Right'), this.latched);
   }
 }

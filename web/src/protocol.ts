@@ -1,4 +1,5 @@
 // Messages between the page and the inference worker.
+import type { WeightFiles } from './shared';
 
 /** One frame from the Rust side (see crates/smg-wasm/src/session.rs FrameOut). */
 export interface Frame {
@@ -31,16 +32,16 @@ export interface Stats {
   replacedFrames?: number;
 }
 
-/** Where the start-up time went in the worker, ms from the init message. */
+/** Where the start-up time went in the worker, ms from the init message.
+ *  (The page fetches the weights and compiles the module once for all its
+ *  widgets before it sends the init message: web/src/shared.ts.) */
 export interface Startup {
   /** When the worker script started (epoch ms). */
   bootAt: number;
   /** When the worker took the init message (epoch ms). */
   initAt: number;
-  /** Until the wasm module was compiled and instantiated. */
+  /** Until the compiled wasm module was instantiated. */
   wasmMs: number;
-  /** Until both weight files had arrived. */
-  weightsMs: number;
   /** Building the session (SHA-256 check, parsing, packing the weights), with the warm-up. */
   createMs: number;
   /** The thrown-away first replan on WebGPU (0 on the CPU). */
@@ -48,7 +49,8 @@ export interface Startup {
 }
 
 export type ToWorker =
-  | { type: 'init'; weightsBase: string; backend: 'auto' | 'cpu' | 'webgpu'; options: Record<string, unknown> }
+  /** `module`: the page's compiled wasm; `weights`: both files and their manifests' SHA-256. */
+  | { type: 'init'; module: WebAssembly.Module; weights: WeightFiles; backend: 'auto' | 'cpu' | 'webgpu'; options: Record<string, unknown> }
   /** `shown`: the index of the frame on screen; frames generated beyond
    *  it and a replan's margin are replaced (a 'frames' reply restarts there). */
   | { type: 'input'; direction: string; skill: string; shown: number }
@@ -57,7 +59,6 @@ export type ToWorker =
 
 export type FromWorker =
   | { type: 'booted' }
-  | { type: 'progress'; file: string; loaded: number; total: number }
   | { type: 'ready'; backend: string; note: string; startup: Startup }
   /** `wasmBytes`: the worker's wasm linear memory, bytes. */
   | { type: 'frames'; frames: Frame[]; stats: Stats; workerMs: number; wasmBytes: number }

@@ -5,6 +5,7 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import type { Frame } from './protocol';
 import { HOME_KIT, PARENTS, PlayerBody } from './body';
+import { FollowCamera, type CameraPose, type CameraPresetName } from './camera';
 const HEAD = 15;
 const CONTACT_JOINTS = [7, 8, 10, 11];
 
@@ -88,11 +89,15 @@ export class PlayScene {
   /** The pitch tile and its goals, moved together under the player. */
   private field = new THREE.Group();
   private light: THREE.DirectionalLight;
-  private target = new THREE.Vector3(0, 0.9, 0);
+  /** Behind the direction of travel, eased; steps aside while the user orbits. */
+  readonly follow = new FollowCamera();
   private lastFrame?: Frame;
 
   private pixelRatio: number;
   private dirty = true;
+  /** WebGL context losses and restorations seen (three.js rebuilds its GPU state on a restore). */
+  contextLosses = 0;
+  contextRestores = 0;
   /** The skinned player (made at the first frame, from its bone lengths). */
   private body?: PlayerBody;
   /** 'body' (the skinned player) or 'skeleton' (capsule bones and joints). */
@@ -105,6 +110,11 @@ export class PlayScene {
     this.renderer.shadowMap.enabled = !low;
     this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
     host.appendChild(this.renderer.domElement);
+    // A lost context (a GPU reset, too many contexts on a page): three.js
+    // stops drawing and, when the browser restores it, uploads everything
+    // again; draw the current frame at once then.
+    this.renderer.domElement.addEventListener('webglcontextlost', () => { this.contextLosses++; });
+    this.renderer.domElement.addEventListener('webglcontextrestored', () => { this.contextRestores++; this.dirty = true; });
     this.scene.background = new THREE.Color('#9cc7e6');
     this.scene.fog = new THREE.Fog('#9cc7e6', 40, 120);
     this.scene.add(new THREE.HemisphereLight('#dfefff', '#2b4a2b', 1.2));
@@ -152,11 +162,14 @@ export class PlayScene {
     this.ball.castShadow = true;
     this.scene.add(this.ball);
 
-    this.camera.position.set(0, 3.2, 6.5);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = true;
     this.controls.maxPolarAngle = Math.PI * 0.48;
     this.controls.minDistance = 2; this.controls.maxDistance = 30;
+    // Drag or wheel: the user holds the camera; following resumes a few seconds after.
+    this.controls.addEventListener('start', () => this.follow.beginManual());
+    this.controls.addEventListener('end', () => this.follow.endManual());
+    this.placeCamera(this.follow.pose());
     this.applyView();
     this.resize();
   }
@@ -193,14 +206,42 @@ export class PlayScene {
     this.ball.quaternion.set(f.ballRotation[0], f.ballRotation[1], f.ballRotation[2], f.ballRotation[3]);
     // Follow the player; keep the pitch under them (it tiles every 105 m).
     const root = p(0);
-    const shift = root.clone().sub(this.target).setY(0);
-    this.target.lerp(new THREE.Vector3(root.x, 0.9, root.z), 0.15);
-    this.camera.position.add(shift.multiplyScalar(0.15));
-    this.controls.target.copy(this.target);
+    const before = this.controls.target.clone();
+    const pose = this.follow.update(1 / 30, root.x, root.z, this.currentPose());
+    if (this.follow.manualActive) {
+      // Held by the user: the camera keeps its angle and moves with the player.
+      this.controls.target.set(...pose.target);
+      this.camera.position.add(this.controls.target.clone().sub(before));
+    } else {
+      this.placeCamera(pose);
+    }
     this.field.position.set(Math.round(root.x / 68) * 68, 0, Math.round(root.z / 105) * 105);
     this.light.position.set(root.x + 6, 12, root.z + 8);
     this.light.target.position.set(root.x, 0, root.z);
     this.lastFrame = f;
+  }
+
+  private placeCamera(pose: CameraPose) {
+    this.camera.position.set(...pose.position);
+    this.controls.target.set(...pose.target);
+    this.camera.lookAt(this.controls.target);
+  }
+
+  private currentPose(): CameraPose {
+    const c = this.camera.position, t = this.controls.target;
+    return { position: [c.x, c.y, c.z], target: [t.x, t.y, t.z] };
+  }
+
+  /** The camera's preset: close (default) or wide. */
+  setCameraPreset(preset: CameraPresetName) {
+    this.follow.setPreset(preset);
+    this.dirty = true;
+  }
+
+  /** The camera's ground heading (rad; π looks along world −Z): the arrows are relative to it. */
+  get cameraHeading(): number {
+    const c = this.camera.position, t = this.controls.target;
+    return Math.atan2(t.x - c.x, t.z - c.z);
   }
 
   /** Switches between the skinned body and the capsule skeleton. */
@@ -257,6 +298,35 @@ export class PlayScene {
     this.renderer.setPixelRatio(now);
     this.resize();
     return png;
+  }
+
+  /**
+   * Draw cost of the two views: `rounds` rounds of `perRound` draws of the
+   * current frame in each view, interleaved (so background work weighs on
+   * both alike), each draw waited for with a one-pixel read-back. Returns
+   * the mean ms per draw; the view shown before is restored.
+   */
+  measureDraw(rounds = 8, perRound = 4): { bodyMs: number; skeletonMs: number } {
+    const gl = this.renderer.getContext();
+    const pixel = new Uint8Array(4);
+    const was = this.view;
+    const total = { body: 0, skeleton: 0 };
+    for (let r = 0; r < rounds; r++) {
+      for (const v of ['body', 'skeleton'] as const) {
+        this.setView(v);
+        this.renderer.render(this.scene, this.camera);
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+        const t0 = performance.now();
+        for (let i = 0; i < perRound; i++) {
+          this.renderer.render(this.scene, this.camera);
+          gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+        }
+        total[v] += performance.now() - t0;
+      }
+    }
+    this.setView(was);
+    const n = rounds * perRound;
+    return { bodyMs: total.body / n, skeletonMs: total.skeleton / n };
   }
 
   /** Draws when something changed (a new frame, the camera, the size); returns whether it drew. */

@@ -1,11 +1,12 @@
 // <smg-playground>: the playground as a custom element (shadow DOM).
 // Attributes: skill, autoplay, height, controls (on/off), backend
 // (auto/cpu/webgpu), weights (base URL), seed, steps, view (body/skeleton),
-// global-keys.
+// camera (close/wide), global-keys.
 import { PlayScene } from './scene';
 import { Controls } from './input';
 import { RenderGovernor } from './render-governor';
 import { SKILLS, type Frame, type FromWorker, type Skill, type Startup, type Stats, type ToWorker } from './protocol';
+import { planGate, sharedModule, sharedWeights } from './shared';
 
 const STYLE = `
 :host { display: block; position: relative; height: 480px; background: #0e1a12; color: #f2f2f2; font: 13px system-ui, sans-serif; outline: none; }
@@ -23,9 +24,9 @@ kbd { border: 1px solid #aaa; border-radius: 3px; padding: 0 4px; }
 `;
 
 const HELP = `<b>SMGDiff playground</b><br>
-<kbd>←</kbd><kbd>↑</kbd><kbd>→</kbd><kbd>↓</kbd> move (hold longer = faster, up to a sprint) ·
+<kbd>←</kbd><kbd>↑</kbd><kbd>→</kbd><kbd>↓</kbd> move, relative to the camera (hold longer = faster, up to a sprint) ·
 <kbd>1</kbd> dribble <kbd>2</kbd> trick <kbd>3</kbd> shoot <kbd>4</kbd> stand <kbd>5</kbd> celebrate <kbd>6</kbd> move without the ball ·
-<kbd>Space</kbd> or <kbd>S</kbd> shoot now · <kbd>E</kbd> engine figures · <kbd>K</kbd> skeleton view · <kbd>H</kbd> or <kbd>?</kbd> this help · drag to orbit, wheel to zoom · a gamepad works too (stick + A).<br>
+<kbd>Space</kbd> or <kbd>S</kbd> shoot now · <kbd>E</kbd> engine figures · <kbd>K</kbd> skeleton view · <kbd>C</kbd> close or wide camera · <kbd>H</kbd> or <kbd>?</kbd> this help · drag to orbit, wheel to zoom (the camera follows again a few seconds later) · a gamepad works too (stick + A).<br>
 Goals stand at both ends of the pitch (105 m apart); a goal or a lost ball brings a new ball to the feet.<br>
 Every frame is generated live: a trajectory diffusion model and a motion diffusion model with contact guidance (8 denoising steps, respaced to 4 or 2 when the machine is slow), in Rust compiled to WebAssembly.`;
 
@@ -89,6 +90,8 @@ export class SmgPlayground extends HTMLElement {
   private firstFrameMs = 0;
   private startup: Startup | null = null;
   private readyMs = 0;
+  /** When the shared module and weights were there (ms from the start). */
+  private loadMs = 0;
   private sceneTimer = 0;
   private firstBatchMs = 0;
   private errors: string[] = [];
@@ -146,6 +149,7 @@ export class SmgPlayground extends HTMLElement {
     const skill = (SKILLS as readonly string[]).includes(this.getAttribute('skill') ?? '') ? (this.getAttribute('skill') as Skill) : 'dribble';
     this.controls = new Controls(skill);
     this.controls.onChange = () => this.sendInput();
+    this.controls.cameraHeading = () => this.scene?.cameraHeading ?? Math.PI;
     this.root.querySelector('.helpbtn')!.addEventListener('click', () => this.help.classList.toggle('show'));
     this.root.querySelector('.bvh')!.addEventListener('click', () => this.post({ type: 'bvh', seconds: 10 }));
     this.root.querySelector('.png')!.addEventListener('click', () => void this.snapshot().then((b) => download(b, 'smgdiff-playground.png')).catch((e) => console.warn(e)));
@@ -167,15 +171,14 @@ export class SmgPlayground extends HTMLElement {
       for (const e of entries) this.onScreen = e.isIntersecting;
     });
     this.intersection.observe(this);
-    // Ask for the first frames now: the worker plans them as soon as the
-    // session exists, without waiting for this thread (busy with the scene).
+    // The first frames are asked for with the init message (startWorker).
     this.pending = true;
-    this.post({ type: 'need', count: 10 });
     this.raf = requestAnimationFrame((t) => this.loop(t));
   }
 
   disconnectedCallback() {
     cancelAnimationFrame(this.raf);
+    planGate.release(this);
     this.intersection?.disconnect();
     window.clearTimeout(this.sceneTimer);
     this.worker?.terminate();
@@ -202,6 +205,7 @@ export class SmgPlayground extends HTMLElement {
       const s0 = performance.now();
       this.scene = new PlayScene(view, quality === 'low');
       if (this.getAttribute('view') === 'skeleton') this.scene.setView('skeleton');
+      if (this.getAttribute('camera') === 'wide') this.scene.setCameraPreset('wide');
       this.scene.resize();
       this.sceneMs = performance.now() - s0;
     } catch (e) {
@@ -222,7 +226,19 @@ export class SmgPlayground extends HTMLElement {
     if (backend !== wantedBackend) this.warnings.push(`unknown backend "${wantedBackend}" (auto, cpu or webgpu): using auto`);
     const seed = this.integerParam('seed', params, 0) ?? 0;
     const steps = this.integerParam('steps', params, 1);
-    this.post({ type: 'init', weightsBase: base, backend, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps } });
+    // The module and the weights come from the page's shared cache: fetched
+    // and compiled once however many widgets the page has.
+    const progress = (file: string, loaded: number, total: number) => {
+      if (!this.ready && !this.errors.length) this.status.textContent = `Loading ${file}: ${(loaded / 1e6).toFixed(1)}${total ? ` / ${(total / 1e6).toFixed(1)}` : ''} MB`;
+    };
+    Promise.all([sharedModule(), sharedWeights(base, progress)])
+      .then(([module, weights]) => {
+        this.loadMs = performance.now() - this.startedAt;
+        this.post({ type: 'init', module, weights, backend, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps } });
+        // The first frames: the worker plans them right after the session exists.
+        this.post({ type: 'need', count: 10 });
+      })
+      .catch((e) => this.fail(e instanceof Error ? e.message : String(e)));
   }
 
   /** An integer attribute or URL parameter ≥ `min`; anything else is
@@ -241,9 +257,6 @@ export class SmgPlayground extends HTMLElement {
       case 'booted':
         this.createScene();
         break;
-      case 'progress':
-        if (!this.ready) this.status.textContent = `Loading ${m.file}: ${(m.loaded / 1e6).toFixed(1)}${m.total ? ` / ${(m.total / 1e6).toFixed(1)}` : ''} MB`;
-        break;
       case 'ready':
         this.ready = true;
         this.startup = m.startup;
@@ -255,6 +268,7 @@ export class SmgPlayground extends HTMLElement {
         break;
       case 'frames':
         this.pending = false;
+        planGate.release(this);
         this.workerMs = m.workerMs;
         this.wasmBytes = m.wasmBytes;
         this.enqueue(m.frames);
@@ -275,6 +289,7 @@ export class SmgPlayground extends HTMLElement {
   }
 
   private fail(message: string) {
+    planGate.release(this);
     this.errors.push(message);
     this.status.classList.remove('hidden');
     this.status.classList.add('error');
@@ -286,6 +301,7 @@ export class SmgPlayground extends HTMLElement {
     if (down && (e.key === 'h' || e.key === 'H' || e.key === '?')) { this.help.classList.toggle('show'); return; }
     if (down && (e.key === 'e' || e.key === 'E')) { this.showEngine = !this.showEngine; this.hudAt = 0; return; }
     if (down && (e.key === 'k' || e.key === 'K')) { this.scene?.setView(this.scene.currentView === 'body' ? 'skeleton' : 'body'); return; }
+    if (down && (e.key === 'c' || e.key === 'C')) { this.scene?.setCameraPreset(this.scene.follow.preset === 'close' ? 'wide' : 'close'); return; }
     if (this.controls?.key(e, down)) e.preventDefault();
   }
 
@@ -318,10 +334,12 @@ export class SmgPlayground extends HTMLElement {
     return Math.max(6, Math.min(20, Math.ceil((1.5 * ms) / (1000 / 30)) + 3));
   }
 
+  /** Asks the worker for frames when the queue runs low, through the page's
+   *  planning gate (widgets on screen together take turns on a small machine). */
   private request() {
     if (!this.ready || this.pending || this.queue.length > this.queueTarget()) return;
     this.pending = true;
-    this.post({ type: 'need', count: 10 });
+    planGate.request(this, () => this.post({ type: 'need', count: 10 }));
   }
 
   private autoplay(dt: number) {
@@ -434,7 +452,7 @@ export class SmgPlayground extends HTMLElement {
       stats: this.stats ?? null,
       firstFrameMs: this.firstFrameMs,
       startup: this.startup
-        ? { ...this.startup, sceneMs: this.sceneMs, workerBootMs: this.startup.bootAt - performance.timeOrigin - this.startedAt, initMs: this.startup.initAt - performance.timeOrigin - this.startedAt, readyMs: this.readyMs, firstBatchMs: this.firstBatchMs }
+        ? { ...this.startup, weightsMs: this.loadMs, sceneMs: this.sceneMs, workerBootMs: this.startup.bootAt - performance.timeOrigin - this.startedAt, initMs: this.startup.initAt - performance.timeOrigin - this.startedAt, readyMs: this.readyMs, firstBatchMs: this.firstBatchMs }
         : null,
       maxFrameGapMs: this.frameIntervals.max,
       renderFrames: this.frameIntervals.n,
@@ -460,6 +478,8 @@ export class SmgPlayground extends HTMLElement {
       warnings: [...this.warnings],
       hud: this.hud?.textContent ?? '',
       view: this.scene?.currentView ?? null,
+      webgl: this.scene ? { losses: this.scene.contextLosses, restores: this.scene.contextRestores, lost: this.scene.renderer.getContext().isContextLost() } : null,
+      camera: this.scene ? { heading: this.scene.cameraHeading, preset: this.scene.follow.preset, manual: this.scene.follow.manualActive, position: this.scene.camera.position.toArray() } : null,
     };
   }
 
@@ -467,6 +487,17 @@ export class SmgPlayground extends HTMLElement {
   snapshot(scale = 1): Promise<Blob> {
     if (!this.scene) return Promise.reject(new Error('the scene is not ready'));
     return this.scene.snapshot(scale);
+  }
+
+  /** Mean ms per draw of the skinned body and of the capsule skeleton, at the current size and resolution (for the e2e's draw-cost figures). */
+  measureDraw(rounds?: number, perRound?: number): { bodyMs: number; skeletonMs: number; width: number; height: number } | null {
+    if (!this.scene) return null;
+    // At full resolution, whatever the dynamic resolution is now.
+    this.scene.setRenderScale(1);
+    const c = this.scene.renderer.domElement;
+    const r = { ...this.scene.measureDraw(rounds, perRound), width: c.width, height: c.height };
+    this.scene.setRenderScale(this.governor.scale);
+    return r;
   }
 
   /** Clears the frame-gap record (for soak tests). */

@@ -28,41 +28,6 @@ function unpack(a: Float64Array, stride: number): Frame[] {
   return out;
 }
 
-async function fetchWithProgress(url: string, file: string): Promise<Uint8Array> {
-  const res = await fetch(url);
-  if (!res.ok) throw new Error(`could not load ${file}: HTTP ${res.status} (${url})`);
-  const total = Number(res.headers.get('content-length') ?? 0);
-  if (!res.body) return new Uint8Array(await res.arrayBuffer());
-  const reader = res.body.getReader();
-  const parts: Uint8Array[] = [];
-  let loaded = 0;
-  let reported = 0;
-  for (;;) {
-    const { done, value } = await reader.read();
-    if (done) break;
-    parts.push(value);
-    loaded += value.length;
-    // About ten updates per file, not one per network chunk: each one costs
-    // the page's thread a message and a text change while it sets up the scene.
-    if (loaded - reported >= Math.max(1 << 20, total / 10) || loaded === total) {
-      reported = loaded;
-      post({ type: 'progress', file, loaded, total });
-    }
-  }
-  const out = new Uint8Array(loaded);
-  let o = 0;
-  for (const p of parts) { out.set(p, o); o += p.length; }
-  return out;
-}
-
-async function manifestSha(base: string, model: string): Promise<string | undefined> {
-  try {
-    const r = await fetch(`${base}/${model}.manifest.json`);
-    if (!r.ok) return undefined;
-    return (await r.json()).sha256 as string | undefined;
-  } catch { return undefined; }
-}
-
 /** 'auto': WebGPU on a hardware adapter; the CPU backend when there is none or it is a software fallback. */
 async function chooseBackend(wanted: 'auto' | 'cpu' | 'webgpu'): Promise<{ backend: 'cpu' | 'webgpu'; note: string }> {
   const gpu = (navigator as unknown as { gpu?: { requestAdapter(): Promise<any> } }).gpu;
@@ -85,30 +50,22 @@ async function chooseBackend(wanted: 'auto' | 'cpu' | 'webgpu'): Promise<{ backe
 async function handle(m: ToWorker) {
   switch (m.type) {
     case 'init': {
-      // Compile the wasm, fetch the weights and their manifests, and ask for
-      // a WebGPU adapter all at once; then build the session.
+      // The page compiled the module and fetched the weights (once for all
+      // its widgets); instantiate, ask for a WebGPU adapter, build the session.
       const t0 = performance.now();
-      // The page sets up its scene only now, so the two do not fight over
-      // the CPU (and the page's thread) while the worker starts.
-      post({ type: 'booted' });
       let wasmMs = 0;
-      let weightsMs = 0;
-      const [, [tgmSha256, mdmSha256], [tgm, mdm], choice] = await Promise.all([
-        init().then((exports) => { wasmMemory = exports.memory; wasmMs = performance.now() - t0; }),
-        Promise.all([manifestSha(m.weightsBase, 'tgm'), manifestSha(m.weightsBase, 'mdm')]),
-        Promise.all([
-          fetchWithProgress(`${m.weightsBase}/tgm.safetensors`, 'tgm.safetensors'),
-          fetchWithProgress(`${m.weightsBase}/mdm.safetensors`, 'mdm.safetensors'),
-        ]).then((w) => { weightsMs = performance.now() - t0; return w; }),
+      const [, choice] = await Promise.all([
+        init({ module_or_path: m.module }).then((exports) => { wasmMemory = exports.memory; wasmMs = performance.now() - t0; }),
         chooseBackend(m.backend),
       ]);
       const t1 = performance.now();
-      pg = await Playground.create(tgm, mdm, choice.backend, { ...m.options, tgmSha256, mdmSha256 });
+      const w = m.weights;
+      pg = await Playground.create(new Uint8Array(w.tgm), new Uint8Array(w.mdm), choice.backend, { ...m.options, tgmSha256: w.tgmSha256, mdmSha256: w.mdmSha256 });
       // On WebGPU the first replan compiles the shaders: do it now, not in
       // the first frames the player sees.
       const warmUpMs = choice.backend === 'webgpu' ? await pg.warmUp() : 0;
       const createMs = performance.now() - t1;
-      post({ type: 'ready', backend: choice.backend, note: choice.note, startup: { bootAt, initAt: performance.timeOrigin + t0, wasmMs, weightsMs, createMs, warmUpMs } });
+      post({ type: 'ready', backend: choice.backend, note: choice.note, startup: { bootAt, initAt: performance.timeOrigin + t0, wasmMs, createMs, warmUpMs } });
       break;
     }
     case 'input':
@@ -144,6 +101,10 @@ async function pump() {
   }
   busy = false;
 }
+
+// The page sets up its scene once the worker runs (so the two do not start
+// at the very same moment on a machine with few cores).
+post({ type: 'booted' });
 
 self.onmessage = (e: MessageEvent<ToWorker>) => {
   // Inputs jump the queue so a key takes effect before more frames are made.

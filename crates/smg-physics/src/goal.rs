@@ -62,9 +62,18 @@ impl GoalContact {
 /// The goal nearest to a point (world x, z) on the repeating pitch centred
 /// on the origin: the end of the point's own tile it is closer to.
 pub fn nearest_goal(x: f32, z: f32) -> Goal {
-    let tile_x = (x / PITCH_WIDTH_M).round() * PITCH_WIDTH_M;
-    let tile_z = (z / PITCH_LENGTH_M).round() * PITCH_LENGTH_M;
-    let outward = if z >= tile_z { 1.0 } else { -1.0 };
+    goal_of_tile(x, z, z)
+}
+
+/// The goal at the end of the tile that holds the player (world `player_x`,
+/// `player_z`, as the page draws one tile around the player) towards a ball
+/// at world z `ball_z`. Goal lines of neighbouring tiles coincide, back to
+/// back: judging a ball just over the line by its own position would pick
+/// the neighbour's goal, whose net lies on the other side.
+pub fn goal_of_tile(player_x: f32, player_z: f32, ball_z: f32) -> Goal {
+    let tile_x = (player_x / PITCH_WIDTH_M).round() * PITCH_WIDTH_M;
+    let tile_z = (player_z / PITCH_LENGTH_M).round() * PITCH_LENGTH_M;
+    let outward = if ball_z >= tile_z { 1.0 } else { -1.0 };
     Goal {
         centre_x: tile_x,
         line_z: tile_z + outward * PITCH_LENGTH_M / 2.0,
@@ -331,5 +340,28 @@ mod tests {
         assert_eq!(g.outward, -1.0);
         let mut s = shot(Vec3::new(0.0, 0.11, -32.5), Vec3::new(0.0, 4.0, -24.0));
         assert!(fly(&mut s, &g, 3.0).in_goal);
+    }
+
+    #[test]
+    fn a_ball_just_over_the_line_stays_in_the_goal_it_entered() {
+        // A 22 m/s shot that crosses the line low, a few centimetres at a
+        // frame: judged by the ball alone, the goal flips to the next tile's
+        // (back to back on the same line) and the ball runs through the net.
+        let params = BallParams::default();
+        let mut s = BallSim::new(params, BallState::resting(1.91, -49.26, &params));
+        s.state.position.y = 0.28;
+        s.kick(Vec3::new(0.8, 0.8, -16.8), Vec3::new(-20.0, 0.0, 0.0));
+        let player = (1.2, -36.0);
+        let mut all = GoalContact::default();
+        for _ in 0..60 {
+            let g = goal_of_tile(player.0, player.1, s.state.position.z);
+            all.merge(s.advance_with_goal(1.0 / 30.0, &g));
+        }
+        assert!(all.in_goal && all.net, "{all:?}");
+        assert!(
+            s.state.position.z > -52.5 - NET_DEPTH_M - 0.01,
+            "the net kept it: z {}",
+            s.state.position.z
+        );
     }
 }

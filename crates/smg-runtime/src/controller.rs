@@ -21,7 +21,7 @@ use smg_core::frame::BallEstimate;
 use smg_core::{
     FrameState, Skeleton, Skill, BALL_RADIUS, CONTROL_RADIUS, FPS, JOINT_COUNT, PAST_FRAMES,
 };
-use smg_physics::goal::{nearest_goal, Goal};
+use smg_physics::goal::{goal_of_tile, Goal};
 use smg_physics::{rolling_spin, BallParams, BallSim, BallState};
 use std::collections::VecDeque;
 
@@ -195,6 +195,10 @@ pub struct Controller {
 /// Seconds a scored ball rests in the net before a new one is placed at the
 /// player's feet.
 pub const GOAL_RESTART_S: f32 = 1.5;
+
+/// How much of a strike's direction comes from the swing of the foot; the
+/// rest is the player's aim (the held arrow, or the facing).
+pub const STRIKE_FOOT_SHARE: f32 = 0.2;
 
 /// How far (horizontally, metres) the free ball may be from where a plan
 /// puts the controlled ball for the model to take it over (the default of
@@ -552,7 +556,7 @@ impl Controller {
                 };
                 self.ball.kick(v, rolling_spin(v, self.options.ball.radius));
             }
-            let goal = self.nearest_goal();
+            let goal = self.goal_in_play();
             let contact = self.ball.advance_with_goal(DT, &goal);
             if contact.post || contact.crossbar {
                 self.counters.woodwork += 1;
@@ -652,9 +656,9 @@ impl Controller {
     }
 
     /// A strike: the fastest foot joint within reach of the ball, moving faster
-    /// than the threshold, launches it at 6 × its speed (15–32 m/s) along the
-    /// foot's horizontal direction (the facing if that points backwards), 10°
-    /// up, with backspin; the simulator flies it for 3 s before the model may
+    /// than the threshold, launches it at 6 × its speed (15–32 m/s) towards
+    /// the held arrow (or the facing), a fifth of the way to the foot's
+    /// horizontal direction, 10° up, with backspin; the simulator flies it for 3 s before the model may
     /// take the ball again.
     fn try_strike(&mut self, joints: &[Vec3; JOINT_COUNT], pose: &smg_core::Pose) {
         use smg_core::skeleton::joint;
@@ -675,9 +679,18 @@ impl Controller {
         let facing = Vec3::new(facing.x, 0.0, facing.z)
             .try_normalize()
             .unwrap_or(Vec3::Z);
-        let h = Vec3::new(v.x, 0.0, v.z)
+        let foot = Vec3::new(v.x, 0.0, v.z)
             .try_normalize()
             .filter(|d| d.dot(facing) > 0.3)
+            .unwrap_or(facing);
+        // Aimed as a player aims: along the held arrow (the facing when none
+        // is held), bent a fifth of the way towards the swing of the foot.
+        let aim = self
+            .control
+            .direction
+            .map_or(facing, |d| Vec3::new(d.vector().x, 0.0, d.vector().y));
+        let h = (aim * (1.0 - STRIKE_FOOT_SHARE) + foot * STRIKE_FOOT_SHARE)
+            .try_normalize()
             .unwrap_or(facing);
         let ball_speed = (6.0 * speed).clamp(15.0, 32.0);
         let elevation = 10f32.to_radians();
@@ -690,12 +703,18 @@ impl Controller {
         self.counters.last_shot_mps = ball_speed;
     }
 
-    /// The goal nearest the ball, in play coordinates (goals sit at both
-    /// ends of the repeating 105 × 68 m pitch, in world coordinates).
-    fn nearest_goal(&self) -> Goal {
-        let p = self.ball.state.position;
-        let world = (p.x as f64 + self.origin.x, p.z as f64 + self.origin.y);
-        let g = nearest_goal(world.0 as f32, world.1 as f32);
+    /// The goal the ball is heading for, in play coordinates: goals sit at
+    /// both ends of the repeating 105 × 68 m pitch (world coordinates), and
+    /// the one that counts is at an end of the player's tile, the tile the
+    /// page draws.
+    fn goal_in_play(&self) -> Goal {
+        let b = self.ball.state.position;
+        let r = self.history.back().map_or(b, |f| f.pose.root);
+        let g = goal_of_tile(
+            (r.x as f64 + self.origin.x) as f32,
+            (r.z as f64 + self.origin.y) as f32,
+            (b.z as f64 + self.origin.y) as f32,
+        );
         Goal {
             centre_x: (g.centre_x as f64 - self.origin.x) as f32,
             line_z: (g.line_z as f64 - self.origin.y) as f32,

@@ -563,3 +563,63 @@ fn switching_skills_every_four_seconds_with_an_arrow_held_keeps_the_plans() {
         n.last_rejection
     );
 }
+
+#[test]
+fn a_shot_from_twenty_metres_straight_on_scores() {
+    // The scripted approach of the page's e2e: dribble towards the goal at
+    // world z = −52.5 (the start faces it), steering back onto its axis,
+    // and shoot when 20 m out.
+    let p = planner(PlannerOptions::default());
+    for seed in 0..3 {
+        let mut c = Controller::new(
+            &StartMotion::standing(),
+            p.skeleton().clone(),
+            ControllerOptions {
+                seed,
+                ..Default::default()
+            },
+        );
+        let mut shot_at = None;
+        let mut root = glam::DVec3::ZERO;
+        let mut crossed = None;
+        for i in 0..30 * 16 {
+            if shot_at.is_none() && root.z <= -32.5 {
+                shot_at = Some(i);
+            }
+            let direction = if root.x > 0.5 && shot_at.is_none() {
+                Direction8::UpLeft
+            } else if root.x < -0.5 && shot_at.is_none() {
+                Direction8::UpRight
+            } else {
+                Direction8::Up
+            };
+            let skill = match shot_at {
+                Some(s) if i < s + 75 => Skill::Shoot,
+                _ => Skill::Dribble,
+            };
+            c.set_input(ControlInput {
+                direction: Some(direction),
+                skill,
+            });
+            let played = c.step_blocking(&p).expect("plan");
+            root = played.world_root();
+            let ball = played.world_ball();
+            if crossed.is_none() && ball.z < -52.5 {
+                crossed = Some(ball);
+            }
+            if shot_at.is_some_and(|s| i > s + 120) {
+                break;
+            }
+        }
+        let n = c.counters();
+        assert!(shot_at.is_some(), "seed {seed}: never got within 20 m");
+        assert_eq!(
+            (n.shots, n.goals),
+            (1, 1),
+            "seed {seed}: one shot, one goal (last shot {:.1} m/s, woodwork {}, \
+             the ball crossed the line at {crossed:?}; the player at {root:?})",
+            n.last_shot_mps,
+            n.woodwork
+        );
+    }
+}
