@@ -13,10 +13,12 @@
 //! smg bench latency [--seeds 3]
 //! ```
 
+mod alloc_count;
 mod backend;
 mod bench;
 mod bench_train;
 mod eval_cmd;
+mod fuzz_bench;
 mod latency;
 mod rollout_cmd;
 mod train_cmd;
@@ -126,8 +128,9 @@ struct RolloutCli {
 
 #[derive(Args)]
 struct BenchCli {
-    /// What to measure: models, replan, gemm or latency (frames from an
-    /// input change to the motion's response, diffusion vs motion matching).
+    /// What to measure: models, replan, gemm, latency (frames from an
+    /// input change to the motion's response, diffusion vs motion matching),
+    /// train or fuzz (every file loader against mutated inputs).
     what: String,
     /// Backends to measure.
     #[arg(long, default_value = "flex")]
@@ -153,6 +156,9 @@ struct BenchCli {
     /// Batch sizes (for `train`).
     #[arg(long, value_delimiter = ',', default_values_t = vec![32usize, 64])]
     batch: Vec<usize>,
+    /// Mutated inputs per loader (for `fuzz`).
+    #[arg(long, default_value_t = 100_000)]
+    cases: u64,
 }
 
 #[derive(Args)]
@@ -474,8 +480,9 @@ fn main() -> ExitCode {
             bench_train::run(&b.data, b.reps, &b.precision, &b.batch)
         }
         Command::Bench(b) if b.what == "latency" => latency::run(&b.weights, &b.data, b.seeds),
+        Command::Bench(b) if b.what == "fuzz" => fuzz_bench::run(b.cases, &b.weights),
         Command::Bench(b) => Err(format!(
-            "unknown benchmark {:?} (models, replan, gemm, latency, train)",
+            "unknown benchmark {:?} (models, replan, gemm, latency, train, fuzz)",
             b.what
         )),
         Command::Rollout(r) => rollout_cmd::run(&rollout_cmd::RolloutArgs {

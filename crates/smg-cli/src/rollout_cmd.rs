@@ -91,11 +91,16 @@ pub fn planner_options(
     })
 }
 
+/// Parses an input script, naming the file in any error.
+pub fn parse_script(text: &str, file: &std::path::Path) -> Result<InputScript, String> {
+    InputScript::from_json(text).map_err(|e| format!("{}: {e}", file.display()))
+}
+
 /// Runs the rollout.
 pub fn run(a: &RolloutArgs) -> Result<(), String> {
     let text =
         std::fs::read_to_string(&a.script).map_err(|e| format!("{}: {e}", a.script.display()))?;
-    let script = InputScript::from_json(&text).map_err(|e| e.to_string())?;
+    let script = parse_script(&text, &a.script)?;
     if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 3600.0) {
         return Err(format!("--seconds must be in (0, 3600], got {}", a.seconds));
     }

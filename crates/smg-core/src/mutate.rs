@@ -49,6 +49,123 @@ pub fn mutate(good: &[u8], rng: &mut Rng, head: Option<usize>) -> Vec<u8> {
     b
 }
 
+/// What a loader did with a run of mutated inputs ([`fuzz`]).
+#[derive(Clone, Debug, Default)]
+pub struct FuzzReport {
+    /// Inputs tried.
+    pub cases: u64,
+    /// Inputs the loader accepted (a mutation can leave a valid file).
+    pub accepted: u64,
+    /// Inputs it refused with an error.
+    pub refused: u64,
+    /// Cases (seeds) that panicked.
+    pub panics: Vec<u64>,
+    /// Refusals whose message does not name the file (case, message).
+    pub unnamed: Vec<(u64, String)>,
+    /// Distinct refusal messages (numbers and hex digests folded) and how often each came.
+    pub errors: std::collections::BTreeMap<String, u64>,
+    /// The largest input tried, bytes.
+    pub max_input_bytes: usize,
+    /// The largest peak allocation of one case, bytes (0 without a probe).
+    pub max_peak_bytes: usize,
+}
+
+/// Measures the memory one case allocates (the CLI's counting allocator);
+/// `start` resets the peak, `peak` reads it.
+pub trait AllocProbe {
+    /// Resets the peak to what is allocated now.
+    fn start(&self);
+    /// Bytes allocated at the peak since `start`, beyond what was allocated then.
+    fn peak(&self) -> usize;
+}
+
+/// No allocation measurement (tests).
+pub struct NoProbe;
+
+impl AllocProbe for NoProbe {
+    fn start(&self) {}
+    fn peak(&self) -> usize {
+        0
+    }
+}
+
+/// A refusal message with its numbers and digests folded, so that one kind
+/// of error counts once however many offsets and hashes it mentions.
+pub fn error_kind(message: &str) -> String {
+    let mut out = String::new();
+    let mut run = String::new();
+    let flush = |run: &mut String, out: &mut String| {
+        if run.is_empty() {
+            return;
+        }
+        let all_digits = run.chars().all(|c| c.is_ascii_digit());
+        out.push_str(if all_digits && run.len() < 8 {
+            "#"
+        } else {
+            "<hex>"
+        });
+        run.clear();
+    };
+    for c in message.chars() {
+        if c.is_ascii_hexdigit() {
+            run.push(c);
+            continue;
+        }
+        if run.len() >= 8 || run.chars().all(|c| c.is_ascii_digit()) {
+            flush(&mut run, &mut out);
+        } else {
+            out.push_str(&run);
+            run.clear();
+        }
+        out.push(c);
+    }
+    if run.len() >= 8 || run.chars().all(|c| c.is_ascii_digit()) {
+        flush(&mut run, &mut out);
+    } else {
+        out.push_str(&run);
+    }
+    out.chars().take(140).collect()
+}
+
+/// Feeds `cases` seeded mutations of `good` (see [`mutate`]; `head` as
+/// there) to `load`, catching panics. A refusal must mention `file` (when
+/// given) to count as named. Deterministic in `seed`: a failing case
+/// replays with `Rng::derive(seed, case)`.
+pub fn fuzz(
+    good: &[u8],
+    cases: u64,
+    seed: u64,
+    head: Option<usize>,
+    file: Option<&str>,
+    probe: &dyn AllocProbe,
+    load: impl Fn(&[u8]) -> Result<(), String>,
+) -> FuzzReport {
+    use std::panic::{catch_unwind, AssertUnwindSafe};
+    let mut r = FuzzReport {
+        cases,
+        ..FuzzReport::default()
+    };
+    for case in 0..cases {
+        let input = mutate(good, &mut Rng::derive(seed, case), head);
+        r.max_input_bytes = r.max_input_bytes.max(input.len());
+        probe.start();
+        let outcome = catch_unwind(AssertUnwindSafe(|| load(&input)));
+        r.max_peak_bytes = r.max_peak_bytes.max(probe.peak());
+        match outcome {
+            Ok(Ok(())) => r.accepted += 1,
+            Ok(Err(message)) => {
+                r.refused += 1;
+                if file.is_some_and(|f| !message.contains(f)) && r.unnamed.len() < 20 {
+                    r.unnamed.push((case, message.clone()));
+                }
+                *r.errors.entry(error_kind(&message)).or_default() += 1;
+            }
+            Err(_) => r.panics.push(case),
+        }
+    }
+    r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -66,5 +183,37 @@ mod tests {
             differing > 40,
             "{differing} of 50 mutations changed the input"
         );
+    }
+
+    #[test]
+    fn error_kinds_fold_numbers_and_digests() {
+        assert_eq!(
+            error_kind("offset 1234 past the end (5678 bytes)"),
+            "offset # past the end (# bytes)"
+        );
+        assert_eq!(
+            error_kind("sha cc62e90450db00933bb3 is not deadbeef00"),
+            "sha <hex> is not <hex>"
+        );
+        assert_eq!(error_kind("a bad header"), "a bad header");
+    }
+
+    #[test]
+    fn fuzz_counts_refusals_panics_and_unnamed_errors() {
+        let good: Vec<u8> = (0..64u8).collect();
+        let r = fuzz(&good, 200, 7, None, Some("f.bin"), &NoProbe, |b| {
+            if b.len() < 10 {
+                panic!("too short");
+            }
+            match b.len() % 3 {
+                0 => Ok(()),
+                1 => Err(format!("f.bin: {} bytes", b.len())),
+                _ => Err("no name".into()),
+            }
+        });
+        assert_eq!(r.cases, 200);
+        assert_eq!(r.accepted + r.refused + r.panics.len() as u64, 200, "{r:?}");
+        assert!(!r.panics.is_empty() && !r.unnamed.is_empty());
+        assert!(r.errors.contains_key("f.bin: # bytes"));
     }
 }

@@ -1,35 +1,44 @@
 //! Hostile files: seeded random and mutated inputs (truncations, bit flips,
 //! overwritten spans, inserted and random bytes) for the Soccer-X importer
 //! (torch zip and its pickle reader) and the dataset loader. Every input
-//! must give a value or an error: never a panic, an abort or a hang.
+//! must give a value or an error that names the file: never a panic, an
+//! abort or a hang. `smg bench fuzz` runs the same with 100 000 cases each.
 
-use smg_core::mutate::mutate;
-use smg_core::Rng;
+use smg_core::mutate::{fuzz, NoProbe};
 use smg_data::dataset::Dataset;
 use smg_data::import::pickle::unpickle;
 use smg_data::import::soccer_x::{clip_from_bytes, ImportOptions};
 use smg_data::synth::{generate, SynthConfig};
 use std::io::Read;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 const GOOD_CLIP: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../tests/fixtures/soccer_x/good/player01/dribble_001.pt"
 );
 
-/// Runs `f` on `cases` mutations of `good`; fails on the first panic with
-/// the case's seed, so it can be replayed.
-fn survive(name: &str, good: &[u8], cases: u64, f: impl Fn(&[u8])) {
-    for case in 0..cases {
-        let mut rng = Rng::derive(0x0405_711E, case);
-        let input = mutate(good, &mut rng, Some(512));
-        let r = catch_unwind(AssertUnwindSafe(|| f(&input)));
-        assert!(
-            r.is_ok(),
-            "{name}: case {case} ({} bytes) panicked",
-            input.len()
-        );
-    }
+/// Runs `load` on `cases` mutations of `good`: no panic, and (with `file`)
+/// every refusal names the file. Prints the distinct errors seen.
+fn survive(
+    name: &str,
+    good: &[u8],
+    cases: u64,
+    file: Option<&str>,
+    load: impl Fn(&[u8]) -> Result<(), String>,
+) {
+    let r = fuzz(good, cases, 0x0405_711E, Some(512), file, &NoProbe, load);
+    println!(
+        "{name}: {} cases, {} accepted, {} refused, {} distinct errors",
+        r.cases,
+        r.accepted,
+        r.refused,
+        r.errors.len()
+    );
+    assert!(r.panics.is_empty(), "{name}: cases {:?} panicked", r.panics);
+    assert!(
+        r.unnamed.is_empty(),
+        "{name}: refusals that do not name the file: {:?}",
+        r.unnamed
+    );
 }
 
 fn pickle_of(torch_zip: &[u8]) -> Vec<u8> {
@@ -49,8 +58,10 @@ fn pickle_of(torch_zip: &[u8]) -> Vec<u8> {
 fn the_importer_survives_mutated_torch_files() {
     let good = std::fs::read(GOOD_CLIP).expect("fixture");
     assert!(clip_from_bytes(&good, "good.pt", 1, &ImportOptions::default()).is_ok());
-    survive("torch zip", &good, 400, |b| {
-        let _ = clip_from_bytes(b, "mutated.pt", 1, &ImportOptions::default());
+    survive("torch zip", &good, 400, Some("mutated.pt"), |b| {
+        clip_from_bytes(b, "mutated.pt", 1, &ImportOptions::default())
+            .map(|_| ())
+            .map_err(|e| e.to_string())
     });
 }
 
@@ -58,8 +69,8 @@ fn the_importer_survives_mutated_torch_files() {
 fn the_pickle_reader_survives_mutated_pickles() {
     let good = pickle_of(&std::fs::read(GOOD_CLIP).expect("fixture"));
     assert!(unpickle(&good).is_ok());
-    survive("pickle", &good, 2000, |b| {
-        let _ = unpickle(b);
+    survive("pickle", &good, 2000, None, |b| {
+        unpickle(b).map(|_| ()).map_err(|e| e.to_string())
     });
 }
 
@@ -78,7 +89,9 @@ fn the_dataset_loader_survives_mutated_files() {
         .to_bytes()
         .expect("bytes");
     assert!(Dataset::from_bytes(&good, "good").is_ok());
-    survive("dataset", &good, 300, |b| {
-        let _ = Dataset::from_bytes(b, "mutated");
+    survive("dataset", &good, 300, Some("mutated.safetensors"), |b| {
+        Dataset::from_bytes(b, "mutated.safetensors")
+            .map(|_| ())
+            .map_err(|e| e.to_string())
     });
 }

@@ -3,7 +3,7 @@
 //! scripts. Every input gives a planner or an error: never a panic.
 
 use burn::tensor::Device;
-use smg_core::mutate::mutate;
+use smg_core::mutate::{fuzz, mutate, NoProbe};
 use smg_core::Rng;
 use smg_runtime::script::InputScript;
 use smg_runtime::{Planner, PlannerOptions};
@@ -21,24 +21,47 @@ fn the_weights_loader_survives_mutated_files() {
     assert!(
         Planner::from_bytes(&tgm, &mdm, (None, None), &device, PlannerOptions::default()).is_ok()
     );
-    let mut refused = 0;
-    for case in 0..60u64 {
-        let mut rng = Rng::derive(0x0EE1_6475, case);
-        // Alternate which file is damaged; edits favour the header.
-        let (t, m) = if case % 2 == 0 {
-            (mutate(&tgm, &mut rng, Some(4096)), mdm.clone())
-        } else {
-            (tgm.clone(), mutate(&mdm, &mut rng, Some(4096)))
-        };
-        let r = catch_unwind(AssertUnwindSafe(|| {
-            Planner::from_bytes(&t, &m, (None, None), &device, PlannerOptions::default()).is_err()
-        }));
-        match r {
-            Ok(err) => refused += err as usize,
-            Err(_) => panic!("weights: case {case} panicked"),
-        }
+    let load = |t: &[u8], m: &[u8]| {
+        Planner::from_bytes(t, m, (None, None), &device, PlannerOptions::default())
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    // Each file damaged in turn; edits favour the header. A refusal names
+    // the model whose file it was.
+    let tgm_damaged = fuzz(
+        &tgm,
+        30,
+        0x0EE1_6475,
+        Some(4096),
+        Some("trajectory (tgm)"),
+        &NoProbe,
+        |b| load(b, &mdm),
+    );
+    let mdm_damaged = fuzz(
+        &mdm,
+        30,
+        0x0EE1_6476,
+        Some(4096),
+        Some("motion (mdm)"),
+        &NoProbe,
+        |b| load(&tgm, b),
+    );
+    for (name, r) in [("tgm", &tgm_damaged), ("mdm", &mdm_damaged)] {
+        println!(
+            "{name}: {} refused of {}, {} distinct errors",
+            r.refused,
+            r.cases,
+            r.errors.len()
+        );
+        assert!(r.panics.is_empty(), "{name}: cases {:?} panicked", r.panics);
+        assert!(
+            r.unnamed.is_empty(),
+            "{name}: refusals that do not say which model: {:?}",
+            r.unnamed
+        );
     }
     // Most damage is caught (a flipped bit inside a weight can be a valid file).
+    let refused = tgm_damaged.refused + mdm_damaged.refused;
     assert!(
         refused >= 30,
         "only {refused} of 60 damaged files were refused"

@@ -1,0 +1,308 @@
+//! `smg bench fuzz`: every loader a user can feed a file to, against seeded
+//! mutations of real inputs (truncations, bit flips, overwritten spans,
+//! inserted junk, huge length-like values, random bytes: `smg_core::mutate`),
+//! 100 000 cases each by default. Reports accepted / refused / panicked
+//! inputs, the distinct errors, refusals that do not name the file, and the
+//! largest allocation one case made (the binary's counting allocator).
+//! CI runs the same loaders with a few thousand cases (`hostile_files.rs` in
+//! smg-data and smg-runtime).
+
+use crate::alloc_count::COUNTING;
+use burn::tensor::Device;
+use smg_core::mutate::{fuzz, AllocProbe, FuzzReport};
+use smg_data::dataset::Dataset;
+use smg_data::import::pickle::unpickle;
+use smg_data::import::soccer_x::{clip_from_bytes, ImportOptions};
+use smg_data::synth::{generate, SynthConfig};
+use smg_model::weights::{load_mdm, load_tgm, save, ModelKind, Precision, WeightsMeta};
+use smg_model::{MdmConfig, TgmConfig};
+use smg_runtime::{Planner, PlannerOptions};
+use std::io::Read;
+use std::path::Path;
+use std::time::Instant;
+
+/// Peak allocation per case from the counting allocator.
+struct Counting;
+
+impl AllocProbe for Counting {
+    fn start(&self) {
+        COUNTING.reset_peak();
+    }
+    fn peak(&self) -> usize {
+        COUNTING.peak_above_start()
+    }
+}
+
+/// A loader's bound on what one case may allocate: `per_input` times the
+/// input's size plus `fixed` bytes.
+struct Bound {
+    per_input: usize,
+    fixed: usize,
+}
+
+struct Row {
+    name: &'static str,
+    report: FuzzReport,
+    bound: Bound,
+    seconds: f64,
+}
+
+fn pickle_of(torch_zip: &[u8]) -> Result<Vec<u8>, String> {
+    let mut zip =
+        zip::ZipArchive::new(std::io::Cursor::new(torch_zip)).map_err(|e| e.to_string())?;
+    for i in 0..zip.len() {
+        let mut f = zip.by_index(i).map_err(|e| e.to_string())?;
+        if f.name().is_ok_and(|n| n.ends_with("data.pkl")) {
+            let mut out = Vec::new();
+            f.read_to_end(&mut out).map_err(|e| e.to_string())?;
+            return Ok(out);
+        }
+    }
+    Err("the fixture has no data.pkl".into())
+}
+
+/// Small weight files of both models (1 layer, width 32) with the committed
+/// weights' normalisation: the loader's work per case stays small, so
+/// 100 000 cases run in minutes.
+fn small_weights(weights: &Path) -> Result<(Vec<u8>, Vec<u8>), String> {
+    let device = Device::flex();
+    let read = |f: &str| {
+        std::fs::read(weights.join(f)).map_err(|e| format!("{}: {e}", weights.join(f).display()))
+    };
+    let (_, tgm_meta) =
+        load_tgm(&read("tgm.safetensors")?, None, &device).map_err(|e| e.to_string())?;
+    let (_, mdm_meta) =
+        load_mdm(&read("mdm.safetensors")?, None, &device).map_err(|e| e.to_string())?;
+    let tgm_cfg = TgmConfig {
+        layers: 1,
+        heads: 2,
+        d_model: 32,
+        d_ff: 64,
+        ..tgm_meta.config.clone()
+    };
+    let mdm_cfg = MdmConfig {
+        layers: 1,
+        heads: 2,
+        d_model: 32,
+        d_ff: 64,
+        ..mdm_meta.config.clone()
+    };
+    let tgm = save(
+        &tgm_cfg.init(&device),
+        ModelKind::Tgm,
+        &WeightsMeta {
+            config: tgm_cfg,
+            ..tgm_meta
+        },
+        Precision::F16,
+    )
+    .map_err(|e| e.to_string())?;
+    let mdm = save(
+        &mdm_cfg.init(&device),
+        ModelKind::Mdm,
+        &WeightsMeta {
+            config: mdm_cfg,
+            ..mdm_meta
+        },
+        Precision::F16,
+    )
+    .map_err(|e| e.to_string())?;
+    Ok((tgm, mdm))
+}
+
+/// Runs every loader for `cases` mutations each and prints the table.
+pub fn run(cases: u64, weights: &Path) -> Result<(), String> {
+    let fixture = Path::new("tests/fixtures/soccer_x/good/player01/dribble_001.pt");
+    let clip = std::fs::read(fixture)
+        .map_err(|e| format!("{}: {e} (run from the repository root)", fixture.display()))?;
+    let pickle = pickle_of(&clip)?;
+    let dataset = Dataset::build(
+        generate(
+            &SynthConfig {
+                frames: 1_500,
+                seed: 9,
+                players: 4,
+            },
+            &|_| {},
+        ),
+        9,
+        "fuzz".into(),
+    )
+    .and_then(|d| d.to_bytes())
+    .map_err(|e| e.to_string())?;
+    let script_path = Path::new("tests/fixtures/rollout/dribble_turn_shoot.json");
+    let script =
+        std::fs::read(script_path).map_err(|e| format!("{}: {e}", script_path.display()))?;
+    let (tgm, mdm) = small_weights(weights)?;
+    let device = Device::flex();
+    let planner = |t: &[u8], m: &[u8]| {
+        Planner::from_bytes(t, m, (None, None), &device, PlannerOptions::default())
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    // Panics are counted, not printed.
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let mut rows = Vec::new();
+    let mut go = |name: &'static str,
+                  good: &[u8],
+                  head: Option<usize>,
+                  file: Option<&str>,
+                  bound: Bound,
+                  load: &dyn Fn(&[u8]) -> Result<(), String>| {
+        let t0 = Instant::now();
+        let report = fuzz(
+            good,
+            cases,
+            0xF022_0000 + rows.len() as u64,
+            head,
+            file,
+            &Counting,
+            load,
+        );
+        eprintln!(
+            "{name}: {} cases in {:.0} s",
+            report.cases,
+            t0.elapsed().as_secs_f64()
+        );
+        rows.push(Row {
+            name,
+            report,
+            bound,
+            seconds: t0.elapsed().as_secs_f64(),
+        });
+    };
+    go(
+        "Soccer-X torch zip (importer)",
+        &clip,
+        Some(512),
+        Some("mutated.pt"),
+        Bound {
+            per_input: 64,
+            fixed: 8 << 20,
+        },
+        &|b| {
+            clip_from_bytes(b, "mutated.pt", 1, &ImportOptions::default())
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        },
+    );
+    go(
+        "pickle reader (inside the importer)",
+        &pickle,
+        Some(512),
+        None,
+        Bound {
+            per_input: 64,
+            fixed: 8 << 20,
+        },
+        &|b| unpickle(b).map(|_| ()).map_err(|e| e.to_string()),
+    );
+    go(
+        "dataset loader",
+        &dataset,
+        Some(512),
+        Some("mutated.safetensors"),
+        Bound {
+            per_input: 16,
+            fixed: 8 << 20,
+        },
+        &|b| {
+            Dataset::from_bytes(b, "mutated.safetensors")
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        },
+    );
+    go(
+        "weights loader, trajectory file",
+        &tgm,
+        Some(4096),
+        Some("trajectory (tgm)"),
+        Bound {
+            per_input: 64,
+            fixed: 32 << 20,
+        },
+        &|b| planner(b, &mdm),
+    );
+    go(
+        "weights loader, motion file",
+        &mdm,
+        Some(4096),
+        Some("motion (mdm)"),
+        Bound {
+            per_input: 64,
+            fixed: 32 << 20,
+        },
+        &|b| planner(&tgm, b),
+    );
+    go(
+        "rollout script parser",
+        &script,
+        None,
+        Some("mutated.json"),
+        Bound {
+            per_input: 64,
+            fixed: 1 << 20,
+        },
+        &|b| {
+            crate::rollout_cmd::parse_script(&String::from_utf8_lossy(b), Path::new("mutated.json"))
+                .map(|_| ())
+        },
+    );
+    std::panic::set_hook(hook);
+
+    println!("| loader | cases | accepted | refused | panics | distinct errors | refusals not naming the file | largest input | largest allocation of one case (bound) | s |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let mut failed = Vec::new();
+    for r in &rows {
+        let f = &r.report;
+        let bound = r.bound.per_input * f.max_input_bytes + r.bound.fixed;
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1} KiB | {:.1} MiB ({:.0} MiB) | {:.0} |",
+            r.name,
+            f.cases,
+            f.accepted,
+            f.refused,
+            f.panics.len(),
+            f.errors.len(),
+            f.unnamed.len(),
+            f.max_input_bytes as f64 / 1024.0,
+            f.max_peak_bytes as f64 / (1 << 20) as f64,
+            bound as f64 / (1 << 20) as f64,
+            r.seconds
+        );
+        if !f.panics.is_empty() {
+            failed.push(format!(
+                "{}: cases {:?} panicked",
+                r.name,
+                &f.panics[..f.panics.len().min(5)]
+            ));
+        }
+        if !f.unnamed.is_empty() {
+            failed.push(format!(
+                "{}: refusals not naming the file, e.g. {:?}",
+                r.name, f.unnamed[0]
+            ));
+        }
+        if f.max_peak_bytes > bound {
+            failed.push(format!(
+                "{}: one case allocated {} bytes (bound {bound})",
+                r.name, f.max_peak_bytes
+            ));
+        }
+    }
+    println!();
+    for r in &rows {
+        let mut common: Vec<_> = r.report.errors.iter().collect();
+        common.sort_by(|a, b| b.1.cmp(a.1));
+        println!("{} — most common errors:", r.name);
+        for (e, n) in common.iter().take(3) {
+            println!("  {n} × {e}");
+        }
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(failed.join("\n"))
+    }
+}
