@@ -420,6 +420,41 @@ async function main() {
     await p.close();
   }
 
+  // 7. A lost WebGPU device (SwiftShader's WebGPU here; a GPU reset on a real
+  // machine): the session moves to the CPU backend with a note, keeps its
+  // motion, and loses at most one plan.
+  const gpuPage = await ctx.newPage();
+  const gpuErrors = [];
+  gpuPage.on('pageerror', (e) => gpuErrors.push(String(e)));
+  // Two denoising steps: software WebGPU is slow, and this is about the switch.
+  const gpuStart = Date.now();
+  await gpuPage.goto(`${base}/index.html?backend=webgpu&quality=low&seed=5&steps=2`);
+  let g = await waitReady(gpuPage, 240000);
+  const gpuReadyMs = Date.now() - gpuStart;
+  if (g.stats?.backend === 'webgpu') {
+    const gpuBefore = g;
+    await gpuPage.evaluate(() => document.querySelector('smg-playground').loseDeviceForTest());
+    let moved = g;
+    const lostAt = Date.now();
+    while (Date.now() - lostAt < 60000) {
+      moved = await state(gpuPage);
+      if (moved.stats?.backend === 'cpu' || moved.errors.length) break;
+      await gpuPage.waitForTimeout(200);
+    }
+    const switchMs = Date.now() - lostAt;
+    await gpuPage.waitForTimeout(3000);
+    const gpuAfter = await state(gpuPage);
+    const gpuNote = await gpuPage.evaluate(() => document.querySelector('smg-playground').shadowRoot.querySelector('.note').textContent);
+    const lostPlans = (gpuAfter.stats?.counters.rejected ?? 0) - (gpuBefore.stats?.counters.rejected ?? 0);
+    check('a lost WebGPU device moves the session to the CPU backend with a note, losing at most one plan',
+      gpuAfter.stats?.backend === 'cpu' && gpuAfter.stats?.backendSwitches === 1 && /device was lost/.test(gpuNote) && !gpuAfter.errors.length && gpuAfter.frames > moved.frames && lostPlans <= 1 && gpuAfter.finite && gpuErrors.length === 0,
+      `WebGPU (software) playing after ${(gpuReadyMs / 1000).toFixed(0)} s; backend ${gpuBefore.stats?.backend} → ${gpuAfter.stats?.backend} ${switchMs} ms after the device was destroyed; plans discarded ${lostPlans}; frames ${gpuBefore.frames} → ${moved.frames} → ${gpuAfter.frames} (3 s later); note "${gpuNote}"; errors ${JSON.stringify([...gpuAfter.errors, ...gpuErrors].slice(0, 2))}`);
+  } else {
+    check('a lost WebGPU device moves the session to the CPU backend with a note, losing at most one plan', false,
+      `the page did not start on WebGPU here: backend ${g.stats?.backend}, errors ${JSON.stringify(g.errors)}`);
+  }
+  await gpuPage.close();
+
   await writeFile(join(shots, 'e2e-report.json'), JSON.stringify({ date: new Date().toISOString(), results }, null, 2));
   await ctx.close();
   server.close();

@@ -30,6 +30,8 @@ export interface Stats {
   splices?: number;
   /** Frames those replaced. */
   replacedFrames?: number;
+  /** Times the session moved to another device (a lost WebGPU device). */
+  backendSwitches?: number;
 }
 
 /** Where the start-up time went in the worker, ms from the init message.
@@ -55,7 +57,9 @@ export type ToWorker =
    *  it and a replan's margin are replaced (a 'frames' reply restarts there). */
   | { type: 'input'; direction: string; skill: string; shown: number }
   | { type: 'need'; count: number }
-  | { type: 'bvh'; seconds: number };
+  | { type: 'bvh'; seconds: number }
+  /** A test hook: destroys the worker's WebGPU devices, as a GPU reset would. */
+  | { type: 'loseDevice' };
 
 export type FromWorker =
   | { type: 'booted' }
@@ -63,6 +67,8 @@ export type FromWorker =
   /** `wasmBytes`: the worker's wasm linear memory, bytes. */
   | { type: 'frames'; frames: Frame[]; stats: Stats; workerMs: number; wasmBytes: number }
   | { type: 'bvh'; text: string }
+  /** Something the page should say, play going on (a lost device and the switch to the CPU). */
+  | { type: 'notice'; message: string }
   | { type: 'error'; message: string };
 
 export const SKILLS = ['dribble', 'trick', 'shoot', 'stand', 'celebrate', 'move'] as const;

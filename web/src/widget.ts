@@ -97,6 +97,8 @@ export class SmgPlayground extends HTMLElement {
   private errors: string[] = [];
   /** Parameters that were not understood and the fallback taken (shown in the note). */
   private warnings: string[] = [];
+  /** The worker's note at start-up (the backend it chose and why). */
+  private readyNote = '';
   /** Whether the HUD shows the engine figures (key E, or the help panel's button). */
   private showEngine = false;
   private workerMs = 0;
@@ -261,6 +263,7 @@ export class SmgPlayground extends HTMLElement {
         this.ready = true;
         this.startup = m.startup;
         this.readyMs = performance.now() - this.startedAt;
+        this.readyNote = m.note;
         this.note.textContent = [m.note, ...this.warnings].join(' · ');
         this.status.textContent = 'Generating the first frames…';
         this.sendInput();
@@ -281,6 +284,10 @@ export class SmgPlayground extends HTMLElement {
         break;
       case 'bvh':
         download(new Blob([m.text], { type: 'text/plain' }), 'smgdiff-playground.bvh');
+        break;
+      case 'notice':
+        this.warnings.push(m.message);
+        this.note.textContent = [this.readyNote, ...this.warnings].join(' · ');
         break;
       case 'error':
         this.fail(m.message);
@@ -498,6 +505,11 @@ export class SmgPlayground extends HTMLElement {
     const r = { ...this.scene.measureDraw(rounds, perRound), width: c.width, height: c.height };
     this.scene.setRenderScale(this.governor.scale);
     return r;
+  }
+
+  /** A test hook: destroys the worker's WebGPU device, as a GPU reset would (the session moves to the CPU). */
+  loseDeviceForTest() {
+    this.post({ type: 'loseDevice' });
   }
 
   /** Clears the frame-gap record (for soak tests). */

@@ -9,6 +9,46 @@ let pg: Playground | null = null;
 /** The module's linear memory (its size is reported with every batch). */
 let wasmMemory: WebAssembly.Memory | null = null;
 let busy = false;
+/** The backend the session runs on now, and the weight bytes (kept to rebuild on the CPU). */
+let backend: 'cpu' | 'webgpu' = 'cpu';
+let weights: { tgm: ArrayBuffer; mdm: ArrayBuffer } | null = null;
+/** Why the WebGPU device was lost (null while it is not). */
+let lostReason: string | null = null;
+/** The GPU devices this worker made (wgpu asks through navigator.gpu). */
+const devices: { destroy(): void; lost: Promise<unknown> }[] = [];
+
+/** Watches every GPU device wgpu creates here for loss (a GPU reset, a driver update, `destroy()`). */
+function watchDevices() {
+  // eslint-disable-next-line @typescript-eslint/no-explicit-any
+  const gpu = (navigator as any).gpu;
+  if (!gpu) return;
+  const requestAdapter = gpu.requestAdapter.bind(gpu);
+  // eslint-disable-next-line @typescript-eslint/no-explicit-any
+  gpu.requestAdapter = async (options?: unknown): Promise<any> => {
+    const adapter = await requestAdapter(options);
+    if (!adapter) return adapter;
+    const requestDevice = adapter.requestDevice.bind(adapter);
+    // eslint-disable-next-line @typescript-eslint/no-explicit-any
+    adapter.requestDevice = async (descriptor?: unknown): Promise<any> => {
+      const device = await requestDevice(descriptor);
+      devices.push(device);
+      device.lost.then((info: { reason?: string; message?: string }) => {
+        lostReason = info.message || info.reason || 'unknown reason';
+      });
+      return device;
+    };
+    return adapter;
+  };
+}
+watchDevices();
+
+/** After a lost device: the same session, its models loaded again on the CPU. */
+function moveToCpu() {
+  if (!pg || !weights) return;
+  pg.switchToCpu(new Uint8Array(weights.tgm), new Uint8Array(weights.mdm));
+  backend = 'cpu';
+  post({ type: 'notice', message: `the WebGPU device was lost (${lostReason}): switched to the CPU backend` });
+}
 const queue: ToWorker[] = [];
 const post = (m: FromWorker) => (self as unknown as Worker).postMessage(m);
 
@@ -60,6 +100,8 @@ async function handle(m: ToWorker) {
       ]);
       const t1 = performance.now();
       const w = m.weights;
+      backend = choice.backend;
+      weights = { tgm: w.tgm, mdm: w.mdm };
       pg = await Playground.create(new Uint8Array(w.tgm), new Uint8Array(w.mdm), choice.backend, { ...m.options, tgmSha256: w.tgmSha256, mdmSha256: w.mdmSha256 });
       // On WebGPU the first replan compiles the shaders: do it now, not in
       // the first frames the player sees.
@@ -76,7 +118,16 @@ async function handle(m: ToWorker) {
     case 'need': {
       if (!pg) return;
       const t0 = performance.now();
-      const packed = await pg.advance(m.count);
+      if (lostReason !== null && backend === 'webgpu') moveToCpu();
+      let packed: Float64Array;
+      try {
+        packed = await pg.advance(m.count);
+      } catch (e) {
+        // Lost in the middle of a replan: once more on the CPU.
+        if (lostReason === null || backend !== 'webgpu') throw e;
+        moveToCpu();
+        packed = await pg.advance(m.count);
+      }
       const frames = unpack(packed, Playground.frameStride());
       const stats = JSON.parse(pg.stats()) as Stats;
       post({ type: 'frames', frames, stats, workerMs: performance.now() - t0, wasmBytes: wasmMemory?.buffer.byteLength ?? 0 });
@@ -84,6 +135,12 @@ async function handle(m: ToWorker) {
     }
     case 'bvh':
       if (pg) post({ type: 'bvh', text: pg.exportBvh(m.seconds) });
+      break;
+    case 'loseDevice':
+      // A test hook: what a GPU reset between two replans does (the loss
+      // is signalled before the next request is handled).
+      for (const d of devices) d.destroy();
+      await Promise.all(devices.map((d) => d.lost));
       break;
   }
 }

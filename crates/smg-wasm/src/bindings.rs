@@ -56,6 +56,16 @@ impl Playground {
         Ok(Playground { session })
     }
 
+    /// Moves the session to the CPU backend (after the WebGPU device was
+    /// lost): the models load again from the same weight bytes; play
+    /// continues from the frame it reached.
+    #[wasm_bindgen(js_name = switchToCpu)]
+    pub fn switch_to_cpu(&mut self, tgm: Vec<u8>, mdm: Vec<u8>) -> Result<(), JsError> {
+        self.session
+            .switch_backend(&tgm, &mdm, &Device::flex(), "cpu")
+            .map_err(|e| JsError::new(&e.to_string()))
+    }
+
     /// Sets the held direction ("up", "up-right", …, or "" for none) and the skill name.
     #[wasm_bindgen(js_name = setInput)]
     pub fn set_input(&mut self, direction: String, skill: String) -> Result<(), JsError> {

@@ -135,6 +135,8 @@ pub struct SessionStats {
     pub splices: u64,
     /// Generated frames those rewinds replaced.
     pub replaced_frames: u64,
+    /// Times the session moved to another device (a lost WebGPU device).
+    pub backend_switches: u64,
 }
 
 /// Timings of [`Session::bench_replans`], ms.
@@ -178,6 +180,8 @@ pub struct Session {
     replaced_frames: u64,
     pacing: Pacing,
     backend: String,
+    /// Times the session moved to another device (a lost WebGPU device).
+    backend_switches: u64,
     last_plan: Option<PlanTimings>,
     /// The last 20 replans at the current steps.
     recent: Vec<PlanTimings>,
@@ -253,9 +257,32 @@ impl Session {
             replaced_frames: 0,
             pacing,
             backend: backend.to_string(),
+            backend_switches: 0,
             last_plan: None,
             recent: Vec::new(),
         })
+    }
+
+    /// Moves the session to another device (after a lost WebGPU device, to
+    /// the CPU): the models load again from the weight bytes onto `device`
+    /// with the planner's current options (steps and guidance as paced);
+    /// the controller, its queued plan and the played frames stay as they
+    /// are, so play continues from the frame it reached. On an error the
+    /// session keeps its old planner.
+    pub fn switch_backend(
+        &mut self,
+        tgm: &[u8],
+        mdm: &[u8],
+        device: &Device,
+        backend: &str,
+    ) -> Result<(), SessionError> {
+        let planner = Planner::from_bytes(tgm, mdm, (None, None), device, *self.planner.options())?;
+        self.planner = planner;
+        self.backend = backend.to_string();
+        self.backend_switches += 1;
+        // Timings from the old device say nothing about the new one.
+        self.recent.clear();
+        Ok(())
     }
 
     /// Sets the held direction (or none) and the skill by name.
@@ -439,6 +466,7 @@ impl Session {
             steps: self.planner.steps(),
             splices: self.splices,
             replaced_frames: self.replaced_frames,
+            backend_switches: self.backend_switches,
         }
     }
 

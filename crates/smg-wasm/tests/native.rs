@@ -256,3 +256,37 @@ fn an_input_change_replaces_the_frames_not_yet_shown_and_plays_on_smoothly() {
     assert_eq!(a.set_input_at("right", "dribble", 25).unwrap(), None);
     assert_eq!(a.set_input_at("left", "dribble", 500).unwrap(), None);
 }
+
+#[test]
+fn switching_the_backend_mid_session_plays_on_from_the_frame_reached() {
+    // What the worker does when the WebGPU device is lost: the models load
+    // again onto the CPU and play continues. Switched onto the same CPU
+    // device, the motion is exactly the unswitched one.
+    let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+    let run = |switch: bool| {
+        let mut s = Session::new(&t, &m, &golden::options(), &Device::flex(), "webgpu").unwrap();
+        s.set_input("right", "dribble").unwrap();
+        let mut frames = futures_lite::future::block_on(s.advance(40)).unwrap();
+        if switch {
+            s.switch_backend(&t, &m, &Device::flex(), "cpu").unwrap();
+        }
+        frames.extend(futures_lite::future::block_on(s.advance(40)).unwrap());
+        (Golden::from_frames(&frames), s.stats())
+    };
+    let (plain, plain_stats) = run(false);
+    let (switched, stats) = run(true);
+    assert_eq!(plain_stats.backend, "webgpu");
+    assert_eq!((stats.backend.as_str(), stats.backend_switches), ("cpu", 1));
+    assert_eq!(stats.counters.rejected, 0, "no plan lost to the switch");
+    assert!(
+        plain.max_difference(&switched) < 1e-6,
+        "the switched session plays the same frames: {} m apart",
+        plain.max_difference(&switched)
+    );
+    // Bad bytes leave the session as it was.
+    let mut s = Session::new(&t, &m, &golden::options(), &Device::flex(), "webgpu").unwrap();
+    assert!(s
+        .switch_backend(&t[..4096], &m, &Device::flex(), "cpu")
+        .is_err());
+    assert_eq!(s.stats().backend, "webgpu");
+}
