@@ -122,14 +122,13 @@ async function main() {
   await page.keyboard.press('Space');
   const shotAt = Date.now();
   let scored = from;
-  let pictured = false;
   while (Date.now() - shotAt < 8000) {
     scored = await state(page);
-    if (!pictured && scored.ballSpeed > 10 && scored.ball[1] < -40) {
+    if ((scored.stats?.counters.goals ?? 0) >= 1 && /goals 1/.test(scored.hud)) {
+      // The ball in the net, the HUD counting it.
       await page.screenshot({ path: join(shots, 'playground-goal.png') });
-      pictured = true;
+      break;
     }
-    if ((scored.stats?.counters.goals ?? 0) >= 1 && /goals 1/.test(scored.hud)) break;
     await page.waitForTimeout(50);
   }
   await page.keyboard.up('ArrowUp');

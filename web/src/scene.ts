@@ -133,6 +133,15 @@ export class PlayScene {
     this.pitch.rotation.x = -Math.PI / 2;
     this.pitch.receiveShadow = true;
     this.field.add(this.pitch);
+    // Grass beyond the lines to the horizon (it fades into the fog), drawn
+    // first and without depth so the pitch always lies on top of it.
+    const runOff = material({ color: '#2f7d3a', roughness: 1 });
+    runOff.depthWrite = false;
+    const surround = new THREE.Mesh(new THREE.PlaneGeometry(600, 600), runOff);
+    surround.rotation.x = -Math.PI / 2;
+    surround.position.y = -0.01;
+    surround.renderOrder = -1;
+    this.field.add(surround);
     // A goal at each end (crates/smg-physics/src/goal.rs has the same sizes).
     for (const end of [-1, 1]) {
       const g = goalMesh(low);
