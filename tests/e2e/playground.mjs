@@ -362,7 +362,9 @@ async function main() {
   // 5b. A docs page with four widgets: the weights and the module are fetched
   // once; off-screen widgets pause; the visible widget's render loop keeps the
   // slow-frame share of a page with one widget (the same page with the other
-  // three removed, measured next in the same run).
+  // three removed, measured next in the same run), within 3 points: the two
+  // 20 s windows differ in what else the machine does (0.1 % vs 0.0 % here
+  // when quiet); four widgets all planning and drawing would be far worse.
   const docs = await ctx.newPage();
   const docsErrors = [];
   docs.on('pageerror', (e) => docsErrors.push(String(e)));
@@ -391,7 +393,7 @@ async function main() {
   const one = await measure(20000);
   const fmt = (m) => `${(m.share * 100).toFixed(1)} % of ${m.frames} render frames over 100 ms (largest gap ${m.gap.toFixed(0)} ms), ${m.played} motion frames played`;
   check('a docs page with four widgets fetches the weights and the module once and keeps the visible widget as smooth as one widget',
-    count('mdm.safetensors') === 1 && count('tgm.safetensors') === 1 && count('.wasm') === 1 && four.share <= one.share + 0.02 && four.played >= 450 && docsErrors.length === 0,
+    count('mdm.safetensors') === 1 && count('tgm.safetensors') === 1 && count('.wasm') === 1 && four.share <= one.share + 0.03 && four.played >= 450 && docsErrors.length === 0,
     `fetched mdm ${count('mdm.safetensors')}×, tgm ${count('tgm.safetensors')}×, wasm ${count('.wasm')}× for 4 widgets; widgets active ${JSON.stringify(others.map((o) => o.active))}; four widgets: ${fmt(four)}; one widget: ${fmt(one)}; page errors ${JSON.stringify(docsErrors.slice(0, 2))}`);
   await docs.close();
 

@@ -40,6 +40,16 @@ struct Bound {
     fixed: usize,
 }
 
+/// The loaders, in the order they run (their seeds follow it).
+const LOADERS: [&str; 6] = [
+    "Soccer-X torch zip (importer)",
+    "pickle reader (inside the importer)",
+    "dataset loader",
+    "weights loader, trajectory file",
+    "weights loader, motion file",
+    "rollout script parser",
+];
+
 struct Row {
     name: &'static str,
     report: FuzzReport,
@@ -61,11 +71,13 @@ fn pickle_of(torch_zip: &[u8]) -> Result<Vec<u8>, String> {
     Err("the fixture has no data.pkl".into())
 }
 
-/// Small weight files of both models (1 layer, width 32) with the committed
-/// weights' normalisation: the loader's work per case stays small, so
-/// 100 000 cases run in minutes.
+/// Small weight files of both models (1 layer, width 32, seeded) with the
+/// committed weights' normalisation: the loader's work per case stays
+/// small, so 100 000 cases run in minutes.
 fn small_weights(weights: &Path) -> Result<(Vec<u8>, Vec<u8>), String> {
     let device = Device::flex();
+    // The same small files every run, so that a case replays.
+    device.seed(0x5EED);
     let read = |f: &str| {
         std::fs::read(weights.join(f)).map_err(|e| format!("{}: {e}", weights.join(f).display()))
     };
@@ -110,8 +122,15 @@ fn small_weights(weights: &Path) -> Result<(Vec<u8>, Vec<u8>), String> {
     Ok((tgm, mdm))
 }
 
-/// Runs every loader for `cases` mutations each and prints the table.
-pub fn run(cases: u64, weights: &Path) -> Result<(), String> {
+/// Runs every loader (those whose name contains `only`) for `cases`
+/// mutations each, or for the one case `case`, and prints the table.
+pub fn run(
+    cases: u64,
+    weights: &Path,
+    only: Option<&str>,
+    case: Option<u64>,
+) -> Result<(), String> {
+    let range = case.map_or(0..cases, |c| c..c + 1);
     let fixture = Path::new("tests/fixtures/soccer_x/good/player01/dribble_001.pt");
     let clip = std::fs::read(fixture)
         .map_err(|e| format!("{}: {e} (run from the repository root)", fixture.display()))?;
@@ -150,16 +169,13 @@ pub fn run(cases: u64, weights: &Path) -> Result<(), String> {
                   file: Option<&str>,
                   bound: Bound,
                   load: &dyn Fn(&[u8]) -> Result<(), String>| {
+        // Each loader keeps its seed whichever others run.
+        let seed = 0xF022_0000 + LOADERS.iter().position(|l| *l == name).unwrap_or(0) as u64;
+        if only.is_some_and(|o| !name.contains(o)) {
+            return;
+        }
         let t0 = Instant::now();
-        let report = fuzz(
-            good,
-            cases,
-            0xF022_0000 + rows.len() as u64,
-            head,
-            file,
-            &Counting,
-            load,
-        );
+        let report = fuzz(good, range.clone(), seed, head, file, &Counting, load);
         eprintln!(
             "{name}: {} cases in {:.0} s",
             report.cases,
@@ -273,9 +289,11 @@ pub fn run(cases: u64, weights: &Path) -> Result<(), String> {
         );
         if !f.panics.is_empty() {
             failed.push(format!(
-                "{}: cases {:?} panicked",
+                "{}: cases {:?} panicked (replay one: smg bench fuzz --only {:?} --case N): {:?}",
                 r.name,
-                &f.panics[..f.panics.len().min(5)]
+                &f.panics[..f.panics.len().min(5)],
+                r.name,
+                f.panic_messages
             ));
         }
         if !f.unnamed.is_empty() {

@@ -159,6 +159,12 @@ struct BenchCli {
     /// Mutated inputs per loader (for `fuzz`).
     #[arg(long, default_value_t = 100_000)]
     cases: u64,
+    /// Only the loaders whose name contains this (for `fuzz`).
+    #[arg(long)]
+    only: Option<String>,
+    /// Replay this one case (for `fuzz`).
+    #[arg(long)]
+    case: Option<u64>,
 }
 
 #[derive(Args)]
@@ -480,7 +486,9 @@ fn main() -> ExitCode {
             bench_train::run(&b.data, b.reps, &b.precision, &b.batch)
         }
         Command::Bench(b) if b.what == "latency" => latency::run(&b.weights, &b.data, b.seeds),
-        Command::Bench(b) if b.what == "fuzz" => fuzz_bench::run(b.cases, &b.weights),
+        Command::Bench(b) if b.what == "fuzz" => {
+            fuzz_bench::run(b.cases, &b.weights, b.only.as_deref(), b.case)
+        }
         Command::Bench(b) => Err(format!(
             "unknown benchmark {:?} (models, replan, gemm, latency, train, fuzz)",
             b.what

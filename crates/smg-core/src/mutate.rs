@@ -60,6 +60,8 @@ pub struct FuzzReport {
     pub refused: u64,
     /// Cases (seeds) that panicked.
     pub panics: Vec<u64>,
+    /// The first panics' messages (case, message).
+    pub panic_messages: Vec<(u64, String)>,
     /// Refusals whose message does not name the file (case, message).
     pub unnamed: Vec<(u64, String)>,
     /// Distinct refusal messages (numbers and hex digests folded) and how often each came.
@@ -127,13 +129,13 @@ pub fn error_kind(message: &str) -> String {
     out.chars().take(140).collect()
 }
 
-/// Feeds `cases` seeded mutations of `good` (see [`mutate`]; `head` as
+/// Feeds the seeded mutations `cases` of `good` (see [`mutate`]; `head` as
 /// there) to `load`, catching panics. A refusal must mention `file` (when
-/// given) to count as named. Deterministic in `seed`: a failing case
-/// replays with `Rng::derive(seed, case)`.
+/// given) to count as named. Deterministic in `seed`: case `c` is always
+/// the mutation of `Rng::derive(seed, c)`, so a failing case replays alone.
 pub fn fuzz(
     good: &[u8],
-    cases: u64,
+    cases: std::ops::Range<u64>,
     seed: u64,
     head: Option<usize>,
     file: Option<&str>,
@@ -142,10 +144,10 @@ pub fn fuzz(
 ) -> FuzzReport {
     use std::panic::{catch_unwind, AssertUnwindSafe};
     let mut r = FuzzReport {
-        cases,
+        cases: cases.end.saturating_sub(cases.start),
         ..FuzzReport::default()
     };
-    for case in 0..cases {
+    for case in cases {
         let input = mutate(good, &mut Rng::derive(seed, case), head);
         r.max_input_bytes = r.max_input_bytes.max(input.len());
         probe.start();
@@ -160,7 +162,17 @@ pub fn fuzz(
                 }
                 *r.errors.entry(error_kind(&message)).or_default() += 1;
             }
-            Err(_) => r.panics.push(case),
+            Err(payload) => {
+                r.panics.push(case);
+                if r.panic_messages.len() < 5 {
+                    let message = payload
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| payload.downcast_ref::<String>().cloned())
+                        .unwrap_or_else(|| "(a panic without a message)".into());
+                    r.panic_messages.push((case, message));
+                }
+            }
         }
     }
     r
@@ -201,7 +213,7 @@ mod tests {
     #[test]
     fn fuzz_counts_refusals_panics_and_unnamed_errors() {
         let good: Vec<u8> = (0..64u8).collect();
-        let r = fuzz(&good, 200, 7, None, Some("f.bin"), &NoProbe, |b| {
+        let r = fuzz(&good, 0..200, 7, None, Some("f.bin"), &NoProbe, |b| {
             if b.len() < 10 {
                 panic!("too short");
             }
@@ -214,6 +226,7 @@ mod tests {
         assert_eq!(r.cases, 200);
         assert_eq!(r.accepted + r.refused + r.panics.len() as u64, 200, "{r:?}");
         assert!(!r.panics.is_empty() && !r.unnamed.is_empty());
+        assert_eq!(r.panic_messages[0].1, "too short");
         assert!(r.errors.contains_key("f.bin: # bytes"));
     }
 }

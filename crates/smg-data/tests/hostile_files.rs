@@ -25,7 +25,7 @@ fn survive(
     file: Option<&str>,
     load: impl Fn(&[u8]) -> Result<(), String>,
 ) {
-    let r = fuzz(good, cases, 0x0405_711E, Some(512), file, &NoProbe, load);
+    let r = fuzz(good, 0..cases, 0x0405_711E, Some(512), file, &NoProbe, load);
     println!(
         "{name}: {} cases, {} accepted, {} refused, {} distinct errors",
         r.cases,

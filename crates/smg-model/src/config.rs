@@ -61,3 +61,82 @@ impl Default for MdmConfig {
         }
     }
 }
+
+/// Why a transformer's sizes cannot be built: heads that do not divide the
+/// width, zero sizes, or sizes far beyond any model of this project (a
+/// damaged weights file must not make the loader allocate gigabytes or
+/// stop on an assertion).
+fn transformer_shape_error(
+    layers: usize,
+    heads: usize,
+    d_model: usize,
+    d_ff: usize,
+) -> Option<String> {
+    if !(1..=64).contains(&layers) {
+        return Some(format!("{layers} layers (1–64 supported)"));
+    }
+    if !(1..=64).contains(&heads) || d_model == 0 || !d_model.is_multiple_of(heads) {
+        return Some(format!(
+            "{heads} heads for width {d_model} (the heads must divide the width)"
+        ));
+    }
+    if d_model > 4096 || !(1..=16384).contains(&d_ff) {
+        return Some(format!(
+            "width {d_model}, feed-forward {d_ff} (at most 4096 and 16384)"
+        ));
+    }
+    None
+}
+
+impl TgmConfig {
+    /// Why these sizes cannot be built, if they cannot.
+    pub fn shape_error(&self) -> Option<String> {
+        transformer_shape_error(self.layers, self.heads, self.d_model, self.d_ff).or_else(|| {
+            (!(0.0..1.0).contains(&self.dropout)).then(|| format!("dropout {}", self.dropout))
+        })
+    }
+}
+
+impl MdmConfig {
+    /// Why these sizes cannot be built, if they cannot.
+    pub fn shape_error(&self) -> Option<String> {
+        transformer_shape_error(self.layers, self.heads, self.d_model, self.d_ff)
+            .or_else(|| {
+                (!(2..=32).contains(&self.steps))
+                    .then(|| format!("{} denoising steps (2–32 supported)", self.steps))
+            })
+            .or_else(|| {
+                (!(0.0..1.0).contains(&self.dropout)).then(|| format!("dropout {}", self.dropout))
+            })
+            .or_else(|| {
+                (!(0.0..=1.0).contains(&self.past_dropout))
+                    .then(|| format!("past dropout {}", self.past_dropout))
+            })
+    }
+}
+
+#[cfg(test)]
+mod shape_tests {
+    use super::*;
+
+    #[test]
+    fn the_paper_sizes_build_and_damaged_ones_are_named() {
+        assert_eq!(TgmConfig::default().shape_error(), None);
+        assert_eq!(MdmConfig::default().shape_error(), None);
+        let bad_heads = TgmConfig {
+            heads: 3,
+            ..TgmConfig::default()
+        };
+        assert!(bad_heads.shape_error().is_some_and(|e| e.contains("heads")));
+        let huge = MdmConfig {
+            layers: 100_000,
+            ..MdmConfig::default()
+        };
+        assert!(huge.shape_error().is_some_and(|e| e.contains("layers")));
+        let steps = MdmConfig {
+            steps: 1_000_000,
+            ..MdmConfig::default()
+        };
+        assert!(steps.shape_error().is_some_and(|e| e.contains("steps")));
+    }
+}

@@ -375,6 +375,9 @@ pub fn load_tgm(
     device: &Device,
 ) -> Result<(crate::Tgm, WeightsMeta<crate::TgmConfig>), WeightsError> {
     let p: Parsed<crate::TgmConfig> = parse(bytes, ModelKind::Tgm, expected_sha)?;
+    if let Some(e) = p.meta.config.shape_error() {
+        return Err(WeightsError::Config(e));
+    }
     let model = assign(p.meta.config.init(device), p.params, device)?;
     Ok((model, p.meta))
 }
@@ -386,6 +389,9 @@ pub fn load_mdm(
     device: &Device,
 ) -> Result<(crate::Mdm, WeightsMeta<crate::MdmConfig>), WeightsError> {
     let p: Parsed<crate::MdmConfig> = parse(bytes, ModelKind::Mdm, expected_sha)?;
+    if let Some(e) = p.meta.config.shape_error() {
+        return Err(WeightsError::Config(e));
+    }
     let model = assign(p.meta.config.init(device), p.params, device)?;
     Ok((model, p.meta))
 }

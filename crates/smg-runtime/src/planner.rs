@@ -130,7 +130,8 @@ pub enum PlannerError {
     },
     /// The two files do not belong together.
     #[error(
-        "the trajectory and motion weights were trained on different normalisation statistics"
+        "the trajectory (tgm) and motion (mdm) weights were trained on different normalisation \
+         statistics (files of two different runs?)"
     )]
     MismatchedWeights,
     /// The step count cannot be sampled with this model.

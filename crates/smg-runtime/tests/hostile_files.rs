@@ -30,7 +30,7 @@ fn the_weights_loader_survives_mutated_files() {
     // the model whose file it was.
     let tgm_damaged = fuzz(
         &tgm,
-        30,
+        0..30,
         0x0EE1_6475,
         Some(4096),
         Some("trajectory (tgm)"),
@@ -39,7 +39,7 @@ fn the_weights_loader_survives_mutated_files() {
     );
     let mdm_damaged = fuzz(
         &mdm,
-        30,
+        0..30,
         0x0EE1_6476,
         Some(4096),
         Some("motion (mdm)"),
