@@ -287,19 +287,10 @@ pub fn run(
             bound as f64 / (1 << 20) as f64,
             r.seconds
         );
-        if !f.panics.is_empty() {
+        if let Some(problem) = f.failure() {
             failed.push(format!(
-                "{}: cases {:?} panicked (replay one: smg bench fuzz --only {:?} --case N): {:?}",
-                r.name,
-                &f.panics[..f.panics.len().min(5)],
-                r.name,
-                f.panic_messages
-            ));
-        }
-        if !f.unnamed.is_empty() {
-            failed.push(format!(
-                "{}: refusals not naming the file, e.g. {:?}",
-                r.name, f.unnamed[0]
+                "{}: {problem} (replay one case: smg bench fuzz --only {:?} --case N)",
+                r.name, r.name
             ));
         }
         if f.max_peak_bytes > bound {

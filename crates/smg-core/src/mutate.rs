@@ -72,6 +72,38 @@ pub struct FuzzReport {
     pub max_peak_bytes: usize,
 }
 
+impl FuzzReport {
+    /// One line: cases, accepted, refused, distinct errors.
+    pub fn summary(&self) -> String {
+        format!(
+            "{} cases, {} accepted, {} refused, {} distinct errors",
+            self.cases,
+            self.accepted,
+            self.refused,
+            self.errors.len()
+        )
+    }
+
+    /// What went wrong, if anything: panics (with their messages) or
+    /// refusals that do not name the file.
+    pub fn failure(&self) -> Option<String> {
+        if !self.panics.is_empty() {
+            return Some(format!(
+                "cases {:?} panicked: {:?}",
+                &self.panics[..self.panics.len().min(5)],
+                self.panic_messages
+            ));
+        }
+        if !self.unnamed.is_empty() {
+            return Some(format!(
+                "refusals that do not name the file: {:?}",
+                self.unnamed
+            ));
+        }
+        None
+    }
+}
+
 /// Measures the memory one case allocates (the CLI's counting allocator);
 /// `start` resets the peak, `peak` reads it.
 pub trait AllocProbe {

@@ -26,19 +26,10 @@ fn survive(
     load: impl Fn(&[u8]) -> Result<(), String>,
 ) {
     let r = fuzz(good, 0..cases, 0x0405_711E, Some(512), file, &NoProbe, load);
-    println!(
-        "{name}: {} cases, {} accepted, {} refused, {} distinct errors",
-        r.cases,
-        r.accepted,
-        r.refused,
-        r.errors.len()
-    );
-    assert!(r.panics.is_empty(), "{name}: cases {:?} panicked", r.panics);
-    assert!(
-        r.unnamed.is_empty(),
-        "{name}: refusals that do not name the file: {:?}",
-        r.unnamed
-    );
+    println!("{name}: {}", r.summary());
+    if let Some(f) = r.failure() {
+        panic!("{name}: {f}");
+    }
 }
 
 fn pickle_of(torch_zip: &[u8]) -> Vec<u8> {

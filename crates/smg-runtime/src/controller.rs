@@ -21,7 +21,7 @@ use smg_core::frame::BallEstimate;
 use smg_core::{
     FrameState, Skeleton, Skill, BALL_RADIUS, CONTROL_RADIUS, FPS, JOINT_COUNT, PAST_FRAMES,
 };
-use smg_physics::goal::{goal_of_tile, Goal};
+use smg_physics::goal::{goal_of_tile, Goal, GOAL_WIDTH_M};
 use smg_physics::{rolling_spin, BallParams, BallSim, BallState};
 use std::collections::VecDeque;
 
@@ -61,6 +61,9 @@ pub struct ControllerOptions {
     /// puts the controlled ball for the model to take it over
     /// ([`ACQUIRE_RADIUS`]; infinite: the model takes any ball).
     pub acquire_radius: f32,
+    /// Shots aimed near a goal within range go inside its posts
+    /// (`assist_towards_goal`; false: where the arrow and the foot send them).
+    pub shot_assist: bool,
     /// Keep every joint above the ground: when the model puts one below
     /// [`GROUND_TOLERANCE_M`], the whole body is lifted at once by the
     /// difference, and the lift eases back out over [`BLEND_TIME_S`].
@@ -83,6 +86,7 @@ impl Default for ControllerOptions {
             strike_foot_speed: 2.5,
             strike_reach: 0.3,
             acquire_radius: ACQUIRE_RADIUS,
+            shot_assist: true,
             ground_contact: true,
         }
     }
@@ -199,6 +203,12 @@ pub const GOAL_RESTART_S: f32 = 1.5;
 /// How much of a strike's direction comes from the swing of the foot; the
 /// rest is the player's aim (the held arrow, or the facing).
 pub const STRIKE_FOOT_SHARE: f32 = 0.2;
+
+/// Shot assist: the farthest a shot may be from the goal's centre, metres.
+pub const SHOT_ASSIST_RANGE_M: f32 = 35.0;
+
+/// Shot assist: the widest angle between the aim and the goal's centre, degrees.
+pub const SHOT_ASSIST_ANGLE_DEG: f32 = 25.0;
 
 /// How far (horizontally, metres) the free ball may be from where a plan
 /// puts the controlled ball for the model to take it over (the default of
@@ -692,6 +702,7 @@ impl Controller {
         let h = (aim * (1.0 - STRIKE_FOOT_SHARE) + foot * STRIKE_FOOT_SHARE)
             .try_normalize()
             .unwrap_or(facing);
+        let h = self.assist_towards_goal(pose.root, h);
         let ball_speed = (6.0 * speed).clamp(15.0, 32.0);
         let elevation = 10f32.to_radians();
         let velocity = h * ball_speed * elevation.cos() + Vec3::Y * ball_speed * elevation.sin();
@@ -703,17 +714,53 @@ impl Controller {
         self.counters.last_shot_mps = ball_speed;
     }
 
+    /// Shot assist (as football games have): a shot from within
+    /// [`SHOT_ASSIST_RANGE_M`] of the goal ahead, aimed within
+    /// [`SHOT_ASSIST_ANGLE_DEG`] of it, goes where it was aimed but at least
+    /// a metre inside the posts.
+    fn assist_towards_goal(&self, root: Vec3, h: Vec3) -> Vec3 {
+        if !self.options.shot_assist || h.z.abs() < 1e-3 {
+            return h;
+        }
+        let goal = self.goal_towards(root.z + h.z.signum() * 10.0);
+        let to_line = goal.line_z - root.z;
+        let t = to_line / h.z;
+        if t <= 0.0 {
+            return h;
+        }
+        let half = GOAL_WIDTH_M / 2.0 - 1.0;
+        let aim_x = (root.x + h.x * t).clamp(goal.centre_x - half, goal.centre_x + half);
+        let target = Vec3::new(aim_x, 0.0, goal.line_z + goal.outward * 0.3);
+        let to = Vec3::new(target.x - root.x, 0.0, target.z - root.z);
+        let centre = Vec3::new(goal.centre_x - root.x, 0.0, to.z);
+        let within = centre.length() <= SHOT_ASSIST_RANGE_M
+            && centre.normalize_or_zero().dot(h) >= SHOT_ASSIST_ANGLE_DEG.to_radians().cos();
+        if within {
+            to.try_normalize().unwrap_or(h)
+        } else {
+            h
+        }
+    }
+
     /// The goal the ball is heading for, in play coordinates: goals sit at
     /// both ends of the repeating 105 × 68 m pitch (world coordinates), and
     /// the one that counts is at an end of the player's tile, the tile the
     /// page draws.
     fn goal_in_play(&self) -> Goal {
         let b = self.ball.state.position;
-        let r = self.history.back().map_or(b, |f| f.pose.root);
+        self.goal_towards(b.z)
+    }
+
+    /// The goal at the end of the player's tile towards play z `z`, in play coordinates.
+    fn goal_towards(&self, z: f32) -> Goal {
+        let r = self
+            .history
+            .back()
+            .map_or(self.ball.state.position, |f| f.pose.root);
         let g = goal_of_tile(
             (r.x as f64 + self.origin.x) as f32,
             (r.z as f64 + self.origin.y) as f32,
-            (b.z as f64 + self.origin.y) as f32,
+            (z as f64 + self.origin.y) as f32,
         );
         Goal {
             centre_x: (g.centre_x as f64 - self.origin.x) as f32,

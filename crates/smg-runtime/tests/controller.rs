@@ -44,20 +44,25 @@ fn fast() -> PlannerOptions {
     }
 }
 
-fn run(
-    p: &Planner,
-    seed: u64,
-    frames: usize,
-    input: impl Fn(usize) -> ControlInput,
-) -> (Vec<PlayedFrame>, Controller) {
-    let mut c = Controller::new(
+/// A controller standing at the origin with `seed`.
+fn controller(p: &Planner, seed: u64) -> Controller {
+    Controller::new(
         &StartMotion::standing(),
         p.skeleton().clone(),
         ControllerOptions {
             seed,
             ..Default::default()
         },
-    );
+    )
+}
+
+fn run(
+    p: &Planner,
+    seed: u64,
+    frames: usize,
+    input: impl Fn(usize) -> ControlInput,
+) -> (Vec<PlayedFrame>, Controller) {
+    let mut c = controller(p, seed);
     let out = (0..frames)
         .map(|i| {
             c.set_input(input(i));
@@ -571,14 +576,7 @@ fn a_shot_from_twenty_metres_straight_on_scores() {
     // and shoot when 20 m out.
     let p = planner(PlannerOptions::default());
     for seed in 0..3 {
-        let mut c = Controller::new(
-            &StartMotion::standing(),
-            p.skeleton().clone(),
-            ControllerOptions {
-                seed,
-                ..Default::default()
-            },
-        );
+        let mut c = controller(&p, seed);
         let mut shot_at = None;
         let mut root = glam::DVec3::ZERO;
         let mut crossed = None;

@@ -47,18 +47,10 @@ fn the_weights_loader_survives_mutated_files() {
         |b| load(&tgm, b),
     );
     for (name, r) in [("tgm", &tgm_damaged), ("mdm", &mdm_damaged)] {
-        println!(
-            "{name}: {} refused of {}, {} distinct errors",
-            r.refused,
-            r.cases,
-            r.errors.len()
-        );
-        assert!(r.panics.is_empty(), "{name}: cases {:?} panicked", r.panics);
-        assert!(
-            r.unnamed.is_empty(),
-            "{name}: refusals that do not say which model: {:?}",
-            r.unnamed
-        );
+        println!("{name}: {}", r.summary());
+        if let Some(f) = r.failure() {
+            panic!("{name}: {f}");
+        }
     }
     // Most damage is caught (a flipped bit inside a weight can be a valid file).
     let refused = tgm_damaged.refused + mdm_damaged.refused;
