@@ -201,20 +201,10 @@ export class PlayScene {
 
   /** Shows a frame (play coordinates + origin = world; the pitch repeats every 105 m). */
   show(f: Frame) {
-    this.dirty = true;
-    const [ox, oz] = f.origin;
-    const p = (j: number) => new THREE.Vector3(f.joints[j * 3] + ox, f.joints[j * 3 + 1], f.joints[j * 3 + 2] + oz);
-    if (!this.body) {
-      this.body = new PlayerBody(f, HOME_KIT, this.low);
-      this.scene.add(this.body.mesh);
-      this.applyView();
-    }
-    if (this.view === 'body') this.body.pose(f, f.origin);
-    else this.showSkeleton(f, p);
-    this.ball.position.set(f.ball[0] + ox, f.ball[1], f.ball[2] + oz);
-    this.ball.quaternion.set(f.ballRotation[0], f.ballRotation[1], f.ballRotation[2], f.ballRotation[3]);
+    this.poseFrame(f);
     // Follow the player; keep the pitch under them (it tiles every 105 m).
-    const root = p(0);
+    const [ox, oz] = f.origin;
+    const root = new THREE.Vector3(f.joints[0] + ox, f.joints[1], f.joints[2] + oz);
     const before = this.controls.target.clone();
     const pose = this.follow.update(1 / 30, root.x, root.z, this.currentPose());
     if (this.follow.manualActive) {
@@ -227,6 +217,22 @@ export class PlayScene {
     this.field.position.set(Math.round(root.x / 68) * 68, 0, Math.round(root.z / 105) * 105);
     this.light.position.set(root.x + 6, 12, root.z + 8);
     this.light.target.position.set(root.x, 0, root.z);
+  }
+
+  /** Poses the body (or the skeleton) and the ball for a frame; the camera stays. */
+  private poseFrame(f: Frame) {
+    this.dirty = true;
+    const [ox, oz] = f.origin;
+    const p = (j: number) => new THREE.Vector3(f.joints[j * 3] + ox, f.joints[j * 3 + 1], f.joints[j * 3 + 2] + oz);
+    if (!this.body) {
+      this.body = new PlayerBody(f, HOME_KIT, this.low);
+      this.scene.add(this.body.mesh);
+      this.applyView();
+    }
+    if (this.view === 'body') this.body.pose(f, f.origin);
+    else this.showSkeleton(f, p);
+    this.ball.position.set(f.ball[0] + ox, f.ball[1], f.ball[2] + oz);
+    this.ball.quaternion.set(f.ballRotation[0], f.ballRotation[1], f.ballRotation[2], f.ballRotation[3]);
     this.lastFrame = f;
   }
 
@@ -257,7 +263,8 @@ export class PlayScene {
   setView(view: 'body' | 'skeleton') {
     this.view = view;
     this.applyView();
-    if (this.lastFrame) this.show(this.lastFrame);
+    // The same frame in the other view: the camera does not advance.
+    if (this.lastFrame) this.poseFrame(this.lastFrame);
   }
 
   get currentView(): 'body' | 'skeleton' { return this.view; }

@@ -13,11 +13,11 @@ use smg_core::mutate::{fuzz, AllocProbe, FuzzReport};
 use smg_data::dataset::Dataset;
 use smg_data::import::pickle::unpickle;
 use smg_data::import::soccer_x::{clip_from_bytes, ImportOptions};
+use smg_data::import::torch::pickle_bytes;
 use smg_data::synth::{generate, SynthConfig};
 use smg_model::weights::{load_mdm, load_tgm, save, ModelKind, Precision, WeightsMeta};
 use smg_model::{MdmConfig, TgmConfig};
 use smg_runtime::{Planner, PlannerOptions};
-use std::io::Read;
 use std::path::Path;
 use std::time::Instant;
 
@@ -55,20 +55,6 @@ struct Row {
     report: FuzzReport,
     bound: Bound,
     seconds: f64,
-}
-
-fn pickle_of(torch_zip: &[u8]) -> Result<Vec<u8>, String> {
-    let mut zip =
-        zip::ZipArchive::new(std::io::Cursor::new(torch_zip)).map_err(|e| e.to_string())?;
-    for i in 0..zip.len() {
-        let mut f = zip.by_index(i).map_err(|e| e.to_string())?;
-        if f.name().is_ok_and(|n| n.ends_with("data.pkl")) {
-            let mut out = Vec::new();
-            f.read_to_end(&mut out).map_err(|e| e.to_string())?;
-            return Ok(out);
-        }
-    }
-    Err("the fixture has no data.pkl".into())
 }
 
 /// Small weight files of both models (1 layer, width 32, seeded) with the
@@ -134,7 +120,7 @@ pub fn run(
     let fixture = Path::new("tests/fixtures/soccer_x/good/player01/dribble_001.pt");
     let clip = std::fs::read(fixture)
         .map_err(|e| format!("{}: {e} (run from the repository root)", fixture.display()))?;
-    let pickle = pickle_of(&clip)?;
+    let pickle = pickle_bytes(&clip).map_err(|e| format!("{}: {e}", fixture.display()))?;
     let dataset = Dataset::build(
         generate(
             &SynthConfig {

@@ -8,8 +8,8 @@ use smg_core::mutate::{fuzz, NoProbe};
 use smg_data::dataset::Dataset;
 use smg_data::import::pickle::unpickle;
 use smg_data::import::soccer_x::{clip_from_bytes, ImportOptions};
+use smg_data::import::torch::pickle_bytes;
 use smg_data::synth::{generate, SynthConfig};
-use std::io::Read;
 
 const GOOD_CLIP: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -32,19 +32,6 @@ fn survive(
     }
 }
 
-fn pickle_of(torch_zip: &[u8]) -> Vec<u8> {
-    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(torch_zip)).expect("fixture zip");
-    for i in 0..zip.len() {
-        let mut f = zip.by_index(i).expect("entry");
-        if f.name().is_ok_and(|n| n.ends_with("data.pkl")) {
-            let mut out = Vec::new();
-            f.read_to_end(&mut out).expect("read pickle");
-            return out;
-        }
-    }
-    panic!("the fixture has no data.pkl");
-}
-
 #[test]
 fn the_importer_survives_mutated_torch_files() {
     let good = std::fs::read(GOOD_CLIP).expect("fixture");
@@ -58,7 +45,8 @@ fn the_importer_survives_mutated_torch_files() {
 
 #[test]
 fn the_pickle_reader_survives_mutated_pickles() {
-    let good = pickle_of(&std::fs::read(GOOD_CLIP).expect("fixture"));
+    let good =
+        pickle_bytes(&std::fs::read(GOOD_CLIP).expect("fixture")).expect("the fixture's pickle");
     assert!(unpickle(&good).is_ok());
     survive("pickle", &good, 2000, None, |b| {
         unpickle(b).map(|_| ()).map_err(|e| e.to_string())

@@ -39,6 +39,40 @@ pub enum TorchError {
     Tensor(String),
 }
 
+/// The pickle (`data.pkl`) of a torch zip archive, unparsed.
+pub fn pickle_bytes(bytes: &[u8]) -> Result<Vec<u8>, TorchError> {
+    read_archive(bytes)?.0.ok_or(TorchError::NoPickle)
+}
+
+/// The archive's pickle (if any) and its storages by name.
+#[allow(clippy::type_complexity)]
+fn read_archive(
+    bytes: &[u8],
+) -> Result<(Option<Vec<u8>>, std::collections::HashMap<String, Vec<u8>>), TorchError> {
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
+        .map_err(|e| TorchError::Zip(e.to_string()))?;
+    let mut pickle = None;
+    let mut storages = std::collections::HashMap::new();
+    for i in 0..zip.len() {
+        let mut f = zip
+            .by_index(i)
+            .map_err(|e| TorchError::Zip(e.to_string()))?;
+        let name = f
+            .name()
+            .map_err(|e| TorchError::Zip(e.to_string()))?
+            .to_string();
+        let mut buf = Vec::new();
+        f.read_to_end(&mut buf)
+            .map_err(|e| TorchError::Zip(e.to_string()))?;
+        if name.ends_with("/data.pkl") || name == "data.pkl" {
+            pickle = Some(buf);
+        } else if let Some(pos) = name.find("/data/") {
+            storages.insert(name[pos + 6..].to_string(), buf);
+        }
+    }
+    Ok((pickle, storages))
+}
+
 /// A torch file: its top-level object and its storages.
 pub struct TorchFile {
     /// The unpickled object.
@@ -49,27 +83,7 @@ pub struct TorchFile {
 impl TorchFile {
     /// Opens a torch zip archive from bytes.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, TorchError> {
-        let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
-            .map_err(|e| TorchError::Zip(e.to_string()))?;
-        let mut pickle = None;
-        let mut storages = std::collections::HashMap::new();
-        for i in 0..zip.len() {
-            let mut f = zip
-                .by_index(i)
-                .map_err(|e| TorchError::Zip(e.to_string()))?;
-            let name = f
-                .name()
-                .map_err(|e| TorchError::Zip(e.to_string()))?
-                .to_string();
-            let mut buf = Vec::new();
-            f.read_to_end(&mut buf)
-                .map_err(|e| TorchError::Zip(e.to_string()))?;
-            if name.ends_with("/data.pkl") || name == "data.pkl" {
-                pickle = Some(buf);
-            } else if let Some(pos) = name.find("/data/") {
-                storages.insert(name[pos + 6..].to_string(), buf);
-            }
-        }
+        let (pickle, storages) = read_archive(bytes)?;
         let root = unpickle(&pickle.ok_or(TorchError::NoPickle)?)?;
         Ok(TorchFile { root, storages })
     }
