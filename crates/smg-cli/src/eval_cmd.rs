@@ -30,6 +30,12 @@ pub struct EvalArgs {
     pub seconds: f32,
     /// Seeds per clip (diversity).
     pub seeds: usize,
+    /// Only Tables 1 and 2 (ground truth, ours, motion matching, w/o TGM,
+    /// w/o CGM): a quicker comparison of two weights or runtime settings.
+    pub main_only: bool,
+    /// HFTE's position blend exponent for every diffusion row (default: the
+    /// runtime's, `HfteParams::default`).
+    pub hfte_position: Option<f32>,
 }
 
 fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
@@ -107,7 +113,15 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     );
 
     let planner = |o: PlannerOptions| crate::rollout_cmd::load_planner(&a.weights, &device, o);
-    let base = PlannerOptions::default();
+    let mut base = PlannerOptions::default();
+    if let Some(position) = a.hfte_position {
+        if !(position.is_finite() && position > 0.0) {
+            return Err(format!(
+                "--hfte-position {position}: must be a positive number"
+            ));
+        }
+        base.hfte.position = position;
+    }
     let mut no_cgm = base;
     no_cgm.guidance.schedule = GuidanceSchedule::NONE;
     let mut no_tgm = base;
@@ -168,6 +182,23 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     );
     let wo_tgm = row("w/o TGM (straight-line trajectory)", no_tgm)?;
     let wo_cgm = row("w/o CGM (no contact guidance)", no_cgm)?;
+    if a.main_only {
+        let md = format!(
+            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n",
+            data = a.data.display(),
+            c = clips.len(),
+            sec = seconds,
+            hp = base.hfte.position,
+            secs = t0.elapsed().as_secs_f32(),
+            t1 = table(&[gt, ours.clone(), mm_row]),
+            t2 = table(&[ours, wo_tgm, wo_cgm]),
+        );
+        println!("{md}");
+        if let Some(out) = &a.out {
+            std::fs::write(out, &md).map_err(|e| format!("{}: {e}", out.display()))?;
+        }
+        return Ok(());
+    }
     let mut steps_rows = Vec::new();
     for s in [2usize, 4] {
         let mut o = base;
@@ -203,6 +234,13 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         r.name = "all runtime rules (shipped)".into();
         r
     }];
+    let mut camdm_hfte = base;
+    camdm_hfte.hfte.position = smg_runtime::hfte::CAMDM_POSITION_EXPONENT;
+    rule_rows.push(row_with(
+        "CAMDM's HFTE position exponent (0.4: the TGM's path until late in the plan)",
+        camdm_hfte,
+        rules,
+    )?);
     let mut no_continuity = base;
     no_continuity.continuity = false;
     rule_rows.push(row_with(

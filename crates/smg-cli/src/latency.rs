@@ -18,8 +18,9 @@ use glam::Vec2;
 use smg_core::{Skill, FPS};
 use smg_eval::mm::MotionMatcher;
 use smg_eval::runner::Method;
+use smg_runtime::hfte::{HfteParams, CAMDM_POSITION_EXPONENT};
 use smg_runtime::input::{ControlInput, Direction8};
-use smg_runtime::{ControllerOptions, StartMotion};
+use smg_runtime::{ControllerOptions, Planner, PlannerOptions, StartMotion};
 use std::path::Path;
 
 /// Frames of dribbling before the input changes.
@@ -194,11 +195,101 @@ fn summarise(runs: &[Response]) -> String {
     format!("{} / {}{note}", cell(median(first)), cell(median(full)))
 }
 
-/// Runs the benchmark, printing a Markdown table.
-pub fn run(weights: &Path, data: &Path, seeds: usize) -> Result<(), String> {
+/// Runtime variants of the planner that the `--variants` table compares
+/// (what each costs in quality: `smg eval`'s Table 5 rows).
+fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
+    let base = PlannerOptions::default();
+    let camdm_exponent = HfteParams {
+        position: CAMDM_POSITION_EXPONENT,
+        ..base.hfte
+    };
+    vec![
+        ("default", base),
+        (
+            "w/o anticipation (one target velocity)",
+            PlannerOptions {
+                anticipate: false,
+                ..base
+            },
+        ),
+        (
+            "CAMDM's position exponent 0.4",
+            PlannerOptions {
+                hfte: camdm_exponent,
+                ..base
+            },
+        ),
+        (
+            "CAMDM's HFTE (both)",
+            PlannerOptions {
+                anticipate: false,
+                hfte: camdm_exponent,
+                ..base
+            },
+        ),
+        (
+            "w/o continuity correction",
+            PlannerOptions {
+                continuity: false,
+                ..base
+            },
+        ),
+        (
+            "w/o TGM (straight line)",
+            PlannerOptions {
+                use_tgm: false,
+                ..base
+            },
+        ),
+    ]
+}
+
+/// The `--variants` table: the diffusion planner's responses under each
+/// runtime variant, turns and the stop only.
+fn run_variants(planner: &mut Planner, seeds: usize) -> Result<(), String> {
+    let events = [
+        Event::Turn(Direction8::Right),
+        Event::Turn(Direction8::Left),
+        Event::Turn(Direction8::DownRight),
+        Event::Turn(Direction8::Down),
+        Event::Stop,
+    ];
+    let variants = planner_variants();
+    print!("| event |");
+    for (name, _) in &variants {
+        print!(" {name} |");
+    }
+    println!();
+    println!("|---|{}", "---|".repeat(variants.len()));
+    let mut rows: Vec<Vec<String>> = events.iter().map(|e| vec![e.name()]).collect();
+    for (_, options) in &variants {
+        planner.set_options(*options).map_err(|e| e.to_string())?;
+        for (event, row) in events.iter().zip(rows.iter_mut()) {
+            let method = Method::Diffusion(&*planner, ControllerOptions::default());
+            let runs: Vec<Response> = (0..seeds.max(1))
+                .map(|s| scenario(&method, *event, s as u64 + 1, false))
+                .collect();
+            row.push(summarise(&runs));
+        }
+    }
+    for row in rows {
+        println!("| {} |", row.join(" | "));
+    }
+    Ok(())
+}
+
+/// Runs the benchmark, printing a Markdown table (with `variants`, one
+/// column per runtime variant of the diffusion planner instead).
+pub fn run(weights: &Path, data: &Path, seeds: usize, variants: bool) -> Result<(), String> {
     let device = burn::tensor::Device::flex();
-    let planner =
+    let mut planner =
         crate::rollout_cmd::load_planner(weights, &device, smg_runtime::PlannerOptions::default())?;
+    if variants {
+        println!(
+            "Frames (at 30 fps) from the input change to the first response / the full response, SMGDiff (packed engine) under each runtime variant, median of {seeds} seeds.\n"
+        );
+        return run_variants(&mut planner, seeds);
+    }
     let ds = crate::load_dataset(data)?;
     let train = ds
         .clips

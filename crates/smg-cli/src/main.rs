@@ -10,7 +10,7 @@
 //! smg bench replan [--backends flex]
 //! smg bench gemm
 //! smg bench train
-//! smg bench latency [--seeds 3]
+//! smg bench latency [--seeds 3] [--variants]
 //! ```
 
 mod alloc_count;
@@ -81,6 +81,12 @@ struct EvalCli {
     /// Seeds per clip (for diversity).
     #[arg(long, default_value_t = 2)]
     seeds: usize,
+    /// Only Tables 1 and 2 (a quicker comparison).
+    #[arg(long)]
+    main_only: bool,
+    /// HFTE's position blend exponent for every diffusion row (default: the runtime's).
+    #[arg(long)]
+    hfte_position: Option<f32>,
 }
 
 #[derive(Args)]
@@ -150,6 +156,11 @@ struct BenchCli {
     /// Seeds per scenario (for `latency`).
     #[arg(long, default_value_t = 3)]
     seeds: usize,
+    /// For `latency`: one column per runtime variant of the diffusion planner
+    /// (continuity correction, smoothing, TGM) instead of the comparison with
+    /// motion matching.
+    #[arg(long)]
+    variants: bool,
     /// Precisions of the CPU trainer to measure (for `train`): f32, bf16.
     #[arg(long, value_delimiter = ',', default_values_t = vec!["f32".to_string(), "bf16".to_string()])]
     precision: Vec<String>,
@@ -485,7 +496,9 @@ fn main() -> ExitCode {
         Command::Bench(b) if b.what == "train" => {
             bench_train::run(&b.data, b.reps, &b.precision, &b.batch)
         }
-        Command::Bench(b) if b.what == "latency" => latency::run(&b.weights, &b.data, b.seeds),
+        Command::Bench(b) if b.what == "latency" => {
+            latency::run(&b.weights, &b.data, b.seeds, b.variants)
+        }
         Command::Bench(b) if b.what == "fuzz" => {
             fuzz_bench::run(b.cases, &b.weights, b.only.as_deref(), b.case)
         }
@@ -516,6 +529,8 @@ fn main() -> ExitCode {
             clips: e.clips,
             seconds: e.seconds,
             seeds: e.seeds,
+            main_only: e.main_only,
+            hfte_position: e.hfte_position,
         }),
         Command::Train(t) if t.model == "classifier" => {
             eval_cmd::train_classifier(&t.data, &t.out, t.steps.unwrap_or(400))

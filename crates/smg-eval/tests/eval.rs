@@ -95,6 +95,7 @@ fn motion_matching_is_deterministic_and_follows_the_request() {
         past: c.frames[20..20 + PAST_FRAMES].to_vec(),
         target_velocity: Vec2::new(3.0, 0.0),
         command_velocity: Vec2::new(3.0, 0.0),
+        future_velocity: Vec::new(),
         seed: 0,
         first_frame: 0,
     };

@@ -49,6 +49,7 @@ fn main() {
                 past: clip.frames[start..start + PAST_FRAMES].to_vec(),
                 target_velocity: v,
                 command_velocity: v,
+                future_velocity: Vec::new(),
                 seed: requests.len() as u64,
                 first_frame: 0,
             });

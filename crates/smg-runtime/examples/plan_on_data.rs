@@ -52,6 +52,7 @@ fn main() {
                 past,
                 target_velocity: v,
                 command_velocity: v,
+                future_velocity: Vec::new(),
                 seed: 1,
                 first_frame: 0,
             };

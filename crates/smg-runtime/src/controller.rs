@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use smg_core::contact::ContactThresholds;
 use smg_core::fk::forward_kinematics;
 use smg_core::frame::BallEstimate;
+use smg_core::FUTURE_FRAMES;
 use smg_core::{
     FrameState, Skeleton, Skill, BALL_RADIUS, CONTROL_RADIUS, FPS, JOINT_COUNT, PAST_FRAMES,
 };
@@ -421,6 +422,12 @@ impl Controller {
             past: self.history.iter().cloned().collect(),
             target_velocity: self.velocity_override.unwrap_or(self.input.velocity()),
             command_velocity: self.velocity_override.unwrap_or(self.input.command()),
+            future_velocity: match self.velocity_override {
+                Some(_) => Vec::new(),
+                None => self
+                    .input
+                    .preview_velocities(&self.control, FUTURE_FRAMES, DT),
+            },
             seed,
             first_frame: self.frame,
         }
@@ -651,7 +658,9 @@ impl Controller {
             state,
             joints: joints.to_vec(),
             origin: self.origin,
-            ball_controlled: model_ball,
+            // After a strike on this frame the ball is the simulator's (the
+            // frame carries the shot's velocity).
+            ball_controlled: self.ball_controlled,
             skill,
         };
         self.record.push_back(played.clone());

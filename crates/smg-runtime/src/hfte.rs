@@ -11,10 +11,20 @@ use smg_core::rotation::wrap_angle;
 use smg_core::trajectory::TrajSample;
 use smg_core::FPS;
 
+/// CAMDM's position blend exponent (its runtime's 0.4: the synthetic path
+/// takes over only near the plan's end).
+pub const CAMDM_POSITION_EXPONENT: f32 = 0.4;
+
 /// The blend exponents and the idle threshold.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HfteParams {
-    /// Position blend exponent: factor 1 − (1 − w)^0.4.
+    /// Position blend exponent: factor 1 − (1 − w)^p. The default, 4, hands
+    /// the path to the user's input within the first third of the plan (factor
+    /// 0.34 a tenth of the way in, 0.76 at a third) where CAMDM's 0.4
+    /// ([`CAMDM_POSITION_EXPONENT`]: 0.04 and 0.15) keeps the trajectory
+    /// model's path: with this project's trajectory model that halves the
+    /// trajectory error (7.3° → 4.4°) and the frames a turn takes to show
+    /// (docs/runtime.md, "Responsiveness"), for 1 % on FID.
     pub position: f32,
     /// Facing blend exponent: factor 1 − (1 − w)^2.2.
     pub direction: f32,
@@ -27,7 +37,7 @@ pub struct HfteParams {
 impl Default for HfteParams {
     fn default() -> Self {
         HfteParams {
-            position: 0.4,
+            position: 4.0,
             direction: 2.2,
             idle: 1.6,
             idle_speed: 0.1,
@@ -94,46 +104,77 @@ pub fn target_yaw(velocity: Vec2, current: f32) -> f32 {
 }
 
 /// Blends `predicted` (the model's future, frames 1..=n) with the synthetic
-/// path p_syn[i] = p_syn[i−1] + v/30 from the origin: for future index
-/// i = 0..n−1, w = i/n (never 1, so the end has no jump: the 0.4 exponent's
-/// slope is unbounded at w = 1), position factor 1 − (1 − w)^0.4, facing factor
-/// 1 − (1 − w)^2.2, and with a target speed under 0.1 m/s an extra pull to
-/// the idle point (the origin) with factor 1 − (1 − w)^1.6.
+/// path p_syn[i] = p_syn[i−1] + v[i]/30 from the origin: for future index
+/// i = 0..n−1, w = i/n (never 1, so the end has no jump: an exponent under 1
+/// has an unbounded slope at w = 1), position factor 1 − (1 − w)^p
+/// ([`HfteParams::position`]), facing factor
+/// 1 − (1 − w)^2.2 (towards v[i]'s direction), and when the last target speed
+/// is under 0.1 m/s an extra pull to the idle point (where p_syn stops) with
+/// factor 1 − (1 − w)^1.6.
 ///
-/// `velocity` is the smoothed target velocity in this ground frame.
-pub fn blend(predicted: &[TrajSample], velocity: Vec2, params: &HfteParams) -> Vec<TrajSample> {
+/// `velocities` is the smoothed target velocity at each future frame in this
+/// ground frame (CAMDM holds one velocity throughout: pass one value); a
+/// shorter slice repeats its last value, an empty one is standing still.
+pub fn blend(
+    predicted: &[TrajSample],
+    velocities: &[Vec2],
+    params: &HfteParams,
+) -> Vec<TrajSample> {
     let n = predicted.len();
-    let facing = target_yaw(velocity, 0.0);
-    let idle = velocity.length() < params.idle_speed;
-    let mut synthetic = Vec2::ZERO;
+    let synthetic = synthetic_path(velocities, n);
+    let last_v = velocity_at(velocities, n.saturating_sub(1));
+    let idle_point = synthetic.last().copied().unwrap_or(Vec2::ZERO);
+    let idle = last_v.length() < params.idle_speed;
     predicted
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            synthetic += velocity / FPS;
             let w = i as f32 / n as f32;
             let fp = 1.0 - (1.0 - w).powf(params.position);
             let fd = 1.0 - (1.0 - w).powf(params.direction);
-            let mut position = p.position.lerp(synthetic, fp);
+            let mut position = p.position.lerp(synthetic[i], fp);
             if idle {
-                position = position.lerp(Vec2::ZERO, 1.0 - (1.0 - w).powf(params.idle));
+                position = position.lerp(idle_point, 1.0 - (1.0 - w).powf(params.idle));
             }
+            let facing = target_yaw(velocity_at(velocities, i), 0.0);
             let yaw = wrap_angle(p.yaw + wrap_angle(facing - p.yaw) * fd);
             TrajSample { position, yaw }
         })
         .collect()
 }
 
-/// A straight-line path at `velocity` from the origin, turning the facing to
-/// the velocity's direction over the first half second (no model).
-pub fn straight_line(velocity: Vec2, frames: usize) -> Vec<TrajSample> {
-    let facing = target_yaw(velocity, 0.0);
+/// The target velocity at future frame `i`: the slice's, its last past its end.
+fn velocity_at(velocities: &[Vec2], i: usize) -> Vec2 {
+    velocities
+        .get(i)
+        .or(velocities.last())
+        .copied()
+        .unwrap_or(Vec2::ZERO)
+}
+
+/// p_syn: `frames` positions integrating the target velocities from the origin.
+fn synthetic_path(velocities: &[Vec2], frames: usize) -> Vec<Vec2> {
+    let mut at = Vec2::ZERO;
     (0..frames)
         .map(|i| {
+            at += velocity_at(velocities, i) / FPS;
+            at
+        })
+        .collect()
+}
+
+/// A straight-line path along the target velocities from the origin (one
+/// sample per velocity), turning the facing to each velocity's direction over
+/// the first half second (no model).
+pub fn straight_line(velocities: &[Vec2]) -> Vec<TrajSample> {
+    let path = synthetic_path(velocities, velocities.len());
+    path.iter()
+        .enumerate()
+        .map(|(i, position)| {
             let turn = ((i + 1) as f32 / 15.0).min(1.0);
             TrajSample {
-                position: velocity * ((i + 1) as f32 / FPS),
-                yaw: wrap_angle(facing * turn),
+                position: *position,
+                yaw: wrap_angle(target_yaw(velocities[i], 0.0) * turn),
             }
         })
         .collect()
@@ -156,7 +197,7 @@ mod tests {
     fn blend_starts_on_the_prediction_and_ends_on_the_target() {
         let p = curve();
         let v = Vec2::new(3.0, 0.0);
-        let b = blend(&p, v, &HfteParams::default());
+        let b = blend(&p, &[v], &HfteParams::default());
         assert_eq!(b.len(), 45);
         assert!(
             (b[0].position - p[0].position).length() < 0.02,
@@ -181,7 +222,7 @@ mod tests {
                     yaw: 0.0,
                 })
                 .collect();
-            let b = blend(&p, v, &HfteParams::default());
+            let b = blend(&p, &[v], &HfteParams::default());
             let mut prev = TrajSample {
                 position: Vec2::ZERO,
                 yaw: 0.0,
@@ -202,7 +243,7 @@ mod tests {
     #[test]
     fn idle_pulls_the_path_home() {
         let p = curve();
-        let b = blend(&p, Vec2::ZERO, &HfteParams::default());
+        let b = blend(&p, &[Vec2::ZERO], &HfteParams::default());
         assert!(b[44].position.length() < 0.01 * p[44].position.length());
         assert!(b[22].position.length() < p[22].position.length());
     }
@@ -238,8 +279,51 @@ mod tests {
 
     #[test]
     fn straight_line_runs_at_the_commanded_velocity() {
-        let s = straight_line(Vec2::new(0.0, 3.0), 45);
+        let s = straight_line(&[Vec2::new(0.0, 3.0); 45]);
         assert!((s[44].position - Vec2::new(0.0, 4.5)).length() < 1e-4);
         assert!(s.iter().all(|t| t.yaw.abs() < 1e-6));
+    }
+
+    /// Velocities turning from +Z to +X over the plan (a right turn as the
+    /// input smoothing makes it).
+    fn turning(n: usize) -> Vec<Vec2> {
+        (0..n)
+            .map(|i| {
+                let a = (i as f32 / 20.0).min(1.0) * std::f32::consts::FRAC_PI_2;
+                Vec2::new(a.sin(), a.cos()) * 4.0
+            })
+            .collect()
+    }
+
+    #[test]
+    fn anticipated_velocities_bend_the_synthetic_path_and_the_facing() {
+        let v = turning(45);
+        let line = straight_line(&v);
+        // The path bends: it ends far out along +X, and faces +X.
+        assert!(line[44].position.x > 3.0, "{:?}", line[44].position);
+        assert!((line[44].yaw - std::f32::consts::FRAC_PI_2).abs() < 0.01);
+        // HFTE with the turning velocities ends near the bent synthetic path,
+        // where one constant velocity would have gone straight on.
+        let p: Vec<TrajSample> = (0..45)
+            .map(|i| TrajSample {
+                position: Vec2::new(0.0, (i + 1) as f32 * 4.0 / FPS),
+                yaw: 0.0,
+            })
+            .collect();
+        let bent = blend(&p, &v, &HfteParams::default());
+        let straight = blend(&p, &v[..1], &HfteParams::default());
+        assert!(bent[44].position.x > 2.0 && straight[44].position.x.abs() < 1e-4);
+        assert!((bent[44].yaw - std::f32::consts::FRAC_PI_2).abs() < 0.3);
+    }
+
+    #[test]
+    fn a_stop_pulls_the_path_to_where_the_slowing_velocity_ends() {
+        let v: Vec<Vec2> = (0..45)
+            .map(|i| Vec2::new(0.0, (3.0 - i as f32 * 0.2).max(0.0)))
+            .collect();
+        let end: f32 = v.iter().map(|v| v.y / FPS).sum();
+        let p = curve();
+        let b = blend(&p, &v, &HfteParams::default());
+        assert!((b[44].position - Vec2::new(0.0, end)).length() < 0.05 * p[44].position.length());
     }
 }

@@ -230,6 +230,20 @@ impl InputState {
         dir * new_speed
     }
 
+    /// The smoothed target velocity after each of the next `frames` frames
+    /// of `dt` seconds if `input` stays as it is (world x/z, m/s): where the
+    /// smoothing is taking the velocity, so a plan made the frame a key goes
+    /// down already holds the whole turn.
+    pub fn preview_velocities(&self, input: &ControlInput, frames: usize, dt: f32) -> Vec<Vec2> {
+        let mut state = self.clone();
+        (0..frames)
+            .map(|_| {
+                state.update(input, dt);
+                state.velocity
+            })
+            .collect()
+    }
+
     /// The commanded velocity (unsmoothed), world x/z, m/s.
     pub fn command(&self) -> Vec2 {
         self.command
@@ -311,6 +325,34 @@ mod tests {
             s.update(&idle, 1.0 / 30.0);
         }
         assert_eq!(s.velocity(), Vec2::ZERO);
+    }
+
+    #[test]
+    fn the_preview_is_the_velocity_the_next_frames_will_have() {
+        let mut state = InputState::default();
+        let up = ControlInput {
+            direction: Some(Direction8::Up),
+            skill: Skill::Dribble,
+        };
+        for _ in 0..60 {
+            state.update(&up, 1.0 / 30.0);
+        }
+        let right = ControlInput {
+            direction: Some(Direction8::Right),
+            ..up
+        };
+        let preview = state.preview_velocities(&right, 45, 1.0 / 30.0);
+        assert_eq!(preview.len(), 45);
+        let before = state.velocity();
+        for v in &preview {
+            state.update(&right, 1.0 / 30.0);
+            assert_eq!(*v, state.velocity());
+        }
+        // The preview turns from up towards right at the bounded rate.
+        let turned = before.angle_to(preview[44]).to_degrees().abs();
+        assert!(turned > 80.0, "turned {turned}°");
+        let first = before.angle_to(preview[0]).to_degrees().abs();
+        assert!(first < 6.0, "first frame turned {first}°");
     }
 
     #[test]

@@ -73,6 +73,11 @@ pub struct PlannerOptions {
     pub continuity: bool,
     /// Smooth the planned motion over time ([`smooth_motion`]).
     pub smoothing: bool,
+    /// HFTE's synthetic path follows the target velocity the input smoothing
+    /// will reach over the plan ([`PlanRequest::future_velocity`]) instead of
+    /// holding today's (CAMDM): a plan made as a key goes down holds the turn.
+    #[serde(default = "default_true")]
+    pub anticipate: bool,
     /// On the CPU (burn's flex device), run both networks on the packed
     /// engine of `smg-fast` instead of burn's generic kernels (same weights,
     /// 2.5–3× faster; guidance on the host, `contact_gradient`). Ignored on
@@ -94,6 +99,7 @@ impl Default for PlannerOptions {
             hfte: HfteParams::default(),
             continuity: true,
             smoothing: true,
+            anticipate: true,
             packed_cpu: true,
         }
     }
@@ -110,6 +116,11 @@ pub struct PlanRequest {
     pub target_velocity: Vec2,
     /// Commanded velocity (x, z), m/s: gives the target point G.
     pub command_velocity: Vec2,
+    /// The smoothed target velocity (x, z, m/s) at each planned frame if the
+    /// input stays as it is ([`crate::input::InputState::preview_velocities`]);
+    /// HFTE's synthetic path follows it. Empty: `target_velocity` throughout
+    /// (CAMDM's constant velocity), as does any frame past its end.
+    pub future_velocity: Vec<Vec2>,
     /// Seed of this plan's noise.
     pub seed: u64,
     /// Index of the frame the plan starts at (the one after the last past frame).
@@ -333,6 +344,12 @@ impl Planner {
             }
         };
         let (velocity, command) = (local_v(req.target_velocity), local_v(req.command_velocity));
+        let velocities: Vec<Vec2> = (0..FUTURE_FRAMES)
+            .map(|i| match req.future_velocity.get(i) {
+                Some(v) if self.options.anticipate => local_v(*v),
+                _ => velocity,
+            })
+            .collect();
 
         // Conditions and noise, normalised, uploaded once.
         let mut past_traj = Vec::with_capacity(PAST_FRAMES * TRAJ_DIM);
@@ -418,9 +435,9 @@ impl Planner {
             } else {
                 predicted
             };
-            blend(&predicted, velocity, &self.options.hfte)
+            blend(&predicted, &velocities, &self.options.hfte)
         } else {
-            straight_line(velocity, FUTURE_FRAMES)
+            straight_line(&velocities)
         };
         let mut traj_rows = Vec::with_capacity(FUTURE_FRAMES * TRAJ_DIM);
         for s in &trajectory {

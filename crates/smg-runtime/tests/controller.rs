@@ -226,6 +226,7 @@ fn touch_windows(n: usize) -> Vec<PlanRequest> {
                 past: clip.frames[start..start + 10].to_vec(),
                 target_velocity: v,
                 command_velocity: v,
+                future_velocity: Vec::new(),
                 seed: out.len() as u64,
                 first_frame: 0,
             });
