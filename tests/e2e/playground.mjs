@@ -397,6 +397,61 @@ async function main() {
     `fetched mdm ${count('mdm.safetensors')}×, tgm ${count('tgm.safetensors')}×, wasm ${count('.wasm')}× for 4 widgets; widgets active ${JSON.stringify(others.map((o) => o.active))}; four widgets: ${fmt(four)}; one widget: ${fmt(one)}; page errors ${JSON.stringify(docsErrors.slice(0, 2))}`);
   await docs.close();
 
+  // 5c. Touch: a phone-sized page with touch emulation (CDP touch events, which
+  // Chromium turns into pointer events of type "touch"). The first touch
+  // shows the stick and buttons (touch="auto"); the stick held up moves the
+  // player away from the camera; the Shoot button sends the ball off; a skill
+  // button selects its skill.
+  const phone = await ctx.newPage();
+  const phoneErrors = [];
+  phone.on('pageerror', (e) => phoneErrors.push(String(e)));
+  await phone.setViewportSize({ width: 412, height: 732 });
+  const cdp = await phone.context().newCDPSession(phone);
+  await cdp.send('Emulation.setTouchEmulationEnabled', { enabled: true, maxTouchPoints: 5 });
+  await phone.goto(`${base}/index.html?seed=4&quality=low`);
+  await waitReady(phone);
+  const touch = (type, points) => cdp.send('Input.dispatchTouchEvent', { type, touchPoints: points.map(([x, y], id) => ({ x, y, id })) });
+  const rectOf = (selector) => phone.evaluate((sel) => {
+    const r = document.querySelector('smg-playground').shadowRoot.querySelector(sel).getBoundingClientRect();
+    return { x: r.left + r.width / 2, y: r.top + r.height / 2, w: r.width, h: r.height };
+  }, selector);
+  // CDP lists every active touch point in each event: `held` are points kept down (the stick).
+  const tap = async (selector, held = []) => { const r = await rectOf(selector); await touch('touchStart', [...held, [r.x, r.y]]); await phone.waitForTimeout(60); await touch('touchEnd', held); };
+  const phoneState = () => state(phone);
+  const shownBefore = (await phoneState()).touch?.shown;
+  await tap('.view');
+  await phone.waitForTimeout(300);
+  const shownAfter = (await phoneState()).touch?.shown;
+  // The stick, held up (away from the camera, which looks along −Z at the start) for 3 s.
+  const stick = await rectOf('.stick');
+  const stickStart = await phoneState();
+  await touch('touchStart', [[stick.x, stick.y]]);
+  await touch('touchMove', [[stick.x, stick.y - 30]]);
+  await touch('touchMove', [[stick.x + 2, stick.y - 60]]);
+  await phone.waitForTimeout(200);
+  const stickHeld = await phoneState();
+  await phone.waitForTimeout(2800);
+  const stickMoved = await phoneState();
+  // The Shoot button, with the stick still held.
+  await tap('.shootbtn', [[stick.x + 2, stick.y - 60]]);
+  let touchFastest = 0;
+  for (let i = 0; i < 60; i++) {
+    await phone.waitForTimeout(100);
+    touchFastest = Math.max(touchFastest, (await phoneState()).ballSpeed);
+  }
+  await touch('touchEnd', []);
+  await phone.waitForTimeout(300);
+  const stickReleased = await phoneState();
+  await tap('.skills button[data-skill="trick"]');
+  await phone.waitForTimeout(300);
+  const trickState = await phoneState();
+  await phone.screenshot({ path: join(shots, 'touch.png') });
+  const dz = stickMoved.root[1] - stickStart.root[1];
+  check('touch: the first touch shows the stick and buttons; the stick moves the player, Shoot shoots, a skill button selects its skill',
+    shownAfter && stickHeld.touch.direction !== '' && dz <= -2 && touchFastest > 10 && stickReleased.touch.direction === '' && trickState.touch.skill === 'trick' && phoneErrors.length === 0 && !trickState.errors.length,
+    `shown before/after the first touch ${shownBefore}/${shownAfter}; stick held up: direction "${stickHeld.touch.direction}", moved ${dz.toFixed(2)} m in z (${(stickMoved.root[0] - stickStart.root[0]).toFixed(2)} m in x) in 3 s; fastest ball after Shoot ${touchFastest.toFixed(1)} m/s; released: "${stickReleased.touch.direction}"; skill after the trick button ${trickState.touch.skill}; ${trickState.touch.stickMoves} stick moves, ${trickState.touch.presses} presses; ${shots}/touch.png; page errors ${JSON.stringify(phoneErrors.slice(0, 2))}`);
+  await phone.close();
+
   // 6. Bad parameters: a clear message or a documented fallback, never a hang.
   const cases = [
     { q: 'steps=1000', want: 'error', match: /denoising steps/ },

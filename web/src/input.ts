@@ -7,6 +7,7 @@
 // swings round behind the player (no running in circles).
 import { SKILLS, type Skill } from './protocol';
 import { worldDirection } from './camera';
+import type { HeldArrows } from './touch';
 
 const ARROWS = ['ArrowUp', 'ArrowDown', 'ArrowLeft', 'ArrowRight'];
 
@@ -44,6 +45,16 @@ export class Controls {
 
   releaseAll() { this.held.clear(); this.onChange(); }
 
+  /** Holds the arrows of another source (the touch stick: `source` "stick"),
+   *  as if they were keys; calls onChange only when the direction changed. */
+  setHeld(arrows: HeldArrows, source: string) {
+    const was = this.direction();
+    for (const [k, on] of [['Up', arrows.up], ['Down', arrows.down], ['Left', arrows.left], ['Right', arrows.right]] as const) {
+      if (on) this.held.add(`${source}${k}`); else this.held.delete(`${source}${k}`);
+    }
+    if (was !== this.direction()) this.onChange();
+  }
+
   tick() {
     if (this.shootUntil && performance.now() > this.shootUntil) { this.shootUntil = 0; this.skill = this.baseSkill; this.onChange(); }
     const pads = navigator.getGamepads ? navigator.getGamepads() : [];
@@ -64,7 +75,7 @@ export class Controls {
 
   /** The world direction of what is held ("up" is world −Z: crates/smg-runtime/src/input.rs). */
   direction(): string {
-    const h = (k: string) => this.held.has(`Arrow${k}`) || this.held.has(`pad${k}`);
+    const h = (k: string) => this.held.has(`Arrow${k}`) || this.held.has(`pad${k}`) || this.held.has(`stick${k}`);
     if (!this.held.size) {
       this.latched = undefined;
       return '';

@@ -55,7 +55,8 @@ export type ToWorker =
   | { type: 'init'; module: WebAssembly.Module; weights: WeightFiles; backend: 'auto' | 'cpu' | 'webgpu'; options: Record<string, unknown> }
   /** `shown`: the index of the frame on screen; frames generated beyond
    *  it and a replan's margin are replaced (a 'frames' reply restarts there). */
-  | { type: 'input'; direction: string; skill: string; shown: number }
+  /** `shown`: the frame on screen when sent; `sentAt`: when (ms since the epoch, performance.timeOrigin + now). */
+  | { type: 'input'; direction: string; skill: string; shown: number; sentAt: number }
   | { type: 'need'; count: number }
   | { type: 'bvh'; seconds: number }
   /** A test hook: destroys the worker's WebGPU devices, as a GPU reset would. */

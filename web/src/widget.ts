@@ -1,9 +1,11 @@
 // <smg-playground>: the playground as a custom element (shadow DOM).
 // Attributes: skill, autoplay, height, controls (on/off), backend
 // (auto/cpu/webgpu), weights (base URL), seed, steps, view (body/skeleton),
-// camera (close/wide), global-keys.
+// camera (close/wide), global-keys, touch (auto/on/off: the virtual stick
+// and buttons; auto shows them on touch screens and at the first touch).
 import { PlayScene } from './scene';
 import { Controls } from './input';
+import { TOUCH_STYLE, TouchControls, isTouchScreen } from './touch';
 import { RenderGovernor } from './render-governor';
 import { SKILLS, type Frame, type FromWorker, type Skill, type Startup, type Stats, type ToWorker } from './protocol';
 import { planGate, sharedModule, sharedWeights } from './shared';
@@ -21,12 +23,13 @@ button { background: rgba(0,0,0,0.6); color: #fff; border: 1px solid #777; borde
 .status.error { color: #ffb3b3; }
 .note { position: absolute; left: 8px; bottom: 8px; background: rgba(0,0,0,0.55); padding: 4px 8px; border-radius: 5px; font-size: 12px; }
 kbd { border: 1px solid #aaa; border-radius: 3px; padding: 0 4px; }
-`;
+.note.top { bottom: auto; top: 64px; right: 8px; }
+${TOUCH_STYLE}`;
 
 const HELP = `<b>SMGDiff playground</b><br>
 <kbd>←</kbd><kbd>↑</kbd><kbd>→</kbd><kbd>↓</kbd> move, relative to the camera (hold longer = faster, up to a sprint) ·
 <kbd>1</kbd> dribble <kbd>2</kbd> trick <kbd>3</kbd> shoot <kbd>4</kbd> stand <kbd>5</kbd> celebrate <kbd>6</kbd> move without the ball ·
-<kbd>Space</kbd> or <kbd>S</kbd> shoot now · <kbd>E</kbd> engine figures · <kbd>K</kbd> skeleton view · <kbd>C</kbd> close or wide camera · <kbd>H</kbd> or <kbd>?</kbd> this help · drag to orbit, wheel to zoom (the camera follows again a few seconds later) · a gamepad works too (stick + A).<br>
+<kbd>Space</kbd> or <kbd>S</kbd> shoot now · <kbd>E</kbd> engine figures · <kbd>K</kbd> skeleton view · <kbd>C</kbd> close or wide camera · <kbd>H</kbd> or <kbd>?</kbd> this help · drag to orbit, wheel to zoom (the camera follows again a few seconds later) · a gamepad works too (stick + A); on a touch screen, the stick bottom left and the shoot and skill buttons bottom right.<br>
 Goals stand at both ends of the pitch (105 m apart); a goal or a lost ball brings a new ball to the feet.<br>
 Every frame is generated live: a trajectory diffusion model and a motion diffusion model with contact guidance (8 denoising steps, respaced to 4 or 2 when the machine is slow), in Rust compiled to WebAssembly.`;
 
@@ -59,6 +62,7 @@ export class SmgPlayground extends HTMLElement {
   private scene?: PlayScene;
   private worker?: Worker;
   private controls?: Controls;
+  private touch?: TouchControls;
   private queue: Frame[] = [];
   /** Queued frames dropped because an input change replaced them. */
   private replacedInPage = 0;
@@ -150,11 +154,12 @@ export class SmgPlayground extends HTMLElement {
     this.sceneTimer = window.setTimeout(() => this.createScene(), 1500);
     const skill = (SKILLS as readonly string[]).includes(this.getAttribute('skill') ?? '') ? (this.getAttribute('skill') as Skill) : 'dribble';
     this.controls = new Controls(skill);
-    this.controls.onChange = () => this.sendInput();
+    this.controls.onChange = () => { this.sendInput(); this.touch?.refresh(); };
     this.controls.cameraHeading = () => this.scene?.cameraHeading ?? Math.PI;
     this.root.querySelector('.helpbtn')!.addEventListener('click', () => this.help.classList.toggle('show'));
     this.root.querySelector('.bvh')!.addEventListener('click', () => this.post({ type: 'bvh', seconds: 10 }));
     this.root.querySelector('.png')!.addEventListener('click', () => void this.snapshot().then((b) => download(b, 'smgdiff-playground.png')).catch((e) => console.warn(e)));
+    if (this.controlsOn()) this.setUpTouch();
     if (this.controlsOn()) {
       this.tabIndex = 0;
       if (this.hasAttribute('global-keys')) {
@@ -195,6 +200,23 @@ export class SmgPlayground extends HTMLElement {
   }
 
   private controlsOn() { return (this.getAttribute('controls') ?? 'on') !== 'off'; }
+
+  /** The touch stick and buttons: shown with touch="on", or with "auto" (the
+   *  default) on a touch screen or from the first touch on the widget. */
+  private setUpTouch() {
+    const mode = this.getAttribute('touch') ?? 'auto';
+    if (mode === 'off' || !this.controls) return;
+    if (!['auto', 'on'].includes(mode)) this.warnings.push(`unknown touch "${mode}" (auto, on or off): using auto`);
+    this.touch = new TouchControls(this.root, this.controls, SKILLS);
+    this.showTouch(mode === 'on' || isTouchScreen());
+    this.addEventListener('pointerdown', (e) => { if (e.pointerType === 'touch') this.showTouch(true); });
+  }
+
+  /** Shows the touch layer; the note moves to the top, out of the thumbs' way. */
+  private showTouch(on: boolean) {
+    this.touch?.show(on);
+    this.note.classList.toggle('top', on);
+  }
 
   private post(m: ToWorker) { this.worker?.postMessage(m); }
 
@@ -314,7 +336,9 @@ export class SmgPlayground extends HTMLElement {
 
   private sendInput(direction = this.controls?.direction()) {
     if (!this.ready || !this.controls || direction === undefined) return;
-    this.post({ type: 'input', direction, skill: this.controls.skill, shown: this.last?.index ?? 0 });
+    this.post({ type: 'input', direction, skill: this.controls.skill, shown: this.last?.index ?? 0, sentAt: performance.timeOrigin + performance.now() });
+    // The spliced frames are replanned at once, not when the queue next runs low.
+    this.request(true);
   }
 
   /** Frames from the worker: a batch that starts at or before the queue's
@@ -343,8 +367,8 @@ export class SmgPlayground extends HTMLElement {
 
   /** Asks the worker for frames when the queue runs low, through the page's
    *  planning gate (widgets on screen together take turns on a small machine). */
-  private request() {
-    if (!this.ready || this.pending || this.queue.length > this.queueTarget()) return;
+  private request(now = false) {
+    if (!this.ready || this.pending || (!now && this.queue.length > this.queueTarget())) return;
     this.pending = true;
     planGate.request(this, () => this.post({ type: 'need', count: 10 }));
   }
@@ -486,6 +510,7 @@ export class SmgPlayground extends HTMLElement {
       hud: this.hud?.textContent ?? '',
       view: this.scene?.currentView ?? null,
       webgl: this.scene ? { losses: this.scene.contextLosses, restores: this.scene.contextRestores, lost: this.scene.renderer.getContext().isContextLost() } : null,
+      touch: this.touch ? { shown: this.touch.shown, stickMoves: this.touch.stickMoves, presses: this.touch.presses, direction: this.controls?.direction() ?? '', skill: this.controls?.skill ?? null } : null,
       camera: this.scene ? { heading: this.scene.cameraHeading, preset: this.scene.follow.preset, manual: this.scene.follow.manualActive, position: this.scene.camera.position.toArray() } : null,
     };
   }

@@ -110,11 +110,16 @@ async function handle(m: ToWorker) {
       post({ type: 'ready', backend: choice.backend, note: choice.note, startup: { bootAt, initAt: performance.timeOrigin + t0, wasmMs, createMs, warmUpMs } });
       break;
     }
-    case 'input':
+    case 'input': {
       // Replans from a frame just ahead of the one on screen: the frames
-      // generated beyond it are replaced (the page drops its copies).
-      pg?.setInputAt(m.direction, m.skill, m.shown);
+      // generated beyond it are replaced (the page drops its copies). The
+      // page played on while the message waited here (behind a replan in
+      // progress): count those frames in.
+      const waitedMs = Math.max(0, performance.timeOrigin + performance.now() - m.sentAt);
+      const playedMeanwhile = Number.isFinite(waitedMs) ? Math.ceil(waitedMs / (1000 / 30)) : 0;
+      pg?.setInputAt(m.direction, m.skill, m.shown + Math.min(playedMeanwhile, 90));
       break;
+    }
     case 'need': {
       if (!pg) return;
       const t0 = performance.now();

@@ -339,7 +339,7 @@ impl Session {
 
     /// Sets the input as [`Session::set_input`] does, and makes it take
     /// effect at frame `shown + margin` rather than after every frame already
-    /// generated: `shown` is the frame on screen, the margin covers a replan
+    /// generated: `shown` is the frame on screen now, the margin covers a replan
     /// ([`Session::splice_margin`]). Frames from there on are replanned with
     /// the new input; returns the index of the first replaced frame, or
     /// `None` when no generated frame lies that far ahead.
@@ -375,12 +375,15 @@ impl Session {
         Ok(spliced)
     }
 
-    /// Frames between the one on screen and the first one a splice
-    /// replaces: enough for the message to wait out a replan in progress and
-    /// for the new replan itself (two median replans, plus two frames).
+    /// Frames between the one on screen when the input is handled and the
+    /// first one a splice replaces: enough for the new replan (1.25 median
+    /// replans, for the slower ones) plus two frames for the messages. The
+    /// time the input waited in the worker's queue (behind a replan in
+    /// progress) is not in it: the worker adds the frames played meanwhile
+    /// to `shown` (web/src/worker.ts).
     pub fn splice_margin(&self) -> u64 {
         let frame_ms = 1000.0 / smg_core::FPS as f64;
-        ((2.0 * self.median_plan_ms() / frame_ms).ceil() as u64 + 2).clamp(3, 30)
+        ((1.25 * self.median_plan_ms() / frame_ms).ceil() as u64 + 2).clamp(3, 30)
     }
 
     /// Rewinds to the state before frame `first` if that frame was generated
