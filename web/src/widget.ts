@@ -63,6 +63,8 @@ export class SmgPlayground extends HTMLElement {
   private worker?: Worker;
   private controls?: Controls;
   private touch?: TouchControls;
+  /** The last input sent to the worker ("direction/skill"). */
+  private lastInput = '';
   private queue: Frame[] = [];
   /** Queued frames dropped because an input change replaced them. */
   private replacedInPage = 0;
@@ -336,6 +338,10 @@ export class SmgPlayground extends HTMLElement {
 
   private sendInput(direction = this.controls?.direction()) {
     if (!this.ready || !this.controls || direction === undefined) return;
+    // Key repeats and gamepad polls repeat the input: only a change splices.
+    const input = `${direction}/${this.controls.skill}`;
+    if (input === this.lastInput) return;
+    this.lastInput = input;
     this.post({ type: 'input', direction, skill: this.controls.skill, shown: this.last?.index ?? 0, sentAt: performance.timeOrigin + performance.now() });
     // The spliced frames are replanned at once, not when the queue next runs low.
     this.request(true);

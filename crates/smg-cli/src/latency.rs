@@ -80,6 +80,15 @@ impl Event {
     }
 }
 
+/// The turns and the stop, in the tables' order.
+const MOVEMENT_EVENTS: [Event; 5] = [
+    Event::Turn(Direction8::Right),
+    Event::Turn(Direction8::Left),
+    Event::Turn(Direction8::DownRight),
+    Event::Turn(Direction8::Down),
+    Event::Stop,
+];
+
 /// Frames to the first response and to the full response (None: not within
 /// the watched frames).
 type Response = (Option<usize>, Option<usize>);
@@ -247,13 +256,7 @@ fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
 /// The `--variants` table: the diffusion planner's responses under each
 /// runtime variant, turns and the stop only.
 fn run_variants(planner: &mut Planner, seeds: usize) -> Result<(), String> {
-    let events = [
-        Event::Turn(Direction8::Right),
-        Event::Turn(Direction8::Left),
-        Event::Turn(Direction8::DownRight),
-        Event::Turn(Direction8::Down),
-        Event::Stop,
-    ];
+    let events = MOVEMENT_EVENTS;
     let variants = planner_variants();
     print!("| event |");
     for (name, _) in &variants {
@@ -299,15 +302,9 @@ pub fn run(weights: &Path, data: &Path, seeds: usize, variants: bool) -> Result<
         .map(|(c, _)| c.clone())
         .collect();
     let matcher = MotionMatcher::new(train);
-    let events = [
-        Event::Turn(Direction8::Right),
-        Event::Turn(Direction8::Left),
-        Event::Turn(Direction8::DownRight),
-        Event::Turn(Direction8::Down),
-        Event::Stop,
-        Event::Skill(Skill::Trick),
-        Event::Shot,
-    ];
+    let events = MOVEMENT_EVENTS
+        .into_iter()
+        .chain([Event::Skill(Skill::Trick), Event::Shot]);
     println!(
         "Frames (at 30 fps) from the input change to the first response / the full response, median of {seeds} seeds; what each means: docs/runtime.md and crates/smg-cli/src/latency.rs.\n"
     );
