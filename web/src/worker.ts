@@ -117,6 +117,7 @@ async function handle(m: ToWorker) {
       // progress): count those frames in.
       const waitedMs = Math.max(0, performance.timeOrigin + performance.now() - m.sentAt);
       const playedMeanwhile = Number.isFinite(waitedMs) ? Math.ceil(waitedMs / (1000 / 30)) : 0;
+      // (At most the frames the session keeps snapshots of: SNAPSHOT_FRAMES in session.rs.)
       pg?.setInputAt(m.direction, m.skill, m.shown + Math.min(playedMeanwhile, 90));
       break;
     }

@@ -157,8 +157,8 @@ struct BenchCli {
     #[arg(long, default_value_t = 3)]
     seeds: usize,
     /// For `latency`: one column per runtime variant of the diffusion planner
-    /// (continuity correction, smoothing, TGM) instead of the comparison with
-    /// motion matching.
+    /// (anticipation, HFTE's position exponent, continuity correction, TGM)
+    /// instead of the comparison with motion matching.
     #[arg(long)]
     variants: bool,
     /// Precisions of the CPU trainer to measure (for `train`): f32, bf16.

@@ -163,18 +163,19 @@ fn synthetic_path(velocities: &[Vec2], frames: usize) -> Vec<Vec2> {
         .collect()
 }
 
-/// A straight-line path along the target velocities from the origin (one
-/// sample per velocity), turning the facing to each velocity's direction over
-/// the first half second (no model).
-pub fn straight_line(velocities: &[Vec2]) -> Vec<TrajSample> {
-    let path = synthetic_path(velocities, velocities.len());
+/// A straight-line path of `frames` samples along the target velocities from
+/// the origin (as in [`blend`], a shorter slice repeats its last value),
+/// turning the facing to each velocity's direction over the first half second
+/// (no model).
+pub fn straight_line(velocities: &[Vec2], frames: usize) -> Vec<TrajSample> {
+    let path = synthetic_path(velocities, frames);
     path.iter()
         .enumerate()
         .map(|(i, position)| {
             let turn = ((i + 1) as f32 / 15.0).min(1.0);
             TrajSample {
                 position: *position,
-                yaw: wrap_angle(target_yaw(velocities[i], 0.0) * turn),
+                yaw: wrap_angle(target_yaw(velocity_at(velocities, i), 0.0) * turn),
             }
         })
         .collect()
@@ -279,7 +280,7 @@ mod tests {
 
     #[test]
     fn straight_line_runs_at_the_commanded_velocity() {
-        let s = straight_line(&[Vec2::new(0.0, 3.0); 45]);
+        let s = straight_line(&[Vec2::new(0.0, 3.0)], 45);
         assert!((s[44].position - Vec2::new(0.0, 4.5)).length() < 1e-4);
         assert!(s.iter().all(|t| t.yaw.abs() < 1e-6));
     }
@@ -298,7 +299,7 @@ mod tests {
     #[test]
     fn anticipated_velocities_bend_the_synthetic_path_and_the_facing() {
         let v = turning(45);
-        let line = straight_line(&v);
+        let line = straight_line(&v, v.len());
         // The path bends: it ends far out along +X, and faces +X.
         assert!(line[44].position.x > 3.0, "{:?}", line[44].position);
         assert!((line[44].yaw - std::f32::consts::FRAC_PI_2).abs() < 0.01);

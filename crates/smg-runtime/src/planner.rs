@@ -118,8 +118,8 @@ pub struct PlanRequest {
     pub command_velocity: Vec2,
     /// The smoothed target velocity (x, z, m/s) at each planned frame if the
     /// input stays as it is ([`crate::input::InputState::preview_velocities`]);
-    /// HFTE's synthetic path follows it. Empty: `target_velocity` throughout
-    /// (CAMDM's constant velocity), as does any frame past its end.
+    /// HFTE's synthetic path follows it (a shorter list repeats its last
+    /// value). Empty: `target_velocity` throughout (CAMDM's constant velocity).
     pub future_velocity: Vec<Vec2>,
     /// Seed of this plan's noise.
     pub seed: u64,
@@ -344,12 +344,13 @@ impl Planner {
             }
         };
         let (velocity, command) = (local_v(req.target_velocity), local_v(req.command_velocity));
-        let velocities: Vec<Vec2> = (0..FUTURE_FRAMES)
-            .map(|i| match req.future_velocity.get(i) {
-                Some(v) if self.options.anticipate => local_v(*v),
-                _ => velocity,
-            })
-            .collect();
+        // HFTE's target velocities: one per planned frame when anticipating,
+        // else today's for all of them (hfte repeats a slice's last value).
+        let velocities: Vec<Vec2> = if self.options.anticipate && !req.future_velocity.is_empty() {
+            req.future_velocity.iter().map(|v| local_v(*v)).collect()
+        } else {
+            vec![velocity]
+        };
 
         // Conditions and noise, normalised, uploaded once.
         let mut past_traj = Vec::with_capacity(PAST_FRAMES * TRAJ_DIM);
@@ -437,7 +438,7 @@ impl Planner {
             };
             blend(&predicted, &velocities, &self.options.hfte)
         } else {
-            straight_line(&velocities)
+            straight_line(&velocities, FUTURE_FRAMES)
         };
         let mut traj_rows = Vec::with_capacity(FUTURE_FRAMES * TRAJ_DIM);
         for s in &trajectory {
