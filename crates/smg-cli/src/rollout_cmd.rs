@@ -3,8 +3,8 @@
 
 use smg_runtime::bvh::write_bvh;
 use smg_runtime::hfte::HfteParams;
-use smg_runtime::planner::GuidanceOptions;
 use smg_runtime::script::InputScript;
+use smg_runtime::GuidanceOptions;
 use smg_runtime::{
     Controller, ControllerOptions, GradientVariant, GuidanceSchedule, Planner, PlannerOptions,
     StartMotion,

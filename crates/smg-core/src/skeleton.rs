@@ -45,6 +45,25 @@ pub const PARENTS: [i32; JOINT_COUNT] = [
     -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
 ];
 
+/// The joints on the chains from the root to `wanted`: which need a position
+/// (the wanted joints and their ancestors) and which a global rotation (the
+/// ancestors only). Forward kinematics of a few joints (the feet of the
+/// contact loss) visits only these.
+pub fn chains_to(wanted: &[usize]) -> ([bool; JOINT_COUNT], [bool; JOINT_COUNT]) {
+    let mut positioned = [false; JOINT_COUNT];
+    let mut rotated = [false; JOINT_COUNT];
+    for &j in wanted {
+        positioned[j] = true;
+        let mut a = PARENTS[j];
+        while a >= 0 {
+            positioned[a as usize] = true;
+            rotated[a as usize] = true;
+            a = PARENTS[a as usize];
+        }
+    }
+    (positioned, rotated)
+}
+
 /// Named joint indices.
 pub mod joint {
     #![allow(missing_docs)]
@@ -234,6 +253,25 @@ mod tests {
     fn parents_come_first() {
         for j in 1..JOINT_COUNT {
             assert!((PARENTS[j] as usize) < j);
+        }
+    }
+
+    #[test]
+    fn chains_reach_the_root_and_rotate_only_ancestors() {
+        let (positioned, rotated) = chains_to(&[joint::L_FOOT]);
+        let mut chain = vec![];
+        let mut j = joint::L_FOOT as i32;
+        while j >= 0 {
+            chain.push(j as usize);
+            j = PARENTS[j as usize];
+        }
+        for k in 0..JOINT_COUNT {
+            assert_eq!(positioned[k], chain.contains(&k), "joint {k}");
+            assert_eq!(
+                rotated[k],
+                chain.contains(&k) && k != joint::L_FOOT,
+                "joint {k}"
+            );
         }
     }
 

@@ -2,7 +2,7 @@
 
 use burn::tensor::{Device, Tensor, TensorData};
 use smg_core::frame::ROOT_POS;
-use smg_core::skeleton::{Skeleton, JOINT_COUNT, PARENTS};
+use smg_core::skeleton::{chains_to, Skeleton, JOINT_COUNT, PARENTS};
 
 /// Rotation matrices (rows b1, b2, b3) from 6D, `[n, 6] → [n, 3, 3]`.
 pub fn rot6d_to_matrix(d: Tensor<2>) -> Tensor<3> {
@@ -87,19 +87,7 @@ pub fn joint_positions(
 ) -> Tensor<4> {
     let [b, f, w] = frames.dims();
     let n = b * f;
-    // Which joints need a position (the wanted ones and their ancestors) and a
-    // global rotation (the ancestors only).
-    let mut needs_position = [false; JOINT_COUNT];
-    let mut needs_rotation = [false; JOINT_COUNT];
-    for &j in wanted {
-        needs_position[j] = true;
-        let mut a = PARENTS[j];
-        while a >= 0 {
-            needs_position[a as usize] = true;
-            needs_rotation[a as usize] = true;
-            a = PARENTS[a as usize];
-        }
-    }
+    let (needs_position, needs_rotation) = chains_to(wanted);
     let rotated: Vec<usize> = (0..JOINT_COUNT).filter(|&j| needs_rotation[j]).collect();
     let flat = frames.reshape([n, w]);
     let sixd = Tensor::cat(

@@ -19,6 +19,6 @@ pub mod train;
 pub mod weights;
 
 pub use config::{MdmConfig, TgmConfig};
-pub use mdm::{Mdm, MdmCondition};
-pub use schedule::{SamplingSchedule, Schedule};
+pub use mdm::{Mdm, MdmCondition, MdmPrepared};
+pub use schedule::Schedule;
 pub use tgm::{Tgm, TgmInput};

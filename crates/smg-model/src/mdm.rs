@@ -33,6 +33,12 @@ pub struct Mdm {
     pub(crate) out: Linear,
 }
 
+/// The condition tokens of [`Mdm::prepare`], `[b, 56, d]`, positions added.
+#[derive(Clone, Debug)]
+pub struct MdmPrepared {
+    tokens: Tensor<3>,
+}
+
 /// Conditions of the motion model (normalised), fixed over the denoising steps.
 #[derive(Clone, Debug)]
 pub struct MdmCondition {
@@ -65,8 +71,14 @@ impl MdmConfig {
 }
 
 impl Mdm {
-    /// Tokens in a sequence: 1 + 1 + 45 + 10 + 45 = 102.
+    /// Tokens in a sequence: 1 + 1 + 45 + 10 + 45 = 102 (timestep, skill,
+    /// trajectory, past motion, noisy motion).
     pub const TOKENS: usize = 2 + FUTURE_FRAMES + PAST_FRAMES + FUTURE_FRAMES;
+    /// The condition tokens (skill, trajectory, past motion), embedded once
+    /// per sample by [`Mdm::prepare`].
+    pub const CONDITION_TOKENS: std::ops::Range<usize> = 1..2 + FUTURE_FRAMES + PAST_FRAMES;
+    /// The noisy-motion tokens, which the output head reads back.
+    pub const NOISY_TOKENS: std::ops::Range<usize> = Self::TOKENS - FUTURE_FRAMES..Self::TOKENS;
 
     /// Timestep embeddings `[b, d]` for the given integer steps.
     pub fn time_features(&self, steps: &[usize], device: &Device) -> Tensor<2> {
@@ -75,29 +87,48 @@ impl Mdm {
         tensor2(data, steps.len(), d, device)
     }
 
-    /// Predicts x̂_0, `[b, 45, 168]`, from x_t and the timestep features.
-    pub fn forward(&self, x_t: Tensor<3>, time: Tensor<2>, c: &MdmCondition) -> Tensor<3> {
+    /// Embeds the conditions once (skill, trajectory and past-motion tokens,
+    /// with their positions): what every denoising step of one sample reuses.
+    pub fn prepare(&self, c: &MdmCondition) -> MdmPrepared {
+        let skill = self.skill.forward(c.skill.clone()).unsqueeze_dim::<3>(1);
+        let tokens = Tensor::cat(
+            vec![
+                skill,
+                self.trajectory.forward(c.trajectory.clone()),
+                self.past.forward(c.past.clone()),
+            ],
+            1,
+        );
+        MdmPrepared {
+            tokens: tokens + self.positions(Self::CONDITION_TOKENS),
+        }
+    }
+
+    /// Predicts x̂_0, `[b, 45, 168]`, from x_t, the timestep features and the
+    /// prepared conditions.
+    pub fn step(&self, x_t: Tensor<3>, time: Tensor<2>, prepared: &MdmPrepared) -> Tensor<3> {
         let [b, _, _] = x_t.dims();
         let t = self
             .time_out
             .forward(silu(self.time_in.forward(time)))
-            .unsqueeze_dim::<3>(1);
-        let skill = self.skill.forward(c.skill.clone()).unsqueeze_dim::<3>(1);
-        let tokens = Tensor::cat(
-            vec![
-                t,
-                skill,
-                self.trajectory.forward(c.trajectory.clone()),
-                self.past.forward(c.past.clone()),
-                self.noisy.forward(x_t),
-            ],
-            1,
-        );
-        let h = self
-            .encoder
-            .forward(TransformerEncoderInput::new(self.position.forward(tokens)));
+            .unsqueeze_dim::<3>(1)
+            + self.positions(0..1);
+        let noisy = self.noisy.forward(x_t) + self.positions(Self::NOISY_TOKENS);
+        let tokens = Tensor::cat(vec![t, prepared.tokens.clone(), noisy], 1);
+        let h = self.encoder.forward(TransformerEncoderInput::new(tokens));
         let d = h.dims()[2];
-        self.out
-            .forward(h.slice([0..b, Self::TOKENS - FUTURE_FRAMES..Self::TOKENS, 0..d]))
+        self.out.forward(h.slice([0..b, Self::NOISY_TOKENS, 0..d]))
+    }
+
+    /// Predicts x̂_0, `[b, 45, 168]`, from x_t and the timestep features
+    /// ([`Mdm::prepare`] then [`Mdm::step`]).
+    pub fn forward(&self, x_t: Tensor<3>, time: Tensor<2>, c: &MdmCondition) -> Tensor<3> {
+        self.step(x_t, time, &self.prepare(c))
+    }
+
+    /// The positional encoding of a range of tokens, `[1, n, d]`.
+    fn positions(&self, tokens: std::ops::Range<usize>) -> Tensor<3> {
+        let d = self.position.sinusoids.dims()[2];
+        self.position.sinusoids.clone().slice([0..1, tokens, 0..d])
     }
 }

@@ -374,12 +374,15 @@ pub fn load_tgm(
     expected_sha: Option<&str>,
     device: &Device,
 ) -> Result<(crate::Tgm, WeightsMeta<crate::TgmConfig>), WeightsError> {
-    let p: Parsed<crate::TgmConfig> = parse(bytes, ModelKind::Tgm, expected_sha)?;
-    if let Some(e) = p.meta.config.shape_error() {
-        return Err(WeightsError::Config(e));
-    }
-    let model = assign(p.meta.config.init(device), p.params, device)?;
-    Ok((model, p.meta))
+    let kind = ModelKind::Tgm;
+    load(
+        bytes,
+        kind,
+        expected_sha,
+        device,
+        crate::TgmConfig::shape_error,
+        crate::TgmConfig::init,
+    )
 }
 
 /// Loads a motion diffusion model from weight bytes.
@@ -388,10 +391,30 @@ pub fn load_mdm(
     expected_sha: Option<&str>,
     device: &Device,
 ) -> Result<(crate::Mdm, WeightsMeta<crate::MdmConfig>), WeightsError> {
-    let p: Parsed<crate::MdmConfig> = parse(bytes, ModelKind::Mdm, expected_sha)?;
-    if let Some(e) = p.meta.config.shape_error() {
+    let kind = ModelKind::Mdm;
+    load(
+        bytes,
+        kind,
+        expected_sha,
+        device,
+        crate::MdmConfig::shape_error,
+        crate::MdmConfig::init,
+    )
+}
+
+/// Parses a file of `kind`, checks its configuration and fills a fresh model.
+fn load<C: DeserializeOwned, M: Module>(
+    bytes: &[u8],
+    kind: ModelKind,
+    expected_sha: Option<&str>,
+    device: &Device,
+    shape_error: fn(&C) -> Option<String>,
+    init: fn(&C, &Device) -> M,
+) -> Result<(M, WeightsMeta<C>), WeightsError> {
+    let p: Parsed<C> = parse(bytes, kind, expected_sha)?;
+    if let Some(e) = shape_error(&p.meta.config) {
         return Err(WeightsError::Config(e));
     }
-    let model = assign(p.meta.config.init(device), p.params, device)?;
+    let model = assign(init(&p.meta.config, device), p.params, device)?;
     Ok((model, p.meta))
 }

@@ -7,11 +7,11 @@
 
 use burn::tensor::Device;
 use glam::Vec2;
-use smg_core::frame::BallEstimate;
 use smg_core::skeleton::joint;
-use smg_core::{forward_kinematics, Skill, FPS, PAST_FRAMES};
+use smg_core::{forward_kinematics, Skill, PAST_FRAMES};
 use smg_data::synth::{generate_clip, ClipSpec};
-use smg_runtime::guidance::{contact_loss_host, ContactLossParams};
+use smg_runtime::guidance::host::planned_contact_loss;
+use smg_runtime::guidance::ContactLossParams;
 use smg_runtime::{GradientVariant, GuidanceSchedule, PlanRequest, Planner, PlannerOptions};
 
 fn main() {
@@ -38,21 +38,8 @@ fn main() {
             5000 + k as u64,
         );
         for start in (20..clip.len().saturating_sub(PAST_FRAMES + 46)).step_by(60) {
-            let last = start + PAST_FRAMES - 1;
-            let (p0, p1) = (
-                clip.frames[last].pose.root,
-                clip.frames[last + 45].pose.root,
-            );
-            let v = Vec2::new(p1.x - p0.x, p1.z - p0.z) / (45.0 / FPS);
-            requests.push(PlanRequest {
-                skill,
-                past: clip.frames[start..start + PAST_FRAMES].to_vec(),
-                target_velocity: v,
-                command_velocity: v,
-                future_velocity: Vec::new(),
-                seed: requests.len() as u64,
-                first_frame: 0,
-            });
+            let seed = requests.len() as u64;
+            requests.extend(PlanRequest::replaying(&clip.frames, start, skill, seed));
         }
         k += 1;
     }
@@ -87,17 +74,11 @@ fn main() {
                 .iter()
                 .map(|f| forward_kinematics(planner.skeleton(), &f.pose).positions)
                 .collect();
-            let balls: Vec<_> = plan
-                .frames
-                .iter()
-                .map(|f| match f.ball {
-                    BallEstimate::Controlled { position } if f.control_weight >= 0.05 => {
-                        Some(position)
-                    }
-                    _ => None,
-                })
-                .collect();
-            let l = contact_loss_host(&joints, &balls, &ContactLossParams::default());
+            let l = planned_contact_loss(
+                &plan.frames,
+                planner.skeleton(),
+                &ContactLossParams::default(),
+            );
             loss += l;
             positive += (l > 0.0) as usize;
             for w in joints.windows(2) {

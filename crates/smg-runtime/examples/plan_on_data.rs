@@ -5,7 +5,7 @@
 
 use burn::tensor::Device;
 use glam::Vec2;
-use smg_core::{Skill, FPS, PAST_FRAMES};
+use smg_core::{Skill, PAST_FRAMES};
 use smg_data::synth::{generate_clip, ClipSpec};
 use smg_runtime::{PlanRequest, Planner, PlannerOptions};
 
@@ -41,21 +41,11 @@ fn main() {
             991 + k as u64,
         );
         for start in [30usize, 90, 150] {
-            let past = clip.frames[start..start + PAST_FRAMES].to_vec();
+            let req = PlanRequest::replaying(&clip.frames, start, skill, 1).expect("a long clip");
             let last = start + PAST_FRAMES - 1;
             let fut = (last + 45).min(clip.len() - 1);
-            let p0 = clip.frames[last].pose.root;
-            let p1 = clip.frames[fut].pose.root;
-            let v = Vec2::new(p1.x - p0.x, p1.z - p0.z) / ((fut - last) as f32 / FPS);
-            let req = PlanRequest {
-                skill,
-                past,
-                target_velocity: v,
-                command_velocity: v,
-                future_velocity: Vec::new(),
-                seed: 1,
-                first_frame: 0,
-            };
+            let (p0, p1) = (clip.frames[last].pose.root, clip.frames[fut].pose.root);
+            let v = req.target_velocity;
             let plan = planner.plan_blocking(&req).unwrap();
             let mut max_step = 0.0f32;
             let mut prev = p0;

@@ -4,9 +4,10 @@
 //! One library for the browser, the command line and the evaluation:
 //! * [`input`]: arrows, hold-time speed, skills, smoothed target velocity;
 //! * [`hfte`]: blending the predicted path with the target velocity;
-//! * [`guidance`] and [`schedule`]: the contact loss, the DSG step and which steps are guided;
-//! * [`contact_gradient`]: the same loss and DSG step on the host, with a hand-written
-//!   backward (what the packed CPU engine, hence the page's CPU backend, runs);
+//! * [`guidance`]: the contact loss, its gradient and the DSG step, on the device
+//!   (burn autodiff) and on the host (a hand-written backward, what the packed CPU
+//!   engine runs), and which steps are guided;
+//! * [`sampler`]: the guided denoising loop (one, for both engines) and its step schedule;
 //! * [`planner`]: one replan on any burn device, as an `async fn`;
 //! * [`plan`]: planned frames and the safety check;
 //! * [`inertialize`]: blending each new plan in;
@@ -15,7 +16,6 @@
 //! * [`start`]: the motion play starts from.
 
 pub mod bvh;
-pub mod contact_gradient;
 pub mod controller;
 pub mod guidance;
 pub mod hfte;
@@ -23,14 +23,13 @@ pub mod inertialize;
 pub mod input;
 pub mod plan;
 pub mod planner;
-pub mod schedule;
+pub mod sampler;
 pub mod script;
 pub mod start;
 
 pub use controller::{Controller, ControllerOptions, Counters, PlayedFrame};
-pub use guidance::GradientVariant;
+pub use guidance::{GradientVariant, GuidanceOptions, GuidanceSchedule};
 pub use input::{ControlInput, Direction8};
 pub use plan::Plan;
-pub use planner::{GuidanceOptions, PlanRequest, Planner, PlannerError, PlannerOptions};
-pub use schedule::GuidanceSchedule;
+pub use planner::{PlanRequest, Planner, PlannerError, PlannerOptions};
 pub use start::StartMotion;

@@ -7,7 +7,9 @@ use glam::Vec2;
 use smg_core::fk::forward_kinematics;
 use smg_core::frame::{BallEstimate, NET_FRAME_DIM};
 use smg_core::{Rng, Skill, FPS};
-use smg_runtime::guidance::{contact_loss, contact_loss_host, ContactLossParams, LossTensors};
+use smg_runtime::guidance::device::{contact_loss, LossTensors};
+use smg_runtime::guidance::host::planned_contact_loss;
+use smg_runtime::guidance::ContactLossParams;
 use smg_runtime::input::{ControlInput, Direction8};
 use smg_runtime::{
     Controller, ControllerOptions, GuidanceSchedule, PlanRequest, Planner, PlannerOptions,
@@ -216,20 +218,13 @@ fn touch_windows(n: usize) -> Vec<PlanRequest> {
             {
                 continue;
             }
-            let (p0, p1) = (
-                clip.frames[last].pose.root,
-                clip.frames[last + 45].pose.root,
-            );
-            let v = Vec2::new(p1.x - p0.x, p1.z - p0.z) / 1.5;
-            out.push(PlanRequest {
-                skill: Skill::Dribble,
-                past: clip.frames[start..start + 10].to_vec(),
-                target_velocity: v,
-                command_velocity: v,
-                future_velocity: Vec::new(),
-                seed: out.len() as u64,
-                first_frame: 0,
-            });
+            let seed = out.len() as u64;
+            out.extend(PlanRequest::replaying(
+                &clip.frames,
+                start,
+                Skill::Dribble,
+                seed,
+            ));
         }
         k += 1;
     }
@@ -239,20 +234,7 @@ fn touch_windows(n: usize) -> Vec<PlanRequest> {
 
 fn plan_contact_loss(p: &Planner, req: &PlanRequest) -> f32 {
     let plan = p.plan_blocking(req).unwrap();
-    let joints: Vec<_> = plan
-        .frames
-        .iter()
-        .map(|f| smg_core::forward_kinematics(p.skeleton(), &f.pose).positions)
-        .collect();
-    let balls: Vec<_> = plan
-        .frames
-        .iter()
-        .map(|f| match f.ball {
-            BallEstimate::Controlled { position } if f.control_weight >= 0.05 => Some(position),
-            _ => None,
-        })
-        .collect();
-    contact_loss_host(&joints, &balls, &ContactLossParams::default())
+    planned_contact_loss(&plan.frames, p.skeleton(), &ContactLossParams::default())
 }
 
 #[test]

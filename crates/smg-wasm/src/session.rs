@@ -9,7 +9,7 @@ use smg_core::{Skill, JOINT_COUNT};
 use smg_runtime::bvh::write_bvh;
 use smg_runtime::input::{ControlInput, Direction8};
 use smg_runtime::plan::PlanTimings;
-use smg_runtime::planner::GuidanceOptions;
+use smg_runtime::GuidanceOptions;
 use smg_runtime::{
     Controller, ControllerOptions, Counters, GuidanceSchedule, Planner, PlannerError,
     PlannerOptions, StartMotion,

@@ -1,18 +1,22 @@
-//! The contact loss of [`crate::guidance::contact_loss`] and its exact
-//! gradient with respect to the normalised x̂₀, computed on the host by a
-//! hand-written backward pass (forward kinematics of the two leg chains,
-//! Gram–Schmidt 6D rotations, the ball from the control-weight encoding),
-//! plus the DSG step on host vectors.
+//! The contact loss and the DSG step on the host (see the module above for
+//! the loss): the loss and its exact gradient with respect to the normalised
+//! x̂₀ by a hand-written backward pass (forward kinematics of the two leg
+//! chains, Gram–Schmidt 6D rotations, the ball from the control-weight
+//! encoding), the DSG step on host vectors, and the same loss measured on
+//! planned frames.
 //!
 //! On the CPU this replaces burn's autodiff graph of a few hundred small
 //! tensor operations (≈ 2 ms per guided step) with ≈ 0.1 ms of arithmetic;
-//! the tests check both against the device version.
+//! the tests check both against [`super::device`].
 
-use crate::guidance::{ContactLossParams, FOOT_JOINTS};
+use super::{ContactLossParams, FOOT_JOINTS};
+use crate::plan::PlannedFrame;
 use glam::{Mat3, Vec3};
 use smg_core::contact::ContactThresholds;
-use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, ROOT_POS};
-use smg_core::skeleton::{Skeleton, JOINT_COUNT, PARENTS};
+use smg_core::frame::{
+    BallEstimate, BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, ROOT_POS,
+};
+use smg_core::skeleton::{chains_to, Skeleton, JOINT_COUNT, PARENTS};
 use smg_core::FPS;
 
 /// What the loss needs besides x̂₀: the normalisation and the skeleton.
@@ -95,17 +99,8 @@ struct LegFk {
 impl HostLoss {
     /// From the motion normalisation (≥ 168 values each) and the skeleton.
     pub fn new(mean: &[f32], std: &[f32], skeleton: &Skeleton) -> HostLoss {
-        let mut rotated = [false; JOINT_COUNT];
-        let mut positioned = [false; JOINT_COUNT];
-        for (j, _) in FOOT_JOINTS {
-            positioned[j] = true;
-            let mut a = PARENTS[j];
-            while a >= 0 {
-                rotated[a as usize] = true;
-                positioned[a as usize] = true;
-                a = PARENTS[a as usize];
-            }
-        }
+        let feet: Vec<usize> = FOOT_JOINTS.iter().map(|(j, _)| *j).collect();
+        let (positioned, rotated) = chains_to(&feet);
         HostLoss {
             mean: mean[..NET_FRAME_DIM].to_vec(),
             std: std[..NET_FRAME_DIM].to_vec(),
@@ -177,33 +172,19 @@ impl HostLoss {
                 )
             })
             .collect();
-        let speed_limit = ContactThresholds::default().speed_per_frame;
         let mut loss = 0.0;
         let mut grad = vec![0.0f32; x.len()];
         for i in 1..frames.saturating_sub(1) {
             let (ball, rel, w, reliable) = balls[i];
-            let acc = (balls[i + 1].0 - ball * 2.0 + balls[i - 1].0) * (FPS * FPS);
-            if !reliable || acc.length() <= p.accel_threshold {
+            if !reliable || !ball_turns([balls[i - 1].0, ball, balls[i + 1].0], p) {
                 continue;
             }
-            // The nearest foot joint (lifted ones preferred), as min_dim picks it.
-            let mut best: Option<(f32, usize, f32)> = None;
-            for (k, &(j, height)) in FOOT_JOINTS.iter().enumerate() {
-                let pos = fks[i].position[j];
-                let prev = fks[i - 1].position[j];
-                let grounded = pos.y < height && (pos - prev).length() < speed_limit;
-                let weight = if grounded { p.lifted_preference } else { 1.0 };
-                let d = ((pos - ball).length_squared() + 1e-8).sqrt() * weight;
-                if best.is_none_or(|(bd, _, _)| d < bd) {
-                    best = Some((d, k, weight));
-                }
-            }
-            let Some((d, k, weight)) = best else { continue };
-            if d <= p.contact_distance {
+            let foot = nearest_foot(&fks[i].position, &fks[i - 1].position, ball, p);
+            if foot.distance <= p.contact_distance {
                 continue;
             }
-            loss += d;
-            let joint = FOOT_JOINTS[k].0;
+            loss += foot.distance;
+            let (joint, weight) = (FOOT_JOINTS[foot.index].0, foot.weight);
             let diff = fks[i].position[joint] - ball;
             let d_pos = diff / (diff.length_squared() + 1e-8).sqrt() * weight;
             let row = &mut grad[i * n..(i + 1) * n];
@@ -264,8 +245,88 @@ impl HostLoss {
     }
 }
 
-/// The DSG step of [`crate::guidance::dsg_step`] on host vectors (one sample).
-pub fn dsg_step_host(
+/// Whether the ball's acceleration over three consecutive frames exceeds
+/// τ_a (the loss's ĉ_b: the ball is being played).
+fn ball_turns([before, now, after]: [Vec3; 3], p: &ContactLossParams) -> bool {
+    ((after - now * 2.0 + before) * (FPS * FPS)).length() > p.accel_threshold
+}
+
+/// The foot joint nearest the ball on one frame.
+struct NearestFoot {
+    /// Its distance, times w_d when it is grounded.
+    distance: f32,
+    /// Its index in [`FOOT_JOINTS`].
+    index: usize,
+    /// The factor applied to its distance (1 or w_d).
+    weight: f32,
+}
+
+/// The nearest foot joint to `ball` (grounded ones count w_d times, so a
+/// lifted foot is preferred), as the device loss's `min_dim` picks it, from
+/// this frame's and the previous frame's joint positions.
+fn nearest_foot(
+    now: &[Vec3; JOINT_COUNT],
+    before: &[Vec3; JOINT_COUNT],
+    ball: Vec3,
+    p: &ContactLossParams,
+) -> NearestFoot {
+    let speed_limit = ContactThresholds::default().speed_per_frame;
+    let mut best = NearestFoot {
+        distance: f32::INFINITY,
+        index: 0,
+        weight: 1.0,
+    };
+    for (index, &(j, height)) in FOOT_JOINTS.iter().enumerate() {
+        let grounded = now[j].y < height && (now[j] - before[j]).length() < speed_limit;
+        let weight = if grounded { p.lifted_preference } else { 1.0 };
+        let distance = ((now[j] - ball).length_squared() + 1e-8).sqrt() * weight;
+        if index == 0 || distance < best.distance {
+            best = NearestFoot {
+                distance,
+                index,
+                weight,
+            };
+        }
+    }
+    best
+}
+
+/// The contact loss of planned frames as they will be played (decoded, in
+/// play coordinates): the measure of how far guidance has brought a plan's
+/// feet to its ball. Frames count where the ball is controlled with a
+/// reliable weight on that frame and both neighbours.
+pub fn planned_contact_loss(
+    frames: &[PlannedFrame],
+    skeleton: &Skeleton,
+    p: &ContactLossParams,
+) -> f32 {
+    let joints: Vec<[Vec3; JOINT_COUNT]> = frames
+        .iter()
+        .map(|f| smg_core::forward_kinematics(skeleton, &f.pose).positions)
+        .collect();
+    let balls: Vec<Option<Vec3>> = frames
+        .iter()
+        .map(|f| match f.ball {
+            BallEstimate::Controlled { position } if f.control_weight >= RELIABLE_WEIGHT => {
+                Some(position)
+            }
+            _ => None,
+        })
+        .collect();
+    (1..frames.len().saturating_sub(1))
+        .filter_map(|i| {
+            let three = [balls[i - 1]?, balls[i]?, balls[i + 1]?];
+            if !ball_turns(three, p) {
+                return None;
+            }
+            let d = nearest_foot(&joints[i], &joints[i - 1], three[1], p).distance;
+            (d > p.contact_distance).then_some(d)
+        })
+        .sum()
+}
+
+/// The DSG step of [`super::device::dsg_step`] on host vectors (one sample).
+pub fn dsg_step(
     mean: &[f32],
     grad: &[f32],
     noise: Option<&[f32]>,
@@ -296,7 +357,7 @@ pub fn dsg_step_host(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::guidance::{contact_loss, dsg_step, LossTensors};
+    use crate::guidance::device::{self, contact_loss, LossTensors};
     use burn::tensor::{Device, Tensor, TensorData};
     use smg_core::Rng;
 
@@ -392,8 +453,8 @@ mod tests {
             Tensor::<3>::from_data(TensorData::new(d.to_vec(), [1, 45, NET_FRAME_DIM]), &dev)
         };
         for noise in [Some(&noise[..]), None] {
-            let host = dsg_step_host(&mean, &grad, noise, 0.3, 0.5);
-            let device = to_vec(dsg_step(t(&mean), t(&grad), noise.map(t), 0.3, 0.5));
+            let host = dsg_step(&mean, &grad, noise, 0.3, 0.5);
+            let device = to_vec(device::dsg_step(t(&mean), t(&grad), noise.map(t), 0.3, 0.5));
             let worst = host
                 .iter()
                 .zip(&device)
@@ -403,7 +464,7 @@ mod tests {
         }
         let zero = vec![0.0; mean.len()];
         assert_eq!(
-            dsg_step_host(&mean, &zero, None, 0.3, 0.5),
+            dsg_step(&mean, &zero, None, 0.3, 0.5),
             mean,
             "no gradient: the plain step"
         );

@@ -1,76 +1,14 @@
-//! Contact guidance (paper §3.3): the contact loss on a predicted motion and
-//! the DSG step, both as tensor operations on the model's device (no read
-//! back to the CPU inside a replan).
-//!
-//! Contact loss of a predicted future x̂0 (45 frames, reference coordinates):
-//! * ball position b from the inverse of the control-weight encoding,
-//!   b = root + b′ / w_b, on frames where w_b ≥ 0.05 (else not used);
-//! * ĉ_b = 𝟙(‖b_a‖ > τ_a), b_a the second difference of b × 30² (m/s²);
-//! * per foot joint j (ankles and toes), d_j = ‖f_j − b‖ · (1 + (w_d − 1)·c_g^j),
-//!   c_g^j the official ground-contact rule, so a lifted foot is preferred;
-//! * d = min_j d_j; L = Σ_i d^i · 𝟙(d^i > τ_d) · ĉ_b^i.
-//!   (The paper's 𝟙/(𝟙 + δ) factor is this indicator up to δ.)
+//! The contact loss and the DSG step as tensor operations on the model's
+//! burn device (see the module above for the loss): differentiable through
+//! burn's autodiff, with no read back to the host inside a replan.
 
 use burn::tensor::{Device, Tensor, TensorData};
-use glam::Vec3;
-use serde::{Deserialize, Serialize};
 use smg_core::contact::ContactThresholds;
 use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, ROOT_POS};
-use smg_core::skeleton::{joint, JOINT_COUNT};
 use smg_core::FPS;
 use smg_model::fk::{joint_positions, SkeletonOffsets};
 
-/// The foot joints that may touch the ball, with their ground-height limits.
-pub const FOOT_JOINTS: [(usize, f32); 4] = [
-    (joint::L_ANKLE, 0.10),
-    (joint::R_ANKLE, 0.10),
-    (joint::L_FOOT, 0.05),
-    (joint::R_FOOT, 0.05),
-];
-
-/// Which gradient drives the guided step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum GradientVariant {
-    /// ∇ of L(x̂0(x_t)) with respect to x_t, through the network (the paper's text).
-    ThroughNetwork,
-    /// ∇ of L(x̂0) with respect to x̂0: FK and the loss only (the official code).
-    PredictedX0,
-}
-
-impl std::str::FromStr for GradientVariant {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "xt" | "through-network" => Ok(GradientVariant::ThroughNetwork),
-            "x0" | "predicted-x0" => Ok(GradientVariant::PredictedX0),
-            _ => Err(format!(
-                "unknown gradient variant {s:?} (expected \"xt\" or \"x0\")"
-            )),
-        }
-    }
-}
-
-/// The contact-guidance constants of the paper.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ContactLossParams {
-    /// τ_a, m/s² (2).
-    pub accel_threshold: f32,
-    /// τ_d, m (0.1).
-    pub contact_distance: f32,
-    /// w_d (2): a grounded joint's distance counts this many times.
-    pub lifted_preference: f32,
-}
-
-impl Default for ContactLossParams {
-    fn default() -> Self {
-        ContactLossParams {
-            accel_threshold: 2.0,
-            contact_distance: 0.1,
-            lifted_preference: 2.0,
-        }
-    }
-}
+use super::{ContactLossParams, FOOT_JOINTS};
 
 /// Constant tensors the loss needs, built once per device.
 #[derive(Clone, Debug)]
@@ -170,38 +108,6 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
     let d = weighted.min_dim(2); // [b, f, 1]
     let far = d.clone().detach().greater_elem(p.contact_distance).float();
     (d * far * ball_contact).sum_dim(2).sum_dim(1).reshape([b])
-}
-
-/// The same loss on host data, for measurement: joint positions and ball
-/// centres per frame (`None` where the ball is not controlled).
-pub fn contact_loss_host(
-    joints: &[[Vec3; JOINT_COUNT]],
-    balls: &[Option<Vec3>],
-    p: &ContactLossParams,
-) -> f32 {
-    let n = joints.len();
-    let thresholds = ContactThresholds::default();
-    let mut total = 0.0;
-    for i in 1..n.saturating_sub(1) {
-        let (Some(a), Some(b0), Some(c)) = (balls[i - 1], balls[i], balls[i + 1]) else {
-            continue;
-        };
-        if ((c - b0 * 2.0 + a) * FPS * FPS).length() <= p.accel_threshold {
-            continue;
-        }
-        let d = FOOT_JOINTS
-            .iter()
-            .map(|&(j, h)| {
-                let grounded = joints[i][j].y < h
-                    && (joints[i][j] - joints[i - 1][j]).length() < thresholds.speed_per_frame;
-                (joints[i][j] - b0).length() * if grounded { p.lifted_preference } else { 1.0 }
-            })
-            .fold(f32::INFINITY, f32::min);
-        if d > p.contact_distance {
-            total += d;
-        }
-    }
-    total
 }
 
 /// The DSG step: with g the loss gradient, r = √n·σ,

@@ -4,19 +4,24 @@
 //! Host ↔ device traffic per replan: one upload of the conditions and all
 //! the noise, one read of the trajectory model's 45 × 8 output (HFTE runs on
 //! the host), one upload of the blended trajectory, and one read of the
-//! final 45 × 168 motion. On a GPU device guidance (FK, contact loss,
-//! gradient, DSG) stays on the device (`guidance::contact_loss` through burn
-//! autodiff, `guidance::dsg_step`); on the packed CPU engine it runs on the
-//! host with a hand-written backward (`contact_gradient::HostLoss`,
-//! `contact_gradient::dsg_step_host`). Reads are `async` (`into_data_async`),
-//! so on WebGPU a replan is a future that never blocks the thread.
+//! final 45 × 168 motion. The denoising loop is [`crate::sampler::denoise`];
+//! this module gives it one of two engines ([`denoisers`]): burn's network,
+//! with guidance (FK, contact loss, gradient, DSG) on the device through
+//! autodiff (`guidance::device`), or the packed CPU engine, with guidance on
+//! the host by a hand-written backward (`guidance::host`). Reads are `async`
+//! (`into_data_async`), so on WebGPU a replan is a future that never blocks
+//! the thread.
 
-use crate::contact_gradient::{dsg_step_host, HostLoss};
-use crate::guidance::{contact_loss, dsg_step, ContactLossParams, GradientVariant, LossTensors};
+mod denoisers;
+
+use crate::guidance::device::LossTensors;
+use crate::guidance::host::HostLoss;
+use crate::guidance::{GradientVariant, GuidanceOptions};
 use crate::hfte::{blend, continue_from_past, straight_line, target_yaw, HfteParams};
 use crate::plan::{Plan, PlanTimings, PlannedFrame};
-use crate::schedule::GuidanceSchedule;
+use crate::sampler::{denoise, SamplingError, SamplingSchedule};
 use burn::tensor::{Device, Tensor, TensorData};
+use denoisers::{host_values, BurnDenoiser, BurnNetwork, PackedDenoiser};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use smg_core::frame::{decode, encode, FRAME_DIM, NET_FRAME_DIM};
@@ -24,8 +29,7 @@ use smg_core::trajectory::{TrajSample, TRAJ_DIM};
 use smg_core::{
     FrameState, GroundFrame, NormStats, Rng, Skeleton, Skill, FPS, FUTURE_FRAMES, PAST_FRAMES,
 };
-use smg_fast::{FastMdm, FastTgm, Kernel, MdmPrepared};
-use smg_model::schedule::{SamplingError, SamplingSchedule};
+use smg_fast::{FastMdm, FastTgm, Kernel};
 use smg_model::tokens::{one_hot, sinusoid};
 use smg_model::weights::{load_mdm, load_tgm, WeightsError, WeightsMeta};
 use smg_model::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
@@ -33,30 +37,6 @@ use web_time::Instant;
 
 /// Horizon of the target point G: G = position + velocity × 1.5 s (45 frames).
 pub const GOAL_HORIZON_S: f32 = FUTURE_FRAMES as f32 / FPS;
-
-/// Contact-guidance options.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GuidanceOptions {
-    /// Which steps are guided.
-    pub schedule: GuidanceSchedule,
-    /// Which gradient drives the step.
-    pub variant: GradientVariant,
-    /// DSG guidance rate w_r (0.5).
-    pub rate: f32,
-    /// Loss constants.
-    pub loss: ContactLossParams,
-}
-
-impl Default for GuidanceOptions {
-    fn default() -> Self {
-        GuidanceOptions {
-            schedule: GuidanceSchedule::END2,
-            variant: GradientVariant::PredictedX0,
-            rate: 0.5,
-            loss: ContactLossParams::default(),
-        }
-    }
-}
 
 /// Options of a planner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -80,7 +60,7 @@ pub struct PlannerOptions {
     pub anticipate: bool,
     /// On the CPU (burn's flex device), run both networks on the packed
     /// engine of `smg-fast` instead of burn's generic kernels (same weights,
-    /// 2.5–3× faster; guidance on the host, `contact_gradient`). Ignored on
+    /// 2.5–3× faster; guidance on the host, `guidance::host`). Ignored on
     /// other devices.
     #[serde(default = "default_true")]
     pub packed_cpu: bool,
@@ -125,6 +105,37 @@ pub struct PlanRequest {
     pub seed: u64,
     /// Index of the frame the plan starts at (the one after the last past frame).
     pub first_frame: u64,
+}
+
+impl PlanRequest {
+    /// The request that replays recorded motion from frame `start`: the
+    /// `PAST_FRAMES` frames from there as the past, and as target and command
+    /// velocity the root's mean horizontal velocity over the `FUTURE_FRAMES`
+    /// frames after them (fewer where the recording ends sooner). `None`
+    /// where the recording has no frame after the past.
+    pub fn replaying(
+        frames: &[FrameState],
+        start: usize,
+        skill: Skill,
+        seed: u64,
+    ) -> Option<PlanRequest> {
+        let last = start + PAST_FRAMES - 1;
+        let until = (last + FUTURE_FRAMES).min(frames.len().checked_sub(1)?);
+        if until <= last {
+            return None;
+        }
+        let (p0, p1) = (frames[last].pose.root, frames[until].pose.root);
+        let v = Vec2::new(p1.x - p0.x, p1.z - p0.z) / ((until - last) as f32 / FPS);
+        Some(PlanRequest {
+            skill,
+            past: frames[start..=last].to_vec(),
+            target_velocity: v,
+            command_velocity: v,
+            future_velocity: Vec::new(),
+            seed,
+            first_frame: 0,
+        })
+    }
 }
 
 /// Errors of the planner.
@@ -311,14 +322,7 @@ impl Planner {
             .into_data_async()
             .await
             .map_err(|e| PlannerError::Read(format!("{e:?}")))?;
-        Self::values(data)
-    }
-
-    /// Host f32 values of data read from the device.
-    fn values(data: TensorData) -> Result<Vec<f32>, PlannerError> {
-        data.convert::<f32>()
-            .try_to_vec::<f32>()
-            .map_err(|e| PlannerError::Read(format!("{e:?}")))
+        host_values(data)
     }
 
     /// Runs one replan.
@@ -456,24 +460,38 @@ impl Planner {
         }
         timings.hfte_ms = ms(t2);
 
-        // Stage 2: guided denoising.
+        // Stage 2: guided denoising, on the packed engine or on burn's device.
+        let guidance = &self.options.guidance;
+        let network = || BurnNetwork {
+            mdm: &self.mdm,
+            time: &self.time,
+            loss: &self.loss,
+            params: guidance.loss,
+            prepared: self.mdm.prepare(&burn_condition(&traj_rows)),
+        };
         let raw = match &self.packed {
             Some(p) => {
-                let prepared = p.mdm.prepare(&skill_host, &traj_rows, &past_motion)?;
-                self.denoise_packed(
-                    p,
-                    &prepared,
-                    &|| burn_condition(&traj_rows),
-                    &motion_noise,
-                    &mut timings,
-                )?
+                let denoiser = PackedDenoiser {
+                    mdm: &p.mdm,
+                    time: &p.time,
+                    prepared: p.mdm.prepare(&skill_host, &traj_rows, &past_motion)?,
+                    loss: &p.loss,
+                    params: guidance.loss,
+                    noise: &motion_noise,
+                    through_network: (guidance.variant == GradientVariant::ThroughNetwork)
+                        .then(network),
+                };
+                denoise(&denoiser, &self.sampling, guidance, &mut timings)?
             }
             None => {
-                let noise = Tensor::<3>::from_data(
-                    TensorData::new(motion_noise, [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM]),
-                    &self.device,
-                );
-                let x = self.denoise_burn(&burn_condition(&traj_rows), &noise, &mut timings);
+                let denoiser = BurnDenoiser {
+                    network: network(),
+                    noise: Tensor::<3>::from_data(
+                        TensorData::new(motion_noise, [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM]),
+                        &self.device,
+                    ),
+                };
+                let x = denoise(&denoiser, &self.sampling, guidance, &mut timings)?;
                 Self::read(x).await?
             }
         };
@@ -522,145 +540,6 @@ impl Planner {
             trajectory,
             timings,
         })
-    }
-
-    /// The denoising loop with burn's networks, all on the device.
-    fn denoise_burn(
-        &self,
-        cond: &MdmCondition,
-        noise: &Tensor<3>,
-        timings: &mut PlanTimings,
-    ) -> Tensor<3> {
-        let steps = self.sampling.len();
-        let z = |k: usize| {
-            noise
-                .clone()
-                .slice([k..k + 1, 0..FUTURE_FRAMES, 0..NET_FRAME_DIM])
-        };
-        let mut x = z(0);
-        let g = &self.options.guidance;
-        for k in 0..steps {
-            let ts = Instant::now();
-            let t = self.sampling.timesteps[k];
-            let time = self.time[t].clone();
-            let (c1, c2, sigma) = (
-                self.sampling.c1[k] as f32,
-                self.sampling.c2[k] as f32,
-                self.sampling.sigma[k] as f32,
-            );
-            let last_step = k + 1 == steps;
-            let guided = g.schedule.guided(k, steps);
-            let step_noise = if last_step { None } else { Some(z(k + 1)) };
-            x = if guided {
-                let (x0, grad) = match g.variant {
-                    GradientVariant::PredictedX0 => {
-                        let x0 = self.mdm.forward(x.clone(), time, cond);
-                        let grad = self.loss_gradient(&x0);
-                        (x0, grad)
-                    }
-                    GradientVariant::ThroughNetwork => self.through_network(&x, time, cond),
-                };
-                let mean = x0 * c1 + x.clone() * c2;
-                dsg_step(mean, grad, step_noise, sigma, g.rate)
-            } else {
-                let x0 = self.mdm.forward(x.clone(), time, cond);
-                let mean = x0 * c1 + x.clone() * c2;
-                match step_noise {
-                    Some(n) => mean + n * sigma,
-                    None => mean,
-                }
-            };
-            timings.mdm_steps_ms.push(ms(ts));
-            timings.guided.push(guided);
-        }
-        x
-    }
-
-    /// The denoising loop on the packed CPU engine, all on the host: the
-    /// network, the plain steps, and a guided step's loss gradient and DSG
-    /// ([`HostLoss`]; the x_t variant, which differentiates through the
-    /// network, still runs burn's autodiff).
-    fn denoise_packed(
-        &self,
-        p: &PackedModels,
-        prepared: &MdmPrepared,
-        burn_condition: &dyn Fn() -> MdmCondition,
-        noise: &[f32],
-        timings: &mut PlanTimings,
-    ) -> Result<Vec<f32>, PlannerError> {
-        let steps = self.sampling.len();
-        let n = FUTURE_FRAMES * NET_FRAME_DIM;
-        let z = |k: usize| &noise[k * n..(k + 1) * n];
-        let mut x = z(0).to_vec();
-        let g = &self.options.guidance;
-        for k in 0..steps {
-            let ts = Instant::now();
-            let t = self.sampling.timesteps[k];
-            let (c1, c2, sigma) = (
-                self.sampling.c1[k] as f32,
-                self.sampling.c2[k] as f32,
-                self.sampling.sigma[k] as f32,
-            );
-            let last_step = k + 1 == steps;
-            let guided = g.schedule.guided(k, steps);
-            let step_noise = if last_step { None } else { Some(z(k + 1)) };
-            x = if guided && g.variant == GradientVariant::PredictedX0 {
-                let x0 = p.mdm.forward(&x, &p.time[t], prepared)?;
-                let (_, grad) = p.loss.loss_and_gradient(&x0, &g.loss);
-                let mean: Vec<f32> = x0.iter().zip(&x).map(|(a, b)| a * c1 + b * c2).collect();
-                dsg_step_host(&mean, &grad, step_noise, sigma, g.rate)
-            } else if guided {
-                let x_t = self.tensor3(x.clone(), FUTURE_FRAMES, NET_FRAME_DIM);
-                let (x0, grad) =
-                    self.through_network(&x_t, self.time[t].clone(), &burn_condition());
-                let mean = x0 * c1 + x_t * c2;
-                let out = dsg_step(
-                    mean,
-                    grad,
-                    step_noise.map(|z| self.tensor3(z.to_vec(), FUTURE_FRAMES, NET_FRAME_DIM)),
-                    sigma,
-                    g.rate,
-                );
-                Self::values(out.into_data())?
-            } else {
-                let x0 = p.mdm.forward(&x, &p.time[t], prepared)?;
-                let mut next: Vec<f32> = x0.iter().zip(&x).map(|(a, b)| a * c1 + b * c2).collect();
-                if let Some(noise) = step_noise {
-                    for (v, e) in next.iter_mut().zip(noise) {
-                        *v += e * sigma;
-                    }
-                }
-                next
-            };
-            timings.mdm_steps_ms.push(ms(ts));
-            timings.guided.push(guided);
-        }
-        Ok(x)
-    }
-
-    /// ∇ of the contact loss with respect to x̂₀ (the official code's variant).
-    fn loss_gradient(&self, x0: &Tensor<3>) -> Tensor<3> {
-        let leaf = x0.clone().autodiff().require_grad();
-        let grads = contact_loss(leaf.clone(), &self.loss, &self.options.guidance.loss)
-            .sum()
-            .backward();
-        leaf.grad(&grads).unwrap_or_else(|| x0.zeros_like())
-    }
-
-    /// x̂₀ and ∇ of the contact loss with respect to x_t, through burn's network.
-    fn through_network(
-        &self,
-        x: &Tensor<3>,
-        time: Tensor<2>,
-        cond: &MdmCondition,
-    ) -> (Tensor<3>, Tensor<3>) {
-        let leaf = x.clone().autodiff().require_grad();
-        let x0 = self.mdm.forward(leaf.clone(), time, cond);
-        let grads = contact_loss(x0.clone(), &self.loss, &self.options.guidance.loss)
-            .sum()
-            .backward();
-        let grad = leaf.grad(&grads).unwrap_or_else(|| x.zeros_like());
-        (x0.inner(), grad)
     }
 
     /// [`Planner::plan`] on the current thread (native backends).

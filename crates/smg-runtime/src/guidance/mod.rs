@@ -1,0 +1,107 @@
+//! Contact guidance (paper §3.3): the contact loss on a predicted motion,
+//! its gradient, and the DSG step that moves a denoising step against it.
+//!
+//! Contact loss of a predicted future x̂0 (45 frames, reference coordinates):
+//! * ball position b from the inverse of the control-weight encoding,
+//!   b = root + b′ / w_b, on frames where w_b ≥ 0.05 (else not used);
+//! * ĉ_b = 𝟙(‖b_a‖ > τ_a), b_a the second difference of b × 30² (m/s²);
+//! * per foot joint j (ankles and toes), d_j = ‖f_j − b‖ · (1 + (w_d − 1)·c_g^j),
+//!   c_g^j the official ground-contact rule, so a lifted foot is preferred;
+//! * d = min_j d_j; L = Σ_i d^i · 𝟙(d^i > τ_d) · ĉ_b^i.
+//!   (The paper's 𝟙/(𝟙 + δ) factor is this indicator up to δ.)
+//!
+//! Two implementations of the same loss and step, side by side:
+//! * [`device`]: tensor operations on the model's burn device, differentiated
+//!   by burn's autodiff (what a GPU backend runs: nothing is read back inside
+//!   a replan);
+//! * [`host`]: plain arithmetic with a hand-written backward pass (what the
+//!   packed CPU engine, hence the page's CPU backend and the CLI, runs).
+//!
+//! The tests in `host` pin the two to each other. [`schedule`] says which
+//! denoising steps are guided; the sampler (`crate::sampler`) runs them.
+
+pub mod device;
+pub mod host;
+pub mod schedule;
+
+use serde::{Deserialize, Serialize};
+use smg_core::skeleton::joint;
+
+pub use schedule::GuidanceSchedule;
+
+/// The foot joints that may touch the ball, with their ground-height limits
+/// (m) for the ground-contact rule.
+pub const FOOT_JOINTS: [(usize, f32); 4] = [
+    (joint::L_ANKLE, 0.10),
+    (joint::R_ANKLE, 0.10),
+    (joint::L_FOOT, 0.05),
+    (joint::R_FOOT, 0.05),
+];
+
+/// Which gradient drives the guided step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GradientVariant {
+    /// ∇ of L(x̂0(x_t)) with respect to x_t, through the network (the paper's text).
+    ThroughNetwork,
+    /// ∇ of L(x̂0) with respect to x̂0: FK and the loss only (the official code).
+    PredictedX0,
+}
+
+impl std::str::FromStr for GradientVariant {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "xt" | "through-network" => Ok(GradientVariant::ThroughNetwork),
+            "x0" | "predicted-x0" => Ok(GradientVariant::PredictedX0),
+            _ => Err(format!(
+                "unknown gradient variant {s:?} (expected \"xt\" or \"x0\")"
+            )),
+        }
+    }
+}
+
+/// The contact-guidance constants of the paper.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactLossParams {
+    /// τ_a, m/s² (2).
+    pub accel_threshold: f32,
+    /// τ_d, m (0.1).
+    pub contact_distance: f32,
+    /// w_d (2): a grounded joint's distance counts this many times.
+    pub lifted_preference: f32,
+}
+
+impl Default for ContactLossParams {
+    fn default() -> Self {
+        ContactLossParams {
+            accel_threshold: 2.0,
+            contact_distance: 0.1,
+            lifted_preference: 2.0,
+        }
+    }
+}
+
+/// Contact-guidance options of a planner.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GuidanceOptions {
+    /// Which steps are guided.
+    pub schedule: GuidanceSchedule,
+    /// Which gradient drives the step.
+    pub variant: GradientVariant,
+    /// DSG guidance rate w_r (0.5).
+    pub rate: f32,
+    /// Loss constants.
+    pub loss: ContactLossParams,
+}
+
+impl Default for GuidanceOptions {
+    fn default() -> Self {
+        GuidanceOptions {
+            schedule: GuidanceSchedule::END2,
+            variant: GradientVariant::PredictedX0,
+            rate: 0.5,
+            loss: ContactLossParams::default(),
+        }
+    }
+}

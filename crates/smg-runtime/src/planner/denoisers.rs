@@ -1,0 +1,206 @@
+//! The two engines behind [`crate::sampler::Denoiser`]: burn's motion model
+//! on any device, and the packed CPU engine of `smg-fast`.
+
+use crate::guidance::device::{self, contact_loss, LossTensors};
+use crate::guidance::host::{self, HostLoss};
+use crate::guidance::{ContactLossParams, GradientVariant};
+use crate::planner::PlannerError;
+use crate::sampler::{Denoiser, Step};
+use burn::tensor::{Device, Tensor, TensorData};
+use smg_core::frame::NET_FRAME_DIM;
+use smg_core::FUTURE_FRAMES;
+use smg_fast::FastMdm;
+use smg_model::Mdm;
+
+/// A `[1, 45, 168]` tensor of one motion from host values.
+fn motion_tensor(values: Vec<f32>, device: &Device) -> Tensor<3> {
+    Tensor::from_data(
+        TensorData::new(values, [1, FUTURE_FRAMES, NET_FRAME_DIM]),
+        device,
+    )
+}
+
+/// Host f32 values of data read from the device.
+pub(super) fn host_values(data: TensorData) -> Result<Vec<f32>, PlannerError> {
+    data.convert::<f32>()
+        .try_to_vec::<f32>()
+        .map_err(|e| PlannerError::Read(format!("{e:?}")))
+}
+
+/// burn's motion model with one replan's condition: the network and the
+/// contact loss's gradient through autodiff, all on the device.
+pub(super) struct BurnNetwork<'a> {
+    /// The motion model.
+    pub mdm: &'a Mdm,
+    /// Timestep features `[1, d]`, by training timestep.
+    pub time: &'a [Tensor<2>],
+    /// The loss's constant tensors.
+    pub loss: &'a LossTensors,
+    /// The loss's constants.
+    pub params: ContactLossParams,
+    /// The replan's condition tokens, embedded once ([`Mdm::prepare`]).
+    pub prepared: smg_model::MdmPrepared,
+}
+
+impl BurnNetwork<'_> {
+    fn predict_x0(&self, x_t: &Tensor<3>, t: usize) -> Tensor<3> {
+        self.mdm
+            .step(x_t.clone(), self.time[t].clone(), &self.prepared)
+    }
+
+    /// x̂₀ and ∇ of the contact loss with respect to x̂₀ (the official code's
+    /// variant) or to x_t through the network (the paper's text).
+    fn predict_x0_with_gradient(
+        &self,
+        x_t: &Tensor<3>,
+        t: usize,
+        variant: GradientVariant,
+    ) -> (Tensor<3>, Tensor<3>) {
+        match variant {
+            GradientVariant::PredictedX0 => {
+                let x0 = self.predict_x0(x_t, t);
+                let leaf = x0.clone().autodiff().require_grad();
+                let grads = contact_loss(leaf.clone(), self.loss, &self.params)
+                    .sum()
+                    .backward();
+                let grad = leaf.grad(&grads).unwrap_or_else(|| x0.zeros_like());
+                (x0, grad)
+            }
+            GradientVariant::ThroughNetwork => {
+                let leaf = x_t.clone().autodiff().require_grad();
+                let x0 = self
+                    .mdm
+                    .step(leaf.clone(), self.time[t].clone(), &self.prepared);
+                let grads = contact_loss(x0.clone(), self.loss, &self.params)
+                    .sum()
+                    .backward();
+                let grad = leaf.grad(&grads).unwrap_or_else(|| x_t.zeros_like());
+                (x0.inner(), grad)
+            }
+        }
+    }
+}
+
+/// The sampler on burn's device: every motion stays a tensor there.
+pub(super) struct BurnDenoiser<'a> {
+    /// The network with the replan's condition.
+    pub network: BurnNetwork<'a>,
+    /// All of the replan's noise, `[steps + 1, 45, 168]`.
+    pub noise: Tensor<3>,
+}
+
+impl Denoiser for BurnDenoiser<'_> {
+    type Motion = Tensor<3>;
+
+    fn noise(&self, k: usize) -> Tensor<3> {
+        self.noise
+            .clone()
+            .slice([k..k + 1, 0..FUTURE_FRAMES, 0..NET_FRAME_DIM])
+    }
+
+    fn predict_x0(&self, x_t: &Tensor<3>, t: usize) -> Result<Tensor<3>, PlannerError> {
+        Ok(self.network.predict_x0(x_t, t))
+    }
+
+    fn predict_x0_with_gradient(
+        &self,
+        x_t: &Tensor<3>,
+        t: usize,
+        variant: GradientVariant,
+    ) -> Result<(Tensor<3>, Tensor<3>), PlannerError> {
+        Ok(self.network.predict_x0_with_gradient(x_t, t, variant))
+    }
+
+    fn step(
+        &self,
+        x0: Tensor<3>,
+        x_t: &Tensor<3>,
+        gradient: Option<Tensor<3>>,
+        z: Option<Tensor<3>>,
+        step: &Step,
+    ) -> Tensor<3> {
+        let mean = x0 * step.c1 + x_t.clone() * step.c2;
+        match (gradient, z) {
+            (Some(g), z) => device::dsg_step(mean, g, z, step.sigma, step.rate),
+            (None, Some(z)) => mean + z * step.sigma,
+            (None, None) => mean,
+        }
+    }
+}
+
+/// The sampler on the packed CPU engine: host vectors, the network on the
+/// packed kernels, guidance by [`HostLoss`]'s hand-written backward.
+pub(super) struct PackedDenoiser<'a> {
+    /// The motion model on the engine.
+    pub mdm: &'a FastMdm,
+    /// Sinusoidal timestep features, by training timestep.
+    pub time: &'a [Vec<f32>],
+    /// The replan's condition tokens, embedded once.
+    pub prepared: smg_fast::MdmPrepared,
+    /// The contact loss on the host.
+    pub loss: &'a HostLoss,
+    /// The loss's constants.
+    pub params: ContactLossParams,
+    /// All of the replan's noise, `(steps + 1) × 45 × 168` values.
+    pub noise: &'a [f32],
+    /// burn's network, for the gradient through the network (the x_t
+    /// variant, which the hand-written backward does not cover).
+    pub through_network: Option<BurnNetwork<'a>>,
+}
+
+impl Denoiser for PackedDenoiser<'_> {
+    type Motion = Vec<f32>;
+
+    fn noise(&self, k: usize) -> Vec<f32> {
+        let n = FUTURE_FRAMES * NET_FRAME_DIM;
+        self.noise[k * n..(k + 1) * n].to_vec()
+    }
+
+    fn predict_x0(&self, x_t: &Vec<f32>, t: usize) -> Result<Vec<f32>, PlannerError> {
+        Ok(self.mdm.forward(x_t, &self.time[t], &self.prepared)?)
+    }
+
+    fn predict_x0_with_gradient(
+        &self,
+        x_t: &Vec<f32>,
+        t: usize,
+        variant: GradientVariant,
+    ) -> Result<(Vec<f32>, Vec<f32>), PlannerError> {
+        match (variant, &self.through_network) {
+            (GradientVariant::ThroughNetwork, Some(network)) => {
+                let x = motion_tensor(x_t.clone(), &network.loss.mean.device());
+                let (x0, grad) = network.predict_x0_with_gradient(&x, t, variant);
+                Ok((host_values(x0.into_data())?, host_values(grad.into_data())?))
+            }
+            (GradientVariant::ThroughNetwork, None) => Err(PlannerError::Request(
+                "the x_t gradient variant needs burn's network beside the packed engine".into(),
+            )),
+            (GradientVariant::PredictedX0, _) => {
+                let x0 = self.predict_x0(x_t, t)?;
+                let (_, grad) = self.loss.loss_and_gradient(&x0, &self.params);
+                Ok((x0, grad))
+            }
+        }
+    }
+
+    fn step(
+        &self,
+        x0: Vec<f32>,
+        x_t: &Vec<f32>,
+        gradient: Option<Vec<f32>>,
+        z: Option<Vec<f32>>,
+        step: &Step,
+    ) -> Vec<f32> {
+        let (c1, c2) = (step.c1, step.c2);
+        let mut mean: Vec<f32> = x0.iter().zip(x_t).map(|(a, b)| a * c1 + b * c2).collect();
+        match (gradient, z) {
+            (Some(g), z) => host::dsg_step(&mean, &g, z.as_deref(), step.sigma, step.rate),
+            (None, z) => {
+                for (v, e) in mean.iter_mut().zip(z.iter().flatten()) {
+                    *v += e * step.sigma;
+                }
+                mean
+            }
+        }
+    }
+}

@@ -1,0 +1,106 @@
+//! The guided diffusion sampler (paper §3.3, the denoising loop of Fig. 2):
+//! from noise x_T, each step predicts x̂₀ with the motion model, forms the
+//! posterior mean c₁·x̂₀ + c₂·x_t, and either adds σ·z (a plain DDPM step)
+//! or, on the steps the guidance schedule names, moves against the contact
+//! loss's gradient by DSG ([`crate::guidance`]).
+//!
+//! The loop is written once, in [`denoise`]; the two engines that run the
+//! motion model implement [`Denoiser`]: burn's network on any device
+//! (tensors stay on the device, guidance through autodiff) and the packed
+//! CPU engine (host vectors, guidance by the hand-written backward). Both are
+//! in `crate::planner`. [`steps`] holds the respaced step coefficients.
+
+pub mod steps;
+
+use crate::guidance::{GradientVariant, GuidanceOptions};
+use crate::plan::PlanTimings;
+use crate::planner::PlannerError;
+pub use steps::{SamplingError, SamplingSchedule};
+use web_time::Instant;
+
+/// The coefficients of one denoising step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step {
+    /// The training timestep the network is told.
+    pub timestep: usize,
+    /// Posterior mean coefficient of x̂₀.
+    pub c1: f32,
+    /// Posterior mean coefficient of x_t.
+    pub c2: f32,
+    /// Posterior standard deviation σ.
+    pub sigma: f32,
+    /// DSG guidance rate w_r (used on guided steps).
+    pub rate: f32,
+}
+
+/// One engine's motion model, as the sampler sees it. A motion is the 45 ×
+/// 168 normalised future frames of one plan, in the engine's own storage.
+pub trait Denoiser {
+    /// A motion (x_t, x̂₀, a gradient or noise).
+    type Motion;
+
+    /// The sampler's noise: `k = 0` is x_T, `k ≥ 1` the z added by step k − 1.
+    fn noise(&self, k: usize) -> Self::Motion;
+
+    /// x̂₀ predicted from x_t at training timestep `t`.
+    fn predict_x0(&self, x_t: &Self::Motion, t: usize) -> Result<Self::Motion, PlannerError>;
+
+    /// x̂₀ and the contact loss's gradient, with respect to x̂₀ or to x_t
+    /// (through the network) as `variant` says.
+    fn predict_x0_with_gradient(
+        &self,
+        x_t: &Self::Motion,
+        t: usize,
+        variant: GradientVariant,
+    ) -> Result<(Self::Motion, Self::Motion), PlannerError>;
+
+    /// One step from x_t given x̂₀: the posterior mean c₁·x̂₀ + c₂·x_t, then
+    /// σ·z added (`gradient = None`: a plain DDPM step) or DSG against the
+    /// gradient at rate w_r (`Some`). `z` is `None` on the last step.
+    fn step(
+        &self,
+        x0: Self::Motion,
+        x_t: &Self::Motion,
+        gradient: Option<Self::Motion>,
+        z: Option<Self::Motion>,
+        step: &Step,
+    ) -> Self::Motion;
+}
+
+/// Runs the denoising loop from x_T to x₀ over `schedule`, guiding the steps
+/// that `guidance.schedule` names; records each step's time and whether it
+/// was guided in `timings`.
+pub fn denoise<D: Denoiser>(
+    denoiser: &D,
+    schedule: &SamplingSchedule,
+    guidance: &GuidanceOptions,
+    timings: &mut PlanTimings,
+) -> Result<D::Motion, PlannerError> {
+    let steps = schedule.len();
+    let mut x = denoiser.noise(0);
+    for k in 0..steps {
+        let started = Instant::now();
+        let step = Step {
+            timestep: schedule.timesteps[k],
+            c1: schedule.c1[k] as f32,
+            c2: schedule.c2[k] as f32,
+            sigma: schedule.sigma[k] as f32,
+            rate: guidance.rate,
+        };
+        let z = (k + 1 < steps).then(|| denoiser.noise(k + 1));
+        let guided = guidance.schedule.guided(k, steps);
+        let (x0, gradient) = if guided {
+            let (x0, gradient) =
+                denoiser.predict_x0_with_gradient(&x, step.timestep, guidance.variant)?;
+            (x0, Some(gradient))
+        } else {
+            (denoiser.predict_x0(&x, step.timestep)?, None)
+        };
+        x = denoiser.step(x0, &x, gradient, z, &step);
+        timings
+            .mdm_steps_ms
+            .push(started.elapsed().as_secs_f64() * 1000.0);
+        timings.guided.push(guided);
+    }
+    Ok(x)
+}
