@@ -4,7 +4,7 @@ use burn::tensor::Device;
 
 /// The device for a backend name: `flex` (the CPU default), or `wgpu` in a
 /// build with `--features wgpu` (a GPU through Vulkan/Metal/DX12, or lavapipe).
-pub fn device(name: &str) -> Result<Device, String> {
+pub fn device(name: &str) -> anyhow::Result<Device> {
     match name {
         "flex" | "cpu" => Ok(Device::flex()),
         #[cfg(feature = "wgpu")]
@@ -12,7 +12,7 @@ pub fn device(name: &str) -> Result<Device, String> {
         #[cfg(feature = "ndarray")]
         #[allow(deprecated)]
         "ndarray" => Ok(Device::ndarray()),
-        other => Err(format!(
+        other => Err(anyhow::anyhow!(
             "unknown backend {other:?}; this build offers: flex{}{}",
             if cfg!(feature = "ndarray") {
                 ", ndarray"

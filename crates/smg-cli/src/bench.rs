@@ -12,7 +12,7 @@ fn median(mut v: Vec<f64>) -> (f64, f64) {
 }
 
 /// Runs the benchmark on the named backends, printing a Markdown table.
-pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
+pub fn run(backends: &[String], reps: usize) -> anyhow::Result<()> {
     println!("| backend | TGM forward ms (median / p90) | MDM forward ms (median / p90) | TGM train samples/s | MDM train samples/s |");
     println!("|---|---|---|---|---|");
     for name in backends {
@@ -94,28 +94,24 @@ pub fn run(backends: &[String], reps: usize) -> Result<(), String> {
 }
 
 /// Rows of `bench models` for the packed CPU engine, one per kernel this CPU has.
-fn fast_models(reps: usize) -> Result<(), String> {
+fn fast_models(reps: usize) -> anyhow::Result<()> {
     let dev = Device::flex();
     let (tgm, mdm) = (
         TgmConfig::default().init(&dev),
         MdmConfig::default().init(&dev),
     );
     for kernel in smg_fast::Kernel::available() {
-        let ft = tgm.to_fast(kernel).map_err(|e| e.to_string())?;
-        let fm = mdm.to_fast(kernel).map_err(|e| e.to_string())?;
-        let prepared = fm
-            .prepare(&one_hot(&[0], 6), &[0.0; 45 * 8], &[0.0; 10 * 168])
-            .map_err(|e| e.to_string())?;
+        let ft = tgm.to_fast(kernel)?;
+        let fm = mdm.to_fast(kernel)?;
+        let prepared = fm.prepare(&one_hot(&[0], 6), &[0.0; 45 * 8], &[0.0; 10 * 168])?;
         let time = smg_model::tokens::sinusoid(3.0, 256);
         let (mut tt, mut mt) = (Vec::new(), Vec::new());
         for i in 0..reps + 2 {
             let t0 = Instant::now();
-            ft.forward(&one_hot(&[0], 6), &[0.0; 80], &[0.0; 8], &[1.0; 360])
-                .map_err(|e| e.to_string())?;
+            ft.forward(&one_hot(&[0], 6), &[0.0; 80], &[0.0; 8], &[1.0; 360])?;
             let a = t0.elapsed().as_secs_f64() * 1e3;
             let t1 = Instant::now();
-            fm.forward(&[0.0; 45 * 168], &time, &prepared)
-                .map_err(|e| e.to_string())?;
+            fm.forward(&[0.0; 45 * 168], &time, &prepared)?;
             let b = t1.elapsed().as_secs_f64() * 1e3;
             if i >= 2 {
                 tt.push(a);
@@ -142,7 +138,7 @@ pub fn replan(
     reps: usize,
     weights: &std::path::Path,
     steps: Option<usize>,
-) -> Result<(), String> {
+) -> anyhow::Result<()> {
     use smg_runtime::{
         ControlInput, Controller, ControllerOptions, Direction8, GuidanceSchedule, StartMotion,
     };
@@ -186,7 +182,7 @@ pub fn replan(
             for i in 0..reps + 2 {
                 let mut req = ctl.plan_request();
                 req.seed = i as u64;
-                let plan = planner.plan_blocking(&req).map_err(|e| e.to_string())?;
+                let plan = planner.plan_blocking(&req)?;
                 if i >= 2 {
                     runs.push(plan.timings);
                 }
@@ -230,7 +226,7 @@ pub(crate) fn rayon_threads() -> usize {
 /// (batch 32 × 102 tokens = 3264 rows, d = 256, feed-forward 1024) with the
 /// AMX bf16 tiles (f32 sums) beside the packed f32 kernels, on every core
 /// the rayon pool has.
-pub fn gemm(reps: usize) -> Result<(), String> {
+pub fn gemm(reps: usize) -> anyhow::Result<()> {
     use smg_fast::amx::{self, PackedBf16};
     use smg_fast::{matmul, Kernel, PackedMatrix};
     let shapes = [

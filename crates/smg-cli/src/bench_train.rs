@@ -4,6 +4,7 @@
 //! step (with the FK, velocity, contact and ball losses in burn) — beside
 //! burn's own step, with the GFLOP/s the products reach.
 
+use anyhow::Context;
 use burn::tensor::Device;
 use smg_core::Rng;
 use smg_fast::train::{AdamW, AdamWSettings, Precision, TokenNet};
@@ -24,7 +25,7 @@ fn optimizer(net: &TokenNet) -> AdamW {
 }
 
 /// Seconds per call of `f`, best of `reps` after one warm-up.
-fn best_seconds(reps: usize, mut f: impl FnMut() -> Result<(), String>) -> Result<f64, String> {
+fn best_seconds(reps: usize, mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<f64> {
     f()?;
     let mut best = f64::INFINITY;
     for _ in 0..reps.max(1) {
@@ -42,7 +43,7 @@ fn network_step(
     p: Precision,
     batch: usize,
     seed: u64,
-) -> Result<(), String> {
+) -> anyhow::Result<()> {
     let mut rng = Rng::new(seed);
     let inputs: Vec<Vec<f32>> = (0..net.groups.len())
         .map(|g| {
@@ -52,11 +53,9 @@ fn network_step(
         })
         .collect();
     let refs: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
-    let (out, tape) = net
-        .forward(p, &refs, batch, true, seed)
-        .map_err(|e| e.to_string())?;
+    let (out, tape) = net.forward(p, &refs, batch, true, seed)?;
     let d_out: Vec<f32> = out.iter().map(|v| 2.0 * v / out.len() as f32).collect();
-    let mut g = net.backward(&tape, &d_out).map_err(|e| e.to_string())?;
+    let mut g = net.backward(&tape, &d_out)?;
     opt.step(1e-4, net.params_mut(), g.params_mut());
     Ok(())
 }
@@ -67,7 +66,7 @@ pub fn run(
     reps: usize,
     precisions: &[String],
     batches: &[usize],
-) -> Result<(), String> {
+) -> anyhow::Result<()> {
     let dev = Device::flex();
     let ds = crate::load_dataset(data)?;
     let index = WindowIndex::new(&ds, smg_data::dataset::Split::Train, 2);
@@ -88,14 +87,8 @@ pub fn run(
         },
         loss: MdmLossWeights::official(),
     };
-    let mdm = MdmConfig::default()
-        .init(&dev)
-        .token_net(0.1)
-        .map_err(|e| e.to_string())?;
-    let tgm = TgmConfig::default()
-        .init(&dev)
-        .token_net(0.1)
-        .map_err(|e| e.to_string())?;
+    let mdm = MdmConfig::default().init(&dev).token_net(0.1)?;
+    let tgm = TgmConfig::default().init(&dev).token_net(0.1)?;
     println!("| network | step | precision | batch | samples/s | GFLOP/s (3 × forward) |");
     println!("|---|---|---|---|---|---|");
     let mut chosen = Vec::new();
@@ -104,7 +97,7 @@ pub fn run(
             "f32" => chosen.push(Precision::F32),
             "bf16" if Precision::fastest() == Precision::Bf16 => chosen.push(Precision::Bf16),
             "bf16" => eprintln!("no AMX bf16 on this CPU: skipping bf16"),
-            other => return Err(format!("unknown precision {other:?} (f32, bf16)")),
+            other => anyhow::bail!("unknown precision {other:?} (f32, bf16)"),
         }
     }
     for p in chosen {
@@ -135,9 +128,8 @@ pub fn run(
                         mdm_gradients(&net, &mdm_cfg, &ds.norm.motion, &b, seed, true, p)
                     } else {
                         tgm_gradients(&net, &b, seed, p)
-                    }
-                    .map_err(|e| e.to_string())?;
-                    let mut g = g.ok_or("no gradients")?;
+                    }?;
+                    let mut g = g.context("no gradients")?;
                     opt.step(1e-4, net.params_mut(), g.params_mut());
                     Ok(())
                 })?;

@@ -1,6 +1,7 @@
 //! `smg eval`: the paper's Tables 1–4 on the held-out split, and
 //! `smg train classifier`: the skill classifier they use.
 
+use anyhow::Context;
 use burn::tensor::Device;
 use smg_core::{Skill, PAST_FRAMES};
 use smg_data::clip::Clip;
@@ -15,26 +16,34 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Options of `smg eval`.
+#[derive(clap::Args)]
 pub struct EvalArgs {
-    /// Dataset.
+    /// Dataset file.
+    #[arg(long, default_value = "data/synth.safetensors")]
     pub data: PathBuf,
     /// Weights folder (tgm, mdm, classifier).
+    #[arg(long, default_value = "weights")]
     pub weights: PathBuf,
-    /// Markdown output.
+    /// Write the Markdown here (and results_steps.svg beside it).
+    #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Small and fast (CI).
+    /// A small, fast run (2 clips × 2.5 s, 2 seeds) for CI.
+    #[arg(long)]
     pub quick: bool,
     /// Held-out clips.
+    #[arg(long, default_value_t = 12)]
     pub clips: usize,
     /// Seconds per clip.
+    #[arg(long, default_value_t = 4.0)]
     pub seconds: f32,
-    /// Seeds per clip (diversity).
+    /// Seeds per clip (for diversity).
+    #[arg(long, default_value_t = 2)]
     pub seeds: usize,
-    /// Only Tables 1 and 2 (ground truth, ours, motion matching, w/o TGM,
-    /// w/o CGM): a quicker comparison of two weights or runtime settings.
+    /// Only Tables 1 and 2 (a quicker comparison).
+    #[arg(long)]
     pub main_only: bool,
-    /// HFTE's position blend exponent for every diffusion row (default: the
-    /// runtime's, `HfteParams::default`).
+    /// HFTE's position blend exponent for every diffusion row (default: the runtime's).
+    #[arg(long)]
     pub hfte_position: Option<f32>,
 }
 
@@ -61,7 +70,7 @@ fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
 }
 
 /// Runs the evaluation and writes the Markdown.
-pub fn run(a: &EvalArgs) -> Result<(), String> {
+pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let (clips_n, seconds, seeds) = if a.quick {
         (2, 2.5, 2)
@@ -71,19 +80,16 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     let frames = (seconds * smg_core::FPS) as usize;
     let ds = crate::load_dataset(&a.data)?;
     let device = Device::flex();
-    let bytes = std::fs::read(a.weights.join("classifier.safetensors")).map_err(|e| {
-        format!(
-            "{}: {e} (make it with `smg train classifier`)",
-            a.weights.join("classifier.safetensors").display()
-        )
-    })?;
-    let classifier = smg_eval::classifier_file::load(&bytes, &device).map_err(|e| e.to_string())?;
+    let path = a.weights.join("classifier.safetensors");
+    let bytes = std::fs::read(&path)
+        .with_context(|| format!("{} (make it with `smg train classifier`)", path.display()))?;
+    let classifier = smg_eval::classifier_file::load(&bytes, &device)?;
     let clips = pick_clips(&ds, clips_n, frames);
     if clips.is_empty() {
-        return Err(format!(
+        anyhow::bail!(
             "the held-out split has no clip of {} frames",
             PAST_FRAMES + frames
-        ));
+        );
     }
     // Reference statistics: classifier features of training windows per skill.
     let mut feats = BTreeMap::new();
@@ -116,9 +122,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     let mut base = PlannerOptions::default();
     if let Some(position) = a.hfte_position {
         if !(position.is_finite() && position > 0.0) {
-            return Err(format!(
-                "--hfte-position {position}: must be a positive number"
-            ));
+            anyhow::bail!("--hfte-position {position}: must be a positive number");
         }
         base.hfte.position = position;
     }
@@ -128,7 +132,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     no_tgm.use_tgm = false;
     let rules = ControllerOptions::default();
     let row_with =
-        |name: &str, o: PlannerOptions, rules: ControllerOptions| -> Result<Row, String> {
+        |name: &str, o: PlannerOptions, rules: ControllerOptions| -> anyhow::Result<Row> {
             let p = planner(o)?;
             let t = Instant::now();
             let r = evaluate(
@@ -195,7 +199,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         );
         println!("{md}");
         if let Some(out) = &a.out {
-            std::fs::write(out, &md).map_err(|e| format!("{}: {e}", out.display()))?;
+            std::fs::write(out, &md).with_context(|| out.display().to_string())?;
         }
         return Ok(());
     }
@@ -220,7 +224,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             continue;
         }
         let mut o = base;
-        o.guidance.schedule = s.parse().map_err(|e: String| e)?;
+        o.guidance.schedule = s.parse().map_err(anyhow::Error::msg)?;
         let label = s
             .replace("start", "Start ")
             .replace("end", "End ")
@@ -303,10 +307,10 @@ The controller keeps the model's ball on the ground, corrects the TGM's first sa
     );
     println!("{md}");
     if let Some(out) = &a.out {
-        std::fs::write(out, &md).map_err(|e| format!("{}: {e}", out.display()))?;
+        std::fs::write(out, &md).with_context(|| out.display().to_string())?;
         let svg = steps_svg(&steps_rows);
         let svg_path = out.with_file_name("results_steps.svg");
-        std::fs::write(&svg_path, svg).map_err(|e| format!("{}: {e}", svg_path.display()))?;
+        std::fs::write(&svg_path, svg).with_context(|| svg_path.display().to_string())?;
     }
     Ok(())
 }
@@ -355,7 +359,7 @@ fn steps_svg(rows: &[Row]) -> String {
 }
 
 /// `smg train classifier`.
-pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> Result<(), String> {
+pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> anyhow::Result<()> {
     let ds = crate::load_dataset(data)?;
     let t0 = Instant::now();
     let (model, log) = smg_eval::train_classifier::train(&ds, steps, 1, &Device::flex());
@@ -367,10 +371,9 @@ pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> Result<(), Str
             ("steps", steps.to_string()),
             ("data", ds.source.clone()),
         ],
-    )
-    .map_err(|e| e.to_string())?;
-    std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
-    std::fs::write(out.join("classifier.safetensors"), &bytes).map_err(|e| e.to_string())?;
+    )?;
+    std::fs::create_dir_all(out)?;
+    std::fs::write(out.join("classifier.safetensors"), &bytes)?;
     let manifest = serde_json::json!({
         "model": "skill classifier (CAMDM evaluator: 2 × Conv1d(k5, 128) + max-pool → 1024 → 512 features → 6)",
         "data": ds.source,
@@ -386,9 +389,8 @@ pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> Result<(), Str
     });
     std::fs::write(
         out.join("classifier.manifest.json"),
-        serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?,
-    )
-    .map_err(|e| e.to_string())?;
+        serde_json::to_string_pretty(&manifest)?,
+    )?;
     eprintln!("classifier: held-out accuracy {:.1} % (chance {:.1} %) after {steps} steps in {:.0} s; wrote {}", acc * 100.0, 100.0 / 6.0, t0.elapsed().as_secs_f32(), out.join("classifier.safetensors").display());
     Ok(())
 }

@@ -8,6 +8,7 @@
 //! smg-data and smg-runtime).
 
 use crate::alloc_count::COUNTING;
+use anyhow::Context;
 use burn::tensor::Device;
 use smg_core::mutate::{fuzz, AllocProbe, FuzzReport};
 use smg_data::dataset::Dataset;
@@ -60,17 +61,15 @@ struct Row {
 /// Small weight files of both models (1 layer, width 32, seeded) with the
 /// committed weights' normalisation: the loader's work per case stays
 /// small, so 100 000 cases run in minutes.
-fn small_weights(weights: &Path) -> Result<(Vec<u8>, Vec<u8>), String> {
+fn small_weights(weights: &Path) -> anyhow::Result<(Vec<u8>, Vec<u8>)> {
     let device = Device::flex();
     // The same small files every run, so that a case replays.
     device.seed(0x5EED);
     let read = |f: &str| {
-        std::fs::read(weights.join(f)).map_err(|e| format!("{}: {e}", weights.join(f).display()))
+        std::fs::read(weights.join(f)).with_context(|| weights.join(f).display().to_string())
     };
-    let (_, tgm_meta) =
-        load_tgm(&read("tgm.safetensors")?, None, &device).map_err(|e| e.to_string())?;
-    let (_, mdm_meta) =
-        load_mdm(&read("mdm.safetensors")?, None, &device).map_err(|e| e.to_string())?;
+    let (_, tgm_meta) = load_tgm(&read("tgm.safetensors")?, None, &device)?;
+    let (_, mdm_meta) = load_mdm(&read("mdm.safetensors")?, None, &device)?;
     let tgm_cfg = TgmConfig {
         layers: 1,
         heads: 2,
@@ -93,8 +92,7 @@ fn small_weights(weights: &Path) -> Result<(Vec<u8>, Vec<u8>), String> {
             ..tgm_meta
         },
         Precision::F16,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let mdm = save(
         &mdm_cfg.init(&device),
         ModelKind::Mdm,
@@ -103,8 +101,7 @@ fn small_weights(weights: &Path) -> Result<(Vec<u8>, Vec<u8>), String> {
             ..mdm_meta
         },
         Precision::F16,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     Ok((tgm, mdm))
 }
 
@@ -115,12 +112,12 @@ pub fn run(
     weights: &Path,
     only: Option<&str>,
     case: Option<u64>,
-) -> Result<(), String> {
+) -> anyhow::Result<()> {
     let range = case.map_or(0..cases, |c| c..c + 1);
     let fixture = Path::new("tests/fixtures/soccer_x/good/player01/dribble_001.pt");
     let clip = std::fs::read(fixture)
-        .map_err(|e| format!("{}: {e} (run from the repository root)", fixture.display()))?;
-    let pickle = pickle_bytes(&clip).map_err(|e| format!("{}: {e}", fixture.display()))?;
+        .with_context(|| format!("{} (run from the repository root)", fixture.display()))?;
+    let pickle = pickle_bytes(&clip).with_context(|| fixture.display().to_string())?;
     let dataset = Dataset::build(
         generate(
             &SynthConfig {
@@ -133,11 +130,9 @@ pub fn run(
         9,
         "fuzz".into(),
     )
-    .and_then(|d| d.to_bytes())
-    .map_err(|e| e.to_string())?;
+    .and_then(|d| d.to_bytes())?;
     let script_path = Path::new("tests/fixtures/rollout/dribble_turn_shoot.json");
-    let script =
-        std::fs::read(script_path).map_err(|e| format!("{}: {e}", script_path.display()))?;
+    let script = std::fs::read(script_path).with_context(|| script_path.display().to_string())?;
     let (tgm, mdm) = small_weights(weights)?;
     let device = Device::flex();
     let planner = |t: &[u8], m: &[u8]| {
@@ -249,6 +244,7 @@ pub fn run(
         &|b| {
             crate::rollout_cmd::parse_script(&String::from_utf8_lossy(b), Path::new("mutated.json"))
                 .map(|_| ())
+                .map_err(|e| format!("{e:#}"))
         },
     );
     std::panic::set_hook(hook);
@@ -298,6 +294,6 @@ pub fn run(
     if failed.is_empty() {
         Ok(())
     } else {
-        Err(failed.join("\n"))
+        Err(anyhow::anyhow!(failed.join("\n")))
     }
 }

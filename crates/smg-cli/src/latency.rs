@@ -255,7 +255,7 @@ fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
 
 /// The `--variants` table: the diffusion planner's responses under each
 /// runtime variant, turns and the stop only.
-fn run_variants(planner: &mut Planner, seeds: usize) -> Result<(), String> {
+fn run_variants(planner: &mut Planner, seeds: usize) -> anyhow::Result<()> {
     let events = MOVEMENT_EVENTS;
     let variants = planner_variants();
     print!("| event |");
@@ -266,7 +266,7 @@ fn run_variants(planner: &mut Planner, seeds: usize) -> Result<(), String> {
     println!("|---|{}", "---|".repeat(variants.len()));
     let mut rows: Vec<Vec<String>> = events.iter().map(|e| vec![e.name()]).collect();
     for (_, options) in &variants {
-        planner.set_options(*options).map_err(|e| e.to_string())?;
+        planner.set_options(*options)?;
         for (event, row) in events.iter().zip(rows.iter_mut()) {
             let method = Method::Diffusion(&*planner, ControllerOptions::default());
             let runs: Vec<Response> = (0..seeds.max(1))
@@ -283,7 +283,7 @@ fn run_variants(planner: &mut Planner, seeds: usize) -> Result<(), String> {
 
 /// Runs the benchmark, printing a Markdown table (with `variants`, one
 /// column per runtime variant of the diffusion planner instead).
-pub fn run(weights: &Path, data: &Path, seeds: usize, variants: bool) -> Result<(), String> {
+pub fn run(weights: &Path, data: &Path, seeds: usize, variants: bool) -> anyhow::Result<()> {
     let device = burn::tensor::Device::flex();
     let mut planner =
         crate::rollout_cmd::load_planner(weights, &device, smg_runtime::PlannerOptions::default())?;

@@ -49,95 +49,37 @@ enum Command {
     #[command(subcommand)]
     Data(DataCommand),
     /// Train a network: `smg train tgm`, `smg train mdm` or `smg train classifier`.
-    Train(TrainCli),
+    Train(train_cmd::TrainArgs),
     /// Benchmarks: `smg bench models`, `smg bench replan`, `smg bench gemm`, `smg bench latency`, `smg bench train`.
     Bench(BenchCli),
     /// The paper's Tables 1–4 on the held-out split (writes docs/results.md with --out).
-    Eval(EvalCli),
+    Eval(eval_cmd::EvalArgs),
     /// Drive the controller headlessly with a timed input script; write BVH (and JSON).
-    Rollout(RolloutCli),
+    Rollout(rollout_cmd::RolloutArgs),
 }
 
-#[derive(Args)]
-struct EvalCli {
-    /// Dataset file.
-    #[arg(long, default_value = "data/synth.safetensors")]
-    data: PathBuf,
-    /// Weights folder (tgm, mdm, classifier).
-    #[arg(long, default_value = "weights")]
-    weights: PathBuf,
-    /// Write the Markdown here (and results_steps.svg beside it).
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// A small, fast run (2 clips × 2.5 s, 2 seeds) for CI.
-    #[arg(long)]
-    quick: bool,
-    /// Held-out clips.
-    #[arg(long, default_value_t = 12)]
-    clips: usize,
-    /// Seconds per clip.
-    #[arg(long, default_value_t = 4.0)]
-    seconds: f32,
-    /// Seeds per clip (for diversity).
-    #[arg(long, default_value_t = 2)]
-    seeds: usize,
-    /// Only Tables 1 and 2 (a quicker comparison).
-    #[arg(long)]
-    main_only: bool,
-    /// HFTE's position blend exponent for every diffusion row (default: the runtime's).
-    #[arg(long)]
-    hfte_position: Option<f32>,
-}
-
-#[derive(Args)]
-struct RolloutCli {
-    /// Input script (JSON: {"events": [{"t": 0, "skill": "dribble", "direction": "right"}, ...]}).
-    #[arg(long)]
-    script: PathBuf,
-    /// Seconds to play.
-    #[arg(long, default_value_t = 10.0)]
-    seconds: f32,
-    /// BVH output.
-    #[arg(long)]
-    out: PathBuf,
-    /// Also write the played frames as JSON.
-    #[arg(long)]
-    json: Option<PathBuf>,
-    /// Weights folder (tgm.safetensors, mdm.safetensors and manifests).
-    #[arg(long, default_value = "weights")]
-    weights: PathBuf,
-    /// Seed; the same seed and script give the same motion.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Ablation: a straight-line trajectory from the input instead of the trajectory model.
-    #[arg(long)]
-    no_tgm: bool,
-    /// Ablation: no contact guidance.
-    #[arg(long)]
-    no_guidance: bool,
-    /// Denoising steps (at most the model's; fewer are respaced).
-    #[arg(long)]
-    steps: Option<usize>,
-    /// Guided steps: none, end2 (default), start1, start2, end1, start1+end1, ...
-    #[arg(long)]
-    guidance_schedule: Option<String>,
-    /// Gradient for guidance: x0 (w.r.t. the predicted motion, default) or xt (through the network).
-    #[arg(long)]
-    gradient: Option<String>,
-    /// Frames played from each plan before the next replan.
-    #[arg(long, default_value_t = 15)]
-    replan_every: usize,
-    /// Backend: flex (CPU).
-    #[arg(long, default_value = "flex")]
-    backend: String,
+/// The benchmarks of `smg bench`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Benchmark {
+    /// Burn's networks per backend, and the packed engine.
+    Models,
+    /// One replan of the committed weights, per backend and guidance.
+    Replan,
+    /// The matrix-product kernels.
+    Gemm,
+    /// Frames from an input change to the motion's response, diffusion vs motion matching.
+    Latency,
+    /// The CPU trainer's step.
+    Train,
+    /// Every file loader against mutated inputs.
+    Fuzz,
 }
 
 #[derive(Args)]
 struct BenchCli {
-    /// What to measure: models, replan, gemm, latency (frames from an
-    /// input change to the motion's response, diffusion vs motion matching),
-    /// train or fuzz (every file loader against mutated inputs).
-    what: String,
+    /// What to measure.
+    #[arg(value_enum)]
+    what: Benchmark,
     /// Backends to measure.
     #[arg(long, default_value = "flex")]
     backends: Vec<String>,
@@ -176,49 +118,6 @@ struct BenchCli {
     /// Replay this one case (for `fuzz`).
     #[arg(long)]
     case: Option<u64>,
-}
-
-#[derive(Args)]
-struct TrainCli {
-    /// Which network: tgm or mdm.
-    model: String,
-    /// Dataset file.
-    #[arg(long, default_value = "data/synth.safetensors")]
-    data: PathBuf,
-    /// Configuration file (default: configs/<model>.json).
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Where the weights, manifest and loss curve go.
-    #[arg(long, default_value = "weights")]
-    out: PathBuf,
-    /// Checkpoint folder (one subfolder per model).
-    #[arg(long, default_value = "checkpoints")]
-    checkpoints: PathBuf,
-    /// Continue from the last checkpoint.
-    #[arg(long)]
-    resume: bool,
-    /// Start from these weights (e.g. the committed `weights/mdm.safetensors`,
-    /// f16 or f32) as both the model and its EMA, at step 0 of the schedule.
-    #[arg(long, conflicts_with = "resume")]
-    init: Option<PathBuf>,
-    /// Use the paper's full schedule from the config (for a GPU).
-    #[arg(long)]
-    full: bool,
-    /// Override the number of steps (for smoke runs).
-    #[arg(long)]
-    steps: Option<usize>,
-    /// Backend: flex (CPU).
-    #[arg(long, default_value = "flex")]
-    backend: String,
-    /// Trainer: `cpu` (smg-fast's forward/backward, losses in burn; the
-    /// default on the flex backend) or `burn` (burn autodiff end to end;
-    /// the default, and the only choice, on GPU backends).
-    #[arg(long, default_value = "auto")]
-    trainer: String,
-    /// Products of the CPU trainer: `bf16` (AMX tiles, f32 sums; the
-    /// default where the CPU has AMX) or `f32`.
-    #[arg(long, default_value = "auto")]
-    precision: String,
 }
 
 #[derive(Subcommand)]
@@ -315,7 +214,7 @@ fn bar(len: u64, what: &str) -> ProgressBar {
     pb
 }
 
-fn synth(a: &SynthArgs) -> Result<(), String> {
+fn synth(a: &SynthArgs) -> anyhow::Result<()> {
     let cfg = SynthConfig {
         frames: a.frames,
         seed: a.seed,
@@ -335,8 +234,8 @@ fn synth(a: &SynthArgs) -> Result<(), String> {
         a.players,
         env!("CARGO_PKG_VERSION")
     );
-    let ds = Dataset::build(clips, a.seed, source).map_err(|e| e.to_string())?;
-    ds.save(&a.out).map_err(|e| e.to_string())?;
+    let ds = Dataset::build(clips, a.seed, source)?;
+    ds.save(&a.out)?;
     let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
     eprintln!(
         "{} clips, {} frames in {:.1} s ({:.0} frames/s generation, {:.1} s total); wrote {} ({:.1} MB)",
@@ -351,10 +250,10 @@ fn synth(a: &SynthArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn import(a: &ImportArgs) -> Result<(), String> {
-    let files = find_clips(&a.soccer_x).map_err(|e| e.to_string())?;
+fn import(a: &ImportArgs) -> anyhow::Result<()> {
+    let files = find_clips(&a.soccer_x)?;
     if files.is_empty() {
-        return Err(format!("no .pt files under {}", a.soccer_x.display()));
+        anyhow::bail!("no .pt files under {}", a.soccer_x.display());
     }
     let opts = ImportOptions {
         height: a.height,
@@ -375,9 +274,9 @@ fn import(a: &ImportArgs) -> Result<(), String> {
             Ok(c) => clips.push(c),
             Err(e) if a.skip_bad => failures.push(e),
             Err(e) => {
-                return Err(format!(
+                anyhow::bail!(
                     "{e}\n(use --skip-bad to import the other files and list every failure)"
-                ))
+                )
             }
         }
         pb.inc(1);
@@ -391,9 +290,8 @@ fn import(a: &ImportArgs) -> Result<(), String> {
         clips,
         a.seed,
         format!("smg data import --soccer-x {}", a.soccer_x.display()),
-    )
-    .map_err(|e| e.to_string())?;
-    ds.save(&a.out).map_err(|e| e.to_string())?;
+    )?;
+    ds.save(&a.out)?;
     eprintln!(
         "imported {n} of {} files ({} frames), skipped {}; wrote {}",
         files.len(),
@@ -410,25 +308,22 @@ pub const DEFAULT_DATA_COMMAND: &str =
 
 /// Loads a dataset; a missing file's error says how to make one (the
 /// loader's own errors already name the file).
-pub fn load_dataset(path: &std::path::Path) -> Result<Dataset, String> {
+pub fn load_dataset(path: &std::path::Path) -> anyhow::Result<Dataset> {
     if !path.exists() {
-        return Err(format!(
+        anyhow::bail!(
             "{}: no such dataset file; make it with `{DEFAULT_DATA_COMMAND}` \
              (or `./scripts/train.sh`), or import Soccer-X clips with `smg data import`",
             path.display()
-        ));
+        );
     }
-    Dataset::load(path).map_err(|e| e.to_string())
+    Ok(Dataset::load(path)?)
 }
 
-fn stats(a: &StatsArgs) -> Result<(), String> {
+fn stats(a: &StatsArgs) -> anyhow::Result<()> {
     let ds = load_dataset(&a.file)?;
     let s = smg_data::stats::compute(&ds);
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&s).map_err(|e| e.to_string())?
-        );
+        println!("{}", serde_json::to_string_pretty(&s)?);
     } else {
         println!(
             "# {}\n\nsource: {}\n\n{}",
@@ -440,21 +335,18 @@ fn stats(a: &StatsArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn preview(a: &PreviewArgs) -> Result<(), String> {
+fn preview(a: &PreviewArgs) -> anyhow::Result<()> {
     let ds = load_dataset(&a.file)?;
     let index = match a.clip.parse::<usize>() {
         Ok(i) if i < ds.clips.len() => i,
         Ok(i) => {
-            return Err(format!(
-                "clip {i} does not exist ({} clips)",
-                ds.clips.len()
-            ))
+            anyhow::bail!("clip {i} does not exist ({} clips)", ds.clips.len())
         }
         Err(_) => ds
             .clips
             .iter()
             .position(|c| c.name.contains(&a.clip))
-            .ok_or_else(|| format!("no clip name contains {:?}", a.clip))?,
+            .ok_or_else(|| anyhow::anyhow!("no clip name contains {:?}", a.clip))?,
     };
     let clip = &ds.clips[index];
     let q = smg_data::quality::measure(clip);
@@ -475,7 +367,7 @@ fn preview(a: &PreviewArgs) -> Result<(), String> {
             ds.split[index]
         ),
     ];
-    smg_data::preview::write_png(clip, &lines, &a.out).map_err(|e| e.to_string())?;
+    smg_data::preview::write_png(clip, &lines, &a.out)?;
     eprintln!("clip {index} ({}) -> {}", clip.name, a.out.display());
     Ok(())
 }
@@ -488,76 +380,39 @@ fn main() -> ExitCode {
         Command::Data(DataCommand::Stats(a)) => stats(a),
         Command::Data(DataCommand::Preview(a)) => preview(a),
         Command::Data(DataCommand::StartMotion(a)) => rollout_cmd::start_motion(&a.out, a.seed),
-        Command::Bench(b) if b.what == "models" => bench::run(&b.backends, b.reps),
-        Command::Bench(b) if b.what == "replan" => {
-            bench::replan(&b.backends, b.reps, &b.weights, b.steps)
-        }
-        Command::Bench(b) if b.what == "gemm" => bench::gemm(b.reps),
-        Command::Bench(b) if b.what == "train" => {
-            bench_train::run(&b.data, b.reps, &b.precision, &b.batch)
-        }
-        Command::Bench(b) if b.what == "latency" => {
-            latency::run(&b.weights, &b.data, b.seeds, b.variants)
-        }
-        Command::Bench(b) if b.what == "fuzz" => {
-            fuzz_bench::run(b.cases, &b.weights, b.only.as_deref(), b.case)
-        }
-        Command::Bench(b) => Err(format!(
-            "unknown benchmark {:?} (models, replan, gemm, latency, train, fuzz)",
-            b.what
-        )),
-        Command::Rollout(r) => rollout_cmd::run(&rollout_cmd::RolloutArgs {
-            script: r.script.clone(),
-            seconds: r.seconds,
-            out: r.out.clone(),
-            json: r.json.clone(),
-            weights: r.weights.clone(),
-            seed: r.seed,
-            no_tgm: r.no_tgm,
-            no_guidance: r.no_guidance,
-            steps: r.steps,
-            guidance_schedule: r.guidance_schedule.clone(),
-            gradient: r.gradient.clone(),
-            replan_every: r.replan_every,
-            backend: r.backend.clone(),
-        }),
-        Command::Eval(e) => eval_cmd::run(&eval_cmd::EvalArgs {
-            data: e.data.clone(),
-            weights: e.weights.clone(),
-            out: e.out.clone(),
-            quick: e.quick,
-            clips: e.clips,
-            seconds: e.seconds,
-            seeds: e.seeds,
-            main_only: e.main_only,
-            hfte_position: e.hfte_position,
-        }),
-        Command::Train(t) if t.model == "classifier" => {
+        Command::Bench(b) => match b.what {
+            Benchmark::Models => bench::run(&b.backends, b.reps),
+            Benchmark::Replan => bench::replan(&b.backends, b.reps, &b.weights, b.steps),
+            Benchmark::Gemm => bench::gemm(b.reps),
+            Benchmark::Train => bench_train::run(&b.data, b.reps, &b.precision, &b.batch),
+            Benchmark::Latency => latency::run(&b.weights, &b.data, b.seeds, b.variants),
+            Benchmark::Fuzz => fuzz_bench::run(b.cases, &b.weights, b.only.as_deref(), b.case),
+        },
+        Command::Rollout(r) => rollout_cmd::run(r),
+        Command::Eval(e) => eval_cmd::run(e),
+        Command::Train(t) if t.model == train_cmd::TrainModel::Classifier => {
             eval_cmd::train_classifier(&t.data, &t.out, t.steps.unwrap_or(400))
         }
-        Command::Train(t) => train_cmd::run(&train_cmd::TrainArgs {
-            config: t
-                .config
-                .clone()
-                .unwrap_or_else(|| PathBuf::from(format!("configs/{}.json", t.model))),
-            model: t.model.clone(),
-            data: t.data.clone(),
-            out: t.out.clone(),
-            checkpoints: t.checkpoints.clone(),
-            resume: t.resume,
-            init: t.init.clone(),
-            full: t.full,
-            steps: t.steps,
-            backend: t.backend.clone(),
-            trainer: t.trainer.clone(),
-            precision: t.precision.clone(),
-        }),
+        Command::Train(t) => train_cmd::run(t),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", error_chain(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// An error and its causes on one line, each cause once: the libraries'
+/// errors often repeat their source in their own message already.
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut message = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !message.contains(&cause) {
+            message = format!("{message}: {cause}");
+        }
+    }
+    message
 }

@@ -1,6 +1,7 @@
 //! `smg rollout`: drives the controller headlessly with a timed input script
 //! and writes a BVH (and optionally a JSON of the played frames).
 
+use anyhow::Context;
 use smg_runtime::bvh::write_bvh;
 use smg_runtime::hfte::HfteParams;
 use smg_runtime::script::InputScript;
@@ -12,32 +13,46 @@ use smg_runtime::{
 use std::path::{Path, PathBuf};
 
 /// Options of one rollout.
+#[derive(clap::Args)]
 pub struct RolloutArgs {
-    /// Input script (JSON).
+    /// Input script (JSON: {"events": [{"t": 0, "skill": "dribble", "direction": "right"}, ...]}).
+    #[arg(long)]
     pub script: PathBuf,
     /// Seconds to play.
+    #[arg(long, default_value_t = 10.0)]
     pub seconds: f32,
     /// BVH output.
+    #[arg(long)]
     pub out: PathBuf,
-    /// JSON of played frames.
+    /// Also write the played frames as JSON.
+    #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Weights folder.
+    /// Weights folder (tgm.safetensors, mdm.safetensors and manifests).
+    #[arg(long, default_value = "weights")]
     pub weights: PathBuf,
-    /// Seed.
+    /// Seed; the same seed and script give the same motion.
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Skip the trajectory model.
+    /// Ablation: a straight-line trajectory from the input instead of the trajectory model.
+    #[arg(long)]
     pub no_tgm: bool,
-    /// Skip contact guidance.
+    /// Ablation: no contact guidance.
+    #[arg(long)]
     pub no_guidance: bool,
-    /// Denoising steps.
+    /// Denoising steps (at most the model's; fewer are respaced).
+    #[arg(long)]
     pub steps: Option<usize>,
-    /// Guidance schedule.
+    /// Guided steps: none, end2 (default), start1, start2, end1, start1+end1, ...
+    #[arg(long)]
     pub guidance_schedule: Option<String>,
-    /// Gradient variant.
+    /// Gradient for guidance: x0 (w.r.t. the predicted motion, default) or xt (through the network).
+    #[arg(long)]
     pub gradient: Option<String>,
-    /// Replan every k frames.
+    /// Frames played from each plan before the next replan.
+    #[arg(long, default_value_t = 15)]
     pub replan_every: usize,
-    /// Backend name.
+    /// Backend: flex (CPU).
+    #[arg(long, default_value = "flex")]
     pub backend: String,
 }
 
@@ -53,15 +68,19 @@ pub fn load_planner(
     weights: &Path,
     device: &burn::tensor::Device,
     options: PlannerOptions,
-) -> Result<Planner, String> {
+) -> anyhow::Result<Planner> {
     let read = |name: &str| {
-        std::fs::read(weights.join(name))
-            .map_err(|e| format!("{}: {e}", weights.join(name).display()))
+        std::fs::read(weights.join(name)).with_context(|| weights.join(name).display().to_string())
     };
     let (tgm, mdm) = (read("tgm.safetensors")?, read("mdm.safetensors")?);
     let (ts, ms) = (manifest_sha(weights, "tgm"), manifest_sha(weights, "mdm"));
-    Planner::from_bytes(&tgm, &mdm, (ts.as_deref(), ms.as_deref()), device, options)
-        .map_err(|e| e.to_string())
+    Ok(Planner::from_bytes(
+        &tgm,
+        &mdm,
+        (ts.as_deref(), ms.as_deref()),
+        device,
+        options,
+    )?)
 }
 
 /// Planner options from the ablation switches.
@@ -71,16 +90,16 @@ pub fn planner_options(
     steps: Option<usize>,
     schedule: Option<&str>,
     gradient: Option<&str>,
-) -> Result<PlannerOptions, String> {
+) -> anyhow::Result<PlannerOptions> {
     let mut g = GuidanceOptions::default();
     if let Some(s) = schedule {
-        g.schedule = s.parse::<GuidanceSchedule>()?;
+        g.schedule = s.parse::<GuidanceSchedule>().map_err(anyhow::Error::msg)?;
     }
     if no_guidance {
         g.schedule = GuidanceSchedule::NONE;
     }
     if let Some(v) = gradient {
-        g.variant = v.parse::<GradientVariant>()?;
+        g.variant = v.parse::<GradientVariant>().map_err(anyhow::Error::msg)?;
     }
     Ok(PlannerOptions {
         steps,
@@ -92,23 +111,20 @@ pub fn planner_options(
 }
 
 /// Parses an input script, naming the file in any error.
-pub fn parse_script(text: &str, file: &std::path::Path) -> Result<InputScript, String> {
-    InputScript::from_json(text).map_err(|e| format!("{}: {e}", file.display()))
+pub fn parse_script(text: &str, file: &std::path::Path) -> anyhow::Result<InputScript> {
+    InputScript::from_json(text).with_context(|| file.display().to_string())
 }
 
 /// Runs the rollout.
-pub fn run(a: &RolloutArgs) -> Result<(), String> {
+pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
     let text =
-        std::fs::read_to_string(&a.script).map_err(|e| format!("{}: {e}", a.script.display()))?;
+        std::fs::read_to_string(&a.script).with_context(|| a.script.display().to_string())?;
     let script = parse_script(&text, &a.script)?;
     if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 3600.0) {
-        return Err(format!("--seconds must be in (0, 3600], got {}", a.seconds));
+        anyhow::bail!("--seconds must be in (0, 3600], got {}", a.seconds);
     }
     if !(1..=45).contains(&a.replan_every) {
-        return Err(format!(
-            "--replan-every must be 1–45 frames, got {}",
-            a.replan_every
-        ));
+        anyhow::bail!("--replan-every must be 1–45 frames, got {}", a.replan_every);
     }
     let device = crate::backend::device(&a.backend)?;
     let options = planner_options(
@@ -138,7 +154,7 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
         ctl.set_input(script.input_at(i as f32 / smg_core::FPS));
         if ctl.needs_plan() {
             let req = ctl.plan_request();
-            let plan = planner.plan_blocking(&req).map_err(|e| e.to_string())?;
+            let plan = planner.plan_blocking(&req)?;
             plan_ms.push(plan.timings.total_ms);
             if let Err(e) = ctl.accept(plan) {
                 rejections.push(format!(
@@ -151,7 +167,7 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
         played.push(ctl.advance());
     }
     let bvh = write_bvh(planner.skeleton(), &played);
-    std::fs::write(&a.out, bvh).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    std::fs::write(&a.out, bvh).with_context(|| a.out.display().to_string())?;
     if let Some(j) = &a.json {
         let text = serde_json::to_string(&serde_json::json!({
             "fps": smg_core::FPS,
@@ -160,9 +176,8 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
             "options": planner.options(),
             "counters": ctl.counters(),
             "frames": played,
-        }))
-        .map_err(|e| e.to_string())?;
-        std::fs::write(j, text).map_err(|e| format!("{}: {e}", j.display()))?;
+        }))?;
+        std::fs::write(j, text).with_context(|| j.display().to_string())?;
     }
     plan_ms.sort_by(|x, y| x.total_cmp(y));
     for r in rejections.iter().take(12) {
@@ -189,7 +204,7 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
 
 /// `smg data start-motion`: ten standing frames from the generator, moved to
 /// the origin and turned to face −Z (away from the playground's camera).
-pub fn start_motion(out: &Path, seed: u64) -> Result<(), String> {
+pub fn start_motion(out: &Path, seed: u64) -> anyhow::Result<()> {
     use smg_core::{GroundFrame, Skill};
     use smg_data::synth::{generate_clip, ClipSpec};
     let spec = ClipSpec {
@@ -202,7 +217,7 @@ pub fn start_motion(out: &Path, seed: u64) -> Result<(), String> {
     let clip = generate_clip(&spec, seed);
     let (a, b) = (60usize, 70usize);
     if clip.len() < b {
-        return Err("the generated standing clip is too short".into());
+        anyhow::bail!("the generated standing clip is too short");
     }
     let last = &clip.frames[b - 1].pose;
     let from = GroundFrame::from_root(last.root, last.rotations[0]);
@@ -228,8 +243,7 @@ pub fn start_motion(out: &Path, seed: u64) -> Result<(), String> {
         ),
         frames,
     };
-    std::fs::write(out, serde_json::to_string(&m).map_err(|e| e.to_string())?)
-        .map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::write(out, serde_json::to_string(&m)?).with_context(|| out.display().to_string())?;
     eprintln!("wrote {}", out.display());
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `smg train tgm|mdm`: configuration files, progress bar, checkpoints,
 //! resume, the loss-curve plot and the weights manifest.
 
+use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use smg_fast::train::Precision;
@@ -23,35 +24,73 @@ struct ConfigFile<M> {
     loss: Option<MdmLossWeights>,
 }
 
+/// The networks `smg train` trains.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TrainModel {
+    /// The trajectory model.
+    Tgm,
+    /// The motion diffusion model.
+    Mdm,
+    /// The evaluation's skill classifier.
+    Classifier,
+}
+
 /// Options of a training run.
+#[derive(clap::Args)]
 pub struct TrainArgs {
-    pub model: String,
+    /// Which network.
+    #[arg(value_enum)]
+    pub model: TrainModel,
+    /// Dataset file.
+    #[arg(long, default_value = "data/synth.safetensors")]
     pub data: PathBuf,
-    pub config: PathBuf,
+    /// Configuration file (default: configs/<model>.json).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Where the weights, manifest and loss curve go.
+    #[arg(long, default_value = "weights")]
     pub out: PathBuf,
+    /// Checkpoint folder (one subfolder per model).
+    #[arg(long, default_value = "checkpoints")]
     pub checkpoints: PathBuf,
+    /// Continue from the last checkpoint.
+    #[arg(long)]
     pub resume: bool,
+    /// Start from these weights (e.g. the committed `weights/mdm.safetensors`,
+    /// f16 or f32) as both the model and its EMA, at step 0 of the schedule.
+    #[arg(long, conflicts_with = "resume")]
     pub init: Option<PathBuf>,
+    /// Use the paper's full schedule from the config (for a GPU).
+    #[arg(long)]
     pub full: bool,
+    /// Override the number of steps (for smoke runs).
+    #[arg(long)]
     pub steps: Option<usize>,
+    /// Backend: flex (CPU).
+    #[arg(long, default_value = "flex")]
     pub backend: String,
-    /// `cpu`, `burn` or `auto` (cpu on flex).
+    /// Trainer: `cpu` (smg-fast's forward/backward, losses in burn; the
+    /// default on the flex backend) or `burn` (burn autodiff end to end;
+    /// the default, and the only choice, on GPU backends).
+    #[arg(long, default_value = "auto")]
     pub trainer: String,
-    /// `bf16`, `f32` or `auto`.
+    /// Products of the CPU trainer: `bf16` (AMX tiles, f32 sums; the
+    /// default where the CPU has AMX) or `f32`.
+    #[arg(long, default_value = "auto")]
     pub precision: String,
 }
 
 /// Which trainer runs, and in what precision (None: burn autodiff).
-fn cpu_trainer(a: &TrainArgs) -> Result<Option<Precision>, String> {
+fn cpu_trainer(a: &TrainArgs) -> anyhow::Result<Option<Precision>> {
     let cpu = match (a.trainer.as_str(), a.backend.as_str()) {
         ("auto", "flex") | ("cpu", "flex") => true,
         ("auto", _) | ("burn", _) => false,
         ("cpu", other) => {
-            return Err(format!(
+            anyhow::bail!(
                 "the CPU trainer runs on the flex backend only, not {other:?} (use --trainer burn)"
-            ))
+            )
         }
-        (other, _) => return Err(format!("unknown trainer {other:?} (cpu, burn or auto)")),
+        (other, _) => anyhow::bail!("unknown trainer {other:?} (cpu, burn or auto)"),
     };
     if !cpu {
         return Ok(None);
@@ -60,7 +99,7 @@ fn cpu_trainer(a: &TrainArgs) -> Result<Option<Precision>, String> {
         "auto" => Precision::fastest(),
         "f32" => Precision::F32,
         "bf16" => Precision::Bf16,
-        other => return Err(format!("unknown precision {other:?} (bf16, f32 or auto)")),
+        other => anyhow::bail!("unknown precision {other:?} (bf16, f32 or auto)"),
     }))
 }
 
@@ -98,16 +137,29 @@ impl TrainObserver for Observer {
         let _ = writeln!(self.log, "{}", serde_json::to_string(p).unwrap_or_default());
     }
     fn checkpoint(&mut self, model: &[u8], ema: &[u8], progress: &Progress) {
-        let _ = std::fs::create_dir_all(&self.dir);
-        let _ = std::fs::write(self.dir.join("model.safetensors"), model);
-        let _ = std::fs::write(self.dir.join("ema.safetensors"), ema);
-        let _ = std::fs::write(
-            self.dir.join("progress.json"),
-            serde_json::to_string_pretty(progress).unwrap_or_default(),
-        );
+        if let Err(e) = std::fs::create_dir_all(&self.dir) {
+            eprintln!("warning: checkpoint folder {}: {e}", self.dir.display());
+        }
+        let progress = serde_json::to_string_pretty(progress).unwrap_or_default();
+        write_checkpoint_file(&self.dir.join("model.safetensors"), model);
+        write_checkpoint_file(&self.dir.join("ema.safetensors"), ema);
+        write_checkpoint_file(&self.dir.join("progress.json"), progress.as_bytes());
     }
     fn optimizer_state(&mut self, bytes: &[u8]) {
-        let _ = std::fs::write(self.dir.join("optimizer.safetensors"), bytes);
+        write_checkpoint_file(&self.dir.join("optimizer.safetensors"), bytes);
+    }
+}
+
+/// Writes one checkpoint file through a temporary file and a rename, so an
+/// interrupted write leaves the previous file whole. A failure is reported,
+/// not fatal: training goes on and the next checkpoint tries again.
+fn write_checkpoint_file(path: &Path, bytes: &[u8]) {
+    let tmp = path.with_extension("tmp");
+    if let Err(e) = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path)) {
+        eprintln!(
+            "warning: checkpoint {}: {e} (training goes on; the next checkpoint tries again)",
+            path.display()
+        );
     }
 }
 
@@ -193,29 +245,31 @@ struct Manifest<'a, M: Serialize> {
     command: String,
 }
 
-fn read_resume(dir: &Path) -> Result<(Vec<u8>, Vec<u8>, Progress), String> {
-    let m = std::fs::read(dir.join("model.safetensors"))
-        .map_err(|e| format!("{}: {e}", dir.display()))?;
-    let e = std::fs::read(dir.join("ema.safetensors"))
-        .map_err(|e| format!("{}: {e}", dir.display()))?;
-    let p: Progress = serde_json::from_slice(
-        &std::fs::read(dir.join("progress.json")).map_err(|e| e.to_string())?,
-    )
-    .map_err(|e| e.to_string())?;
+fn read_resume(dir: &Path) -> anyhow::Result<(Vec<u8>, Vec<u8>, Progress)> {
+    let m =
+        std::fs::read(dir.join("model.safetensors")).with_context(|| dir.display().to_string())?;
+    let e =
+        std::fs::read(dir.join("ema.safetensors")).with_context(|| dir.display().to_string())?;
+    let p: Progress = serde_json::from_slice(&std::fs::read(dir.join("progress.json"))?)?;
     Ok((m, e, p))
 }
 
 /// Runs `smg train`.
-pub fn run(a: &TrainArgs) -> Result<(), String> {
+pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     let device = crate::backend::device(&a.backend)?;
     let ds = crate::load_dataset(&a.data)?;
-    let text =
-        std::fs::read_to_string(&a.config).map_err(|e| format!("{}: {e}", a.config.display()))?;
-    let kind = match a.model.as_str() {
-        "tgm" => ModelKind::Tgm,
-        "mdm" => ModelKind::Mdm,
-        other => return Err(format!("unknown model {other:?} (tgm or mdm)")),
+    let kind = match a.model {
+        TrainModel::Tgm => ModelKind::Tgm,
+        TrainModel::Mdm => ModelKind::Mdm,
+        TrainModel::Classifier => {
+            anyhow::bail!("the skill classifier trains in `smg train classifier`")
+        }
     };
+    let config = a
+        .config
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("configs/{}.json", kind.name())));
+    let text = std::fs::read_to_string(&config).with_context(|| config.display().to_string())?;
     let ckpt = a.checkpoints.join(kind.name());
     let trainer = cpu_trainer(a)?;
     let backend_label = match trainer {
@@ -229,7 +283,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
     };
     let resume_bytes = match (&a.init, a.resume) {
         (Some(init), _) => {
-            let w = std::fs::read(init).map_err(|e| format!("{}: {e}", init.display()))?;
+            let w = std::fs::read(init).with_context(|| init.display().to_string())?;
             Some((w.clone(), w, Progress::default()))
         }
         (None, true) => Some(read_resume(&ckpt)?),
@@ -241,12 +295,11 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    std::fs::create_dir_all(&ckpt).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&ckpt)?;
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
-        .open(ckpt.join("log.jsonl"))
-        .map_err(|e| e.to_string())?;
+        .open(ckpt.join("log.jsonl"))?;
     let mut obs = Observer {
         bar: bar.clone(),
         dir: ckpt.clone(),
@@ -254,7 +307,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
     };
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let t0 = Instant::now();
-    std::fs::create_dir_all(&a.out).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&a.out)?;
     let resume = resume_bytes.as_ref().map(|(m, e, p)| Resume {
         model: m,
         ema: e,
@@ -284,7 +337,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
     ) = match kind {
         ModelKind::Tgm => {
             let cf: ConfigFile<TgmConfig> =
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", a.config.display()))?;
+                serde_json::from_str(&text).with_context(|| config.display().to_string())?;
             let cfg = TgmTrainConfig {
                 model: cf.model,
                 optim: pick(cf.optim, cf.paper_schedule),
@@ -301,8 +354,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
                     p,
                 ),
                 None => train_tgm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()),
-            }
-            .map_err(|e| e.to_string())?;
+            }?;
             let meta = WeightsMeta {
                 config: cfg.model.clone(),
                 motion_norm: ds.norm.motion.clone(),
@@ -310,7 +362,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
                 provenance,
             };
             (
-                save(&model, kind, &meta, FilePrecision::F16).map_err(|e| e.to_string())?,
+                save(&model, kind, &meta, FilePrecision::F16)?,
                 progress.history,
                 cfg.optim,
                 serde_json::to_value(&cfg.model).unwrap_or_default(),
@@ -320,7 +372,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         }
         ModelKind::Mdm => {
             let cf: ConfigFile<MdmConfig> =
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", a.config.display()))?;
+                serde_json::from_str(&text).with_context(|| config.display().to_string())?;
             let cfg = MdmTrainConfig {
                 model: cf.model,
                 optim: pick(cf.optim, cf.paper_schedule),
@@ -338,8 +390,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
                     p,
                 ),
                 None => train_mdm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()),
-            }
-            .map_err(|e| e.to_string())?;
+            }?;
             let meta = WeightsMeta {
                 config: cfg.model.clone(),
                 motion_norm: ds.norm.motion.clone(),
@@ -347,7 +398,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
                 provenance,
             };
             (
-                save(&model, kind, &meta, FilePrecision::F16).map_err(|e| e.to_string())?,
+                save(&model, kind, &meta, FilePrecision::F16)?,
                 progress.history,
                 cfg.optim,
                 serde_json::to_value(&cfg.model).unwrap_or_default(),
@@ -358,7 +409,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
     };
     bar.finish_and_clear();
     let file = a.out.join(format!("{}.safetensors", kind.name()));
-    std::fs::write(&file, &bytes).map_err(|e| e.to_string())?;
+    std::fs::write(&file, &bytes)?;
     let svg = loss_svg(
         &history,
         &format!(
@@ -368,8 +419,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
             schedule_used.batch_size
         ),
     );
-    std::fs::write(a.out.join(format!("{}_loss.svg", kind.name())), svg)
-        .map_err(|e| e.to_string())?;
+    std::fs::write(a.out.join(format!("{}_loss.svg", kind.name())), svg)?;
     let manifest = Manifest {
         file: file
             .file_name()
@@ -399,9 +449,8 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
     };
     std::fs::write(
         a.out.join(format!("{}.manifest.json", kind.name())),
-        serde_json::to_string_pretty(&manifest).map_err(|e| e.to_string())?,
-    )
-    .map_err(|e| e.to_string())?;
+        serde_json::to_string_pretty(&manifest)?,
+    )?;
     eprintln!(
         "wrote {} ({:.1} MB, sha256 {}) in {:.0} s",
         file.display(),
