@@ -5,8 +5,6 @@
 // drives it (global rotations → each bone's rotation relative to its parent).
 import * as THREE from 'three';
 
-/** SMPL-24 parents (crates/smg-core/src/skeleton.rs). */
-export const PARENTS = [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21];
 
 /** Kit and skin colours. */
 export interface Kit {
@@ -72,11 +70,12 @@ function pieces(k: Kit): Piece[] {
   ];
 }
 
-/** Offsets of each joint from its parent in the parent's frame, from any posed frame. */
-export function restOffsets(f: Posed): THREE.Vector3[] {
+/** Offsets of each joint from its parent (`parents[j]`, −1 for the root) in
+ *  the parent's frame, from any posed frame. */
+export function restOffsets(f: Posed, parents: readonly number[]): THREE.Vector3[] {
   const out: THREE.Vector3[] = [];
-  for (let j = 0; j < 24; j++) {
-    const p = PARENTS[j];
+  for (let j = 0; j < parents.length; j++) {
+    const p = parents[j];
     if (p < 0) { out.push(new THREE.Vector3()); continue; }
     const d = new THREE.Vector3(f.joints[j * 3] - f.joints[p * 3], f.joints[j * 3 + 1] - f.joints[p * 3 + 1], f.joints[j * 3 + 2] - f.joints[p * 3 + 2]);
     const q = new THREE.Quaternion(f.rotations[p * 4], f.rotations[p * 4 + 1], f.rotations[p * 4 + 2], f.rotations[p * 4 + 3]);
@@ -134,8 +133,13 @@ export class PlayerBody {
   private tmp = new THREE.Quaternion();
   private parentInv = new THREE.Quaternion();
 
-  constructor(rest: Posed, kit: Kit = HOME_KIT, low = false) {
-    const offsets = restOffsets(rest);
+  /** Each joint's parent, as the wasm module's contract gives it. */
+  private readonly parents: readonly number[];
+
+  /** `parents`: the skeleton's joint parents (SMPL-24, `Contract.parents`). */
+  constructor(rest: Posed, parents: readonly number[], kit: Kit = HOME_KIT, low = false) {
+    this.parents = parents;
+    const offsets = restOffsets(rest, parents);
     // Rest positions: the skeleton with every rotation the identity.
     const restPos: THREE.Vector3[] = [];
     for (let j = 0; j < 24; j++) {
@@ -143,8 +147,8 @@ export class PlayerBody {
       b.name = `joint${j}`;
       b.position.copy(offsets[j]);
       this.bones.push(b);
-      if (PARENTS[j] >= 0) this.bones[PARENTS[j]].add(b);
-      restPos.push(PARENTS[j] < 0 ? new THREE.Vector3() : restPos[PARENTS[j]].clone().add(offsets[j]));
+      if (this.parents[j] >= 0) this.bones[this.parents[j]].add(b);
+      restPos.push(this.parents[j] < 0 ? new THREE.Vector3() : restPos[this.parents[j]].clone().add(offsets[j]));
     }
     const radial = low ? 7 : 10;
     const build = new Builder();
@@ -159,7 +163,7 @@ export class PlayerBody {
       g.translate(0, len / 2, 0);
       g.scale(piece.wide ?? 1, 1, 1);
       const m = new THREE.Matrix4().compose(a, new THREE.Quaternion().setFromUnitVectors(new THREE.Vector3(0, 1, 0), dir.clone().normalize()), new THREE.Vector3(1, 1, 1));
-      const parent = PARENTS[piece.from];
+      const parent = this.parents[piece.from];
       build.add(g, m, (v) => colour(piece.colour(v.y / len0)), (v) => {
         // Along the piece: its own bone, blended with the parent's near the
         // start and the child's near the end, so joints bend without a crease.
@@ -173,7 +177,7 @@ export class PlayerBody {
     for (const [j, r, c] of [[4, 0.058, kit.skin], [5, 0.058, kit.skin], [18, 0.041, kit.skin], [19, 0.041, kit.skin], [16, 0.058, kit.shirt], [17, 0.058, kit.shirt], [1, 0.09, kit.shorts], [2, 0.09, kit.shorts], [7, 0.045, kit.socks], [8, 0.045, kit.socks]] as [number, number, string][]) {
       const g = new THREE.SphereGeometry(r, radial, Math.max(4, radial - 3));
       const m = new THREE.Matrix4().makeTranslation(restPos[j].x, restPos[j].y, restPos[j].z);
-      build.add(g, m, () => colour(c), () => [PARENTS[j], 0.5, j, 0.5]);
+      build.add(g, m, () => colour(c), () => [this.parents[j], 0.5, j, 0.5]);
     }
     // The head, with hair over its top and back.
     const headR = 0.105;
@@ -198,7 +202,7 @@ export class PlayerBody {
     this.bones[0].position.set(f.joints[0] + origin[0], f.joints[1], f.joints[2] + origin[1]);
     q(0, this.bones[0].quaternion);
     for (let j = 1; j < 24; j++) {
-      q(PARENTS[j], this.parentInv).invert();
+      q(this.parents[j], this.parentInv).invert();
       this.bones[j].quaternion.copy(this.parentInv.multiply(q(j, this.tmp)));
     }
     this.mesh.updateMatrixWorld(true);

@@ -1,6 +1,49 @@
 // Messages between the page and the inference worker.
 import type { WeightFiles } from './shared';
 
+/** Where each field sits in a packed frame (crates/smg-wasm/src/session.rs FRAME_LAYOUT). */
+export interface FrameLayout {
+  stride: number;
+  index: number;
+  origin: number;
+  joints: number;
+  rotations: number;
+  ball: number;
+  ballRotation: number;
+  ballVelocity: number;
+  contacts: number;
+  ballControlled: number;
+  skill: number;
+}
+
+/** What the page and the wasm module agree on, from `Playground.contract()`:
+ *  the frame layout, each joint's parent (−1: the root) and the skill names by index. */
+export interface Contract {
+  frameLayout: FrameLayout;
+  parents: number[];
+  skills: string[];
+}
+
+/** Frames from the packed Float64Array the worker transfers, read through the module's layout. */
+export function unpackFrames(a: Float64Array, c: Contract): Frame[] {
+  const l = c.frameLayout;
+  const joints = c.parents.length;
+  const out: Frame[] = [];
+  for (let o = 0; o + l.stride <= a.length; o += l.stride) {
+    const s = (k: number, n: number) => Array.from(a.subarray(o + k, o + k + n));
+    out.push({
+      index: a[o + l.index], origin: [a[o + l.origin], a[o + l.origin + 1]],
+      joints: s(l.joints, joints * 3), rotations: s(l.rotations, joints * 4),
+      ball: s(l.ball, 3) as [number, number, number],
+      ballRotation: s(l.ballRotation, 4) as [number, number, number, number],
+      ballVelocity: s(l.ballVelocity, 3) as [number, number, number],
+      contacts: a[o + l.contacts], ballControlled: a[o + l.ballControlled] > 0.5,
+      skill: c.skills[a[o + l.skill]] ?? 'dribble',
+    });
+  }
+  return out;
+}
+
 /** One frame from the Rust side (see crates/smg-wasm/src/session.rs FrameOut). */
 export interface Frame {
   index: number;
@@ -64,9 +107,11 @@ export type ToWorker =
 
 export type FromWorker =
   | { type: 'booted' }
-  | { type: 'ready'; backend: string; note: string; startup: Startup }
-  /** `wasmBytes`: the worker's wasm linear memory, bytes. */
-  | { type: 'frames'; frames: Frame[]; stats: Stats; workerMs: number; wasmBytes: number }
+  /** `contract`: the module's frame layout, skeleton and skill names. */
+  | { type: 'ready'; backend: string; note: string; startup: Startup; contract: Contract }
+  /** `packed`: the frames, laid out as the contract says (its buffer is transferred, not copied);
+   *  `wasmBytes`: the worker's wasm linear memory, bytes. */
+  | { type: 'frames'; packed: Float64Array; stats: Stats; workerMs: number; wasmBytes: number }
   | { type: 'bvh'; text: string }
   /** Something the page should say, play going on (a lost device and the switch to the CPU). */
   | { type: 'notice'; message: string }

@@ -4,7 +4,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import type { Frame } from './protocol';
-import { HOME_KIT, PARENTS, PlayerBody } from './body';
+import { HOME_KIT, PlayerBody } from './body';
 import { FollowCamera, type CameraPose, type CameraPresetName } from './camera';
 const HEAD = 15;
 const CONTACT_JOINTS = [7, 8, 10, 11];
@@ -76,6 +76,13 @@ function goalMesh(low: boolean): THREE.Group {
   return g;
 }
 
+type MaterialOptions = { color?: string; map?: THREE.Texture; roughness: number };
+
+/** A material; low quality: Lambert shading, far cheaper to compile and to draw with software WebGL. */
+function makeMaterial(low: boolean, o: MaterialOptions): THREE.Material {
+  return low ? new THREE.MeshLambertMaterial({ color: o.color, map: o.map }) : new THREE.MeshStandardMaterial(o);
+}
+
 export class PlayScene {
   readonly renderer: THREE.WebGLRenderer;
   readonly scene = new THREE.Scene();
@@ -83,6 +90,8 @@ export class PlayScene {
   readonly controls: OrbitControls;
   private joints: THREE.Mesh[] = [];
   private bones: THREE.Mesh[] = [];
+  /** Each joint's parent, from the wasm module (`setSkeleton`). */
+  private parents: number[] = [];
   private head: THREE.Mesh;
   private ball: THREE.Mesh;
   private pitch: THREE.Mesh;
@@ -126,9 +135,7 @@ export class PlayScene {
     sc.left = -8; sc.right = 8; sc.top = 8; sc.bottom = -8; sc.near = 1; sc.far = 40;
     this.scene.add(this.light, this.light.target);
 
-    // Low quality: Lambert shading, far cheaper to compile and to draw with software WebGL.
-    const material = (o: { color?: string; map?: THREE.Texture; roughness: number }) =>
-      low ? new THREE.MeshLambertMaterial({ color: o.color, map: o.map }) : new THREE.MeshStandardMaterial(o);
+    const material = (o: MaterialOptions) => makeMaterial(low, o);
     this.pitch = new THREE.Mesh(new THREE.PlaneGeometry(68, 105), material({ map: pitchTexture(), roughness: 0.95 }));
     this.pitch.rotation.x = -Math.PI / 2;
     this.pitch.receiveShadow = true;
@@ -152,18 +159,6 @@ export class PlayScene {
     this.scene.add(this.field);
 
     const skin = material({ color: '#e0b089', roughness: 0.6 });
-    const kit = material({ color: '#c8102e', roughness: 0.5 });
-    const jointGeo = new THREE.SphereGeometry(0.035, 12, 8);
-    for (let j = 0; j < 24; j++) {
-      const m = new THREE.Mesh(jointGeo, material({ color: '#222', roughness: 0.4 }));
-      m.castShadow = true;
-      this.joints.push(m); this.scene.add(m);
-      if (PARENTS[j] >= 0) {
-        const bone = new THREE.Mesh(new THREE.CapsuleGeometry(j >= 16 || j === 15 ? 0.035 : 0.05, 1, 4, 10), j >= 18 ? skin : kit);
-        bone.castShadow = true;
-        this.bones.push(bone); this.scene.add(bone);
-      }
-    }
     this.head = new THREE.Mesh(new THREE.SphereGeometry(0.11, 20, 14), skin);
     this.head.castShadow = true;
     this.scene.add(this.head);
@@ -199,14 +194,38 @@ export class PlayScene {
     this.camera.updateProjectionMatrix();
   }
 
-  /** Shows a frame (play coordinates + origin = world; the pitch repeats every 105 m). */
-  show(f: Frame) {
+  /** The skeleton view's joints and bones, for the module's joint parents
+   *  (`Contract.parents`; −1 for the root). Called once, before the first frame. */
+  setSkeleton(parents: number[]) {
+    if (this.parents.length) return;
+    this.parents = parents;
+    const material = (o: MaterialOptions) => makeMaterial(this.low, o);
+    const skin = material({ color: '#e0b089', roughness: 0.6 });
+    const kit = material({ color: '#c8102e', roughness: 0.5 });
+    const jointGeo = new THREE.SphereGeometry(0.035, 12, 8);
+    for (let j = 0; j < parents.length; j++) {
+      const m = new THREE.Mesh(jointGeo, material({ color: '#222', roughness: 0.4 }));
+      m.castShadow = true;
+      this.joints.push(m); this.scene.add(m);
+      if (parents[j] >= 0) {
+        const bone = new THREE.Mesh(new THREE.CapsuleGeometry(j >= 16 || j === 15 ? 0.035 : 0.05, 1, 4, 10), j >= 18 ? skin : kit);
+        bone.castShadow = true;
+        this.bones.push(bone); this.scene.add(bone);
+      }
+    }
+    this.applyView();
+  }
+
+  /** Shows a frame (play coordinates + origin = world; the pitch repeats every
+   *  105 m); `playedS`: the play time since the frame shown before (more than
+   *  one frame's when a slow display skips frames), which the camera follows on. */
+  show(f: Frame, playedS = 1 / 30) {
     this.poseFrame(f);
     // Follow the player; keep the pitch under them (it tiles every 105 m).
     const [ox, oz] = f.origin;
     const root = new THREE.Vector3(f.joints[0] + ox, f.joints[1], f.joints[2] + oz);
     const before = this.controls.target.clone();
-    const pose = this.follow.update(1 / 30, root.x, root.z, this.currentPose());
+    const pose = this.follow.update(playedS, root.x, root.z, this.currentPose());
     if (this.follow.manualActive) {
       // Held by the user: the camera keeps its angle and moves with the player.
       this.controls.target.set(...pose.target);
@@ -225,7 +244,7 @@ export class PlayScene {
     const [ox, oz] = f.origin;
     const p = (j: number) => new THREE.Vector3(f.joints[j * 3] + ox, f.joints[j * 3 + 1], f.joints[j * 3 + 2] + oz);
     if (!this.body) {
-      this.body = new PlayerBody(f, HOME_KIT, this.low);
+      this.body = new PlayerBody(f, this.parents, HOME_KIT, this.low);
       this.scene.add(this.body.mesh);
       this.applyView();
     }
@@ -279,13 +298,13 @@ export class PlayScene {
   private showSkeleton(f: Frame, p: (j: number) => THREE.Vector3) {
     const up = new THREE.Vector3(0, 1, 0);
     let b = 0;
-    for (let j = 0; j < 24; j++) {
+    for (let j = 0; j < this.parents.length; j++) {
       const pj = p(j);
       this.joints[j].position.copy(pj);
       const contact = CONTACT_JOINTS.indexOf(j);
       (this.joints[j].material as THREE.MeshLambertMaterial | THREE.MeshStandardMaterial).color.set(contact >= 0 && (f.contacts >> contact) & 1 ? '#ffd400' : '#222');
-      if (PARENTS[j] >= 0) {
-        const pp = p(PARENTS[j]);
+      if (this.parents[j] >= 0) {
+        const pp = p(this.parents[j]);
         const bone = this.bones[b++];
         const d = pj.clone().sub(pp);
         const len = Math.max(d.length(), 1e-4);

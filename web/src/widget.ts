@@ -7,7 +7,7 @@ import { PlayScene } from './scene';
 import { Controls } from './input';
 import { TOUCH_STYLE, TouchControls, isTouchScreen } from './touch';
 import { RenderGovernor } from './render-governor';
-import { SKILLS, type Frame, type FromWorker, type Skill, type Startup, type Stats, type ToWorker } from './protocol';
+import { SKILLS, unpackFrames, type Contract, type Frame, type FromWorker, type Skill, type Startup, type Stats, type ToWorker } from './protocol';
 import { planGate, sharedModule, sharedWeights } from './shared';
 
 const STYLE = `
@@ -72,6 +72,8 @@ export class SmgPlayground extends HTMLElement {
   private last?: Frame;
   private stats?: Stats;
   private ready = false;
+  /** The wasm module's frame layout, skeleton and skill names (from the ready message). */
+  private contract?: Contract;
   private raf = 0;
   private lastFrameTime = 0;
   private fps = 0;
@@ -230,6 +232,7 @@ export class SmgPlayground extends HTMLElement {
       const quality = this.getAttribute('quality') ?? new URLSearchParams(location.search).get('quality') ?? 'high';
       const s0 = performance.now();
       this.scene = new PlayScene(view, quality === 'low');
+      if (this.contract) this.scene.setSkeleton(this.contract.parents);
       if (this.getAttribute('view') === 'skeleton') this.scene.setView('skeleton');
       if (this.getAttribute('camera') === 'wide') this.scene.setCameraPreset('wide');
       this.scene.resize();
@@ -285,6 +288,8 @@ export class SmgPlayground extends HTMLElement {
         break;
       case 'ready':
         this.ready = true;
+        this.contract = m.contract;
+        this.scene?.setSkeleton(m.contract.parents);
         this.startup = m.startup;
         this.readyMs = performance.now() - this.startedAt;
         this.readyNote = m.note;
@@ -298,7 +303,7 @@ export class SmgPlayground extends HTMLElement {
         planGate.release(this);
         this.workerMs = m.workerMs;
         this.wasmBytes = m.wasmBytes;
-        this.enqueue(m.frames);
+        this.enqueue(this.contract ? unpackFrames(m.packed, this.contract) : []);
         this.stats = m.stats;
         if (!this.firstFrameMs) {
           this.firstFrameMs = performance.now() - this.startedAt;
@@ -434,7 +439,10 @@ export class SmgPlayground extends HTMLElement {
     if (!this.queue.length) this.playClock = Math.min(this.playClock, 1 / 30);
     this.request();
     if (this.last && this.scene && this.last !== this.shown) {
-      this.scene.show(this.last);
+      // Frames played since the one drawn before (a display slower than
+      // 30 Hz draws every other one): the camera's clock keeps play time.
+      const played = this.shown ? Math.min(6, Math.max(1, this.last.index - this.shown.index)) : 1;
+      this.scene.show(this.last, played / 30);
       this.shown = this.last;
     }
     if (this.scene && dt > 0) {

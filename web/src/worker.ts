@@ -1,7 +1,7 @@
 // The inference worker: loads the wasm module and the weights, picks the
 // backend, and plays frames on request so the page never waits for a replan.
 import init, { Playground } from '../../pkg/smg_wasm.js';
-import { SKILLS, type Frame, type FromWorker, type Stats, type ToWorker } from './protocol';
+import type { Contract, FromWorker, Stats, ToWorker } from './protocol';
 
 /** When this worker started running (epoch ms), for the start-up report. */
 const bootAt = performance.timeOrigin + performance.now();
@@ -50,23 +50,7 @@ function moveToCpu() {
   post({ type: 'notice', message: `the WebGPU device was lost (${lostReason}): switched to the CPU backend` });
 }
 const queue: ToWorker[] = [];
-const post = (m: FromWorker) => (self as unknown as Worker).postMessage(m);
-
-/** Frames from the packed Float64Array (crates/smg-wasm/src/session.rs pack_frames). */
-function unpack(a: Float64Array, stride: number): Frame[] {
-  const out: Frame[] = [];
-  for (let o = 0; o + stride <= a.length; o += stride) {
-    const s = (k: number, n: number) => Array.from(a.subarray(o + k, o + k + n));
-    out.push({
-      index: a[o], origin: [a[o + 1], a[o + 2]],
-      joints: s(3, 72), rotations: s(75, 96),
-      ball: s(171, 3) as [number, number, number], ballRotation: s(174, 4) as [number, number, number, number],
-      ballVelocity: s(178, 3) as [number, number, number],
-      contacts: a[o + 181], ballControlled: a[o + 182] > 0.5, skill: SKILLS[a[o + 183]] ?? 'dribble',
-    });
-  }
-  return out;
-}
+const post = (m: FromWorker, transfer: Transferable[] = []) => (self as unknown as Worker).postMessage(m, transfer);
 
 /** 'auto': WebGPU on a hardware adapter; the CPU backend when there is none or it is a software fallback. */
 async function chooseBackend(wanted: 'auto' | 'cpu' | 'webgpu'): Promise<{ backend: 'cpu' | 'webgpu'; note: string }> {
@@ -107,7 +91,8 @@ async function handle(m: ToWorker) {
       // the first frames the player sees.
       const warmUpMs = choice.backend === 'webgpu' ? await pg.warmUp() : 0;
       const createMs = performance.now() - t1;
-      post({ type: 'ready', backend: choice.backend, note: choice.note, startup: { bootAt, initAt: performance.timeOrigin + t0, wasmMs, createMs, warmUpMs } });
+      const contract = Playground.contract() as Contract;
+      post({ type: 'ready', backend: choice.backend, note: choice.note, startup: { bootAt, initAt: performance.timeOrigin + t0, wasmMs, createMs, warmUpMs }, contract });
       break;
     }
     case 'input': {
@@ -134,9 +119,8 @@ async function handle(m: ToWorker) {
         moveToCpu();
         packed = await pg.advance(m.count);
       }
-      const frames = unpack(packed, Playground.frameStride());
       const stats = JSON.parse(pg.stats()) as Stats;
-      post({ type: 'frames', frames, stats, workerMs: performance.now() - t0, wasmBytes: wasmMemory?.buffer.byteLength ?? 0 });
+      post({ type: 'frames', packed, stats, workerMs: performance.now() - t0, wasmBytes: wasmMemory?.buffer.byteLength ?? 0 }, [packed.buffer]);
       break;
     }
     case 'bvh':

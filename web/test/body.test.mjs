@@ -3,7 +3,10 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import * as THREE from 'three';
-import { PARENTS, PlayerBody, restOffsets } from '../.unit-build/body.js';
+import { PlayerBody, restOffsets } from '../.unit-build/body.js';
+
+/** SMPL-24 parents, as the wasm module's contract gives them (crates/smg-core/src/skeleton.rs). */
+const PARENTS = [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21];
 
 /** A rough SMPL-24 rest skeleton (offsets in metres, parent frame). */
 const OFFSETS = [
@@ -38,7 +41,7 @@ function subtree(j) {
 
 test('the rest offsets are recovered from a posed frame', () => {
   const bent = frame({ 18: new THREE.Quaternion().setFromAxisAngle(new THREE.Vector3(0, 1, 0), 1.2), 0: new THREE.Quaternion().setFromAxisAngle(new THREE.Vector3(0, 1, 0), 0.7) });
-  const o = restOffsets(bent);
+  const o = restOffsets(bent, PARENTS);
   for (let j = 1; j < 24; j++) {
     assert.ok(o[j].distanceTo(new THREE.Vector3(...OFFSETS[j])) < 1e-5, `joint ${j}`);
   }
@@ -46,7 +49,7 @@ test('the rest offsets are recovered from a posed frame', () => {
 
 test('bending one elbow moves only the vertices weighted to it or below it', () => {
   const rest = frame({});
-  const body = new PlayerBody(rest);
+  const body = new PlayerBody(rest, PARENTS);
   body.pose(rest);
   const n = body.mesh.geometry.getAttribute('position').count;
   const before = Array.from({ length: n }, (_, i) => body.vertex(i));
@@ -66,7 +69,7 @@ test('bending one elbow moves only the vertices weighted to it or below it', () 
 });
 
 test('every joint has vertices that follow it', () => {
-  const body = new PlayerBody(frame({}));
+  const body = new PlayerBody(frame({}), PARENTS);
   const idx = body.mesh.geometry.getAttribute('skinIndex');
   const w = body.mesh.geometry.getAttribute('skinWeight');
   const used = new Set();

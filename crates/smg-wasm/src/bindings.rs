@@ -11,6 +11,15 @@ pub fn start() {
     console_error_panic_hook::set_once();
 }
 
+/// The frame contract of [`Playground::contract`].
+#[derive(serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Contract {
+    frame_layout: crate::session::FrameLayout,
+    parents: Vec<i32>,
+    skills: Vec<&'static str>,
+}
+
 /// The playground as JavaScript sees it.
 #[wasm_bindgen]
 pub struct Playground {
@@ -112,6 +121,19 @@ impl Playground {
     #[wasm_bindgen(js_name = frameStride)]
     pub fn frame_stride() -> u32 {
         crate::session::PACKED_FRAME as u32
+    }
+
+    /// What the page must agree on with this module, as one object:
+    /// `{ frameLayout, parents, skills }` — where each field sits in the
+    /// packed frames ([`crate::session::FRAME_LAYOUT`]), each joint's parent
+    /// (−1 for the root) and the skill names by index.
+    pub fn contract() -> Result<JsValue, JsError> {
+        let contract = Contract {
+            frame_layout: crate::session::FRAME_LAYOUT,
+            parents: smg_core::skeleton::PARENTS.to_vec(),
+            skills: smg_core::Skill::ALL.iter().map(|s| s.name()).collect(),
+        };
+        serde_wasm_bindgen::to_value(&contract).map_err(|e| JsError::new(&e.to_string()))
     }
 
     /// Backend, counters, last replan timings, median ms per replan, speed, skill, k — as JSON text.

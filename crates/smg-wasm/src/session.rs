@@ -81,27 +81,76 @@ pub struct FrameOut {
     pub ball_controlled: bool,
 }
 
-/// Numbers per frame in [`pack_frames`]: index, origin x, origin z, 24 × 3
-/// joints, 24 × 4 rotations, ball 3, ball rotation 4, ball velocity 3,
-/// contact bits, ball controlled, skill index.
-pub const PACKED_FRAME: usize = 3 + 72 + 96 + 3 + 4 + 3 + 3;
+/// Where each field of a frame sits in [`pack_frames`]'s flat array: the
+/// offset of its first number within a frame. The page reads the frames
+/// through this (exported by `Playground.contract()`), not through numbers
+/// of its own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct FrameLayout {
+    /// Numbers per frame.
+    pub stride: usize,
+    /// The frame number.
+    pub index: usize,
+    /// World offset of the play origin, x and z.
+    pub origin: usize,
+    /// 24 joint positions, x y z each.
+    pub joints: usize,
+    /// 24 global joint rotations, quaternions x y z w.
+    pub rotations: usize,
+    /// Ball centre, x y z.
+    pub ball: usize,
+    /// Ball orientation, quaternion x y z w.
+    pub ball_rotation: usize,
+    /// Ball velocity, x y z (m/s).
+    pub ball_velocity: usize,
+    /// Contact bits.
+    pub contacts: usize,
+    /// 1 where the model drives the ball.
+    pub ball_controlled: usize,
+    /// The skill's index in [`Skill::ALL`].
+    pub skill: usize,
+}
 
-/// Frames as one flat f64 array (what crosses into JavaScript: one typed array per batch).
+/// The layout [`pack_frames`] writes.
+pub const FRAME_LAYOUT: FrameLayout = FrameLayout {
+    index: 0,
+    origin: 1,
+    joints: 3,
+    rotations: 3 + 72,
+    ball: 3 + 72 + 96,
+    ball_rotation: 3 + 72 + 96 + 3,
+    ball_velocity: 3 + 72 + 96 + 3 + 4,
+    contacts: 3 + 72 + 96 + 3 + 4 + 3,
+    ball_controlled: 3 + 72 + 96 + 3 + 4 + 3 + 1,
+    skill: 3 + 72 + 96 + 3 + 4 + 3 + 2,
+    stride: 3 + 72 + 96 + 3 + 4 + 3 + 3,
+};
+
+/// Numbers per frame in [`pack_frames`].
+pub const PACKED_FRAME: usize = FRAME_LAYOUT.stride;
+
+/// Frames as one flat f64 array (what crosses into JavaScript: one typed
+/// array per batch), laid out as [`FRAME_LAYOUT`] says.
 pub fn pack_frames(frames: &[FrameOut]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(frames.len() * PACKED_FRAME);
-    for f in frames {
-        out.extend([f.index as f64, f.origin[0], f.origin[1]]);
-        out.extend(f.joints.iter().map(|v| *v as f64));
-        out.extend(f.rotations.iter().map(|v| *v as f64));
-        out.extend(f.ball.iter().map(|v| *v as f64));
-        out.extend(f.ball_rotation.iter().map(|v| *v as f64));
-        out.extend(f.ball_velocity.iter().map(|v| *v as f64));
-        let skill = f.skill.parse::<Skill>().map(|s| s.index()).unwrap_or(0);
-        out.extend([
-            f.contacts as f64,
-            f.ball_controlled as u8 as f64,
-            skill as f64,
-        ]);
+    let l = FRAME_LAYOUT;
+    let mut out = vec![0.0f64; frames.len() * l.stride];
+    for (f, o) in frames.iter().zip(out.chunks_exact_mut(l.stride)) {
+        let mut put = |at: usize, values: &[f32]| {
+            for (d, v) in o[at..at + values.len()].iter_mut().zip(values) {
+                *d = *v as f64;
+            }
+        };
+        put(l.joints, &f.joints);
+        put(l.rotations, &f.rotations);
+        put(l.ball, &f.ball);
+        put(l.ball_rotation, &f.ball_rotation);
+        put(l.ball_velocity, &f.ball_velocity);
+        o[l.index] = f.index as f64;
+        o[l.origin..l.origin + 2].copy_from_slice(&f.origin);
+        o[l.contacts] = f.contacts as f64;
+        o[l.ball_controlled] = f.ball_controlled as u8 as f64;
+        o[l.skill] = f.skill.parse::<Skill>().map(|s| s.index()).unwrap_or(0) as f64;
     }
     out
 }
@@ -547,3 +596,54 @@ impl Session {
 
 /// Joints per frame in [`FrameOut::joints`].
 pub const JOINTS: usize = JOINT_COUNT;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_frame_layout_tiles_the_stride_and_pack_frames_follows_it() {
+        let l = FRAME_LAYOUT;
+        let fields = [
+            (l.index, 1),
+            (l.origin, 2),
+            (l.joints, JOINT_COUNT * 3),
+            (l.rotations, JOINT_COUNT * 4),
+            (l.ball, 3),
+            (l.ball_rotation, 4),
+            (l.ball_velocity, 3),
+            (l.contacts, 1),
+            (l.ball_controlled, 1),
+            (l.skill, 1),
+        ];
+        let mut at = 0;
+        for (offset, len) in fields {
+            assert_eq!(offset, at, "fields in order, no gaps");
+            at += len;
+        }
+        assert_eq!(at, l.stride);
+        let frame = FrameOut {
+            index: 7,
+            joints: (0..72).map(|i| i as f32).collect(),
+            rotations: (0..96).map(|i| -(i as f32)).collect(),
+            ball: [1.0, 2.0, 3.0],
+            ball_rotation: [0.0, 0.0, 0.0, 1.0],
+            ball_velocity: [4.0, 5.0, 6.0],
+            contacts: 5,
+            origin: [10.0, 20.0],
+            skill: "celebrate".into(),
+            ball_controlled: true,
+        };
+        let packed = pack_frames(&[frame.clone(), frame]);
+        assert_eq!(packed.len(), 2 * l.stride);
+        let o = &packed[l.stride..];
+        assert_eq!(o[l.index], 7.0);
+        assert_eq!(&o[l.origin..l.origin + 2], &[10.0, 20.0]);
+        assert_eq!(o[l.joints + 71], 71.0);
+        assert_eq!(o[l.rotations + 95], -95.0);
+        assert_eq!(o[l.ball_velocity + 2], 6.0);
+        assert_eq!(o[l.contacts], 5.0);
+        assert_eq!(o[l.ball_controlled], 1.0);
+        assert_eq!(Skill::ALL[o[l.skill] as usize].name(), "celebrate");
+    }
+}
