@@ -174,6 +174,76 @@ pub fn matmul(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], 
     matmul_rows(a, lda, m, b, c, ldc);
 }
 
+/// `C[m × n] = Aᵀ · B` where `at` holds A's transpose, `k × m` row-major at
+/// stride `ldat` (a weight gradient `Xᵀ·dY` without materialising `Xᵀ`: A's
+/// columns are read as it is packed). The same blocks and sums as
+/// [`matmul`] of the transposed matrix, so the result is bit-for-bit the same;
+/// split over two threads the same way.
+///
+/// Panics if the slices are too short for the shapes.
+pub fn matmul_transposed(
+    at: &[f32],
+    ldat: usize,
+    m: usize,
+    b: &PackedMatrix,
+    c: &mut [f32],
+    ldc: usize,
+) {
+    if m == 0 || b.n == 0 {
+        return;
+    }
+    assert!(ldat >= m && ldc >= b.n, "strides shorter than the rows");
+    assert!(
+        b.k == 0 || at.len() >= (b.k - 1) * ldat + m,
+        "Aᵀ is too short for {m} columns"
+    );
+    assert!(
+        c.len() >= (m - 1) * ldc + b.n,
+        "C is too short for {m} rows"
+    );
+    assert!(
+        b.kernel.is_available(),
+        "kernel {} is not available here",
+        b.kernel.name()
+    );
+    let rows = |first: usize, count: usize, c: &mut [f32]| {
+        let mut packed = Vec::with_capacity(count.div_ceil(b.kernel.mr()) * b.kernel.mr() * b.k);
+        pack_columns_into(&mut packed, at, ldat, first, count, b.k, b.kernel);
+        // SAFETY: the shapes were checked above; `c` is this thread's own rows.
+        unsafe { matmul_panels(&packed, count, b, c.as_mut_ptr(), ldc) }
+    };
+    #[cfg(feature = "parallel")]
+    if b.macs(m) >= PARALLEL_MACS && rayon::current_num_threads() > 1 {
+        if let Some(split) = row_split(m, b.kernel) {
+            let (top, bottom) = c.split_at_mut(split * ldc);
+            rayon::join(|| rows(0, split, top), || rows(split, m - split, bottom));
+            return;
+        }
+    }
+    rows(0, m, c);
+}
+
+crate::ops::multiversion! {
+    /// Rows `first..first + m` of A packed as [`pack_rows_into`] packs them,
+    /// read from A's transpose `at` (`k × ·` at stride `ldat`): each block's
+    /// k-th line is a contiguous run of `at`'s row k.
+    pub fn pack_columns_into(out: &mut Vec<f32>, at: &[f32], ldat: usize, first: usize, m: usize, k: usize, kernel: Kernel) {
+    let mut row = 0;
+    while row < m {
+        let w = kernel.block_rows(m - row);
+        let take = w.min(m - row);
+        let start = out.len();
+        out.resize(start + w * k, 0.0);
+        let block = &mut out[start..start + w * k];
+        for (kk, line) in block.chunks_exact_mut(w).enumerate() {
+            let from = kk * ldat + first + row;
+            line[..take].copy_from_slice(&at[from..from + take]);
+        }
+        row += w;
+    }
+}
+}
+
 /// Where to split `m` rows between two threads: a multiple of the short
 /// block (6 on AVX-512, else `mr`) near the middle, `None` if too few rows.
 #[cfg(feature = "parallel")]
@@ -388,5 +458,26 @@ pub(crate) mod tests {
             c
         };
         assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn the_transposed_product_is_bit_for_bit_the_product_of_the_transpose() {
+        for kernel in Kernel::available() {
+            // Rows that split over two threads and a ragged last block.
+            for (m, k, n) in [(3264, 256, 40), (37, 45, 29)] {
+                let a = data(m * k, 9);
+                let mut at = vec![0.0; k * m];
+                for i in 0..m {
+                    for l in 0..k {
+                        at[l * m + i] = a[i * k + l];
+                    }
+                }
+                let b = PackedMatrix::from_rows(kernel, &data(k * n, 10), k, n, None);
+                let (mut want, mut got) = (vec![0.0; m * n], vec![0.0; m * n]);
+                matmul(&a, k, m, &b, &mut want, n);
+                matmul_transposed(&at, m, m, &b, &mut got, n);
+                assert_eq!(got, want, "{} {m} × {k} × {n}", kernel.name());
+            }
+        }
     }
 }

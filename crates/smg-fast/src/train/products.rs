@@ -3,7 +3,7 @@
 //! `Y = X·W`, `dX = dY·Wᵀ` and `dW = Xᵀ·dY`.
 
 use crate::amx::{self, PackedBf16};
-use crate::gemm::{matmul, PackedMatrix};
+use crate::gemm::{matmul, matmul_transposed, PackedMatrix};
 use crate::kernels::Kernel;
 
 /// The arithmetic of the products.
@@ -78,8 +78,9 @@ pub fn tn(p: Precision, a: &[f32], k: usize, m: usize, b: &[f32], n: usize, c: &
             return;
         }
     }
-    let at = transpose(a, k, m);
-    nn(p, &at, m, k, b, n, c);
+    let mut packed = PackedMatrix::empty(Kernel::detect());
+    packed.pack_rows_of(b, n, k, n);
+    matmul_transposed(a, m, m, &packed, c, n);
 }
 
 /// The transpose of a row-major `rows × cols` matrix.
