@@ -146,20 +146,12 @@ pub fn matmul(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], 
     if m == 0 || b.n == 0 {
         return;
     }
-    assert!(lda >= b.k && ldc >= b.n, "strides shorter than the rows");
+    assert!(lda >= b.k, "A's stride is shorter than its rows");
     assert!(
         a.len() >= (m - 1) * lda + b.k,
         "A is too short for {m} rows"
     );
-    assert!(
-        c.len() >= (m - 1) * ldc + b.n,
-        "C is too short for {m} rows"
-    );
-    assert!(
-        b.kernel.is_available(),
-        "kernel {} is not available here",
-        b.kernel.name()
-    );
+    check_output(m, b, c, ldc);
     #[cfg(feature = "parallel")]
     if b.macs(m) >= PARALLEL_MACS && rayon::current_num_threads() > 1 {
         if let Some(split) = row_split(m, b.kernel) {
@@ -192,20 +184,12 @@ pub fn matmul_transposed(
     if m == 0 || b.n == 0 {
         return;
     }
-    assert!(ldat >= m && ldc >= b.n, "strides shorter than the rows");
+    assert!(ldat >= m, "Aᵀ's stride is shorter than its rows");
     assert!(
         b.k == 0 || at.len() >= (b.k - 1) * ldat + m,
         "Aᵀ is too short for {m} columns"
     );
-    assert!(
-        c.len() >= (m - 1) * ldc + b.n,
-        "C is too short for {m} rows"
-    );
-    assert!(
-        b.kernel.is_available(),
-        "kernel {} is not available here",
-        b.kernel.name()
-    );
+    check_output(m, b, c, ldc);
     let rows = |first: usize, count: usize, c: &mut [f32]| {
         let mut packed = Vec::with_capacity(count.div_ceil(b.kernel.mr()) * b.kernel.mr() * b.k);
         pack_columns_into(&mut packed, at, ldat, first, count, b.k, b.kernel);
@@ -242,6 +226,20 @@ crate::ops::multiversion! {
         row += w;
     }
 }
+}
+
+/// Panics unless C holds `m` rows of `b.n` at stride `ldc` and `b`'s kernel runs here.
+fn check_output(m: usize, b: &PackedMatrix, c: &[f32], ldc: usize) {
+    assert!(ldc >= b.n, "C's stride is shorter than its rows");
+    assert!(
+        c.len() >= (m - 1) * ldc + b.n,
+        "C is too short for {m} rows"
+    );
+    assert!(
+        b.kernel.is_available(),
+        "kernel {} is not available here",
+        b.kernel.name()
+    );
 }
 
 /// Where to split `m` rows between two threads: a multiple of the short
