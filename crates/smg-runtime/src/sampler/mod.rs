@@ -104,3 +104,66 @@ pub fn denoise<D: Denoiser>(
     }
     Ok(x)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::guidance::GuidanceSchedule;
+    use smg_model::Schedule;
+    use std::cell::RefCell;
+
+    /// A one-number "motion" whose model predicts x̂₀ = 0, recording what
+    /// the sampler asks of it.
+    #[derive(Default)]
+    struct Recorder {
+        calls: RefCell<Vec<(usize, bool, bool)>>,
+    }
+
+    impl Denoiser for Recorder {
+        type Motion = f32;
+        fn noise(&self, k: usize) -> f32 {
+            k as f32
+        }
+        fn predict_x0(&self, _: &f32, _: usize) -> Result<f32, PlannerError> {
+            Ok(0.0)
+        }
+        fn predict_x0_with_gradient(
+            &self,
+            _: &f32,
+            _: usize,
+            _: GradientVariant,
+        ) -> Result<(f32, f32), PlannerError> {
+            Ok((0.0, 1.0))
+        }
+        fn step(&self, x0: f32, x_t: &f32, g: Option<f32>, z: Option<f32>, s: &Step) -> f32 {
+            self.calls
+                .borrow_mut()
+                .push((s.timestep, g.is_some(), z.is_some()));
+            x0 * s.c1 + x_t * s.c2 + z.unwrap_or(0.0) * s.sigma
+        }
+    }
+
+    #[test]
+    fn the_loop_visits_every_step_noisiest_first_and_guides_the_scheduled_ones() {
+        let schedule = SamplingSchedule::respaced(&Schedule::cosine(8).unwrap(), 8).unwrap();
+        let denoiser = Recorder::default();
+        let mut timings = PlanTimings::default();
+        let guidance = GuidanceOptions {
+            schedule: GuidanceSchedule::END2,
+            ..GuidanceOptions::default()
+        };
+        denoise(&denoiser, &schedule, &guidance, &mut timings).unwrap();
+        let calls = denoiser.calls.borrow();
+        let timesteps: Vec<usize> = calls.iter().map(|c| c.0).collect();
+        assert_eq!(timesteps, vec![7, 6, 5, 4, 3, 2, 1, 0]);
+        let guided: Vec<bool> = calls.iter().map(|c| c.1).collect();
+        assert_eq!(
+            guided,
+            [false, false, false, false, false, false, true, true]
+        );
+        assert_eq!(timings.guided, guided);
+        assert_eq!(timings.mdm_steps_ms.len(), 8);
+        // Every step but the last adds noise.
+        assert!(calls[..7].iter().all(|c| c.2) && !calls[7].2);
+    }
+}
