@@ -21,7 +21,7 @@ use crate::clip::Clip;
 use player::PlayerStyle;
 use rayon::prelude::*;
 use skills::common::SkillCtx;
-use smg_core::{Rng, Skill, Trick};
+use smg_core::{Rng, Skill, Trick, FPS};
 use smg_physics::BallParams;
 
 /// Settings of a synthetic dataset.
@@ -103,7 +103,7 @@ pub fn plan_specs(cfg: &SynthConfig) -> Vec<ClipSpec> {
             Trick::ALL[(trick_counter - 1) % Trick::COUNT]
         });
         let (lo, hi) = duration_range(skill);
-        let seconds = (rng.range(lo, hi) * 30.0).round() / 30.0;
+        let seconds = (rng.range(lo, hi) * FPS).round() / FPS;
         let index = out.len();
         out.push(ClipSpec {
             index,
@@ -112,7 +112,7 @@ pub fn plan_specs(cfg: &SynthConfig) -> Vec<ClipSpec> {
             trick,
             seconds,
         });
-        total += (seconds * 30.0).round() as usize;
+        total += (seconds * FPS).round() as usize;
     }
     out
 }
