@@ -390,9 +390,6 @@ fn main() -> ExitCode {
         },
         Command::Rollout(r) => rollout_cmd::run(r),
         Command::Eval(e) => eval_cmd::run(e),
-        Command::Train(t) if t.model == train_cmd::TrainModel::Classifier => {
-            eval_cmd::train_classifier(&t.data, &t.out, t.steps.unwrap_or(400))
-        }
         Command::Train(t) => train_cmd::run(t),
     };
     match r {

@@ -256,15 +256,15 @@ fn read_resume(dir: &Path) -> anyhow::Result<(Vec<u8>, Vec<u8>, Progress)> {
 
 /// Runs `smg train`.
 pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
-    let device = crate::backend::device(&a.backend)?;
-    let ds = crate::load_dataset(&a.data)?;
     let kind = match a.model {
         TrainModel::Tgm => ModelKind::Tgm,
         TrainModel::Mdm => ModelKind::Mdm,
         TrainModel::Classifier => {
-            anyhow::bail!("the skill classifier trains in `smg train classifier`")
+            return crate::eval_cmd::train_classifier(&a.data, &a.out, a.steps.unwrap_or(400));
         }
     };
+    let device = crate::backend::device(&a.backend)?;
+    let ds = crate::load_dataset(&a.data)?;
     let config = a
         .config
         .clone()

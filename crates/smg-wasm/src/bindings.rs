@@ -105,7 +105,7 @@ impl Playground {
     }
 
     /// Plays `n` frames (replanning when due) and returns them packed in one
-    /// `Float64Array` of `n × frameStride()` numbers (layout: `session::pack_frames`).
+    /// `Float64Array`, laid out as `contract().frameLayout` says (`session::FRAME_LAYOUT`).
     pub async fn advance(&mut self, n: u32) -> Result<js_sys::Float64Array, JsError> {
         let frames = self
             .session
@@ -115,12 +115,6 @@ impl Playground {
         Ok(js_sys::Float64Array::from(
             crate::session::pack_frames(&frames).as_slice(),
         ))
-    }
-
-    /// Numbers per packed frame.
-    #[wasm_bindgen(js_name = frameStride)]
-    pub fn frame_stride() -> u32 {
-        crate::session::PACKED_FRAME as u32
     }
 
     /// What the page must agree on with this module, as one object:

@@ -127,9 +127,6 @@ pub const FRAME_LAYOUT: FrameLayout = FrameLayout {
     stride: 3 + 72 + 96 + 3 + 4 + 3 + 3,
 };
 
-/// Numbers per frame in [`pack_frames`].
-pub const PACKED_FRAME: usize = FRAME_LAYOUT.stride;
-
 /// Frames as one flat f64 array (what crosses into JavaScript: one typed
 /// array per batch), laid out as [`FRAME_LAYOUT`] says.
 pub fn pack_frames(frames: &[FrameOut]) -> Vec<f64> {

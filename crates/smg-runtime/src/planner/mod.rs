@@ -395,12 +395,6 @@ impl Planner {
                 &self.device,
             )
         };
-        // burn's motion-model condition, built only where burn runs the network.
-        let burn_condition = |traj_rows: &[f32]| MdmCondition {
-            skill: skill(),
-            trajectory: self.tensor3(traj_rows.to_vec(), FUTURE_FRAMES, TRAJ_DIM),
-            past: self.tensor3(past_motion.clone(), PAST_FRAMES, NET_FRAME_DIM),
-        };
         timings.upload_ms = ms(t0);
 
         // Stage 1: trajectory.
@@ -462,12 +456,17 @@ impl Planner {
 
         // Stage 2: guided denoising, on the packed engine or on burn's device.
         let guidance = &self.options.guidance;
+        // burn's network with this replan's condition, built only where burn runs it.
         let network = || BurnNetwork {
             mdm: &self.mdm,
             time: &self.time,
             loss: &self.loss,
             params: guidance.loss,
-            prepared: self.mdm.prepare(&burn_condition(&traj_rows)),
+            prepared: self.mdm.prepare(&MdmCondition {
+                skill: skill(),
+                trajectory: self.tensor3(traj_rows.clone(), FUTURE_FRAMES, TRAJ_DIM),
+                past: self.tensor3(past_motion.clone(), PAST_FRAMES, NET_FRAME_DIM),
+            }),
         };
         let raw = match &self.packed {
             Some(p) => {
