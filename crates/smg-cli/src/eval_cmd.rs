@@ -126,10 +126,10 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         }
         base.hfte.position = position;
     }
-    let mut no_cgm = base;
-    no_cgm.guidance.schedule = GuidanceSchedule::NONE;
-    let mut no_tgm = base;
-    no_tgm.use_tgm = false;
+    let mut without_cgm = base;
+    without_cgm.guidance.schedule = GuidanceSchedule::NONE;
+    let mut without_tgm = base;
+    without_tgm.use_tgm = false;
     let rules = ControllerOptions::default();
     let row_with =
         |name: &str, o: PlannerOptions, rules: ControllerOptions| -> anyhow::Result<Row> {
@@ -184,8 +184,25 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         mm.len(),
         t.elapsed().as_secs_f32()
     );
-    let wo_tgm = row("w/o TGM (straight-line trajectory)", no_tgm)?;
-    let wo_cgm = row("w/o CGM (no contact guidance)", no_cgm)?;
+    let wo_tgm = row("w/o TGM (straight-line trajectory)", without_tgm)?;
+    let wo_cgm = row("w/o CGM (no contact guidance)", without_cgm)?;
+    let teacher = {
+        let p = planner(base)?;
+        let t = Instant::now();
+        let name = "diagnostic: ground-truth past at every replan (teacher forcing)";
+        let r = evaluate(
+            name,
+            Some(&Method::TeacherForced(&p)),
+            &clips,
+            frames,
+            seeds,
+            &classifier,
+            &reference,
+            &device,
+        );
+        eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
+        r
+    };
     if a.main_only {
         let md = format!(
             "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n",
@@ -195,7 +212,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             hp = base.hfte.position,
             secs = t0.elapsed().as_secs_f32(),
             t1 = table(&[gt, ours.clone(), mm_row]),
-            t2 = table(&[ours, wo_tgm, wo_cgm]),
+            t2 = table(&[ours, wo_tgm, wo_cgm, teacher]),
         );
         println!("{md}");
         if let Some(out) = &a.out {
@@ -264,7 +281,10 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         "w/o the shoot-strike rule",
         base,
         ControllerOptions {
-            strike_foot_speed: f32::INFINITY,
+            shot: smg_runtime::ShotOptions {
+                foot_speed_mps: f32::INFINITY,
+                ..rules.shot
+            },
             ..rules
         },
     )?);
@@ -272,7 +292,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         "w/o the ball acquisition radius",
         base,
         ControllerOptions {
-            acquire_radius: f32::INFINITY,
+            acquire_radius_m: f32::INFINITY,
             ..rules
         },
     )?);
@@ -300,7 +320,7 @@ The controller keeps the model's ball on the ground, corrects the TGM's first sa
         n = clips.len(),
         secs = t0.elapsed().as_secs_f32(),
         t1 = table(&[gt, ours.clone(), mm_row]),
-        t2 = table(&[ours.clone(), wo_tgm, wo_cgm]),
+        t2 = table(&[ours.clone(), wo_tgm, wo_cgm, teacher]),
         t3 = table(&steps_rows),
         t4 = table(&sched_rows),
         t5 = table(&rule_rows),

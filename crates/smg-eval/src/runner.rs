@@ -19,13 +19,18 @@ pub enum Method<'a> {
     Diffusion(&'a Planner, ControllerOptions),
     /// The motion-matching baseline.
     MotionMatching(&'a MotionMatcher),
+    /// A diagnostic, not a method: the planner given the clip's own last
+    /// ten frames at every replan (teacher forcing), its plan played for
+    /// 15 frames. Against [`Method::Diffusion`] it separates what the model
+    /// gets wrong from what the autoregressive rollout adds.
+    TeacherForced(&'a Planner),
 }
 
 impl Method<'_> {
     /// The skeleton the method's motion is made for.
     pub fn skeleton(&self) -> &Skeleton {
         match self {
-            Method::Diffusion(p, _) => p.skeleton(),
+            Method::Diffusion(p, _) | Method::TeacherForced(p) => p.skeleton(),
             Method::MotionMatching(m) => m.skeleton(),
         }
     }
@@ -36,7 +41,9 @@ impl Method<'_> {
     pub fn controller(&self, start: &StartMotion, seed: u64) -> Controller {
         let (replan_every, rules) = match self {
             Method::Diffusion(_, rules) => (15, *rules),
-            Method::MotionMatching(_) => (3, ControllerOptions::default()),
+            Method::MotionMatching(_) | Method::TeacherForced(_) => {
+                (3, ControllerOptions::default())
+            }
         };
         Controller::new(
             start,
@@ -53,7 +60,7 @@ impl Method<'_> {
     /// The method's plan for a request, if it makes one.
     pub fn plan(&self, req: &PlanRequest) -> Option<Plan> {
         match self {
-            Method::Diffusion(p, _) => p.plan_blocking(req).ok(),
+            Method::Diffusion(p, _) | Method::TeacherForced(p) => p.plan_blocking(req).ok(),
             Method::MotionMatching(m) => m.plan(req),
         }
     }
@@ -116,6 +123,9 @@ pub fn ground_truth(clip: &Clip, frames: usize) -> Sequence {
 
 /// Plays `frames` frames of a clip's controls with `method` and `seed`.
 pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequence {
+    if let Method::TeacherForced(planner) = method {
+        return teacher_forced(planner, clip, frames, seed);
+    }
     let (velocity, _) = controls(clip);
     let start = StartMotion {
         source: clip.name.clone(),
@@ -150,6 +160,43 @@ pub fn rollout(method: &Method, clip: &Clip, frames: usize, seed: u64) -> Sequen
                 .then_some(f.state.ball_position + shift),
         );
         out.yaws.push(yaw_of(f.state.pose.rotations[0]));
+    }
+    out
+}
+
+/// Frames each teacher-forced plan plays before the next one.
+const TEACHER_FORCED_PLAY: usize = 15;
+
+/// [`Method::TeacherForced`]: every 15 frames a plan from the clip's own
+/// past; where the model lets the ball go, the clip's ball stands in.
+fn teacher_forced(planner: &Planner, clip: &Clip, frames: usize, seed: u64) -> Sequence {
+    let mut out = Sequence::default();
+    let total = frames.min(clip.len().saturating_sub(PAST_FRAMES));
+    let mut start = 0;
+    while start < total {
+        let req = PlanRequest::replaying(&clip.frames, start, clip.skill, seed + start as u64);
+        let Some(plan) = req.and_then(|r| planner.plan_blocking(&r).ok()) else {
+            break;
+        };
+        out.plan_ms.push(plan.timings.total_ms);
+        for (k, f) in plan
+            .frames
+            .iter()
+            .take(TEACHER_FORCED_PLAY.min(total - start))
+            .enumerate()
+        {
+            out.joints
+                .push(forward_kinematics(planner.skeleton(), &f.pose).positions);
+            let ball = match f.ball {
+                smg_core::frame::BallEstimate::Controlled { position } => position,
+                smg_core::frame::BallEstimate::Free => {
+                    clip.frames[PAST_FRAMES + start + k].ball_position
+                }
+            };
+            out.balls.push(clip.skill.has_ball().then_some(ball));
+            out.yaws.push(yaw_of(f.pose.rotations[0]));
+        }
+        start += TEACHER_FORCED_PLAY;
     }
     out
 }
