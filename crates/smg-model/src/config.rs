@@ -46,6 +46,11 @@ pub struct MdmConfig {
     pub steps: usize,
     /// Probability of zeroing the past motion in training (official code: 0.15).
     pub past_dropout: f32,
+    /// Largest standard deviation of the Gaussian noise added to the
+    /// normalised past motion in training (per window, uniform in [0, this];
+    /// 0: none, as in the paper). Files without it load with 0.
+    #[serde(default)]
+    pub past_noise: f32,
 }
 
 impl Default for MdmConfig {
@@ -58,6 +63,7 @@ impl Default for MdmConfig {
             dropout: 0.1,
             steps: 8,
             past_dropout: 0.15,
+            past_noise: 0.0,
         }
     }
 }
@@ -111,6 +117,10 @@ impl MdmConfig {
             .or_else(|| {
                 (!(0.0..=1.0).contains(&self.past_dropout))
                     .then(|| format!("past dropout {}", self.past_dropout))
+            })
+            .or_else(|| {
+                (!(0.0..=4.0).contains(&self.past_noise))
+                    .then(|| format!("past noise {} (0–4 supported)", self.past_noise))
             })
     }
 }

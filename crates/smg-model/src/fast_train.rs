@@ -13,8 +13,8 @@ use crate::batch::{make_batch, HostBatch, WindowIndex};
 use crate::losses::{mdm_loss, norm_tensors, tgm_loss};
 use crate::tokens::{one_hot, sinusoid, tensor3};
 use crate::train::{
-    lr_at, mdm_noising, past_with_dropout, scalar, start, LogPoint, MdmNoising, MdmTrainConfig,
-    OptimSchedule, Progress, Resume, TgmTrainConfig, TrainError, TrainObserver,
+    lr_at, mdm_noising, scalar, start, LogPoint, MdmNoising, MdmTrainConfig, OptimSchedule,
+    Progress, Resume, TgmTrainConfig, TrainError, TrainObserver,
 };
 use crate::weights::{
     assign, save, ModelKind, Precision as FilePrecision, WeightsError, WeightsMeta,
@@ -265,7 +265,7 @@ fn mdm_inputs(b: &HostBatch, noising: &MdmNoising, d: usize) -> Vec<Vec<f32>> {
         time,
         one_hot(&b.skill, Skill::COUNT),
         b.future_traj.clone(),
-        past_with_dropout(b, &noising.drop_past),
+        noising.past.clone(),
         noising.x_t.clone(),
     ]
 }

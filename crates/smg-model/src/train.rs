@@ -194,22 +194,28 @@ pub fn tgm_batch_loss(
     (total, vec![("recon", recon), ("vel", vel)])
 }
 
-/// A batch's past motion with the dropped windows' zeroed (normalised
-/// zeros: what the model sees when the past is dropped).
-pub fn past_with_dropout(b: &HostBatch, drop_past: &[bool]) -> Vec<f32> {
+/// The past motion a batch shows the model: the dropped windows' zeroed
+/// (normalised zeros: what the model sees when the past is dropped) and, in
+/// training with `past_noise` > 0, Gaussian noise of a per-window standard
+/// deviation drawn uniformly from [0, `past_noise`] on the others (the model
+/// learns not to trust a past that is its own imperfect output).
+pub fn past_seen(b: &HostBatch, drop_past: &[bool], past_noise: f32, rng: &mut Rng) -> Vec<f32> {
     let mut past = b.past_motion.clone();
     let w = PAST_FRAMES * NET_FRAME_DIM;
-    for (i, d) in drop_past.iter().enumerate() {
-        if *d {
-            past[i * w..(i + 1) * w].iter_mut().for_each(|x| *x = 0.0);
+    for (window, dropped) in past.chunks_exact_mut(w).zip(drop_past) {
+        if *dropped {
+            window.iter_mut().for_each(|x| *x = 0.0);
+        } else if past_noise > 0.0 {
+            let std = past_noise * rng.uniform();
+            window.iter_mut().for_each(|x| *x += std * rng.normal());
         }
     }
     past
 }
 
-/// The conditions of a host batch (`drop_past[i]` zeroes window i's past motion).
-pub fn mdm_condition(b: &HostBatch, drop_past: &[bool], device: &Device) -> MdmCondition {
-    let past = past_with_dropout(b, drop_past);
+/// The conditions of a host batch with the past motion the model sees
+/// ([`past_seen`]).
+pub fn mdm_condition(b: &HostBatch, past: Vec<f32>, device: &Device) -> MdmCondition {
     MdmCondition {
         skill: skills_tensor(b, device),
         trajectory: tensor3(
@@ -231,6 +237,8 @@ pub struct MdmNoising {
     pub x_t: Vec<f32>,
     /// Whether each window's past motion is dropped.
     pub drop_past: Vec<bool>,
+    /// The past motion the model sees ([`past_seen`]), `[b, 10, 168]`.
+    pub past: Vec<f32>,
 }
 
 /// Draws t (uniform, or `fixed_t + i` for held-out batches), the noise and
@@ -267,10 +275,13 @@ pub fn mdm_noising(
     let drop_past: Vec<bool> = (0..n)
         .map(|_| train && rng.chance(cfg.model.past_dropout))
         .collect();
+    let past_noise = if train { cfg.model.past_noise } else { 0.0 };
+    let past = past_seen(b, &drop_past, past_noise, rng);
     MdmNoising {
         steps,
         x_t,
         drop_past,
+        past,
     }
 }
 
@@ -293,9 +304,10 @@ pub fn mdm_batch_loss(
     let MdmNoising {
         steps: ts,
         x_t,
-        drop_past: drop,
+        past,
+        ..
     } = mdm_noising(cfg, schedule, b, rng, train, fixed_t);
-    let cond = mdm_condition(b, &drop, device);
+    let cond = mdm_condition(b, past, device);
     let time = model.time_features(&ts, device);
     let pred = model.forward(
         tensor3(x_t, n, FUTURE_FRAMES, NET_FRAME_DIM, device),
@@ -568,4 +580,48 @@ pub fn train_mdm(
         eval,
         cfg.model.init(device)
     )
+}
+
+#[cfg(test)]
+mod past_tests {
+    use super::*;
+
+    fn batch(n: usize) -> HostBatch {
+        let w = PAST_FRAMES * NET_FRAME_DIM;
+        HostBatch {
+            size: n,
+            skill: vec![0; n],
+            past_traj: Vec::new(),
+            future_traj: Vec::new(),
+            goal: Vec::new(),
+            past_motion: (0..n * w).map(|i| (i % 7) as f32 * 0.1).collect(),
+            future_motion: Vec::new(),
+            contacts: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_past_is_zeroed_where_dropped_and_noised_within_the_bound_elsewhere() {
+        let b = batch(3);
+        let w = PAST_FRAMES * NET_FRAME_DIM;
+        let mut rng = Rng::new(1);
+        let clean = past_seen(&b, &[false, true, false], 0.0, &mut rng);
+        assert_eq!(&clean[..w], &b.past_motion[..w]);
+        assert!(clean[w..2 * w].iter().all(|x| *x == 0.0));
+        assert_eq!(
+            rng.next_u32(),
+            Rng::new(1).next_u32(),
+            "no draws without noise"
+        );
+
+        let noisy = past_seen(&b, &[false, true, false], 0.5, &mut Rng::new(2));
+        assert!(noisy[w..2 * w].iter().all(|x| *x == 0.0));
+        for window in [0, 2] {
+            let d: Vec<f32> = (window * w..(window + 1) * w)
+                .map(|i| noisy[i] - b.past_motion[i])
+                .collect();
+            let std = (d.iter().map(|x| x * x).sum::<f32>() / w as f32).sqrt();
+            assert!(std > 0.0 && std < 0.55, "window {window}: std {std}");
+        }
+    }
 }
