@@ -134,7 +134,7 @@ async function main() {
   await page.keyboard.up('ArrowUp');
   const sc = scored.stats?.counters ?? {};
   check('a shot from 20 m straight on scores and the goal counter shows 1', sc.goals === 1 && /goals 1/.test(scored.hud),
-    `shot from (${from.root[0].toFixed(1)}, ${from.root[1].toFixed(1)}) m, ${(-52.5 - from.root[1]).toFixed(1)} m from the line after ${((shotAt - approachStart) / 1000).toFixed(1)} s of approach; shots ${sc.shots}, goals ${sc.goals}, woodwork ${sc.woodwork}, last shot ${sc.last_shot_mps?.toFixed(1)} m/s; HUD ${JSON.stringify(scored.hud)}; ${shots}/playground-goal.png`);
+    `shot from (${from.root[0].toFixed(1)}, ${from.root[1].toFixed(1)}) m, ${(-52.5 - from.root[1]).toFixed(1)} m from the line after ${((shotAt - approachStart) / 1000).toFixed(1)} s of approach; shots ${sc.shots}, goals ${sc.goals}, woodwork ${sc.woodwork}, last shot ${sc.lastShotMps?.toFixed(1)} m/s; HUD ${JSON.stringify(scored.hud)}; ${shots}/playground-goal.png`);
   // The new ball comes to the feet after the goal.
   await page.waitForTimeout(2500);
 

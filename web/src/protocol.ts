@@ -60,8 +60,8 @@ export interface Frame {
 
 export interface Stats {
   backend: string;
-  counters: { frames: number; accepted: number; rejected: number; starved: number; ball_returns: number; recentred: number; last_rejection?: string | null; shots?: number; goals?: number; woodwork?: number; last_shot_mps?: number };
-  lastPlan?: { total_ms: number; tgm_ms: number; mdm_steps_ms: number[] } | null;
+  counters: { frames: number; requested: number; accepted: number; rejected: number; starved: number; ballReturns: number; recentred: number; lastRejection?: string | null; shots: number; goals: number; woodwork: number; lastShotMps: number };
+  lastPlan?: { uploadMs: number; totalMs: number; tgmMs: number; hfteMs: number; mdmStepsMs: number[]; guided: boolean[]; readMs: number } | null;
   medianPlanMs: number;
   replanEvery: number;
   speed: number;

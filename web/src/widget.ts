@@ -9,6 +9,7 @@ import { TOUCH_STYLE, TouchControls, isTouchScreen } from './touch';
 import { RenderGovernor } from './render-governor';
 import { SKILLS, unpackFrames, type Contract, type Frame, type FromWorker, type Skill, type Startup, type Stats, type ToWorker } from './protocol';
 import { planGate, sharedModule, sharedWeights } from './shared';
+import { PageTelemetry } from './telemetry';
 
 const STYLE = `
 :host { display: block; position: relative; height: 480px; background: #0e1a12; color: #f2f2f2; font: 13px system-ui, sans-serif; outline: none; }
@@ -32,21 +33,6 @@ const HELP = `<b>SMGDiff playground</b><br>
 <kbd>Space</kbd> or <kbd>S</kbd> shoot now · <kbd>E</kbd> engine figures · <kbd>K</kbd> skeleton view · <kbd>C</kbd> close or wide camera · <kbd>H</kbd> or <kbd>?</kbd> this help · drag to orbit, wheel to zoom (the camera follows again a few seconds later) · a gamepad works too (stick + A); on a touch screen, the stick bottom left and the shoot and skill buttons bottom right.<br>
 Goals stand at both ends of the pitch (105 m apart); a goal or a lost ball brings a new ball to the feet.<br>
 Every frame is generated live: a trajectory diffusion model and a motion diffusion model with contact guidance (8 denoising steps, respaced to 4 or 2 when the machine is slow), in Rust compiled to WebAssembly.`;
-
-/** Count, sum, largest value and how many were over `limit`, of a series of ms. */
-class Tally {
-  n = 0;
-  sum = 0;
-  max = 0;
-  over = 0;
-  constructor(private limit = Infinity) {}
-  add(ms: number) {
-    this.n++;
-    this.sum += ms;
-    this.max = Math.max(this.max, ms);
-    if (ms > this.limit) this.over++;
-  }
-}
 
 function download(blob: Blob, name: string) {
   const a = document.createElement('a');
@@ -75,23 +61,10 @@ export class SmgPlayground extends HTMLElement {
   /** The wasm module's frame layout, skeleton and skill names (from the ready message). */
   private contract?: Contract;
   private raf = 0;
-  private lastFrameTime = 0;
-  private fps = 0;
-  /** Intervals between animation frames. */
-  private frameIntervals = new Tally(100);
-  /** Intervals between frames actually drawn (not every animation frame draws). */
-  private drawIntervals = new Tally(100);
-  private lastDrawTime = 0;
-  /** Time spent inside the render-loop callback, and in drawing. */
-  private loopWork = new Tally();
-  private renderWork = new Tally();
-  private scaleChangeWork = new Tally();
+  /** Frame intervals, draws, loop work and stalls (web/src/telemetry.ts). */
+  private telemetry = new PageTelemetry();
   private governor = new RenderGovernor();
   private shown?: Frame;
-  /** Times playback ran out of frames, and for how long in all. */
-  private stalls = 0;
-  private stalledMs = 0;
-  private starving = false;
   private hudAt = 0;
   private sceneMs = 0;
   private startedAt = performance.now();
@@ -404,7 +377,7 @@ export class SmgPlayground extends HTMLElement {
       if (this.wasActive) this.pauses++;
       this.wasActive = false;
       this.pausedFrames++;
-      this.lastFrameTime = 0;
+      this.telemetry.pause();
       return;
     }
     if (!this.wasActive) {
@@ -416,12 +389,7 @@ export class SmgPlayground extends HTMLElement {
     const workStart = performance.now();
     // A long gap (the tab came back, the machine stalled) does not play a
     // backlog of frames at once: at most a tenth of a second catches up.
-    const dt = this.lastFrameTime ? Math.min(0.1, (t - this.lastFrameTime) / 1000) : 0;
-    if (this.lastFrameTime) {
-      this.frameIntervals.add(t - this.lastFrameTime);
-      this.fps = this.fps * 0.95 + (dt > 0 ? 1 / dt : 0) * 0.05;
-    }
-    this.lastFrameTime = t;
+    const dt = this.telemetry.frame(t);
     this.controls?.tick();
     this.autoplay(dt);
     // Play queued frames at 30 Hz.
@@ -432,10 +400,7 @@ export class SmgPlayground extends HTMLElement {
     }
     // Out of frames (the worker is behind): hold the last one and play on
     // from there, instead of skipping frames to catch up when they arrive.
-    const starving = this.firstFrameMs > 0 && this.playClock >= 1 / 30 && !this.queue.length;
-    if (starving && !this.starving) this.stalls++;
-    if (starving) this.stalledMs += dt * 1000;
-    this.starving = starving;
+    this.telemetry.playback(this.firstFrameMs > 0 && this.playClock >= 1 / 30 && !this.queue.length, dt);
     if (!this.queue.length) this.playClock = Math.min(this.playClock, 1 / 30);
     this.request();
     if (this.last && this.scene && this.last !== this.shown) {
@@ -450,7 +415,7 @@ export class SmgPlayground extends HTMLElement {
       if (scale !== null) {
         const c0 = performance.now();
         this.scene.setRenderScale(scale);
-        this.scaleChangeWork.add(performance.now() - c0);
+        this.telemetry.scaleChangeWork.add(performance.now() - c0);
       }
     }
     // The scene draws only what changed: until the first frames arrive, the
@@ -458,11 +423,8 @@ export class SmgPlayground extends HTMLElement {
     // otherwise compete with it).
     if (this.scene) {
       const r0 = performance.now();
-      if (this.scene.render()) {
-        if (this.lastDrawTime) this.drawIntervals.add(t - this.lastDrawTime);
-        this.lastDrawTime = t;
-      }
-      this.renderWork.add(performance.now() - r0);
+      if (this.scene.render()) this.telemetry.drew(t);
+      this.telemetry.renderWork.add(performance.now() - r0);
     }
     // The HUD four times a second: a text change every frame costs a paint.
     if (this.stats && this.last && t - this.hudAt > 250) {
@@ -471,15 +433,15 @@ export class SmgPlayground extends HTMLElement {
       const c = s.counters;
       const player =
         `${this.controls?.skill ?? s.skill}   ${s.speed.toFixed(1)} m/s\n` +
-        `shots ${c.shots ?? 0}   goals ${c.goals ?? 0}${c.last_shot_mps ? `   last shot ${c.last_shot_mps.toFixed(0)} m/s` : ''}`;
+        `shots ${c.shots}   goals ${c.goals}${c.lastShotMps ? `   last shot ${c.lastShotMps.toFixed(0)} m/s` : ''}`;
       const engine = this.showEngine
         ? `\n\nbackend ${s.backend}${s.engine && s.engine !== 'burn' ? ` (${s.engine})` : ''}   replan ${s.medianPlanMs.toFixed(0)} ms, ${s.steps ?? '?'} steps, every ${s.replanEvery} frames\n` +
-          `fps ${this.fps.toFixed(0)}   resolution ${Math.round(this.governor.scale * 100)} %\n` +
+          `fps ${this.telemetry.fps.toFixed(0)}   resolution ${Math.round(this.governor.scale * 100)} %\n` +
           `plans ${c.accepted} (discarded ${c.rejected})   buffer ${this.queue.length}   splices ${s.splices ?? 0}`
         : '';
       this.hud.textContent = player + engine;
     }
-    this.loopWork.add(performance.now() - workStart);
+    this.telemetry.loopWork.add(performance.now() - workStart);
   }
 
   /** State for tests and tools: the last shown frame, figures, errors. */
@@ -499,19 +461,9 @@ export class SmgPlayground extends HTMLElement {
       startup: this.startup
         ? { ...this.startup, weightsMs: this.loadMs, sceneMs: this.sceneMs, workerBootMs: this.startup.bootAt - performance.timeOrigin - this.startedAt, initMs: this.startup.initAt - performance.timeOrigin - this.startedAt, readyMs: this.readyMs, firstBatchMs: this.firstBatchMs }
         : null,
-      maxFrameGapMs: this.frameIntervals.max,
-      renderFrames: this.frameIntervals.n,
-      slowFrames: this.frameIntervals.over,
-      fps: this.fps,
+      ...this.telemetry.report(),
       renderScale: this.governor.scale,
       scaleChanges: this.governor.changes,
-      maxScaleChangeMs: this.scaleChangeWork.max,
-      draws: this.drawIntervals.n,
-      slowDraws: this.drawIntervals.over,
-      maxDrawGapMs: this.drawIntervals.max,
-      stalls: this.stalls,
-      stalledMs: this.stalledMs,
-      loopWork: { meanMs: this.loopWork.sum / Math.max(1, this.loopWork.n), maxMs: this.loopWork.max, renderMeanMs: this.renderWork.sum / Math.max(1, this.loopWork.n), renderMaxMs: this.renderWork.max },
       workerMs: this.workerMs,
       wasmBytes: this.wasmBytes,
       queued: this.queue.length,
@@ -553,12 +505,7 @@ export class SmgPlayground extends HTMLElement {
 
   /** Clears the frame-gap record (for soak tests). */
   resetGaps() {
-    this.frameIntervals = new Tally(100);
-    this.drawIntervals = new Tally(100);
-    this.loopWork = new Tally();
-    this.renderWork = new Tally();
-    this.stalls = 0;
-    this.stalledMs = 0;
+    this.telemetry.reset();
   }
 }
 

@@ -155,7 +155,7 @@ pub fn replan(
             .iter()
             .flat_map(|p| [(p, GuidanceSchedule::END2), (p, GuidanceSchedule::NONE)])
         {
-            let mut opts = crate::rollout_cmd::planner_options(false, false, steps, None, None)?;
+            let mut opts = crate::rollout_cmd::planner_options(true, true, steps, None, None)?;
             opts.guidance.schedule = schedule;
             opts.packed_cpu = packed;
             let t_load = Instant::now();

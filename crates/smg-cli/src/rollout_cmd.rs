@@ -33,12 +33,13 @@ pub struct RolloutArgs {
     /// Seed; the same seed and script give the same motion.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Ablation: a straight-line trajectory from the input instead of the trajectory model.
-    #[arg(long)]
-    pub no_tgm: bool,
-    /// Ablation: no contact guidance.
-    #[arg(long)]
-    pub no_guidance: bool,
+    /// Use the trajectory model (`--no-tgm`, the ablation: a straight-line
+    /// trajectory from the input instead).
+    #[arg(long = "no-tgm", action = clap::ArgAction::SetFalse)]
+    pub use_tgm: bool,
+    /// Use contact guidance (`--no-guidance`, the ablation: none).
+    #[arg(long = "no-guidance", action = clap::ArgAction::SetFalse)]
+    pub use_guidance: bool,
     /// Denoising steps (at most the model's; fewer are respaced).
     #[arg(long)]
     pub steps: Option<usize>,
@@ -85,8 +86,8 @@ pub fn load_planner(
 
 /// Planner options from the ablation switches.
 pub fn planner_options(
-    no_tgm: bool,
-    no_guidance: bool,
+    use_tgm: bool,
+    use_guidance: bool,
     steps: Option<usize>,
     schedule: Option<&str>,
     gradient: Option<&str>,
@@ -95,7 +96,7 @@ pub fn planner_options(
     if let Some(s) = schedule {
         g.schedule = s.parse::<GuidanceSchedule>().map_err(anyhow::Error::msg)?;
     }
-    if no_guidance {
+    if !use_guidance {
         g.schedule = GuidanceSchedule::NONE;
     }
     if let Some(v) = gradient {
@@ -104,7 +105,7 @@ pub fn planner_options(
     Ok(PlannerOptions {
         steps,
         guidance: g,
-        use_tgm: !no_tgm,
+        use_tgm,
         hfte: HfteParams::default(),
         ..PlannerOptions::default()
     })
@@ -128,8 +129,8 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
     }
     let device = crate::backend::device(&a.backend)?;
     let options = planner_options(
-        a.no_tgm,
-        a.no_guidance,
+        a.use_tgm,
+        a.use_guidance,
         a.steps,
         a.guidance_schedule.as_deref(),
         a.gradient.as_deref(),

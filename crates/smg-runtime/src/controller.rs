@@ -32,47 +32,41 @@ pub const RETRY_FRAMES: u64 = 5;
 /// Frame time, seconds.
 pub const DT: f32 = 1.0 / FPS;
 
-/// Controller settings.
+/// Controller settings. Each field's default is [`ControllerOptions::default`]'s,
+/// given in its doc comment.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ControllerOptions {
-    /// Frames played from each plan before the next replan (k; CAMDM: 15, range 4–30).
+    /// Frames played from each plan before the next replan (k; CAMDM: 15, range 4–30). Default 15.
     pub replan_every: usize,
-    /// Seed of every plan's noise.
+    /// Seed of every plan's noise. Default 0.
     pub seed: u64,
-    /// Ball simulator parameters.
+    /// Ball simulator parameters. Default [`BallParams::grass`].
     pub ball: BallParams,
-    /// Distance from the local origin at which play coordinates are recentred, metres.
-    pub recentre_radius: f32,
-    /// Seconds of played frames kept for export.
+    /// Distance from the local origin at which play coordinates are recentred, m. Default 32.
+    pub recentre_radius_m: f32,
+    /// Seconds of played frames kept for export. Default 120.
     pub record_seconds: f32,
-    /// A ball skill with the ball free and out of reach for this long brings the ball back, seconds.
+    /// A ball skill with the ball free and out of reach for this long brings the ball back, s.
+    /// Default 2.5.
     pub ball_return_s: f32,
+    /// How far ahead of the pelvis a brought-back ball is placed, m. Default 0.35.
+    pub ball_return_ahead_m: f32,
     /// While the model controls the ball, keep it on the ground (the shipped
     /// model's ball height is unreliable: 0.5–0.8 m for a rolling ball); its
-    /// horizontal position still comes from the model. Lifts come from strikes.
+    /// horizontal position still comes from the model. Lifts come from strikes. Default on.
     pub ball_on_ground: bool,
-    /// In the shoot skill, a foot faster than this (m/s) within `strike_reach`
-    /// of the ball strikes it: the simulator takes over at shot speed
-    /// (infinite: no strike rule, a shot leaves at the model's ball speed).
-    pub strike_foot_speed: f32,
-    /// Strike reach, metres (foot joint to ball centre).
-    pub strike_reach: f32,
-    /// How far (horizontally, metres) the free ball may be from where a plan
-    /// puts the controlled ball for the model to take it over
-    /// ([`ACQUIRE_RADIUS`]; infinite: the model takes any ball).
-    pub acquire_radius: f32,
-    /// Shots aimed near a goal within range go inside its posts
-    /// (`assist_towards_goal`; false: where the arrow and the foot send them).
-    pub shot_assist: bool,
+    /// The shoot-strike rule and the shot assist.
+    pub shot: ShotOptions,
+    /// How far (horizontally) the free ball may be from where a plan puts the
+    /// controlled ball for the model to take it over, m (infinite: the model
+    /// takes any ball). Default 0.75.
+    pub acquire_radius_m: f32,
     /// Keep every joint above the ground: when the model puts one below
     /// [`GROUND_TOLERANCE_M`], the whole body is lifted at once by the
-    /// difference, and the lift eases back out over [`BLEND_TIME_S`].
+    /// difference, and the lift eases back out over [`BLEND_TIME_S`]. Default on.
     pub ground_contact: bool,
 }
-
-/// How far below the ground a joint centre may go before the body is lifted, m.
-pub const GROUND_TOLERANCE_M: f32 = 0.02;
 
 impl Default for ControllerOptions {
     fn default() -> Self {
@@ -80,21 +74,74 @@ impl Default for ControllerOptions {
             replan_every: 15,
             seed: 0,
             ball: BallParams::grass(),
-            recentre_radius: 32.0,
+            recentre_radius_m: 32.0,
             record_seconds: 120.0,
             ball_return_s: 2.5,
+            ball_return_ahead_m: 0.35,
             ball_on_ground: true,
-            strike_foot_speed: 2.5,
-            strike_reach: 0.3,
-            acquire_radius: ACQUIRE_RADIUS,
-            shot_assist: true,
+            shot: ShotOptions::default(),
+            acquire_radius_m: 0.75,
             ground_contact: true,
         }
     }
 }
 
+/// The shoot-strike rule (in the shoot skill, a fast foot that meets the
+/// ball hands it to the simulator at shot speed) and the shot assist (as
+/// football games have: a shot aimed near a goal in range goes inside its
+/// posts). Each field's default is given in its doc comment.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ShotOptions {
+    /// A foot faster than this within `reach_m` of the ball strikes it, m/s
+    /// (infinite: no strike rule, a shot leaves at the model's ball speed). Default 2.5.
+    pub foot_speed_mps: f32,
+    /// Strike reach, foot joint to ball centre, m. Default 0.3.
+    pub reach_m: f32,
+    /// Launch speed per m/s of foot speed. Default 6.
+    pub speed_per_foot_speed: f32,
+    /// Slowest launch, m/s. Default 15.
+    pub min_speed_mps: f32,
+    /// Fastest launch, m/s. Default 32.
+    pub max_speed_mps: f32,
+    /// Launch elevation above the ground, degrees. Default 10.
+    pub elevation_deg: f32,
+    /// How much of the direction comes from the swing of the foot; the rest
+    /// is the player's aim (the held arrow, or the facing). Default 0.2.
+    pub foot_share: f32,
+    /// Shots aimed near a goal within range go inside its posts
+    /// ([`Controller`]'s `assist_towards_goal`; false: where the arrow and the foot send them).
+    /// Default on.
+    pub assist: bool,
+    /// Assist: the farthest a shot may be from the goal's centre, m. Default 35.
+    pub assist_range_m: f32,
+    /// Assist: the widest angle between the aim and the goal's centre, degrees. Default 25.
+    pub assist_angle_deg: f32,
+}
+
+impl Default for ShotOptions {
+    fn default() -> Self {
+        ShotOptions {
+            foot_speed_mps: 2.5,
+            reach_m: 0.3,
+            speed_per_foot_speed: 6.0,
+            min_speed_mps: 15.0,
+            max_speed_mps: 32.0,
+            elevation_deg: 10.0,
+            foot_share: 0.2,
+            assist: true,
+            assist_range_m: 35.0,
+            assist_angle_deg: 25.0,
+        }
+    }
+}
+
+/// How far below the ground a joint centre may go before the body is lifted, m.
+pub const GROUND_TOLERANCE_M: f32 = 0.02;
+
 /// Running counts of what the controller did.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
 pub struct Counters {
     /// Frames played.
     pub frames: u64,
@@ -200,21 +247,6 @@ pub struct Controller {
 /// Seconds a scored ball rests in the net before a new one is placed at the
 /// player's feet.
 pub const GOAL_RESTART_S: f32 = 1.5;
-
-/// How much of a strike's direction comes from the swing of the foot; the
-/// rest is the player's aim (the held arrow, or the facing).
-pub const STRIKE_FOOT_SHARE: f32 = 0.2;
-
-/// Shot assist: the farthest a shot may be from the goal's centre, metres.
-pub const SHOT_ASSIST_RANGE_M: f32 = 35.0;
-
-/// Shot assist: the widest angle between the aim and the goal's centre, degrees.
-pub const SHOT_ASSIST_ANGLE_DEG: f32 = 25.0;
-
-/// How far (horizontally, metres) the free ball may be from where a plan
-/// puts the controlled ball for the model to take it over (the default of
-/// [`ControllerOptions::acquire_radius`]).
-pub const ACQUIRE_RADIUS: f32 = 0.75;
 
 fn horizontal_distance(a: Vec3, b: Vec3) -> f32 {
     Vec2::new(a.x - b.x, a.z - b.z).length()
@@ -520,7 +552,7 @@ impl Controller {
                     BallEstimate::Controlled { position } => {
                         self.ball_controlled
                             || horizontal_distance(position, self.ball.state.position)
-                                <= self.options.acquire_radius
+                                <= self.options.acquire_radius_m
                     }
                     BallEstimate::Free => false,
                 };
@@ -603,7 +635,7 @@ impl Controller {
                     .unwrap_or(Vec3::Z);
                 self.ball.state = BallState {
                     position: pose.root * Vec3::new(1.0, 0.0, 1.0)
-                        + fwd * 0.35
+                        + fwd * self.options.ball_return_ahead_m
                         + Vec3::Y * self.options.ball.radius,
                     velocity: Vec3::ZERO,
                     spin: Vec3::ZERO,
@@ -686,8 +718,8 @@ impl Controller {
         for j in [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT] {
             let v = (joints[j] - self.joints[j]) / DT;
             let speed = v.length();
-            if (joints[j] - ball).length() < self.options.strike_reach
-                && speed > self.options.strike_foot_speed
+            if (joints[j] - ball).length() < self.options.shot.reach_m
+                && speed > self.options.shot.foot_speed_mps
                 && best.is_none_or(|(s, _)| speed > s)
             {
                 best = Some((speed, v));
@@ -708,12 +740,15 @@ impl Controller {
             .control
             .direction
             .map_or(facing, |d| Vec3::new(d.vector().x, 0.0, d.vector().y));
-        let h = (aim * (1.0 - STRIKE_FOOT_SHARE) + foot * STRIKE_FOOT_SHARE)
+        let share = self.options.shot.foot_share;
+        let h = (aim * (1.0 - share) + foot * share)
             .try_normalize()
             .unwrap_or(facing);
         let h = self.assist_towards_goal(pose.root, h);
-        let ball_speed = (6.0 * speed).clamp(15.0, 32.0);
-        let elevation = 10f32.to_radians();
+        let shot = &self.options.shot;
+        let ball_speed =
+            (shot.speed_per_foot_speed * speed).clamp(shot.min_speed_mps, shot.max_speed_mps);
+        let elevation = shot.elevation_deg.to_radians();
         let velocity = h * ball_speed * elevation.cos() + Vec3::Y * ball_speed * elevation.sin();
         let backspin = Vec3::Y.cross(h) * (-ball_speed / self.options.ball.radius * 0.1);
         self.ball.kick(velocity, backspin);
@@ -724,11 +759,11 @@ impl Controller {
     }
 
     /// Shot assist (as football games have): a shot from within
-    /// [`SHOT_ASSIST_RANGE_M`] of the goal ahead, aimed within
-    /// [`SHOT_ASSIST_ANGLE_DEG`] of it, goes where it was aimed but at least
+    /// [`ShotOptions::assist_range_m`] of the goal ahead, aimed within
+    /// [`ShotOptions::assist_angle_deg`] of it, goes where it was aimed but at least
     /// a metre inside the posts.
     fn assist_towards_goal(&self, root: Vec3, h: Vec3) -> Vec3 {
-        if !self.options.shot_assist || h.z.abs() < 1e-3 {
+        if !self.options.shot.assist || h.z.abs() < 1e-3 {
             return h;
         }
         let goal = self.goal_towards(root.z + h.z.signum() * 10.0);
@@ -742,8 +777,9 @@ impl Controller {
         let target = Vec3::new(aim_x, 0.0, goal.line_z + goal.outward * 0.3);
         let to = Vec3::new(target.x - root.x, 0.0, target.z - root.z);
         let centre = Vec3::new(goal.centre_x - root.x, 0.0, to.z);
-        let within = centre.length() <= SHOT_ASSIST_RANGE_M
-            && centre.normalize_or_zero().dot(h) >= SHOT_ASSIST_ANGLE_DEG.to_radians().cos();
+        let shot = &self.options.shot;
+        let within = centre.length() <= shot.assist_range_m
+            && centre.normalize_or_zero().dot(h) >= shot.assist_angle_deg.to_radians().cos();
         if within {
             to.try_normalize().unwrap_or(h)
         } else {
@@ -784,7 +820,7 @@ impl Controller {
         let Some(root) = self.history.back().map(|f| f.pose.root) else {
             return;
         };
-        if Vec2::new(root.x, root.z).length() <= self.options.recentre_radius {
+        if Vec2::new(root.x, root.z).length() <= self.options.recentre_radius_m {
             return;
         }
         let shift = Vec3::new(root.x.round(), 0.0, root.z.round());

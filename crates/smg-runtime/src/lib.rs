@@ -27,7 +27,7 @@ pub mod sampler;
 pub mod script;
 pub mod start;
 
-pub use controller::{Controller, ControllerOptions, Counters, PlayedFrame};
+pub use controller::{Controller, ControllerOptions, Counters, PlayedFrame, ShotOptions};
 pub use guidance::{GradientVariant, GuidanceOptions, GuidanceSchedule};
 pub use input::{ControlInput, Direction8};
 pub use plan::Plan;

@@ -24,6 +24,7 @@ pub struct PlannedFrame {
 
 /// Time spent in each part of one replan, milliseconds.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
 pub struct PlanTimings {
     /// Building and uploading the conditions and noise.
     pub upload_ms: f64,

@@ -46,7 +46,7 @@ async fn device_for(backend: &str) -> Result<(Device, String), JsError> {
 #[wasm_bindgen]
 impl Playground {
     /// Loads the weights onto `backend` ("cpu" or "webgpu") with options
-    /// `{ seed, replanEvery, steps, guidance, gradient, noTgm, tgmSha256, mdmSha256 }`.
+    /// `{ seed, replanEvery, steps, guidance, gradient, useTgm, tgmSha256, mdmSha256 }`.
     pub async fn create(
         tgm: Vec<u8>,
         mdm: Vec<u8>,

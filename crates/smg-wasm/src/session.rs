@@ -15,8 +15,9 @@ use smg_runtime::{
     PlannerOptions, StartMotion,
 };
 
-/// Options a page passes when it creates a session (all optional).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// Options a page passes when it creates a session (all optional; a missing
+/// one takes its value from [`SessionOptions::default`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, rename_all = "camelCase")]
 pub struct SessionOptions {
     /// Seed of the plans' noise.
@@ -36,12 +37,29 @@ pub struct SessionOptions {
     pub guidance: Option<String>,
     /// Gradient variant: "x0" (default) or "xt".
     pub gradient: Option<String>,
-    /// Skip the trajectory model (straight-line trajectories).
-    pub no_tgm: bool,
+    /// Use the trajectory model (default); false: straight-line trajectories (the ablation).
+    pub use_tgm: bool,
     /// Expected SHA-256 of the trajectory weights (from the manifest).
     pub tgm_sha256: Option<String>,
     /// Expected SHA-256 of the motion weights.
     pub mdm_sha256: Option<String>,
+}
+
+impl Default for SessionOptions {
+    fn default() -> Self {
+        SessionOptions {
+            seed: 0,
+            replan_every: None,
+            adaptive_replan: false,
+            steps: None,
+            adaptive_steps: false,
+            guidance: None,
+            gradient: None,
+            use_tgm: true,
+            tgm_sha256: None,
+            mdm_sha256: None,
+        }
+    }
 }
 
 /// Errors of a session.
@@ -263,7 +281,7 @@ impl Session {
         let popts = PlannerOptions {
             steps: options.steps,
             guidance: g,
-            use_tgm: !options.no_tgm,
+            use_tgm: options.use_tgm,
             ..Default::default()
         };
         let planner = Planner::from_bytes(
