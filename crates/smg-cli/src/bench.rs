@@ -88,21 +88,21 @@ pub fn run(backends: &[String], reps: usize) -> anyhow::Result<()> {
         });
         println!("| {name} | {tm:.1} / {tp:.1} | {mm:.1} / {mp:.1} | {tr:.1} | {mr:.1} |");
     }
-    fast_models(reps)?;
+    packed_models(reps)?;
     println!("\n(training rates: forward + backward of the paper-sized networks, batch 16, no optimiser or FK loss)");
     Ok(())
 }
 
 /// Rows of `bench models` for the packed CPU engine, one per kernel this CPU has.
-fn fast_models(reps: usize) -> anyhow::Result<()> {
+fn packed_models(reps: usize) -> anyhow::Result<()> {
     let dev = Device::flex();
     let (tgm, mdm) = (
         TgmConfig::default().init(&dev),
         MdmConfig::default().init(&dev),
     );
-    for kernel in smg_fast::Kernel::available() {
-        let ft = tgm.to_fast(kernel)?;
-        let fm = mdm.to_fast(kernel)?;
+    for kernel in smg_packed::Kernel::available() {
+        let ft = tgm.to_packed(kernel)?;
+        let fm = mdm.to_packed(kernel)?;
         let prepared = fm.prepare(&one_hot(&[0], 6), &[0.0; 45 * 8], &[0.0; 10 * 168])?;
         let time = smg_model::tokens::sinusoid(3.0, 256);
         let (mut tt, mut mt) = (Vec::new(), Vec::new());
@@ -227,8 +227,8 @@ pub(crate) fn rayon_threads() -> usize {
 /// AMX bf16 tiles (f32 sums) beside the packed f32 kernels, on every core
 /// the rayon pool has.
 pub fn gemm(reps: usize) -> anyhow::Result<()> {
-    use smg_fast::amx::{self, PackedBf16};
-    use smg_fast::{matmul, Kernel, PackedMatrix};
+    use smg_packed::amx::{self, PackedBf16};
+    use smg_packed::{matmul, Kernel, PackedMatrix};
     let shapes = [
         (3264, 256, 768),
         (3264, 256, 1024),

@@ -1,5 +1,5 @@
 //! `smg bench train`: training samples per second of both paper-sized
-//! networks on the CPU trainer (smg-fast), f32 and bf16, at batch 32 and
+//! networks on the CPU trainer (smg-packed), f32 and bf16, at batch 32 and
 //! 64 — the network step (forward + backward + AdamW) and the MDM's full
 //! step (with the FK, velocity, contact and ball losses in burn) — beside
 //! burn's own step, with the GFLOP/s the products reach.
@@ -7,12 +7,12 @@
 use anyhow::Context;
 use burn::tensor::Device;
 use smg_core::Rng;
-use smg_fast::train::{AdamW, AdamWSettings, Precision, TokenNet};
 use smg_model::batch::{make_batch, WindowIndex};
-use smg_model::fast_train::{mdm_gradients, tgm_gradients};
 use smg_model::losses::MdmLossWeights;
+use smg_model::packed_train::{mdm_gradients, tgm_gradients};
 use smg_model::train::{MdmTrainConfig, OptimSchedule};
 use smg_model::{MdmConfig, TgmConfig};
+use smg_packed::train::{AdamW, AdamWSettings, Precision, TokenNet};
 use std::path::Path;
 use std::time::Instant;
 

@@ -4,15 +4,15 @@
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
-use smg_fast::train::Precision;
-use smg_model::fast_train::{train_mdm_fast, train_tgm_fast};
 use smg_model::losses::MdmLossWeights;
+use smg_model::packed_train::{train_mdm_packed, train_tgm_packed};
 use smg_model::train::{
     train_mdm, train_tgm, LogPoint, MdmTrainConfig, OptimSchedule, Progress, Resume,
     TgmTrainConfig, TrainObserver,
 };
 use smg_model::weights::{save, sha256_hex, ModelKind, Precision as FilePrecision, WeightsMeta};
 use smg_model::{MdmConfig, TgmConfig};
+use smg_packed::train::Precision;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -69,7 +69,7 @@ pub struct TrainArgs {
     /// Backend: flex (CPU).
     #[arg(long, default_value = "flex")]
     pub backend: String,
-    /// Trainer: `cpu` (smg-fast's forward/backward, losses in burn; the
+    /// Trainer: `cpu` (smg-packed's forward/backward, losses in burn; the
     /// default on the flex backend) or `burn` (burn autodiff end to end;
     /// the default, and the only choice, on GPU backends).
     #[arg(long, default_value = "auto")]
@@ -343,7 +343,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
                 optim: pick(cf.optim, cf.paper_schedule),
             };
             let (model, progress) = match trainer {
-                Some(p) => train_tgm_fast(
+                Some(p) => train_tgm_packed(
                     &ds,
                     &cfg,
                     &device,
@@ -379,7 +379,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
                 loss: cf.loss.unwrap_or_default(),
             };
             let (model, progress) = match trainer {
-                Some(p) => train_mdm_fast(
+                Some(p) => train_mdm_packed(
                     &ds,
                     &cfg,
                     &device,

@@ -4,13 +4,13 @@
 #[cfg(feature = "train")]
 pub mod batch;
 pub mod config;
-pub mod fast;
-#[cfg(feature = "train")]
-pub mod fast_train;
 pub mod fk;
 #[cfg(feature = "train")]
 pub mod losses;
 pub mod mdm;
+pub mod packed;
+#[cfg(feature = "train")]
+pub mod packed_train;
 pub mod schedule;
 pub mod tgm;
 pub mod tokens;

@@ -1,5 +1,5 @@
 //! The two engines behind [`crate::sampler::Denoiser`]: burn's motion model
-//! on any device, and the packed CPU engine of `smg-fast`.
+//! on any device, and the packed CPU engine of `smg-packed`.
 
 use crate::guidance::device::{self, contact_loss, LossTensors};
 use crate::guidance::host::{self, HostLoss};
@@ -9,8 +9,8 @@ use crate::sampler::{Denoiser, Step};
 use burn::tensor::{Device, Tensor, TensorData};
 use smg_core::frame::NET_FRAME_DIM;
 use smg_core::FUTURE_FRAMES;
-use smg_fast::FastMdm;
 use smg_model::Mdm;
+use smg_packed::PackedMdm;
 
 /// A `[1, 45, 168]` tensor of one motion from host values.
 fn motion_tensor(values: Vec<f32>, device: &Device) -> Tensor<3> {
@@ -132,11 +132,11 @@ impl Denoiser for BurnDenoiser<'_> {
 /// packed kernels, guidance by [`HostLoss`]'s hand-written backward.
 pub(super) struct PackedDenoiser<'a> {
     /// The motion model on the engine.
-    pub mdm: &'a FastMdm,
+    pub mdm: &'a PackedMdm,
     /// Sinusoidal timestep features, by training timestep.
     pub time: &'a [Vec<f32>],
     /// The replan's condition tokens, embedded once.
-    pub prepared: smg_fast::MdmPrepared,
+    pub prepared: smg_packed::MdmPrepared,
     /// The contact loss on the host.
     pub loss: &'a HostLoss,
     /// The loss's constants.

@@ -29,10 +29,10 @@ use smg_core::trajectory::{TrajSample, TRAJ_DIM};
 use smg_core::{
     FrameState, GroundFrame, NormStats, Rng, Skeleton, Skill, FPS, FUTURE_FRAMES, PAST_FRAMES,
 };
-use smg_fast::{FastMdm, FastTgm, Kernel};
 use smg_model::tokens::{one_hot, sinusoid};
 use smg_model::weights::{load_mdm, load_tgm, WeightsError, WeightsMeta};
 use smg_model::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
+use smg_packed::{Kernel, PackedMdm, PackedTgm};
 use web_time::Instant;
 
 /// Horizon of the target point G: G = position + velocity × 1.5 s (45 frames).
@@ -59,7 +59,7 @@ pub struct PlannerOptions {
     #[serde(default = "default_true")]
     pub anticipate: bool,
     /// On the CPU (burn's flex device), run both networks on the packed
-    /// engine of `smg-fast` instead of burn's generic kernels (same weights,
+    /// engine of `smg-packed` instead of burn's generic kernels (same weights,
     /// 2.5–3× faster; guidance on the host, `guidance::host`). Ignored on
     /// other devices.
     #[serde(default = "default_true")]
@@ -167,13 +167,13 @@ pub enum PlannerError {
     Read(String),
     /// The packed CPU engine refused the weights or an input.
     #[error("packed CPU engine: {0}")]
-    Packed(#[from] smg_fast::FastError),
+    Packed(#[from] smg_packed::PackedError),
 }
 
 /// The two networks on the packed CPU engine, with the timestep features.
 struct PackedModels {
-    tgm: FastTgm,
-    mdm: FastMdm,
+    tgm: PackedTgm,
+    mdm: PackedMdm,
     time: Vec<Vec<f32>>,
     loss: HostLoss,
 }
@@ -246,8 +246,8 @@ impl Planner {
             let kernel = Kernel::detect();
             let d = mdm_meta.config.d_model;
             Some(PackedModels {
-                tgm: tgm.to_fast(kernel)?,
-                mdm: mdm.to_fast(kernel)?,
+                tgm: tgm.to_packed(kernel)?,
+                mdm: mdm.to_packed(kernel)?,
                 time: (0..trained.steps).map(|t| sinusoid(t as f32, d)).collect(),
                 loss: HostLoss::new(
                     &mdm_meta.motion_norm.mean,

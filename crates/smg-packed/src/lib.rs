@@ -11,7 +11,7 @@
 //! denoising steps.
 //!
 //! The burn models stay the source of truth: `smg-model` converts its
-//! trained `Tgm`/`Mdm` into [`FastTgm`]/[`FastMdm`], and its tests check the
+//! trained `Tgm`/`Mdm` into [`PackedTgm`]/[`PackedMdm`], and its tests check the
 //! two agree. Results are bit-for-bit repeatable for a given kernel (the
 //! thread split is by output columns, so the sums do not change).
 
@@ -26,11 +26,11 @@ pub mod train;
 pub use encoder::{Encoder, EncoderLayerWeights, EncoderWeights, LinearWeights, NormWeights};
 pub use gemm::{matmul, PackedMatrix};
 pub use kernels::Kernel;
-pub use models::{FastMdm, FastTgm, MdmPrepared, MdmWeights, TgmWeights};
+pub use models::{MdmPrepared, MdmWeights, PackedMdm, PackedTgm, TgmWeights};
 
 /// Errors of the engine.
 #[derive(Debug, thiserror::Error, PartialEq)]
-pub enum FastError {
+pub enum PackedError {
     /// Weights of the wrong shape.
     #[error("weights of the wrong shape: {0}")]
     Shape(String),

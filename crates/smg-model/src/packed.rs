@@ -1,4 +1,4 @@
-//! Conversion of the burn models into the packed CPU engine of `smg-fast`
+//! Conversion of the burn models into the packed CPU engine of `smg-packed`
 //! (same weights, same token layout; the engine is what the CPU paths of
 //! the planner run).
 
@@ -7,19 +7,19 @@ use burn::nn::transformer::TransformerEncoder;
 use burn::nn::{LayerNorm, Linear, PositionalEncoding};
 use burn::tensor::Tensor;
 use smg_core::{FUTURE_FRAMES, PAST_FRAMES};
-use smg_fast::{
-    EncoderLayerWeights, EncoderWeights, FastError, FastMdm, FastTgm, Kernel, LinearWeights,
-    MdmWeights, NormWeights, TgmWeights,
+use smg_packed::{
+    EncoderLayerWeights, EncoderWeights, Kernel, LinearWeights, MdmWeights, NormWeights,
+    PackedError, PackedMdm, PackedTgm, TgmWeights,
 };
 
-fn values<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>, FastError> {
+fn values<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>, PackedError> {
     t.into_data()
         .convert::<f32>()
         .try_into_vec::<f32>()
-        .map_err(|e| FastError::Shape(format!("reading a parameter: {e:?}")))
+        .map_err(|e| PackedError::Shape(format!("reading a parameter: {e:?}")))
 }
 
-fn linear(l: &Linear) -> Result<LinearWeights, FastError> {
+fn linear(l: &Linear) -> Result<LinearWeights, PackedError> {
     let w = l.weight.val();
     let [d_in, d_out] = w.dims();
     Ok(LinearWeights {
@@ -30,7 +30,7 @@ fn linear(l: &Linear) -> Result<LinearWeights, FastError> {
     })
 }
 
-fn norm(n: &LayerNorm) -> Result<NormWeights, FastError> {
+fn norm(n: &LayerNorm) -> Result<NormWeights, PackedError> {
     let gamma = values(n.gamma.val())?;
     let beta = match &n.beta {
         Some(b) => values(b.val())?,
@@ -39,21 +39,21 @@ fn norm(n: &LayerNorm) -> Result<NormWeights, FastError> {
     Ok(NormWeights { gamma, beta })
 }
 
-fn positions(p: &PositionalEncoding, tokens: usize) -> Result<Vec<f32>, FastError> {
+fn positions(p: &PositionalEncoding, tokens: usize) -> Result<Vec<f32>, PackedError> {
     let [_, max, d] = p.sinusoids.dims();
     if max < tokens {
-        return Err(FastError::Shape(format!(
+        return Err(PackedError::Shape(format!(
             "positional encoding holds {max} tokens, {tokens} needed"
         )));
     }
     values(p.sinusoids.clone().slice([0..1, 0..tokens, 0..d]))
 }
 
-fn encoder(e: &TransformerEncoder) -> Result<EncoderWeights, FastError> {
+fn encoder(e: &TransformerEncoder) -> Result<EncoderWeights, PackedError> {
     let mut layers = Vec::with_capacity(e.layers.len());
     for l in &e.layers {
         if l.norm_first {
-            return Err(FastError::Shape(
+            return Err(PackedError::Shape(
                 "the engine runs post-norm encoders only".into(),
             ));
         }
@@ -80,7 +80,7 @@ fn encoder(e: &TransformerEncoder) -> Result<EncoderWeights, FastError> {
 
 impl Tgm {
     /// The weights in the engine's plain layout.
-    pub fn fast_weights(&self) -> Result<TgmWeights, FastError> {
+    pub fn packed_weights(&self) -> Result<TgmWeights, PackedError> {
         Ok(TgmWeights {
             skill: linear(&self.skill)?,
             past: linear(&self.past)?,
@@ -95,14 +95,14 @@ impl Tgm {
     }
 
     /// The model packed for the engine's `kernel`.
-    pub fn to_fast(&self, kernel: Kernel) -> Result<FastTgm, FastError> {
-        FastTgm::new(kernel, &self.fast_weights()?)
+    pub fn to_packed(&self, kernel: Kernel) -> Result<PackedTgm, PackedError> {
+        PackedTgm::new(kernel, &self.packed_weights()?)
     }
 }
 
 impl Mdm {
     /// The weights in the engine's plain layout.
-    pub fn fast_weights(&self) -> Result<MdmWeights, FastError> {
+    pub fn packed_weights(&self) -> Result<MdmWeights, PackedError> {
         Ok(MdmWeights {
             time_in: linear(&self.time_in)?,
             time_out: linear(&self.time_out)?,
@@ -119,8 +119,8 @@ impl Mdm {
     }
 
     /// The model packed for the engine's `kernel`.
-    pub fn to_fast(&self, kernel: Kernel) -> Result<FastMdm, FastError> {
-        FastMdm::new(kernel, &self.fast_weights()?)
+    pub fn to_packed(&self, kernel: Kernel) -> Result<PackedMdm, PackedError> {
+        PackedMdm::new(kernel, &self.packed_weights()?)
     }
 }
 
@@ -156,7 +156,7 @@ mod tests {
     }
 
     #[test]
-    fn fast_tgm_matches_burn_on_the_committed_weights() {
+    fn packed_tgm_matches_burn_on_the_committed_weights() {
         let dev = Device::flex();
         let (tgm, _) = load_tgm(&weights("tgm"), None, &dev).unwrap();
         let mut rng = Rng::new(11);
@@ -175,7 +175,7 @@ mod tests {
         .unwrap();
         for kernel in Kernel::available() {
             let got = tgm
-                .to_fast(kernel)
+                .to_packed(kernel)
                 .unwrap()
                 .forward(&skill, &past, &goal, &z)
                 .unwrap();
@@ -185,7 +185,7 @@ mod tests {
     }
 
     #[test]
-    fn fast_mdm_matches_burn_on_the_committed_weights() {
+    fn packed_mdm_matches_burn_on_the_committed_weights() {
         let dev = Device::flex();
         let (mdm, _) = load_mdm(&weights("mdm"), None, &dev).unwrap();
         let mut rng = Rng::new(12);
@@ -208,9 +208,9 @@ mod tests {
             ))
             .unwrap();
             for kernel in Kernel::available() {
-                let fast = mdm.to_fast(kernel).unwrap();
-                let prepared = fast.prepare(&skill, &traj, &past).unwrap();
-                let got = fast
+                let packed = mdm.to_packed(kernel).unwrap();
+                let prepared = packed.prepare(&skill, &traj, &past).unwrap();
+                let got = packed
                     .forward(&x, &sinusoid(t as f32, 256), &prepared)
                     .unwrap();
                 let diff = max_diff(&got, &want);
@@ -226,17 +226,17 @@ mod tests {
     fn wrong_input_lengths_are_errors_not_panics() {
         let dev = Device::flex();
         let (mdm, _) = load_mdm(&weights("mdm"), None, &dev).unwrap();
-        let fast = mdm.to_fast(Kernel::detect()).unwrap();
+        let packed = mdm.to_packed(Kernel::detect()).unwrap();
         assert!(matches!(
-            fast.prepare(&[1.0; 5], &[0.0; 360], &[0.0; 1680]),
-            Err(FastError::Input(_))
+            packed.prepare(&[1.0; 5], &[0.0; 360], &[0.0; 1680]),
+            Err(PackedError::Input(_))
         ));
-        let prepared = fast
+        let prepared = packed
             .prepare(&one_hot(&[1], 6), &[0.0; 360], &[0.0; 1680])
             .unwrap();
         assert!(matches!(
-            fast.forward(&[0.0; 10], &[0.0; 256], &prepared),
-            Err(FastError::Input(_))
+            packed.forward(&[0.0; 10], &[0.0; 256], &prepared),
+            Err(PackedError::Input(_))
         ));
     }
 }

@@ -1,8 +1,10 @@
 //! Times the encoder of the motion model's shape (102 tokens, d = 256,
 //! d_ff = 1024, 4 layers, 4 heads) with random weights, per kernel:
-//! `cargo run --release -p smg-fast --example encoder_profile [reps]`.
+//! `cargo run --release -p smg-packed --example encoder_profile [reps]`.
 
-use smg_fast::{Encoder, EncoderLayerWeights, EncoderWeights, Kernel, LinearWeights, NormWeights};
+use smg_packed::{
+    Encoder, EncoderLayerWeights, EncoderWeights, Kernel, LinearWeights, NormWeights,
+};
 use std::time::Instant;
 
 fn lin(d_in: usize, d_out: usize, seed: &mut u32) -> LinearWeights {

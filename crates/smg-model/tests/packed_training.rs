@@ -7,12 +7,12 @@ use burn::tensor::Device;
 use smg_core::{Rng, Skeleton};
 use smg_data::dataset::{Dataset, Split};
 use smg_data::synth::{generate, SynthConfig};
-use smg_fast::train::{Precision, TokenNet};
 use smg_model::batch::{make_batch, HostBatch, WindowIndex};
-use smg_model::fast_train::*;
 use smg_model::losses::{norm_tensors, MdmLossWeights};
+use smg_model::packed_train::*;
 use smg_model::train::*;
 use smg_model::*;
+use smg_packed::train::{Precision, TokenNet};
 use std::sync::OnceLock;
 
 fn tiny_dataset() -> &'static Dataset {
@@ -329,20 +329,20 @@ fn the_cpu_trainer_follows_burns_loss_curve_and_writes_the_same_model() {
         String::new(),
     )
     .unwrap();
-    let mut fast_curve = Curve(Vec::new());
-    let (fast_model, progress) = train_mdm_fast(
+    let mut packed_curve = Curve(Vec::new());
+    let (packed_model, progress) = train_mdm_packed(
         ds,
         &cfg,
         &dev,
         Some(resume()),
         None,
-        &mut fast_curve,
+        &mut packed_curve,
         String::new(),
         Precision::F32,
     )
     .unwrap();
     assert_eq!(progress.step, 30);
-    for (a, b) in burn_curve.0.iter().zip(&fast_curve.0) {
+    for (a, b) in burn_curve.0.iter().zip(&packed_curve.0) {
         assert!(
             (a.train - b.train).abs() < 2e-3 * a.train.abs().max(1.0),
             "step {}: burn {} vs CPU trainer {}",
@@ -352,7 +352,7 @@ fn the_cpu_trainer_follows_burns_loss_curve_and_writes_the_same_model() {
         );
     }
     let (rel, at) = worst_relative(
-        &fast_model.token_net(0.0).unwrap(),
+        &packed_model.token_net(0.0).unwrap(),
         &burn_model.token_net(0.0).unwrap(),
     );
     assert!(

@@ -6,7 +6,7 @@ use crate::encoder::{Encoder, EncoderWeights, LinearWeights};
 use crate::gemm::{matmul, PackedMatrix};
 use crate::kernels::Kernel;
 use crate::ops::silu;
-use crate::FastError;
+use crate::PackedError;
 
 /// A dense layer packed for the engine.
 struct Dense {
@@ -19,7 +19,7 @@ impl Dense {
         name: &str,
         lin: &LinearWeights,
         d_out: usize,
-    ) -> Result<Dense, FastError> {
+    ) -> Result<Dense, PackedError> {
         lin.check(name, lin.d_in, d_out)?;
         Ok(Dense {
             w: lin.pack(kernel),
@@ -36,19 +36,19 @@ impl Dense {
     }
 }
 
-fn check_len(name: &str, got: usize, want: usize) -> Result<(), FastError> {
+fn check_len(name: &str, got: usize, want: usize) -> Result<(), PackedError> {
     if got == want {
         Ok(())
     } else {
-        Err(FastError::Input(format!(
+        Err(PackedError::Input(format!(
             "{name}: {got} values, {want} expected"
         )))
     }
 }
 
-fn check_positions(positions: &[f32], tokens: usize, d: usize) -> Result<(), FastError> {
+fn check_positions(positions: &[f32], tokens: usize, d: usize) -> Result<(), PackedError> {
     if positions.len() < tokens * d {
-        return Err(FastError::Shape(format!(
+        return Err(PackedError::Shape(format!(
             "positional encoding: {} values, {} needed",
             positions.len(),
             tokens * d
@@ -81,7 +81,7 @@ pub struct TgmWeights {
 }
 
 /// The trajectory model on the engine.
-pub struct FastTgm {
+pub struct PackedTgm {
     skill: Dense,
     past: Dense,
     goal: Dense,
@@ -93,13 +93,13 @@ pub struct FastTgm {
     future_frames: usize,
 }
 
-impl FastTgm {
+impl PackedTgm {
     /// Packs the weights for `kernel`.
-    pub fn new(kernel: Kernel, w: &TgmWeights) -> Result<FastTgm, FastError> {
+    pub fn new(kernel: Kernel, w: &TgmWeights) -> Result<PackedTgm, PackedError> {
         let d = w.encoder.d_model;
         let tokens = 2 + w.past_frames + w.future_frames;
         check_positions(&w.positions, tokens, d)?;
-        Ok(FastTgm {
+        Ok(PackedTgm {
             skill: Dense::new(kernel, "skill", &w.skill, d)?,
             past: Dense::new(kernel, "past", &w.past, d)?,
             goal: Dense::new(kernel, "goal", &w.goal, d)?,
@@ -136,7 +136,7 @@ impl FastTgm {
         past: &[f32],
         goal: &[f32],
         noise: &[f32],
-    ) -> Result<Vec<f32>, FastError> {
+    ) -> Result<Vec<f32>, PackedError> {
         let dim = self.noise.d_in();
         check_len("skill", skill.len(), self.skill.d_in())?;
         check_len("past trajectory", past.len(), self.past_frames * dim)?;
@@ -186,7 +186,7 @@ pub struct MdmWeights {
 }
 
 /// The motion model on the engine.
-pub struct FastMdm {
+pub struct PackedMdm {
     time_in: Dense,
     time_out: Dense,
     skill: Dense,
@@ -207,13 +207,13 @@ pub struct MdmPrepared {
     tokens: Vec<f32>,
 }
 
-impl FastMdm {
+impl PackedMdm {
     /// Packs the weights for `kernel`.
-    pub fn new(kernel: Kernel, w: &MdmWeights) -> Result<FastMdm, FastError> {
+    pub fn new(kernel: Kernel, w: &MdmWeights) -> Result<PackedMdm, PackedError> {
         let d = w.encoder.d_model;
         let tokens = 2 + w.future_frames + w.past_frames + w.future_frames;
         check_positions(&w.positions, tokens, d)?;
-        Ok(FastMdm {
+        Ok(PackedMdm {
             time_in: Dense::new(kernel, "time_in", &w.time_in, d)?,
             time_out: Dense::new(kernel, "time_out", &w.time_out, d)?,
             skill: Dense::new(kernel, "skill", &w.skill, d)?,
@@ -255,7 +255,7 @@ impl FastMdm {
         skill: &[f32],
         trajectory: &[f32],
         past: &[f32],
-    ) -> Result<MdmPrepared, FastError> {
+    ) -> Result<MdmPrepared, PackedError> {
         check_len("skill", skill.len(), self.skill.d_in())?;
         check_len(
             "trajectory",
@@ -285,7 +285,7 @@ impl FastMdm {
         x_t: &[f32],
         time_features: &[f32],
         prepared: &MdmPrepared,
-    ) -> Result<Vec<f32>, FastError> {
+    ) -> Result<Vec<f32>, PackedError> {
         let d = self.encoder.d_model();
         let (f, p) = (self.future_frames, self.past_frames);
         check_len("x_t", x_t.len(), f * self.frame_dim())?;

@@ -9,7 +9,7 @@
 use crate::gemm::{matmul, PackedMatrix};
 use crate::kernels::Kernel;
 use crate::ops::{add_assign, gelu, layer_norm, softmax_rows};
-use crate::FastError;
+use crate::PackedError;
 
 /// A dense layer's weights as burn stores them: `weight[d_in × d_out]` row-major.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,11 +26,11 @@ pub struct LinearWeights {
 
 impl LinearWeights {
     /// Checks the shape (`d_in × d_out`, bias `d_out`) and that every value is finite.
-    pub(crate) fn check(&self, name: &str, d_in: usize, d_out: usize) -> Result<(), FastError> {
+    pub(crate) fn check(&self, name: &str, d_in: usize, d_out: usize) -> Result<(), PackedError> {
         let bias_ok = self.bias.as_ref().is_none_or(|b| b.len() == d_out);
         if self.d_in != d_in || self.d_out != d_out || self.weight.len() != d_in * d_out || !bias_ok
         {
-            return Err(FastError::Shape(format!(
+            return Err(PackedError::Shape(format!(
                 "{name}: expected {d_in} × {d_out}, got {} × {} ({} values)",
                 self.d_in,
                 self.d_out,
@@ -43,7 +43,7 @@ impl LinearWeights {
             .chain(self.bias.iter().flatten())
             .any(|v| !v.is_finite())
         {
-            return Err(FastError::NonFinite(name.to_string()));
+            return Err(PackedError::NonFinite(name.to_string()));
         }
         Ok(())
     }
@@ -126,10 +126,10 @@ pub struct Encoder {
 
 impl Encoder {
     /// Checks the shapes and packs every layer.
-    pub fn new(kernel: Kernel, w: &EncoderWeights) -> Result<Encoder, FastError> {
+    pub fn new(kernel: Kernel, w: &EncoderWeights) -> Result<Encoder, PackedError> {
         let (d, f) = (w.d_model, w.d_ff);
         if w.heads == 0 || d % w.heads != 0 {
-            return Err(FastError::Shape(format!(
+            return Err(PackedError::Shape(format!(
                 "{} heads do not divide d_model {d}",
                 w.heads
             )));
@@ -148,7 +148,7 @@ impl Encoder {
             }
             for (name, n) in [("norm_1", &l.norm_1), ("norm_2", &l.norm_2)] {
                 if n.gamma.len() != d || n.beta.len() != d {
-                    return Err(FastError::Shape(format!(
+                    return Err(PackedError::Shape(format!(
                         "layer {i} {name}: expected {d} values"
                     )));
                 }

@@ -15,7 +15,7 @@ use super::layers::{
 };
 use super::optim::{AdamW, AdamWSettings};
 use super::products::{add_column_sums, nn, nt, tn, Precision};
-use crate::FastError;
+use crate::PackedError;
 
 /// A dense layer's parameters (burn's layout: `weight[d_in × d_out]`).
 #[derive(Clone, Debug, PartialEq)]
@@ -40,9 +40,9 @@ impl Dense {
         }
     }
 
-    fn check(&self, name: &str) -> Result<(), FastError> {
+    fn check(&self, name: &str) -> Result<(), PackedError> {
         if self.weight.len() != self.d_in * self.d_out || self.bias.len() != self.d_out {
-            return Err(FastError::Shape(format!(
+            return Err(PackedError::Shape(format!(
                 "{name}: {} weights and {} biases for {} × {}",
                 self.weight.len(),
                 self.bias.len(),
@@ -216,19 +216,19 @@ impl TokenNet {
     }
 
     /// Checks every shape.
-    pub fn check(&self) -> Result<(), FastError> {
+    pub fn check(&self) -> Result<(), PackedError> {
         let d = self.d_model();
         if self.heads == 0 || !d.is_multiple_of(self.heads) {
-            return Err(FastError::Shape(format!(
+            return Err(PackedError::Shape(format!(
                 "{} heads for d = {d}",
                 self.heads
             )));
         }
         if self.positions.len() < self.tokens() * d {
-            return Err(FastError::Shape("positional encoding too short".into()));
+            return Err(PackedError::Shape("positional encoding too short".into()));
         }
         if self.out_tokens > self.tokens() {
-            return Err(FastError::Shape("more output tokens than tokens".into()));
+            return Err(PackedError::Shape("more output tokens than tokens".into()));
         }
         for (i, g) in self.groups.iter().enumerate() {
             match &g.embed {
@@ -239,7 +239,7 @@ impl TokenNet {
                 }
             }
             if g.embed.d_out() != d {
-                return Err(FastError::Shape(format!(
+                return Err(PackedError::Shape(format!(
                     "group {i} embeds to {} ≠ {d}",
                     g.embed.d_out()
                 )));
@@ -391,9 +391,9 @@ impl TokenNet {
         windows: usize,
         train: bool,
         seed: u64,
-    ) -> Result<(Vec<f32>, Tape), FastError> {
+    ) -> Result<(Vec<f32>, Tape), PackedError> {
         if inputs.len() != self.groups.len() {
-            return Err(FastError::Input(format!(
+            return Err(PackedError::Input(format!(
                 "{} input groups, {} expected",
                 inputs.len(),
                 self.groups.len()
@@ -401,7 +401,7 @@ impl TokenNet {
         }
         for (g, x) in inputs.iter().enumerate() {
             if x.len() != windows * self.input_len(g) {
-                return Err(FastError::Input(format!(
+                return Err(PackedError::Input(format!(
                     "group {g}: {} values, {} expected",
                     x.len(),
                     windows * self.input_len(g)
@@ -576,10 +576,10 @@ impl TokenNet {
 
     /// Gradients of every parameter from the output gradient `d_out`
     /// (same layout as the forward's output).
-    pub fn backward(&self, tape: &Tape, d_out: &[f32]) -> Result<TokenNet, FastError> {
+    pub fn backward(&self, tape: &Tape, d_out: &[f32]) -> Result<TokenNet, PackedError> {
         let windows: usize = tape.chunks.iter().map(|c| c.windows).sum();
         if d_out.len() != windows * self.output_len() {
-            return Err(FastError::Input(format!(
+            return Err(PackedError::Input(format!(
                 "output gradient: {} values, {} expected",
                 d_out.len(),
                 windows * self.output_len()

@@ -1,4 +1,4 @@
-//! Both networks trained on smg-fast's CPU trainer: the burn models are
+//! Both networks trained on smg-packed's CPU trainer: the burn models are
 //! converted to [`TokenNet`]s (and back, for checkpoints and weight files),
 //! the network's forward and backward passes run on the packed kernels (AMX
 //! bf16 products where the CPU has them), and only the loss and its
@@ -6,7 +6,7 @@
 //! the FK, velocity, contact and ball losses are burn's own.
 //!
 //! Same batches, noise, schedule, EMA, held-out loss, checkpoints and weight
-//! files as [`crate::train`]; `tests/fast_training.rs` pins the gradients
+//! files as [`crate::train`]; `tests/packed_training.rs` pins the gradients
 //! to burn autodiff.
 
 use crate::batch::{make_batch, HostBatch, WindowIndex};
@@ -26,17 +26,17 @@ use smg_core::frame::NET_FRAME_DIM;
 use smg_core::trajectory::TRAJ_DIM;
 use smg_core::{Rng, Skeleton, Skill, FUTURE_FRAMES};
 use smg_data::dataset::{Dataset, Split};
-use smg_fast::train::{
+use smg_packed::train::{
     ema_update, AdamW, AdamWSettings, Dense, Embed, Group, Layer, Precision, TokenNet,
 };
-use smg_fast::{EncoderWeights, FastError, LinearWeights};
+use smg_packed::{EncoderWeights, LinearWeights, PackedError};
 use std::collections::HashMap;
 use std::time::Instant;
 
-fn dense(name: &str, l: LinearWeights) -> Result<Dense, FastError> {
+fn dense(name: &str, l: LinearWeights) -> Result<Dense, PackedError> {
     let bias = l
         .bias
-        .ok_or_else(|| FastError::Shape(format!("{name} has no bias")))?;
+        .ok_or_else(|| PackedError::Shape(format!("{name} has no bias")))?;
     Ok(Dense {
         d_in: l.d_in,
         d_out: l.d_out,
@@ -45,7 +45,7 @@ fn dense(name: &str, l: LinearWeights) -> Result<Dense, FastError> {
     })
 }
 
-fn layers(e: EncoderWeights) -> Result<Vec<Layer>, FastError> {
+fn layers(e: EncoderWeights) -> Result<Vec<Layer>, PackedError> {
     e.layers
         .into_iter()
         .enumerate()
@@ -66,7 +66,7 @@ fn layers(e: EncoderWeights) -> Result<Vec<Layer>, FastError> {
         .collect()
 }
 
-fn linear_group(name: &str, tokens: usize, l: LinearWeights) -> Result<Group, FastError> {
+fn linear_group(name: &str, tokens: usize, l: LinearWeights) -> Result<Group, PackedError> {
     Ok(Group {
         tokens,
         embed: Embed::Linear(dense(name, l)?),
@@ -76,8 +76,8 @@ fn linear_group(name: &str, tokens: usize, l: LinearWeights) -> Result<Group, Fa
 impl Mdm {
     /// The network as a trainable [`TokenNet`]; token groups: timestep
     /// (MLP), skill, trajectory, past motion, noisy motion.
-    pub fn token_net(&self, dropout: f64) -> Result<TokenNet, FastError> {
-        let w = self.fast_weights()?;
+    pub fn token_net(&self, dropout: f64) -> Result<TokenNet, PackedError> {
+        let w = self.packed_weights()?;
         let (heads, eps) = (w.encoder.heads, w.encoder.eps);
         Ok(TokenNet {
             groups: vec![
@@ -110,8 +110,8 @@ impl Mdm {
 impl Tgm {
     /// The network as a trainable [`TokenNet`]; token groups: skill, past
     /// trajectory, target point, noise.
-    pub fn token_net(&self, dropout: f64) -> Result<TokenNet, FastError> {
-        let w = self.fast_weights()?;
+    pub fn token_net(&self, dropout: f64) -> Result<TokenNet, PackedError> {
+        let w = self.packed_weights()?;
         let (heads, eps) = (w.encoder.heads, w.encoder.eps);
         Ok(TokenNet {
             groups: vec![
@@ -223,7 +223,7 @@ struct StepOut {
     grads: Option<TokenNet>,
 }
 
-fn fast_err(e: FastError) -> TrainError {
+fn packed_err(e: PackedError) -> TrainError {
     TrainError::Checkpoint(WeightsError::Config(e.to_string()))
 }
 
@@ -292,7 +292,7 @@ fn mdm_step(
     let refs: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
     let (pred, tape) = net
         .forward(precision, &refs, b.size, train, seed)
-        .map_err(fast_err)?;
+        .map_err(packed_err)?;
     let n = b.size;
     let target = tensor3(b.future_motion.clone(), n, FUTURE_FRAMES, NET_FRAME_DIM, ad);
     let contacts = tensor3(b.contacts.clone(), n, FUTURE_FRAMES, 6, ad);
@@ -304,7 +304,7 @@ fn mdm_step(
         log_terms,
     );
     let grads = if train {
-        Some(net.backward(&tape, &d_out).map_err(fast_err)?)
+        Some(net.backward(&tape, &d_out).map_err(packed_err)?)
     } else {
         None
     };
@@ -335,7 +335,7 @@ fn tgm_step(
     let refs: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
     let (pred, tape) = net
         .forward(precision, &refs, n, train, seed)
-        .map_err(fast_err)?;
+        .map_err(packed_err)?;
     let target = tensor3(b.future_traj.clone(), n, FUTURE_FRAMES, TRAJ_DIM, ad);
     let (loss, terms, d_out) = output_gradient(
         pred,
@@ -348,7 +348,7 @@ fn tgm_step(
         log_terms,
     );
     let grads = if train {
-        Some(net.backward(&tape, &d_out).map_err(fast_err)?)
+        Some(net.backward(&tape, &d_out).map_err(packed_err)?)
     } else {
         None
     };
@@ -416,12 +416,12 @@ type StepFn<'a> =
     dyn Fn(&TokenNet, &HostBatch, &mut Rng, bool, u64, bool) -> Result<StepOut, TrainError> + 'a;
 
 /// The CPU trainer's loop, shared by both models.
-struct FastLoop<'a> {
+struct PackedLoop<'a> {
     o: &'a OptimSchedule,
     ds: &'a Dataset,
 }
 
-impl FastLoop<'_> {
+impl PackedLoop<'_> {
     #[allow(clippy::too_many_arguments)]
     fn run(
         &self,
@@ -519,12 +519,12 @@ fn adamw_for(o: &OptimSchedule, net: &TokenNet) -> AdamW {
 
 /// A burn model the CPU trainer trains: to and from a [`TokenNet`].
 trait TokenModel: burn::module::Module + Sized {
-    fn to_net(&self, dropout: f64) -> Result<TokenNet, FastError>;
+    fn to_net(&self, dropout: f64) -> Result<TokenNet, PackedError>;
     fn with_net(self, net: &TokenNet, device: &Device) -> Result<Self, WeightsError>;
 }
 
 impl TokenModel for Mdm {
-    fn to_net(&self, dropout: f64) -> Result<TokenNet, FastError> {
+    fn to_net(&self, dropout: f64) -> Result<TokenNet, PackedError> {
         self.token_net(dropout)
     }
     fn with_net(self, net: &TokenNet, device: &Device) -> Result<Self, WeightsError> {
@@ -533,7 +533,7 @@ impl TokenModel for Mdm {
 }
 
 impl TokenModel for Tgm {
-    fn to_net(&self, dropout: f64) -> Result<TokenNet, FastError> {
+    fn to_net(&self, dropout: f64) -> Result<TokenNet, PackedError> {
         self.token_net(dropout)
     }
     fn with_net(self, net: &TokenNet, device: &Device) -> Result<Self, WeightsError> {
@@ -543,7 +543,7 @@ impl TokenModel for Tgm {
 
 /// What both models' CPU runs share: the start (fresh, resumed or
 /// initialised, with the optimizer state), the loop, and the EMA model.
-struct FastRun<'a, C, M> {
+struct PackedRun<'a, C, M> {
     ds: &'a Dataset,
     optim: &'a OptimSchedule,
     kind: ModelKind,
@@ -552,7 +552,7 @@ struct FastRun<'a, C, M> {
     fresh: &'a dyn Fn(&Device) -> M,
 }
 
-impl<C: serde::Serialize + serde::de::DeserializeOwned, M: TokenModel> FastRun<'_, C, M> {
+impl<C: serde::Serialize + serde::de::DeserializeOwned, M: TokenModel> PackedRun<'_, C, M> {
     /// `ad`: the autodiff device (seeded) the fresh model is initialised on.
     fn run(
         &self,
@@ -570,11 +570,11 @@ impl<C: serde::Serialize + serde::de::DeserializeOwned, M: TokenModel> FastRun<'
             self.optim.ema_decay,
             ad,
         )?;
-        let mut net = model.to_net(self.dropout).map_err(fast_err)?;
+        let mut net = model.to_net(self.dropout).map_err(packed_err)?;
         let mut ema_net = ema
             .apply((self.fresh)(device), device)
             .to_net(self.dropout)
-            .map_err(fast_err)?;
+            .map_err(packed_err)?;
         let mut opt = adamw_for(self.optim, &net);
         if let Some(bytes) = optimizer {
             load_optimizer(&mut opt, bytes)?;
@@ -583,7 +583,7 @@ impl<C: serde::Serialize + serde::de::DeserializeOwned, M: TokenModel> FastRun<'
             let m = (self.fresh)(device).with_net(n, device)?;
             Ok(save(&m, self.kind, &self.meta, FilePrecision::F32)?)
         };
-        FastLoop {
+        PackedLoop {
             o: self.optim,
             ds: self.ds,
         }
@@ -613,7 +613,7 @@ fn meta_of<C>(ds: &Dataset, config: C, provenance: String) -> WeightsMeta<C> {
 /// and the progress (as [`crate::train::train_tgm`]). `optimizer` is a
 /// saved optimizer state to resume from.
 #[allow(clippy::too_many_arguments)]
-pub fn train_tgm_fast(
+pub fn train_tgm_packed(
     ds: &Dataset,
     cfg: &TgmTrainConfig,
     device: &Device,
@@ -629,7 +629,7 @@ pub fn train_tgm_fast(
         |n: &TokenNet, b: &HostBatch, rng: &mut Rng, train: bool, seed: u64, log: bool| {
             tgm_step(n, b, rng, train, precision, seed, log, &ad)
         };
-    FastRun::<TgmConfig, Tgm> {
+    PackedRun::<TgmConfig, Tgm> {
         ds,
         optim: &cfg.optim,
         kind: ModelKind::Tgm,
@@ -643,7 +643,7 @@ pub fn train_tgm_fast(
 /// Trains the motion model on the CPU trainer; returns its EMA weights and
 /// the progress (as [`crate::train::train_mdm`]).
 #[allow(clippy::too_many_arguments)]
-pub fn train_mdm_fast(
+pub fn train_mdm_packed(
     ds: &Dataset,
     cfg: &MdmTrainConfig,
     device: &Device,
@@ -667,7 +667,7 @@ pub fn train_mdm_fast(
                 &ad,
             )
         };
-    FastRun::<MdmConfig, Mdm> {
+    PackedRun::<MdmConfig, Mdm> {
         ds,
         optim: &cfg.optim,
         kind: ModelKind::Mdm,
