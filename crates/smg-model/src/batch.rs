@@ -70,6 +70,8 @@ pub struct HostBatch {
     pub future_motion: Vec<f32>,
     /// Ground-truth contacts of the future `[b, 45, 6]` (0/1).
     pub contacts: Vec<f32>,
+    /// The (clip, start frame) of each window.
+    pub windows: Vec<(usize, usize)>,
 }
 
 /// Builds a batch of the given windows, normalised with the dataset's statistics.
@@ -85,6 +87,7 @@ pub fn make_batch(ds: &Dataset, windows: &[(usize, usize)]) -> HostBatch {
         past_motion: Vec::new(),
         future_motion: Vec::new(),
         contacts: Vec::new(),
+        windows: Vec::with_capacity(windows.len()),
     };
     let norm = |v: &[f32], s: &NormStats, out: &mut Vec<f32>| {
         for (k, x) in v.iter().enumerate() {
@@ -96,6 +99,7 @@ pub fn make_batch(ds: &Dataset, windows: &[(usize, usize)]) -> HostBatch {
             continue;
         };
         b.skill.push(w.skill);
+        b.windows.push((c, start));
         for (i, t) in w.trajectory.iter().enumerate() {
             if i < PAST_FRAMES {
                 norm(t, traj, &mut b.past_traj);

@@ -51,6 +51,18 @@ pub struct MdmConfig {
     /// 0: none, as in the paper). Files without it load with 0.
     #[serde(default)]
     pub past_noise: f32,
+    /// Share of the training windows whose past is the model's own motion
+    /// (scheduled sampling, `own_past.rs`; 0: none, as in the paper; the CPU
+    /// trainer only). Files without it load with 0.
+    #[serde(default)]
+    pub own_past: f32,
+    /// Denoising steps of those pasts' sampling (respaced). Files without it load with 2.
+    #[serde(default = "two")]
+    pub own_past_steps: usize,
+}
+
+fn two() -> usize {
+    2
 }
 
 impl Default for MdmConfig {
@@ -64,6 +76,8 @@ impl Default for MdmConfig {
             steps: 8,
             past_dropout: 0.15,
             past_noise: 0.0,
+            own_past: 0.0,
+            own_past_steps: 2,
         }
     }
 }
@@ -117,6 +131,15 @@ impl MdmConfig {
             .or_else(|| {
                 (!(0.0..=1.0).contains(&self.past_dropout))
                     .then(|| format!("past dropout {}", self.past_dropout))
+            })
+            .or_else(|| {
+                (!(0.0..=1.0).contains(&self.own_past) || !(1..=32).contains(&self.own_past_steps))
+                    .then(|| {
+                        format!(
+                            "own past {} with {} steps (a share in [0, 1], 1–32 steps)",
+                            self.own_past, self.own_past_steps
+                        )
+                    })
             })
             .or_else(|| {
                 (!(0.0..=4.0).contains(&self.past_noise))

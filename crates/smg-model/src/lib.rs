@@ -8,6 +8,8 @@ pub mod fk;
 #[cfg(feature = "train")]
 pub mod losses;
 pub mod mdm;
+#[cfg(feature = "train")]
+pub mod own_past;
 pub mod packed;
 #[cfg(feature = "train")]
 pub mod packed_train;

@@ -11,6 +11,7 @@
 
 use crate::batch::{make_batch, HostBatch, WindowIndex};
 use crate::losses::{mdm_loss, norm_tensors, tgm_loss};
+use crate::own_past::{with_own_past, OwnPast};
 use crate::tokens::{one_hot, sinusoid, tensor3};
 use crate::train::{
     lr_at, mdm_noising, scalar, start, LogPoint, MdmNoising, MdmTrainConfig, OptimSchedule,
@@ -275,6 +276,7 @@ fn mdm_inputs(b: &HostBatch, noising: &MdmNoising, d: usize) -> Vec<Vec<f32>> {
 fn mdm_step(
     net: &TokenNet,
     cfg: &MdmTrainConfig,
+    own_past_from: Option<&Dataset>,
     schedule: &Schedule,
     norm: &(Tensor<3>, Tensor<3>),
     skeleton: &Skeleton,
@@ -287,6 +289,17 @@ fn mdm_step(
     log_terms: bool,
     ad: &Device,
 ) -> Result<StepOut, TrainError> {
+    let own;
+    let b = if let (true, Some(ds)) = (train && cfg.model.own_past > 0.0, own_past_from) {
+        let options = OwnPast {
+            share: cfg.model.own_past,
+            steps: cfg.model.own_past_steps,
+        };
+        own = with_own_past(net, schedule, ds, b, options, precision, rng).map_err(packed_err)?;
+        &own
+    } else {
+        b
+    };
     let noising = mdm_noising(cfg, schedule, b, rng, train, fixed_t);
     let inputs = mdm_inputs(b, &noising, net.d_model());
     let refs: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
@@ -663,7 +676,19 @@ pub fn train_mdm_packed(
         |n: &TokenNet, b: &HostBatch, rng: &mut Rng, train: bool, seed: u64, log: bool| {
             let fixed_t = if train { None } else { Some(0) };
             mdm_step(
-                n, cfg, &schedule, &norm, &skeleton, b, rng, train, fixed_t, precision, seed, log,
+                n,
+                cfg,
+                Some(ds),
+                &schedule,
+                &norm,
+                &skeleton,
+                b,
+                rng,
+                train,
+                fixed_t,
+                precision,
+                seed,
+                log,
                 &ad,
             )
         };
@@ -698,6 +723,7 @@ pub fn mdm_gradients(
     let out = mdm_step(
         net,
         cfg,
+        None,
         &schedule,
         &norm,
         &Skeleton::reference(),

@@ -346,6 +346,9 @@ pub enum TrainError {
     /// The loss became NaN.
     #[error("the training loss became non-finite at step {0}")]
     Diverged(usize),
+    /// A training option this trainer does not have.
+    #[error("{0}")]
+    Unsupported(&'static str),
 }
 
 /// A resumable starting point: f32 model weights, EMA weights and progress.
@@ -525,6 +528,11 @@ pub fn train_mdm(
     observer: &mut dyn TrainObserver,
     provenance: String,
 ) -> Result<(Mdm, Progress), TrainError> {
+    if cfg.model.own_past > 0.0 {
+        return Err(TrainError::Unsupported(
+            "own_past (scheduled sampling) runs on the CPU trainer only (--trainer cpu)",
+        ));
+    }
     let ad = device.clone().autodiff();
     ad.seed(cfg.optim.seed);
     let schedule = Schedule::cosine(cfg.model.steps)
@@ -597,6 +605,7 @@ mod past_tests {
             past_motion: (0..n * w).map(|i| (i % 7) as f32 * 0.1).collect(),
             future_motion: Vec::new(),
             contacts: Vec::new(),
+            windows: vec![(0, 0); n],
         }
     }
 

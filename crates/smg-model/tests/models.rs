@@ -51,6 +51,8 @@ fn small_mdm() -> MdmConfig {
         steps: 4,
         past_dropout: 0.15,
         past_noise: 0.0,
+        own_past: 0.0,
+        own_past_steps: 2,
     }
 }
 
