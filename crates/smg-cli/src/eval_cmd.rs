@@ -6,7 +6,7 @@ use burn::tensor::Device;
 use smg_core::{Skill, PAST_FRAMES};
 use smg_data::clip::Clip;
 use smg_data::dataset::{Dataset, Split};
-use smg_eval::evaluate::{evaluate, table, window_features, Reference, Row};
+use smg_eval::evaluate::{confusion_table, evaluate, table, window_features, Reference, Row};
 use smg_eval::frechet::Gaussian;
 use smg_eval::mm::MotionMatcher;
 use smg_eval::runner::{Method, Sequence};
@@ -45,6 +45,10 @@ pub struct EvalArgs {
     /// HFTE's position blend exponent for every diffusion row (default: the runtime's).
     #[arg(long)]
     pub hfte_position: Option<f32>,
+    /// Classifier-free skill guidance scale for every diffusion row (1: off,
+    /// the default; needs a motion model trained with skill dropout).
+    #[arg(long)]
+    pub skill_guidance: Option<f32>,
 }
 
 fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
@@ -126,6 +130,12 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         }
         base.hfte.position = position;
     }
+    if let Some(scale) = a.skill_guidance {
+        if !(scale.is_finite() && (0.0..=10.0).contains(&scale)) {
+            anyhow::bail!("--skill-guidance {scale}: must be in [0, 10]");
+        }
+        base.skill_guidance.scale = scale;
+    }
     let mut without_cgm = base;
     without_cgm.guidance.schedule = GuidanceSchedule::NONE;
     let mut without_tgm = base;
@@ -205,12 +215,16 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     };
     if a.main_only {
         let md = format!(
-            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n",
+            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## Skills: what the classifier calls each window\n\n{c1}\n{c2}\n{c3}\n",
             data = a.data.display(),
             c = clips.len(),
             sec = seconds,
             hp = base.hfte.position,
+            sg = base.skill_guidance.scale,
             secs = t0.elapsed().as_secs_f32(),
+            c1 = confusion_table(&gt),
+            c2 = confusion_table(&ours),
+            c3 = confusion_table(&teacher),
             t1 = table(&[gt, ours.clone(), mm_row]),
             t2 = table(&[ours, wo_tgm, wo_cgm, teacher]),
         );
@@ -312,6 +326,8 @@ FID compares skill-classifier features (512-d, per skill, divided by the dimensi
 Foot sliding is CAMDM's ratio (toe slide per contact frame / root motion per frame; toe cm per frame in brackets); acceleration is the mean joint acceleration; diversity the variance across seeds; trajectory/orientation errors are absolute wrapped angles.\n\n\
 ## Table 1: ground truth vs ours vs motion matching\n\n{t1}\n\
 ## Table 2: ablations\n\n{t2}\n\
+The teacher-forcing row is a diagnostic, not a method: the planner gets the clip's own last ten frames at every replan and its plan plays 15 frames, so it separates what the model gets wrong from what the autoregressive rollout adds (its acceleration and trajectory error count the jumps back to the data at each replan).\n\n\
+### What the classifier calls each window\n\n{c1}\n{c2}\n{c3}\n\
 ## Table 3: denoising steps\n\n{t3}\n16 steps: not run — it needs a model trained with T = 16 (`configs/mdm.json` with `\"steps\": 16`, ≈ 40 min of CPU training); the shipped model has T = 8 and fewer steps are respaced from it.\n\n\
 ## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n\
 ## Table 5: runtime rules, each switched off on its own\n\n\
@@ -319,6 +335,9 @@ The controller keeps the model's ball on the ground, corrects the TGM's first sa
         data = a.data.display(),
         n = clips.len(),
         secs = t0.elapsed().as_secs_f32(),
+        c1 = confusion_table(&gt),
+        c2 = confusion_table(&ours),
+        c3 = confusion_table(&teacher),
         t1 = table(&[gt, ours.clone(), mm_row]),
         t2 = table(&[ours.clone(), wo_tgm, wo_cgm, teacher]),
         t3 = table(&steps_rows),

@@ -34,6 +34,8 @@ pub struct Row {
     pub orientation_error: f32,
     /// Skill accuracy of the classifier on the generated windows.
     pub skill_accuracy: f32,
+    /// Windows per (true skill, classified skill), in [`Skill::ALL`] order.
+    pub confusion: [[u32; Skill::COUNT]; Skill::COUNT],
     /// Missed-contact rate.
     pub missed_contacts: f32,
     /// Median ms per replan (diffusion).
@@ -173,16 +175,14 @@ pub fn evaluate(
             fids.push(frechet_distance(&g, r));
         }
     }
-    let right = labels
-        .iter()
-        .filter(|(s, l)| {
-            l.iter()
-                .enumerate()
-                .max_by(|a, b| a.1.total_cmp(b.1))
-                .map(|(i, _)| i)
-                == Some(*s)
-        })
-        .count();
+    let mut confusion = [[0u32; Skill::COUNT]; Skill::COUNT];
+    for (s, l) in &labels {
+        let guess = l.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1));
+        if let (Some(row), Some((g, _))) = (confusion.get_mut(*s), guess) {
+            row[g] += 1;
+        }
+    }
+    let right: u32 = (0..Skill::COUNT).map(|k| confusion[k][k]).sum();
     ms.sort_by(|a, b| a.total_cmp(b));
     ball_heights.sort_by(|a, b| a.total_cmp(b));
     Row {
@@ -199,6 +199,7 @@ pub fn evaluate(
         trajectory_error: mean(&te),
         orientation_error: mean(&oe),
         skill_accuracy: right as f32 / labels.len().max(1) as f32,
+        confusion,
         missed_contacts: mean(&missed),
         ms_per_replan: ms.get(ms.len() / 2).copied(),
         ball_height_near_m: ball_heights.get(ball_heights.len() / 2).copied(),
@@ -225,6 +226,24 @@ pub fn table(rows: &[Row]) -> String {
             r.ball_height_near_m.map(|h| format!("{h:.2}")).unwrap_or("–".into()),
             r.ms_per_replan.map(|m| format!("{m:.0}")).unwrap_or("–".into())
         );
+    }
+    s
+}
+
+/// Markdown table of a row's skill confusion: windows per true skill
+/// (rows) and the skill the classifier gave them (columns).
+pub fn confusion_table(row: &Row) -> String {
+    let names: Vec<&str> = Skill::ALL.iter().map(|s| s.name()).collect();
+    let mut s = format!(
+        "| {} (true ↓, classified →) | {} |\n|---|",
+        row.name,
+        names.join(" | ")
+    );
+    s += &"---|".repeat(names.len());
+    s.push('\n');
+    for (k, name) in names.iter().enumerate() {
+        let cells: Vec<String> = row.confusion[k].iter().map(|n| n.to_string()).collect();
+        s += &format!("| {name} | {} |\n", cells.join(" | "));
     }
     s
 }

@@ -59,6 +59,12 @@ pub struct MdmConfig {
     /// Denoising steps of those pasts' sampling (respaced). Files without it load with 2.
     #[serde(default = "two")]
     pub own_past_steps: usize,
+    /// Probability of hiding the skill from the model in training (the null
+    /// skill: an all-zero one-hot), so that sampling can contrast the skill
+    /// with no skill (classifier-free guidance). 0: never, as in the paper;
+    /// files without it load with 0.
+    #[serde(default)]
+    pub skill_dropout: f32,
 }
 
 fn two() -> usize {
@@ -78,6 +84,7 @@ impl Default for MdmConfig {
             past_noise: 0.0,
             own_past: 0.0,
             own_past_steps: 2,
+            skill_dropout: 0.0,
         }
     }
 }
@@ -140,6 +147,10 @@ impl MdmConfig {
                             self.own_past, self.own_past_steps
                         )
                     })
+            })
+            .or_else(|| {
+                (!(0.0..=1.0).contains(&self.skill_dropout))
+                    .then(|| format!("skill dropout {}", self.skill_dropout))
             })
             .or_else(|| {
                 (!(0.0..=4.0).contains(&self.past_noise))

@@ -264,7 +264,7 @@ fn mdm_inputs(b: &HostBatch, noising: &MdmNoising, d: usize) -> Vec<Vec<f32>> {
         .collect();
     vec![
         time,
-        one_hot(&b.skill, Skill::COUNT),
+        one_hot(&noising.skill, Skill::COUNT),
         b.future_traj.clone(),
         noising.past.clone(),
         noising.x_t.clone(),

@@ -150,10 +150,10 @@ impl Ema {
     }
 }
 
-fn skills_tensor(b: &HostBatch, device: &Device) -> Tensor<2> {
+fn skills_tensor(skill: &[usize], device: &Device) -> Tensor<2> {
     tensor2(
-        one_hot(&b.skill, Skill::COUNT),
-        b.size,
+        one_hot(skill, Skill::COUNT),
+        skill.len(),
         Skill::COUNT,
         device,
     )
@@ -178,7 +178,7 @@ pub fn tgm_batch_loss(
         device,
     );
     let pred = model.forward(TgmInput {
-        skill: skills_tensor(b, device),
+        skill: skills_tensor(&b.skill, device),
         past: tensor3(b.past_traj.clone(), b.size, PAST_FRAMES, TRAJ_DIM, device),
         goal: tensor2(b.goal.clone(), b.size, TRAJ_DIM, device),
         noise,
@@ -213,11 +213,16 @@ pub fn past_seen(b: &HostBatch, drop_past: &[bool], past_noise: f32, rng: &mut R
     past
 }
 
-/// The conditions of a host batch with the past motion the model sees
-/// ([`past_seen`]).
-pub fn mdm_condition(b: &HostBatch, past: Vec<f32>, device: &Device) -> MdmCondition {
+/// The conditions of a host batch with the skills and the past motion the
+/// model sees ([`MdmNoising::skill`], [`past_seen`]).
+pub fn mdm_condition(
+    b: &HostBatch,
+    skill: &[usize],
+    past: Vec<f32>,
+    device: &Device,
+) -> MdmCondition {
     MdmCondition {
-        skill: skills_tensor(b, device),
+        skill: skills_tensor(skill, device),
         trajectory: tensor3(
             b.future_traj.clone(),
             b.size,
@@ -239,7 +244,15 @@ pub struct MdmNoising {
     pub drop_past: Vec<bool>,
     /// The past motion the model sees ([`past_seen`]), `[b, 10, 168]`.
     pub past: Vec<f32>,
+    /// The skill the model sees per window: the batch's, or
+    /// [`NULL_SKILL`] (no skill token input) where it is dropped.
+    pub skill: Vec<usize>,
 }
+
+/// The skill index of "no skill": its one-hot is all zeros, so the skill
+/// token is the embedding's bias alone (what classifier-free guidance
+/// contrasts the skill with).
+pub const NULL_SKILL: usize = Skill::COUNT;
 
 /// Draws t (uniform, or `fixed_t + i` for held-out batches), the noise and
 /// the past-motion dropout (none when `train` is false) of a batch, in the
@@ -277,11 +290,24 @@ pub fn mdm_noising(
         .collect();
     let past_noise = if train { cfg.model.past_noise } else { 0.0 };
     let past = past_seen(b, &drop_past, past_noise, rng);
+    let skill_dropout = if train { cfg.model.skill_dropout } else { 0.0 };
+    let skill = b
+        .skill
+        .iter()
+        .map(|&s| {
+            if skill_dropout > 0.0 && rng.chance(skill_dropout) {
+                NULL_SKILL
+            } else {
+                s
+            }
+        })
+        .collect();
     MdmNoising {
         steps,
         x_t,
         drop_past,
         past,
+        skill,
     }
 }
 
@@ -305,9 +331,10 @@ pub fn mdm_batch_loss(
         steps: ts,
         x_t,
         past,
+        skill,
         ..
     } = mdm_noising(cfg, schedule, b, rng, train, fixed_t);
-    let cond = mdm_condition(b, past, device);
+    let cond = mdm_condition(b, &skill, past, device);
     let time = model.time_features(&ts, device);
     let pred = model.forward(
         tensor3(x_t, n, FUTURE_FRAMES, NET_FRAME_DIM, device),

@@ -53,6 +53,7 @@ fn small_mdm() -> MdmConfig {
         past_noise: 0.0,
         own_past: 0.0,
         own_past_steps: 2,
+        skill_dropout: 0.0,
     }
 }
 
@@ -266,7 +267,7 @@ fn x0_fk_error(
     let t = cfg.steps - 1;
     let mut rng = Rng::new(77);
     let noise: Vec<f32> = (0..b.size * 45 * 168).map(|_| rng.normal()).collect();
-    let cond = mdm_condition(&b, b.past_motion.clone(), dev);
+    let cond = mdm_condition(&b, &b.skill, b.past_motion.clone(), dev);
     let pred = model.forward(
         tensor3(noise, b.size, 45, 168, dev),
         model.time_features(&vec![t; b.size], dev),

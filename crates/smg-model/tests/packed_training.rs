@@ -298,6 +298,7 @@ fn the_cpu_trainer_follows_burns_loss_curve_and_writes_the_same_model() {
         past_noise: 0.0,
         own_past: 0.0,
         own_past_steps: 2,
+        skill_dropout: 0.0,
     };
     let cfg = mdm_train_config(small, 30);
     let dev = Device::flex();

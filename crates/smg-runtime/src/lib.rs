@@ -31,5 +31,5 @@ pub use controller::{Controller, ControllerOptions, Counters, PlayedFrame, ShotO
 pub use guidance::{GradientVariant, GuidanceOptions, GuidanceSchedule};
 pub use input::{ControlInput, Direction8};
 pub use plan::Plan;
-pub use planner::{PlanRequest, Planner, PlannerError, PlannerOptions};
+pub use planner::{PlanRequest, Planner, PlannerError, PlannerOptions, SkillGuidance};
 pub use start::StartMotion;

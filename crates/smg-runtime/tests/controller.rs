@@ -12,8 +12,8 @@ use smg_runtime::guidance::host::planned_contact_loss;
 use smg_runtime::guidance::ContactLossParams;
 use smg_runtime::input::{ControlInput, Direction8};
 use smg_runtime::{
-    Controller, ControllerOptions, GuidanceSchedule, PlanRequest, Planner, PlannerOptions,
-    PlayedFrame, StartMotion,
+    Controller, ControllerOptions, GuidanceSchedule, Plan, PlanRequest, Planner, PlannerOptions,
+    PlayedFrame, SkillGuidance, StartMotion,
 };
 
 fn weights(name: &str) -> Vec<u8> {
@@ -462,22 +462,7 @@ fn the_packed_cpu_engine_plans_what_burn_plans() {
         packed.plan_blocking(&req).unwrap(),
         burn.plan_blocking(&req).unwrap(),
     );
-    let worst = a
-        .frames
-        .iter()
-        .zip(&b.frames)
-        .flat_map(|(x, y)| {
-            let (px, py) = (
-                forward_kinematics(packed.skeleton(), &x.pose),
-                forward_kinematics(packed.skeleton(), &y.pose),
-            );
-            px.positions
-                .into_iter()
-                .zip(py.positions)
-                .map(|(p, q)| (p - q).length())
-                .collect::<Vec<_>>()
-        })
-        .fold(0.0f32, f32::max);
+    let worst = largest_joint_difference(packed.skeleton(), &a, &b);
     assert!(
         worst < 1e-4,
         "the packed engine's plan is {worst} m from burn's (8 steps, the last two guided)"
@@ -490,6 +475,80 @@ fn the_packed_cpu_engine_plans_what_burn_plans() {
     assert_eq!(
         a.frames, again.frames,
         "the packed engine must repeat itself bit for bit"
+    );
+}
+
+/// The largest joint distance between two plans' frames, metres.
+fn largest_joint_difference(skeleton: &smg_core::Skeleton, a: &Plan, b: &Plan) -> f32 {
+    a.frames
+        .iter()
+        .zip(&b.frames)
+        .flat_map(|(x, y)| {
+            let (px, py) = (
+                forward_kinematics(skeleton, &x.pose),
+                forward_kinematics(skeleton, &y.pose),
+            );
+            px.positions
+                .into_iter()
+                .zip(py.positions)
+                .map(|(p, q)| (p - q).length())
+                .collect::<Vec<_>>()
+        })
+        .fold(0.0f32, f32::max)
+}
+
+#[test]
+fn skill_guidance_changes_the_plan_the_same_way_on_both_engines() {
+    let guided = SkillGuidance {
+        scale: 2.5,
+        ..SkillGuidance::default()
+    };
+    let plain = planner(PlannerOptions::default());
+    let packed = planner(PlannerOptions {
+        skill_guidance: guided,
+        ..Default::default()
+    });
+    let burn = planner(PlannerOptions {
+        skill_guidance: guided,
+        packed_cpu: false,
+        ..Default::default()
+    });
+    let mut c = Controller::new(
+        &StartMotion::standing(),
+        plain.skeleton().clone(),
+        ControllerOptions {
+            seed: 4,
+            ..Default::default()
+        },
+    );
+    c.set_input(ControlInput {
+        direction: None,
+        skill: Skill::Celebrate,
+    });
+    for _ in 0..5 {
+        c.advance();
+    }
+    let req = c.plan_request();
+    let (p, a, b) = (
+        plain.plan_blocking(&req).unwrap(),
+        packed.plan_blocking(&req).unwrap(),
+        burn.plan_blocking(&req).unwrap(),
+    );
+    let skeleton = plain.skeleton();
+    let moved = largest_joint_difference(skeleton, &p, &a);
+    let engines = largest_joint_difference(skeleton, &a, &b);
+    assert!(
+        moved > 1e-3,
+        "guidance at scale 2.5 moved no joint more than {moved} m"
+    );
+    assert!(
+        engines < 1e-4,
+        "with skill guidance the engines differ by {engines} m"
+    );
+    assert_eq!(
+        a.frames,
+        packed.plan_blocking(&req).unwrap().frames,
+        "the same request, the same plan"
     );
 }
 

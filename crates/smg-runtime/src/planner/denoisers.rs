@@ -27,6 +27,22 @@ pub(super) fn host_values(data: TensorData) -> Result<Vec<f32>, PlannerError> {
         .map_err(|e| PlannerError::Read(format!("{e:?}")))
 }
 
+/// The unconditioned condition tokens of a replan and the skill guidance
+/// that mixes their prediction with the conditioned one.
+pub(super) struct SkillContrast<P> {
+    /// The condition with no skill.
+    pub unconditioned: P,
+    /// Scale and the steps it applies to.
+    pub guidance: crate::planner::SkillGuidance,
+}
+
+impl<P> SkillContrast<P> {
+    /// Whether the step at training timestep `t` is skill-guided.
+    fn applies(&self, t: usize) -> bool {
+        t >= self.guidance.min_timestep
+    }
+}
+
 /// burn's motion model with one replan's condition: the network and the
 /// contact loss's gradient through autodiff, all on the device.
 pub(super) struct BurnNetwork<'a> {
@@ -40,12 +56,24 @@ pub(super) struct BurnNetwork<'a> {
     pub params: ContactLossParams,
     /// The replan's condition tokens, embedded once ([`Mdm::prepare`]).
     pub prepared: smg_model::MdmPrepared,
+    /// Skill guidance, when it is on.
+    pub skill_contrast: Option<SkillContrast<smg_model::MdmPrepared>>,
 }
 
 impl BurnNetwork<'_> {
     fn predict_x0(&self, x_t: &Tensor<3>, t: usize) -> Tensor<3> {
-        self.mdm
-            .step(x_t.clone(), self.time[t].clone(), &self.prepared)
+        let x0 = self
+            .mdm
+            .step(x_t.clone(), self.time[t].clone(), &self.prepared);
+        match &self.skill_contrast {
+            Some(c) if c.applies(t) => {
+                let u = self
+                    .mdm
+                    .step(x_t.clone(), self.time[t].clone(), &c.unconditioned);
+                u.clone() + (x0 - u) * c.guidance.scale
+            }
+            _ => x0,
+        }
     }
 
     /// x̂₀ and ∇ of the contact loss with respect to x̂₀ (the official code's
@@ -137,6 +165,8 @@ pub(super) struct PackedDenoiser<'a> {
     pub time: &'a [Vec<f32>],
     /// The replan's condition tokens, embedded once.
     pub prepared: smg_packed::MdmPrepared,
+    /// Skill guidance, when it is on.
+    pub skill_contrast: Option<SkillContrast<smg_packed::MdmPrepared>>,
     /// The contact loss on the host.
     pub loss: &'a HostLoss,
     /// The loss's constants.
@@ -157,7 +187,15 @@ impl Denoiser for PackedDenoiser<'_> {
     }
 
     fn predict_x0(&self, x_t: &Vec<f32>, t: usize) -> Result<Vec<f32>, PlannerError> {
-        Ok(self.mdm.forward(x_t, &self.time[t], &self.prepared)?)
+        let mut x0 = self.mdm.forward(x_t, &self.time[t], &self.prepared)?;
+        if let Some(c) = self.skill_contrast.as_ref().filter(|c| c.applies(t)) {
+            let u = self.mdm.forward(x_t, &self.time[t], &c.unconditioned)?;
+            let scale = c.guidance.scale;
+            for (x, u) in x0.iter_mut().zip(&u) {
+                *x = u + (*x - u) * scale;
+            }
+        }
+        Ok(x0)
     }
 
     fn predict_x0_with_gradient(

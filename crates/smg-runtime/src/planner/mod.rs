@@ -21,7 +21,7 @@ use crate::hfte::{blend, continue_from_past, straight_line, target_yaw, HftePara
 use crate::plan::{Plan, PlanTimings, PlannedFrame};
 use crate::sampler::{denoise, SamplingError, SamplingSchedule};
 use burn::tensor::{Device, Tensor, TensorData};
-use denoisers::{host_values, BurnDenoiser, BurnNetwork, PackedDenoiser};
+use denoisers::{host_values, BurnDenoiser, BurnNetwork, PackedDenoiser, SkillContrast};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use smg_core::frame::{decode, encode, FRAME_DIM, NET_FRAME_DIM};
@@ -64,6 +64,42 @@ pub struct PlannerOptions {
     /// other devices.
     #[serde(default = "default_true")]
     pub packed_cpu: bool,
+    /// Classifier-free guidance on the skill, for a motion model trained
+    /// with skill dropout ([`SkillGuidance`]; off by default).
+    #[serde(default)]
+    pub skill_guidance: SkillGuidance,
+}
+
+/// Classifier-free guidance on the skill: on the denoising steps at training
+/// timestep ≥ `min_timestep`, x̂₀ = x̂₀(no skill) + `scale` · (x̂₀(skill) −
+/// x̂₀(no skill)), which strengthens what the skill changes in the motion
+/// over what the past and the trajectory already say. One more network pass
+/// on each such step. Needs a model trained with `skill_dropout` (its "no
+/// skill" means something); `scale` 1 is off.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SkillGuidance {
+    /// Guidance scale (1: the plain conditional model). Default 1.
+    pub scale: f32,
+    /// The least training timestep it applies at (the noisiest steps decide
+    /// what motion it is; the last ones, where contact guidance runs, refine). Default 2.
+    pub min_timestep: usize,
+}
+
+impl Default for SkillGuidance {
+    fn default() -> Self {
+        SkillGuidance {
+            scale: 1.0,
+            min_timestep: 2,
+        }
+    }
+}
+
+impl SkillGuidance {
+    /// Whether it changes anything.
+    pub fn is_on(&self) -> bool {
+        self.scale != 1.0
+    }
 }
 
 fn default_true() -> bool {
@@ -81,6 +117,7 @@ impl Default for PlannerOptions {
             smoothing: true,
             anticipate: true,
             packed_cpu: true,
+            skill_guidance: SkillGuidance::default(),
         }
     }
 }
@@ -457,15 +494,23 @@ impl Planner {
         // Stage 2: guided denoising, on the packed engine or on burn's device.
         let guidance = &self.options.guidance;
         // burn's network with this replan's condition, built only where burn runs it.
+        let contrast = self.options.skill_guidance;
+        let burn_prepared = |skill: Tensor<2>| {
+            self.mdm.prepare(&MdmCondition {
+                skill,
+                trajectory: self.tensor3(traj_rows.clone(), FUTURE_FRAMES, TRAJ_DIM),
+                past: self.tensor3(past_motion.clone(), PAST_FRAMES, NET_FRAME_DIM),
+            })
+        };
         let network = || BurnNetwork {
             mdm: &self.mdm,
             time: &self.time,
             loss: &self.loss,
             params: guidance.loss,
-            prepared: self.mdm.prepare(&MdmCondition {
-                skill: skill(),
-                trajectory: self.tensor3(traj_rows.clone(), FUTURE_FRAMES, TRAJ_DIM),
-                past: self.tensor3(past_motion.clone(), PAST_FRAMES, NET_FRAME_DIM),
+            prepared: burn_prepared(skill()),
+            skill_contrast: contrast.is_on().then(|| SkillContrast {
+                unconditioned: burn_prepared(Tensor::zeros([1, Skill::COUNT], &self.device)),
+                guidance: contrast,
             }),
         };
         let raw = match &self.packed {
@@ -474,6 +519,17 @@ impl Planner {
                     mdm: &p.mdm,
                     time: &p.time,
                     prepared: p.mdm.prepare(&skill_host, &traj_rows, &past_motion)?,
+                    skill_contrast: match contrast.is_on() {
+                        true => Some(SkillContrast {
+                            unconditioned: p.mdm.prepare(
+                                &[0.0; Skill::COUNT],
+                                &traj_rows,
+                                &past_motion,
+                            )?,
+                            guidance: contrast,
+                        }),
+                        false => None,
+                    },
                     loss: &p.loss,
                     params: guidance.loss,
                     noise: &motion_noise,
