@@ -141,22 +141,25 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let mut without_tgm = base;
     without_tgm.use_tgm = false;
     let rules = ControllerOptions::default();
+    // One evaluated row of a method, timed on stderr.
+    let timed = |name: &str, method: &Method| -> Row {
+        let t = Instant::now();
+        let r = evaluate(
+            name,
+            Some(method),
+            &clips,
+            frames,
+            seeds,
+            &classifier,
+            &reference,
+            &device,
+        );
+        eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
+        r
+    };
     let row_with =
         |name: &str, o: PlannerOptions, rules: ControllerOptions| -> anyhow::Result<Row> {
-            let p = planner(o)?;
-            let t = Instant::now();
-            let r = evaluate(
-                name,
-                Some(&Method::Diffusion(&p, rules)),
-                &clips,
-                frames,
-                seeds,
-                &classifier,
-                &reference,
-                &device,
-            );
-            eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
-            Ok(r)
+            Ok(timed(name, &Method::Diffusion(&planner(o)?, rules)))
         };
     let row = |name: &str, o: PlannerOptions| row_with(name, o, rules);
     let gt = evaluate(
@@ -169,7 +172,12 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         &reference,
         &device,
     );
-    let ours = row("SMGDiff (ours: TGM + MDM, end2 guidance)", base)?;
+    // The base planner serves our row and the teacher-forcing diagnostic.
+    let base_planner = planner(base)?;
+    let ours = timed(
+        "SMGDiff (ours: TGM + MDM, end2 guidance)",
+        &Method::Diffusion(&base_planner, rules),
+    );
     let train: Vec<Clip> = ds
         .clips
         .iter()
@@ -178,41 +186,17 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         .map(|(_, c)| c.clone())
         .collect();
     let mm = MotionMatcher::new(train);
-    let t = Instant::now();
-    let mm_row = evaluate(
+    eprintln!("  motion matching over {} frames", mm.len());
+    let mm_row = timed(
         "motion matching (Holden-style)",
-        Some(&Method::MotionMatching(&mm)),
-        &clips,
-        frames,
-        seeds,
-        &classifier,
-        &reference,
-        &device,
-    );
-    eprintln!(
-        "  motion matching over {} frames: {:.0} s",
-        mm.len(),
-        t.elapsed().as_secs_f32()
+        &Method::MotionMatching(&mm),
     );
     let wo_tgm = row("w/o TGM (straight-line trajectory)", without_tgm)?;
     let wo_cgm = row("w/o CGM (no contact guidance)", without_cgm)?;
-    let teacher = {
-        let p = planner(base)?;
-        let t = Instant::now();
-        let name = "diagnostic: ground-truth past at every replan (teacher forcing)";
-        let r = evaluate(
-            name,
-            Some(&Method::TeacherForced(&p)),
-            &clips,
-            frames,
-            seeds,
-            &classifier,
-            &reference,
-            &device,
-        );
-        eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
-        r
-    };
+    let teacher = timed(
+        "diagnostic: ground-truth past at every replan (teacher forcing)",
+        &Method::TeacherForced(&base_planner),
+    );
     if a.main_only {
         let md = format!(
             "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## Skills: what the classifier calls each window\n\n{c1}\n{c2}\n{c3}\n",

@@ -68,7 +68,7 @@ fn sample_x0(
     let skill = one_hot(&b.skill, Skill::COUNT);
     let mut x0 = Vec::new();
     for (k, &t) in ts.iter().enumerate() {
-        let time: Vec<f32> = (0..n).flat_map(|_| sinusoid(t as f32, d)).collect();
+        let time = sinusoid(t as f32, d).repeat(n);
         let inputs: [&[f32]; 5] = [&time, &skill, &b.future_traj, &b.past_motion, &x];
         x0 = net.forward(precision, &inputs, n, false, 0)?.0;
         if let Some(&next) = ts.get(k + 1) {
