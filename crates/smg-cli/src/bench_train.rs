@@ -84,6 +84,7 @@ pub fn run(
             stride: 2,
             seed: 1,
             grad_clip: 1.0,
+            event_lead_frames: None,
         },
         loss: MdmLossWeights::official(),
     };

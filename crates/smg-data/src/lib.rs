@@ -2,6 +2,7 @@
 
 pub mod clip;
 pub mod dataset;
+pub mod events;
 pub mod font;
 pub mod import;
 pub mod preview;

@@ -4,6 +4,7 @@ use smg_core::frame::{FRAME_DIM, NET_FRAME_DIM};
 use smg_core::trajectory::TRAJ_DIM;
 use smg_core::{NormStats, Rng, FUTURE_FRAMES, PAST_FRAMES};
 use smg_data::dataset::{Dataset, Split};
+use smg_data::events::{event_onset, keeps_window};
 use smg_data::windows::{window, window_starts};
 
 /// Which windows a split offers: (clip index, start frame).
@@ -23,6 +24,18 @@ impl WindowIndex {
             }
         }
         WindowIndex { entries }
+    }
+
+    /// Only the windows of event clips that begin their future at most
+    /// `lead_frames` before the event's onset (`smg_data::events`); every
+    /// window when `lead_frames` is `None`.
+    pub fn near_events(mut self, ds: &Dataset, lead_frames: Option<usize>) -> Self {
+        if let Some(lead) = lead_frames {
+            let onsets: Vec<Option<usize>> = ds.clips.iter().map(event_onset).collect();
+            self.entries
+                .retain(|&(clip, start)| keeps_window(start, onsets[clip], lead));
+        }
+        self
     }
 
     /// Number of windows.
@@ -127,4 +140,51 @@ pub fn make_batch(ds: &Dataset, windows: &[(usize, usize)]) -> HostBatch {
     b.size = b.skill.len();
     debug_assert_eq!(b.past_traj.len(), b.size * PAST_FRAMES * TRAJ_DIM);
     b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use smg_core::Skill;
+    use smg_data::synth::{generate_clip, ClipSpec};
+
+    #[test]
+    fn near_events_drops_only_the_lead_in_of_event_clips() {
+        let clips: Vec<_> = [Skill::Shoot, Skill::Dribble, Skill::Celebrate]
+            .into_iter()
+            .enumerate()
+            .map(|(index, skill)| {
+                let spec = ClipSpec {
+                    index,
+                    player: index as u32,
+                    skill,
+                    trick: None,
+                    seconds: 6.0,
+                };
+                generate_clip(&spec, 3)
+            })
+            .collect();
+        let mut ds = Dataset::build(clips, 3, "test".into()).expect("a valid dataset");
+        ds.split = vec![Split::Train; 3];
+        let all = WindowIndex::new(&ds, Split::Train, 1);
+        assert_eq!(all.clone().near_events(&ds, None), all);
+        let near = all.clone().near_events(&ds, Some(6));
+        let count =
+            |idx: &WindowIndex, clip: usize| idx.entries.iter().filter(|e| e.0 == clip).count();
+        assert_eq!(
+            count(&near, 1),
+            count(&all, 1),
+            "a dribble keeps every window"
+        );
+        let onset = event_onset(&ds.clips[0]).expect("the shot has an onset");
+        assert_eq!(count(&all, 0) - count(&near, 0), onset - PAST_FRAMES - 6);
+        assert!(near
+            .entries
+            .iter()
+            .all(|&(c, st)| c != 0 || st + PAST_FRAMES + 6 >= onset));
+        assert!(
+            count(&near, 2) < count(&all, 2),
+            "the celebration's lead-in goes"
+        );
+    }
 }

@@ -447,7 +447,8 @@ impl PackedLoop<'_> {
         file_of: &dyn Fn(&TokenNet) -> Result<Vec<u8>, TrainError>,
     ) -> Result<(), TrainError> {
         let o = self.o;
-        let train_idx = WindowIndex::new(self.ds, Split::Train, o.stride);
+        let train_idx = WindowIndex::new(self.ds, Split::Train, o.stride)
+            .near_events(self.ds, o.event_lead_frames);
         let test_idx = WindowIndex::new(self.ds, Split::Test, o.stride.max(5));
         if train_idx.is_empty() {
             return Err(TrainError::NoWindows("training"));

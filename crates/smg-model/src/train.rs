@@ -44,6 +44,12 @@ pub struct OptimSchedule {
     pub seed: u64,
     /// Gradient-norm clip.
     pub grad_clip: f32,
+    /// Training windows of event clips (shots, celebrations) begin their
+    /// future at most this many frames before the event's onset
+    /// (`smg_data::events`), so that the label means "now"; `None` keeps
+    /// every window. The held-out windows are never filtered.
+    #[serde(default)]
+    pub event_lead_frames: Option<usize>,
 }
 
 /// Training configuration of the trajectory model.
@@ -392,7 +398,8 @@ macro_rules! training_loop {
     ($model:ident, $ds:ident, $opt:expr, $device:ident, $observer:ident, $progress:ident, $ema:ident, $kind:expr, $meta:expr, $loss:expr, $eval:expr, $fresh:expr) => {{
         let o: &OptimSchedule = $opt;
         let ad = $device.clone().autodiff();
-        let train_idx = WindowIndex::new($ds, Split::Train, o.stride);
+        let train_idx =
+            WindowIndex::new($ds, Split::Train, o.stride).near_events($ds, o.event_lead_frames);
         let test_idx = WindowIndex::new($ds, Split::Test, o.stride.max(5));
         if train_idx.is_empty() {
             return Err(TrainError::NoWindows("training"));

@@ -111,6 +111,7 @@ fn schedule(steps: usize) -> OptimSchedule {
         stride: 4,
         seed: 5,
         grad_clip: 1.0,
+        event_lead_frames: None,
     }
 }
 

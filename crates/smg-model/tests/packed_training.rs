@@ -65,6 +65,7 @@ fn mdm_train_config(model: MdmConfig, steps: usize) -> MdmTrainConfig {
             stride: 4,
             seed: 9,
             grad_clip: 1.0,
+            event_lead_frames: None,
         },
         loss: MdmLossWeights::official(),
     }
