@@ -50,20 +50,27 @@ async function turnLatency(page) {
   const direction = (a, b) => { const dx = b.x - a.x, dz = b.z - a.z; const n = Math.hypot(dx, dz); return n > 0.03 ? [dx / n, dz / n] : null; };
   const angle = (u, v) => (Math.acos(Math.max(-1, Math.min(1, u[0] * v[0] + u[1] * v[1]))) * 180) / Math.PI;
   const steady = (end) => direction(at(end - 1000), at(end));
-  const turns = [];
-  for (let k = 1; k < arrows.length; k++) {
-    const start = changes[k];
-    const old = steady(start);
-    const next = steady(k + 1 < changes.length ? changes[k + 1] : released);
-    let firstMs = NaN, within45Ms = NaN;
-    for (const s of samples.filter((s) => s.t > start + 250 && s.t < start + 3000)) {
-      const h = direction(at(s.t - 250), s);
-      if (!h || !old || !next) continue;
-      if (!Number.isFinite(firstMs) && angle(h, old) >= 15) firstMs = s.t - start;
-      if (!Number.isFinite(within45Ms) && angle(h, next) <= 45) within45Ms = s.t - start;
+  // The heading is the displacement over the last `chordMs` (100 ms; the
+  // figures before this stop used 250 ms chords, which cannot read under 250 ms).
+  const responses = (chordMs) => {
+    const out = [];
+    for (let k = 1; k < arrows.length; k++) {
+      const start = changes[k];
+      const old = steady(start);
+      const next = steady(k + 1 < changes.length ? changes[k + 1] : released);
+      let firstMs = NaN, within45Ms = NaN;
+      for (const s of samples.filter((s) => s.t > start + chordMs && s.t < start + 3000)) {
+        const h = direction(at(s.t - chordMs), s);
+        if (!h || !old || !next) continue;
+        if (!Number.isFinite(firstMs) && angle(h, old) >= 15) firstMs = s.t - start;
+        if (!Number.isFinite(within45Ms) && angle(h, next) <= 45) within45Ms = s.t - start;
+      }
+      out.push({ firstMs, within45Ms });
     }
-    turns.push({ firstMs, within45Ms });
-  }
+    return out;
+  };
+  const turns = responses(100);
+  const turnsChord250 = responses(250);
   let stopMs = NaN;
   for (const s of samples.filter((s) => s.t > released + 200)) {
     const p = at(s.t - 200);
@@ -72,7 +79,7 @@ async function turnLatency(page) {
   const splices = (after.stats?.splices ?? 0) - (before.stats?.splices ?? 0);
   const replaced = (after.stats?.replacedFrames ?? 0) - (before.stats?.replacedFrames ?? 0);
   const discarded = (after.stats?.counters.rejected ?? 0) - (before.stats?.counters.rejected ?? 0);
-  return { turns, stopMs, splices, replaced, discarded };
+  return { turns, turnsChord250, stopMs, splices, replaced, discarded };
 }
 
 async function main() {
@@ -244,7 +251,7 @@ async function main() {
   // 2b. Control to response, as a person plays: hold one arrow for 3 s, then
   // the next (five 90° turns), then let go; the path on screen is sampled
   // through debugState. First response: the heading (displacement over the
-  // last 0.25 s) leaves the old direction by 15°; 45°: it is within 45° of
+  // last 0.1 s) leaves the old direction by 15°; 45°: it is within 45° of
   // the new direction (both directions measured over the last second of
   // their holds). The bound is loose (a slow CI machine must not fail it);
   // the figures are printed.
@@ -252,8 +259,10 @@ async function main() {
   const median = (a) => { const v = a.filter(Number.isFinite).sort((x, y) => x - y); return v.length ? v[Math.floor(v.length / 2)] : NaN; };
   const first = latency.turns.map((t) => t.firstMs);
   const within = latency.turns.map((t) => t.within45Ms);
-  check('a 90° turn shows on screen within 2.5 s of the key (median of five; about 1.3 s on this machine)', median(first) <= 2500,
-    `first response ${first.map((v) => Number.isFinite(v) ? Math.round(v) : 'none').join(', ')} ms (median ${Math.round(median(first))}); within 45° after ${within.map((v) => Number.isFinite(v) ? Math.round(v) : 'none').join(', ')} ms (median ${Math.round(median(within))}); stop (under 0.5 m/s after letting go) ${Number.isFinite(latency.stopMs) ? Math.round(latency.stopMs) : 'never'} ms; splices ${latency.splices}, frames replaced ${latency.replaced}, plans discarded ${latency.discarded}`);
+  const ms = (a) => a.map((v) => Number.isFinite(v) ? Math.round(v) : 'none').join(', ');
+  const first250 = latency.turnsChord250.map((t) => t.firstMs);
+  check('a 90° turn shows on screen within 1.5 s of the key (median of five)', median(first) <= 1500,
+    `first response ${ms(first)} ms (median ${Math.round(median(first))}; with 250 ms chords ${Math.round(median(first250))}); within 45° after ${ms(within)} ms (median ${Math.round(median(within))}); stop (under 0.5 m/s after letting go) ${Number.isFinite(latency.stopMs) ? Math.round(latency.stopMs) : 'never'} ms; splices ${latency.splices}, frames replaced ${latency.replaced}, plans discarded ${latency.discarded}`);
 
   // 2c. A hidden tab: 30 s in the background, then back. The widget stops
   // (no frames played or planned) and resumes within a replan, where it was.

@@ -13,6 +13,7 @@ use crate::input::{ControlInput, InputState};
 use crate::plan::{Plan, PlanRejection, PlannedFrame};
 use crate::planner::{PlanRequest, Planner, PlannerError};
 use crate::start::StartMotion;
+use crate::steer::{plan_velocity, rotate_plan, steer_yaw, SteerOptions};
 use glam::{DVec2, Quat, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use smg_core::contact::ContactThresholds;
@@ -66,6 +67,9 @@ pub struct ControllerOptions {
     /// [`GROUND_TOLERANCE_M`], the whole body is lifted at once by the
     /// difference, and the lift eases back out over [`BLEND_TIME_S`]. Default on.
     pub ground_contact: bool,
+    /// Turning the plan in play towards the arrows until a plan made with
+    /// them arrives ([`crate::steer`]).
+    pub steer: SteerOptions,
 }
 
 impl Default for ControllerOptions {
@@ -82,6 +86,7 @@ impl Default for ControllerOptions {
             shot: ShotOptions::default(),
             acquire_radius_m: 0.75,
             ground_contact: true,
+            steer: SteerOptions::default(),
         }
     }
 }
@@ -167,6 +172,8 @@ pub struct Counters {
     pub woodwork: u64,
     /// Launch speed of the last shot, m/s (0 before the first).
     pub last_shot_mps: f32,
+    /// Frames whose plan was turned towards new arrows ([`crate::steer`]).
+    pub steered_frames: u64,
 }
 
 /// One played frame.
@@ -238,6 +245,10 @@ pub struct Controller {
     replan_now: bool,
     shot_flight_s: f32,
     retry_at: u64,
+    /// The frame the arrows last changed at, while the plan in play is older.
+    steer_since: Option<u64>,
+    /// How far the stale plan has been turned since then, radians.
+    steered_rad: f32,
     /// How long the free ball has been in a goal, s (0 when it is not).
     in_goal_s: f32,
     /// Metres the body is lifted to keep its joints above the ground.
@@ -327,6 +338,8 @@ impl Controller {
             replan_now: false,
             shot_flight_s: 0.0,
             retry_at: 0,
+            steer_since: None,
+            steered_rad: 0.0,
         }
     }
 
@@ -344,6 +357,10 @@ impl Controller {
     pub fn set_input(&mut self, input: ControlInput) {
         if self.replan_on_change && input != self.control {
             self.replan_now = true;
+        }
+        if input.direction != self.control.direction {
+            self.steer_since = Some(self.frame);
+            self.steered_rad = 0.0;
         }
         self.control = input;
     }
@@ -372,6 +389,19 @@ impl Controller {
     pub fn request_replan(&mut self) {
         self.replan_now = true;
         self.retry_at = 0;
+    }
+
+    /// Replan at frame `at` whatever k says, playing the plan in play until
+    /// then (turned towards new arrows, [`crate::steer`]); at the plan's last
+    /// frame at the latest, so no frame starves.
+    pub fn request_replan_at(&mut self, at: u64) {
+        let last = self
+            .plan
+            .as_ref()
+            .map(|p| p.plan.first_frame + p.plan.frames.len() as u64 - 1)
+            .unwrap_or(self.frame);
+        self.replan_now = true;
+        self.retry_at = at.min(last).max(self.frame);
     }
 
     /// Replan at the next frame whenever the input changes, rather than at
@@ -512,6 +542,12 @@ impl Controller {
             );
         }
         self.counters.accepted += 1;
+        if self
+            .steer_since
+            .is_some_and(|since| plan.first_frame >= since)
+        {
+            self.steer_since = None;
+        }
         self.plan = Some(ActivePlan { plan });
         Ok(())
     }
@@ -534,6 +570,7 @@ impl Controller {
     /// Plays one frame (1/30 s).
     pub fn advance(&mut self) -> PlayedFrame {
         self.input.update(&self.control, DT);
+        self.steer_stale_plan();
         let skill = self.control.skill;
         let planned = self
             .plan
@@ -704,6 +741,42 @@ impl Controller {
         self.counters.frames += 1;
         self.maybe_recentre();
         played
+    }
+
+    /// Turns the rest of a plan made before the arrows changed towards the
+    /// smoothed target velocity, by at most the steering rate per frame.
+    fn steer_stale_plan(&mut self) {
+        let o = self.options.steer;
+        if !o.enabled || self.steer_since.is_none() || self.velocity_override.is_some() {
+            return;
+        }
+        let target = self.input.command();
+        let Some(p) = self.plan.as_mut() else {
+            return;
+        };
+        let Some(i) = self
+            .frame
+            .checked_sub(p.plan.first_frame)
+            .map(|i| i as usize)
+        else {
+            return;
+        };
+        let Some(v) = plan_velocity(&p.plan, i, o.lookahead_frames, DT) else {
+            return;
+        };
+        let left = (o.max_total_deg.to_radians() - self.steered_rad.abs()).max(0.0);
+        let step = (o.max_rate_deg_per_s.to_radians() * DT).min(left);
+        let yaw = steer_yaw(v, target, o.min_speed_mps, step);
+        if yaw != 0.0 {
+            let pivot = p.plan.frames[i].pose.root;
+            rotate_plan(&mut p.plan, i, pivot, yaw);
+            let heading = plan_velocity(&p.plan, i, o.lookahead_frames, DT);
+            self.steered_rad += yaw;
+            self.counters.steered_frames += 1;
+            if let Some(h) = heading {
+                self.input.catch_up_heading(h);
+            }
+        }
     }
 
     /// A strike: the fastest foot joint within reach of the ball, moving faster

@@ -244,6 +244,22 @@ impl InputState {
             .collect()
     }
 
+    /// Turns the smoothed velocity to `heading` (a ground direction, x/z)
+    /// when that lies nearer the commanded direction, keeping its speed:
+    /// once the controller has turned the played motion faster than the
+    /// smoothing turns (`crate::steer`), the trajectory asked for starts
+    /// from where the player is headed rather than swinging back.
+    pub fn catch_up_heading(&mut self, heading: Vec2) {
+        let (speed, want) = (self.velocity.length(), self.command.length());
+        if speed < 1e-3 || want < 1e-3 || !heading.is_finite() || heading.length() < 1e-3 {
+            return;
+        }
+        let (h, c) = (heading.normalize(), self.command / want);
+        if h.angle_to(c).abs() < (self.velocity / speed).angle_to(c).abs() {
+            self.velocity = h * speed;
+        }
+    }
+
     /// The commanded velocity (unsmoothed), world x/z, m/s.
     pub fn command(&self) -> Vec2 {
         self.command
@@ -367,5 +383,34 @@ mod tests {
         }
         assert!(s.velocity().is_finite() && (s.velocity().length() - 6.0).abs() < 0.01);
         assert!(s.held() <= 60.0);
+    }
+
+    #[test]
+    fn the_smoothing_catches_up_with_a_heading_nearer_the_command_only() {
+        let mut s = InputState::default();
+        let up = ControlInput {
+            direction: Some(Direction8::Up),
+            skill: Skill::Dribble,
+        };
+        for _ in 0..60 {
+            s.update(&up, 1.0 / 30.0);
+        }
+        let right = ControlInput {
+            direction: Some(Direction8::Right),
+            ..up
+        };
+        s.update(&right, 1.0 / 30.0);
+        let speed = s.velocity().length();
+        // Further from the command than the smoothing: ignored.
+        let before = s.velocity();
+        s.catch_up_heading(Vec2::new(-1.0, -1.0));
+        assert_eq!(s.velocity(), before);
+        // Nearer: taken, at the same speed.
+        s.catch_up_heading(Vec2::new(1.0, -1.0));
+        let v = s.velocity();
+        assert!((v.length() - speed).abs() < 1e-5);
+        assert!((v.normalize() - Vec2::new(1.0, -1.0).normalize()).length() < 1e-5);
+        s.catch_up_heading(Vec2::new(f32::NAN, 0.0));
+        assert_eq!(s.velocity(), v);
     }
 }

@@ -11,6 +11,7 @@
 //! * [`planner`]: one replan on any burn device, as an `async fn`;
 //! * [`plan`]: planned frames and the safety check;
 //! * [`inertialize`]: blending each new plan in;
+//! * [`steer`]: turning a plan made before the arrows changed, until the next one;
 //! * [`controller`]: playing frames at 30 Hz, the ball handoff, recentring;
 //! * [`bvh`] and [`script`]: export and timed input for headless rollouts;
 //! * [`start`]: the motion play starts from.
@@ -26,6 +27,7 @@ pub mod planner;
 pub mod sampler;
 pub mod script;
 pub mod start;
+pub mod steer;
 
 pub use controller::{Controller, ControllerOptions, Counters, PlayedFrame, ShotOptions};
 pub use guidance::{GradientVariant, GuidanceOptions, GuidanceSchedule};
@@ -33,3 +35,4 @@ pub use input::{ControlInput, Direction8};
 pub use plan::Plan;
 pub use planner::{PlanRequest, Planner, PlannerError, PlannerOptions, SkillGuidance};
 pub use start::StartMotion;
+pub use steer::SteerOptions;

@@ -83,9 +83,11 @@ impl Playground {
             .map_err(|e| JsError::new(&e))
     }
 
-    /// Sets the input so that it takes effect a replan after `shownFrame`
-    /// (the frame on screen), replacing the frames generated beyond that;
-    /// returns the index of the first replaced frame, or -1 if none was.
+    /// Sets the input so that it takes effect just after `shownFrame` (the
+    /// frame on screen), replacing the frames generated beyond that: the plan
+    /// in play turned towards the new arrows until the new plan's frames
+    /// (`Session::set_input_at`); returns the index of the first replaced
+    /// frame, or -1 if none was.
     #[wasm_bindgen(js_name = setInputAt)]
     pub fn set_input_at(
         &mut self,

@@ -249,7 +249,13 @@ pub struct Session {
     last_plan: Option<PlanTimings>,
     /// The last 20 replans at the current steps.
     recent: Vec<PlanTimings>,
+    /// A splice is waiting for the page: the next advance stops before it replans.
+    deliver_before_replan: bool,
 }
+
+/// Frames between the one on screen when an input is handled and the first
+/// one its splice replaces (the messages to and from the worker).
+pub const MESSAGE_FRAMES: u64 = 2;
 
 /// Parses a direction name (`up`, `up-right`, …) or an empty string/`none`.
 pub fn parse_direction(name: &str) -> Result<Option<Direction8>, String> {
@@ -324,6 +330,7 @@ impl Session {
             backend_switches: 0,
             last_plan: None,
             recent: Vec::new(),
+            deliver_before_replan: false,
         })
     }
 
@@ -363,6 +370,10 @@ impl Session {
     pub async fn advance(&mut self, n: usize) -> Result<Vec<FrameOut>, SessionError> {
         let mut out = Vec::with_capacity(n);
         for _ in 0..n {
+            if self.deliver_before_replan && !out.is_empty() && self.controller.needs_plan() {
+                // Spliced: the page gets the steered frames now, the new plan next.
+                break;
+            }
             if self.snapshots.len() == SNAPSHOT_FRAMES {
                 self.snapshots.pop_front();
             }
@@ -398,14 +409,18 @@ impl Session {
                 ball_controlled: f.ball_controlled,
             });
         }
+        self.deliver_before_replan = false;
         Ok(out)
     }
 
     /// Sets the input as [`Session::set_input`] does, and makes it take
-    /// effect at frame `shown + margin` rather than after every frame already
-    /// generated: `shown` is the frame on screen now, the margin covers a replan
-    /// ([`Session::splice_margin`]). Frames from there on are replanned with
-    /// the new input; returns the index of the first replaced frame, or
+    /// effect just after `shown`, the frame on screen now, rather than after
+    /// every frame already generated. The frames from `shown` +
+    /// [`MESSAGE_FRAMES`] on are replaced: until a plan made with the new
+    /// input can be ready ([`Session::splice_margin`] frames later) they come
+    /// from the plan in play, turned towards the new arrows
+    /// (`smg_runtime::steer`), and the next [`Session::advance`] returns them
+    /// before it replans. Returns the index of the first replaced frame, or
     /// `None` when no generated frame lies that far ahead.
     pub fn set_input_at(
         &mut self,
@@ -413,18 +428,20 @@ impl Session {
         skill: &str,
         shown: u64,
     ) -> Result<Option<u64>, String> {
-        let first = shown + self.splice_margin();
-        self.set_input_from(direction, skill, first)
+        let first = shown + MESSAGE_FRAMES;
+        let replan_at = first + self.splice_margin();
+        self.set_input_from(direction, skill, first, replan_at)
     }
 
-    /// [`Session::set_input_at`] with the first replaced frame given (the
-    /// margin depends on measured replan times; this does not, so a test
-    /// or a replay reproduces a session exactly).
+    /// [`Session::set_input_at`] with the first replaced frame and the frame
+    /// of the new plan given (the margin depends on measured replan times;
+    /// this does not, so a test or a replay reproduces a session exactly).
     pub fn set_input_from(
         &mut self,
         direction: &str,
         skill: &str,
         first: u64,
+        replan_at: u64,
     ) -> Result<Option<u64>, String> {
         let before = *self.controller.input();
         self.set_input(direction, skill)?;
@@ -435,19 +452,25 @@ impl Session {
         let spliced = self.splice(first);
         // The rewound controller held the old input: give it the new one.
         self.controller.set_input(input);
-        self.controller.request_replan();
+        match spliced {
+            // The page has frames up to `first`: the stale plan, steered,
+            // fills the time until the new plan can be ready.
+            Some(_) => self.controller.request_replan_at(replan_at),
+            // Nothing generated to replace: plan with the new input at once.
+            None => self.controller.request_replan(),
+        }
+        self.deliver_before_replan = spliced.is_some();
         Ok(spliced)
     }
 
-    /// Frames between the one on screen when the input is handled and the
-    /// first one a splice replaces: enough for the new replan (1.25 median
-    /// replans, for the slower ones) plus two frames for the messages. The
-    /// time the input waited in the worker's queue (behind a replan in
-    /// progress) is not in it: the worker adds the frames played meanwhile
-    /// to `shown` (web/src/worker.ts).
+    /// Frames from the first replaced frame to the first frame of the plan
+    /// made with the new input: enough for that replan (1.25 median replans,
+    /// for the slower ones). The time the input waited in the worker's queue
+    /// (behind a replan in progress) is not in it: the worker adds the frames
+    /// played meanwhile to `shown` (web/src/worker.ts).
     pub fn splice_margin(&self) -> u64 {
         let frame_ms = 1000.0 / smg_core::FPS as f64;
-        ((1.25 * self.median_plan_ms() / frame_ms).ceil() as u64 + 2).clamp(3, 30)
+        ((1.25 * self.median_plan_ms() / frame_ms).ceil() as u64).clamp(1, 28)
     }
 
     /// Rewinds to the state before frame `first` if that frame was generated

@@ -3,6 +3,7 @@
 
 use burn::tensor::Device;
 use smg_wasm::golden::{self, Golden};
+use smg_wasm::session::{FrameOut, MESSAGE_FRAMES};
 use smg_wasm::{Session, SessionOptions};
 
 fn weights(name: &str) -> Vec<u8> {
@@ -202,33 +203,55 @@ fn adaptive_steps_respect_pinned_steps_and_stay_within_the_schedule() {
 
 #[test]
 fn an_input_change_replaces_the_frames_not_yet_shown_and_plays_on_smoothly() {
+    const SHOWN: u64 = 60;
     let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
     let opts = golden::options();
-    let mut a = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
-    let ahead = futures_lite::future::block_on(a.advance(40)).unwrap();
-    // The page shows frame 10 when the player presses right.
-    let first = a.set_input_at("right", "dribble", 10).unwrap();
+    // Dribbling up the screen for two seconds, 30 frames generated ahead.
+    let session = || {
+        let mut s = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
+        s.set_input("up", "dribble").unwrap();
+        let frames = futures_lite::future::block_on(s.advance(SHOWN as usize + 30)).unwrap();
+        (s, frames)
+    };
+    let (mut a, ahead) = session();
+    // The page shows frame SHOWN when the player presses right.
+    let first = a.set_input_at("right", "dribble", SHOWN).unwrap();
     let margin = a.splice_margin();
     assert_eq!(
         first,
-        Some(10 + margin),
-        "the frames after the margin are replaced"
+        Some(SHOWN + MESSAGE_FRAMES),
+        "the frames after the messages are replaced"
     );
-    let replaced = futures_lite::future::block_on(a.advance(20)).unwrap();
+    // The next advance returns the frames up to the new plan at once, from the
+    // plan in play turned towards the new arrows, and stops before it replans.
+    let steered = futures_lite::future::block_on(a.advance(40)).unwrap();
+    assert_eq!(steered.len() as u64, margin, "frames up to the new plan");
     assert_eq!(
-        replaced[0].index,
-        10 + margin,
+        steered[0].index,
+        SHOWN + MESSAGE_FRAMES,
         "frames resume at the splice"
     );
+    let replanned = futures_lite::future::block_on(a.advance(20)).unwrap();
+    assert_eq!(replanned[0].index, SHOWN + MESSAGE_FRAMES + margin);
     let stats = a.stats();
     assert_eq!(
         (stats.splices, stats.replaced_frames),
-        (1, 40 - 10 - margin)
+        (1, 30 - MESSAGE_FRAMES)
     );
-    // Up to the splice the motion is what was generated before: the first
-    // new frame continues the last kept one (no jump), and differs from the
-    // frame it replaces only by what the new plan does in one frame.
-    let kept = &ahead[(9 + margin) as usize];
+    assert!(
+        stats.counters.steered_frames > 0,
+        "the plan in play was turned"
+    );
+    // The steered frames travel in another direction than the ones they replace.
+    let travel = |frames: &[FrameOut]| {
+        let (a, b) = (&frames[0].joints, &frames[frames.len() - 1].joints);
+        (b[2] - a[2]).atan2(b[0] - a[0])
+    };
+    let old = &ahead[(SHOWN + MESSAGE_FRAMES) as usize..(SHOWN + MESSAGE_FRAMES + margin) as usize];
+    let turned = (travel(&steered) - travel(old)).abs().to_degrees();
+    assert!(turned > 2.0, "the steered frames turn {turned:.1}°");
+    // The first new frame continues the last kept one and the new plan the
+    // steered frames: no joint moves further than it did between frames.
     let jump = |x: &[f32], y: &[f32]| {
         x.chunks(3)
             .zip(y.chunks(3))
@@ -237,23 +260,50 @@ fn an_input_change_replaces_the_frames_not_yet_shown_and_plays_on_smoothly() {
             })
             .fold(0.0f32, f32::max)
     };
-    assert!(
-        jump(&kept.joints, &replaced[0].joints) < 0.12,
-        "a joint jumps {:.2} m at the splice",
-        jump(&kept.joints, &replaced[0].joints)
-    );
+    // A joint moves at most this far from one frame to the next while dribbling.
+    let stride = ahead
+        .windows(2)
+        .map(|w| jump(&w[0].joints, &w[1].joints))
+        .fold(0.0f32, f32::max);
+    let kept = &ahead[(SHOWN - 1 + MESSAGE_FRAMES) as usize];
+    for (x, y, what) in [
+        (kept, &steered[0], "at the splice"),
+        (
+            &steered[steered.len() - 1],
+            &replanned[0],
+            "at the new plan",
+        ),
+    ] {
+        let j = jump(&x.joints, &y.joints);
+        assert!(
+            j < stride + 0.05,
+            "a joint jumps {j:.2} m {what} (at most {stride:.2} m a frame before)"
+        );
+    }
     // Same seed, same presses at the same frames: the same frames (the
-    // margin follows measured replan times, so the replay names the frame).
-    let mut b = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
-    futures_lite::future::block_on(b.advance(40)).unwrap();
-    b.set_input_from("right", "dribble", 10 + margin).unwrap();
+    // margin follows measured replan times, so the replay names the frames).
+    let (mut b, _) = session();
+    b.set_input_from(
+        "right",
+        "dribble",
+        SHOWN + MESSAGE_FRAMES,
+        SHOWN + MESSAGE_FRAMES + margin,
+    )
+    .unwrap();
+    assert_eq!(
+        futures_lite::future::block_on(b.advance(40)).unwrap(),
+        steered
+    );
     assert_eq!(
         futures_lite::future::block_on(b.advance(20)).unwrap(),
-        replaced
+        replanned
     );
     // Holding the same input again changes nothing; a press beyond what was
     // generated replaces nothing (it applies from the next frame played).
-    assert_eq!(a.set_input_at("right", "dribble", 25).unwrap(), None);
+    assert_eq!(
+        a.set_input_at("right", "dribble", SHOWN + 15).unwrap(),
+        None
+    );
     assert_eq!(a.set_input_at("left", "dribble", 500).unwrap(), None);
 }
 
