@@ -237,15 +237,39 @@ async function main() {
   // 2. The shoot key.
   await page.keyboard.down('ArrowUp');
   await page.waitForTimeout(1200);
+  const spaceAt = Date.now();
   await page.keyboard.press('Space');
-  let fastest = 0;
-  for (let i = 0; i < 60; i++) {
-    await page.waitForTimeout(100);
+  let fastest = 0, over8Ms = NaN;
+  while (Date.now() - spaceAt < 6000) {
+    await page.waitForTimeout(30);
     const x = await state(page);
     fastest = Math.max(fastest, x.ballSpeed);
+    if (!Number.isFinite(over8Ms) && x.ballSpeed > 8) over8Ms = Date.now() - spaceAt;
   }
   await page.keyboard.up('ArrowUp');
-  check('the shoot key sends the ball off faster than 10 m/s', fastest > 10, `fastest ball ${fastest.toFixed(1)} m/s within 6 s`);
+  check('the shoot key sends the ball off faster than 10 m/s', fastest > 10, `fastest ball ${fastest.toFixed(1)} m/s within 6 s; Space → ball over 8 m/s after ${Number.isFinite(over8Ms) ? Math.round(over8Ms) : 'never'} ms`);
+
+  // 2a. A play session that switches all six skills with an arrow held, then
+  // shoots: plans discarded (the safety check) and frames starved (playback
+  // with no plan frame) are counted; the bound is loose, the figures printed.
+  const playBefore = await state(page);
+  await page.keyboard.down('ArrowLeft');
+  for (const key of ['2', '4', '5', '6', '1', '3']) {
+    await page.keyboard.press(key);
+    await page.waitForTimeout(3000);
+  }
+  await page.keyboard.press('1');
+  await page.waitForTimeout(1000);
+  await page.keyboard.press('Space');
+  await page.waitForTimeout(2000);
+  await page.keyboard.up('ArrowLeft');
+  const playAfter = await state(page);
+  const delta = (f) => (f(playAfter) ?? 0) - (f(playBefore) ?? 0);
+  const playPlans = delta((x) => x.stats?.counters.accepted) + delta((x) => x.stats?.counters.rejected);
+  const playDiscarded = delta((x) => x.stats?.counters.rejected);
+  const playStarved = delta((x) => x.stats?.counters.starved);
+  check('switching all six skills with an arrow held discards at most 5 % of plans', playPlans > 0 && playDiscarded <= 0.05 * playPlans && !playAfter.errors.length,
+    `${playPlans} plans, ${playDiscarded} discarded (last reason: ${playAfter.stats?.counters.lastRejection ?? 'none'}), ${playStarved} frames starved, playback out of frames ${delta((x) => x.stalls)} times, steered frames ${delta((x) => x.stats?.counters.steeredFrames)}`);
   await page.screenshot({ path: join(shots, 'playground-shot.png') });
 
   // 2b. Control to response, as a person plays: hold one arrow for 3 s, then

@@ -1,6 +1,7 @@
 // <smg-playground>: the playground as a custom element (shadow DOM).
 // Attributes: skill, autoplay, height, controls (on/off), backend
-// (auto/cpu/webgpu), weights (base URL), seed, steps, view (body/skeleton),
+// (auto/cpu/webgpu), weights (base URL), seed, steps, skill-guidance (the
+// classifier-free skill guidance scale, 1 = off), view (body/skeleton),
 // camera (close/wide), global-keys, touch (auto/on/off: the virtual stick
 // and buttons; auto shows them on touch screens and at the first touch).
 import { PlayScene } from './scene';
@@ -228,6 +229,7 @@ export class SmgPlayground extends HTMLElement {
     if (backend !== wantedBackend) this.warnings.push(`unknown backend "${wantedBackend}" (auto, cpu or webgpu): using auto`);
     const seed = this.integerParam('seed', params, 0) ?? 0;
     const steps = this.integerParam('steps', params, 1);
+    const skillGuidance = this.numberParam('skill-guidance', params, 0, 8);
     // The module and the weights come from the page's shared cache: fetched
     // and compiled once however many widgets the page has.
     const progress = (file: string, loaded: number, total: number) => {
@@ -236,7 +238,7 @@ export class SmgPlayground extends HTMLElement {
     Promise.all([sharedModule(), sharedWeights(base, progress)])
       .then(([module, weights]) => {
         this.loadMs = performance.now() - this.startedAt;
-        this.post({ type: 'init', module, weights, backend, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps } });
+        this.post({ type: 'init', module, weights, backend, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps, skillGuidance } });
         // The first frames: the worker plans them right after the session exists.
         this.post({ type: 'need', count: 10 });
       })
@@ -251,6 +253,15 @@ export class SmgPlayground extends HTMLElement {
     const v = Number(raw);
     if (Number.isInteger(v) && v >= min) return v;
     this.warnings.push(`${name} "${raw}" is not a whole number ≥ ${min}: using the default`);
+    return undefined;
+  }
+
+  private numberParam(name: string, params: URLSearchParams, min: number, max: number): number | undefined {
+    const raw = this.getAttribute(name) ?? params.get(name);
+    if (raw === null || raw === '') return undefined;
+    const v = Number(raw);
+    if (Number.isFinite(v) && v >= min && v <= max) return v;
+    this.warnings.push(`${name} "${raw}" is not a number from ${min} to ${max}: using the default`);
     return undefined;
   }
 

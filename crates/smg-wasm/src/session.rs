@@ -39,6 +39,9 @@ pub struct SessionOptions {
     pub gradient: Option<String>,
     /// Use the trajectory model (default); false: straight-line trajectories (the ablation).
     pub use_tgm: bool,
+    /// Classifier-free guidance scale on the skill (`smg_runtime::SkillGuidance`;
+    /// 1 is off, the default; 0–8), for a motion model trained with skill dropout.
+    pub skill_guidance: Option<f32>,
     /// Expected SHA-256 of the trajectory weights (from the manifest).
     pub tgm_sha256: Option<String>,
     /// Expected SHA-256 of the motion weights.
@@ -56,6 +59,7 @@ impl Default for SessionOptions {
             guidance: None,
             gradient: None,
             use_tgm: true,
+            skill_guidance: None,
             tgm_sha256: None,
             mdm_sha256: None,
         }
@@ -284,12 +288,20 @@ impl Session {
         if let Some(v) = &options.gradient {
             g.variant = v.parse().map_err(SessionError::Options)?;
         }
-        let popts = PlannerOptions {
+        let mut popts = PlannerOptions {
             steps: options.steps,
             guidance: g,
             use_tgm: options.use_tgm,
             ..Default::default()
         };
+        if let Some(scale) = options.skill_guidance {
+            if !(0.0..=8.0).contains(&scale) {
+                return Err(SessionError::Options(format!(
+                    "skillGuidance must be 0–8 (1 is off), got {scale}"
+                )));
+            }
+            popts.skill_guidance.scale = scale;
+        }
         let planner = Planner::from_bytes(
             tgm,
             mdm,

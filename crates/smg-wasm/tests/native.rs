@@ -92,6 +92,17 @@ fn bad_input_and_bad_weights_give_clear_errors() {
         ..Default::default()
     };
     assert!(Session::new(&t, &m, &bad_opts, &Device::flex(), "cpu").is_err());
+    for scale in [f32::NAN, -1.0, 20.0] {
+        let bad = SessionOptions {
+            skill_guidance: Some(scale),
+            ..Default::default()
+        };
+        let e = Session::new(&t, &m, &bad, &Device::flex(), "cpu")
+            .err()
+            .expect("a skill guidance scale out of range is refused")
+            .to_string();
+        assert!(e.contains("skillGuidance"), "{e}");
+    }
 }
 
 #[test]
