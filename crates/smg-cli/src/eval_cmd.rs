@@ -49,7 +49,14 @@ pub struct EvalArgs {
     /// the default; needs a motion model trained with skill dropout).
     #[arg(long)]
     pub skill_guidance: Option<f32>,
+    /// The shoot-strike rule's foot speed for every diffusion row, m/s
+    /// (`inf` switches the rule off, so a shot is the model's own; default: the runtime's).
+    #[arg(long)]
+    pub strike_foot_speed: Option<f32>,
 }
+
+/// Table 5's row without the shoot-strike rule.
+const NO_STRIKE_RULE: &str = "w/o the shoot-strike rule";
 
 fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
     let mut by_skill: BTreeMap<usize, Vec<&Clip>> = BTreeMap::new();
@@ -140,7 +147,13 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     without_cgm.guidance.schedule = GuidanceSchedule::NONE;
     let mut without_tgm = base;
     without_tgm.use_tgm = false;
-    let rules = ControllerOptions::default();
+    let mut rules = ControllerOptions::default();
+    if let Some(speed) = a.strike_foot_speed {
+        if speed.is_nan() || speed <= 0.0 {
+            anyhow::bail!("--strike-foot-speed {speed}: must be a positive speed in m/s or inf");
+        }
+        rules.shot.foot_speed_mps = speed;
+    }
     // One evaluated row of a method, timed on stderr.
     let timed = |name: &str, method: &Method| -> Row {
         let t = Instant::now();
@@ -199,12 +212,13 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     );
     if a.main_only {
         let md = format!(
-            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## Skills: what the classifier calls each window\n\n{c1}\n{c2}\n{c3}\n",
+            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, strike foot speed {sf} m/s; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## Skills: what the classifier calls each window\n\n{c1}\n{c2}\n{c3}\n",
             data = a.data.display(),
             c = clips.len(),
             sec = seconds,
             hp = base.hfte.position,
             sg = base.skill_guidance.scale,
+            sf = rules.shot.foot_speed_mps,
             secs = t0.elapsed().as_secs_f32(),
             c1 = confusion_table(&gt),
             c2 = confusion_table(&ours),
@@ -276,7 +290,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         },
     )?);
     rule_rows.push(row_with(
-        "w/o the shoot-strike rule",
+        NO_STRIKE_RULE,
         base,
         ControllerOptions {
             shot: smg_runtime::ShotOptions {
@@ -315,7 +329,8 @@ The teacher-forcing row is a diagnostic, not a method: the planner gets the clip
 ## Table 3: denoising steps\n\n{t3}\n16 steps: not run — it needs a model trained with T = 16 (`configs/mdm.json` with `\"steps\": 16`, ≈ 40 min of CPU training); the shipped model has T = 8 and fewer steps are respaced from it.\n\n\
 ## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n\
 ## Table 5: runtime rules, each switched off on its own\n\n\
-The controller keeps the model's ball on the ground, corrects the TGM's first sample towards the past, strikes the ball in the shoot skill when a fast foot meets it, and lets the model take the ball only within 0.75 m of it (docs/runtime.md). The ball-height column is the median height of the ball within 1 m of the pelvis.\n\n{t5}\n",
+The controller keeps the model's ball on the ground, corrects the TGM's first sample towards the past, strikes the ball in the shoot skill when a fast foot meets it, and lets the model take the ball only within 0.75 m of it (docs/runtime.md). The ball-height column is the median height of the ball within 1 m of the pelvis.\n\n{t5}\n\
+Without the strike rule a shot is the model's own; what the classifier calls each window then:\n\n{c5}\n",
         data = a.data.display(),
         n = clips.len(),
         secs = t0.elapsed().as_secs_f32(),
@@ -326,6 +341,11 @@ The controller keeps the model's ball on the ground, corrects the TGM's first sa
         t2 = table(&[ours.clone(), wo_tgm, wo_cgm, teacher]),
         t3 = table(&steps_rows),
         t4 = table(&sched_rows),
+        c5 = rule_rows
+            .iter()
+            .find(|r| r.name == NO_STRIKE_RULE)
+            .map(confusion_table)
+            .unwrap_or_default(),
         t5 = table(&rule_rows),
     );
     println!("{md}");
