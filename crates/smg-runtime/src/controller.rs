@@ -743,6 +743,25 @@ impl Controller {
         played
     }
 
+    /// Whether the plan in play would be steered on the next frame: the
+    /// arrows changed since it was made, and it and the command move fast
+    /// enough ([`SteerOptions::min_speed_mps`]).
+    pub fn steering_possible(&self) -> bool {
+        let o = self.options.steer;
+        if !o.enabled || self.steer_since.is_none() || self.velocity_override.is_some() {
+            return false;
+        }
+        let Some(p) = self.plan.as_ref() else {
+            return false;
+        };
+        let Some(i) = self.frame.checked_sub(p.plan.first_frame) else {
+            return false;
+        };
+        plan_velocity(&p.plan, i as usize, o.lookahead_frames, DT).is_some_and(|v| {
+            v.length() >= o.min_speed_mps && self.input.command().length() >= o.min_speed_mps
+        })
+    }
+
     /// Turns the rest of a plan made before the arrows changed towards the
     /// smoothed target velocity, by at most the steering rate per frame.
     fn steer_stale_plan(&mut self) {

@@ -310,12 +310,18 @@ fn an_input_change_replaces_the_frames_not_yet_shown_and_plays_on_smoothly() {
         replanned
     );
     // Holding the same input again changes nothing; a press beyond what was
-    // generated replaces nothing (it applies from the next frame played).
+    // generated replaces nothing: it applies from the next frame played, and
+    // while running the next batch is the plan in play steered (the page is
+    // about to run out), the new plan after it.
     assert_eq!(
         a.set_input_at("right", "dribble", SHOWN + 15).unwrap(),
         None
     );
-    assert_eq!(a.set_input_at("left", "dribble", 500).unwrap(), None);
+    let steered_before = a.stats().counters.steered_frames;
+    assert_eq!(a.set_input_at("up", "dribble", 500).unwrap(), None);
+    let next = futures_lite::future::block_on(a.advance(40)).unwrap();
+    assert_eq!(next.len() as u64, a.splice_margin(), "steered frames first");
+    assert!(a.stats().counters.steered_frames > steered_before);
 }
 
 #[test]
