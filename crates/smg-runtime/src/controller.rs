@@ -743,58 +743,49 @@ impl Controller {
         played
     }
 
+    /// The plan in play's frame index and direction of travel (m/s), while
+    /// it is older than the last change of the arrows and steering is on;
+    /// `None` otherwise.
+    fn stale_plan_velocity(&self) -> Option<(usize, Vec2)> {
+        let o = self.options.steer;
+        if !o.enabled || self.steer_since.is_none() || self.velocity_override.is_some() {
+            return None;
+        }
+        let p = self.plan.as_ref()?;
+        let i = self.frame.checked_sub(p.plan.first_frame)? as usize;
+        plan_velocity(&p.plan, i, o.lookahead_frames, DT).map(|v| (i, v))
+    }
+
     /// Whether the plan in play would be steered on the next frame: the
     /// arrows changed since it was made, and it and the command move fast
     /// enough ([`SteerOptions::min_speed_mps`]).
     pub fn steering_possible(&self) -> bool {
-        let o = self.options.steer;
-        if !o.enabled || self.steer_since.is_none() || self.velocity_override.is_some() {
-            return false;
-        }
-        let Some(p) = self.plan.as_ref() else {
-            return false;
-        };
-        let Some(i) = self.frame.checked_sub(p.plan.first_frame) else {
-            return false;
-        };
-        plan_velocity(&p.plan, i as usize, o.lookahead_frames, DT).is_some_and(|v| {
-            v.length() >= o.min_speed_mps && self.input.command().length() >= o.min_speed_mps
-        })
+        let min = self.options.steer.min_speed_mps;
+        self.stale_plan_velocity()
+            .is_some_and(|(_, v)| v.length() >= min && self.input.command().length() >= min)
     }
 
     /// Turns the rest of a plan made before the arrows changed towards the
-    /// smoothed target velocity, by at most the steering rate per frame.
+    /// arrows' direction (the unsmoothed command), by at most the steering
+    /// rate per frame and the steering total per plan.
     fn steer_stale_plan(&mut self) {
+        let Some((i, v)) = self.stale_plan_velocity() else {
+            return;
+        };
         let o = self.options.steer;
-        if !o.enabled || self.steer_since.is_none() || self.velocity_override.is_some() {
-            return;
-        }
-        let target = self.input.command();
-        let Some(p) = self.plan.as_mut() else {
-            return;
-        };
-        let Some(i) = self
-            .frame
-            .checked_sub(p.plan.first_frame)
-            .map(|i| i as usize)
-        else {
-            return;
-        };
-        let Some(v) = plan_velocity(&p.plan, i, o.lookahead_frames, DT) else {
-            return;
-        };
         let left = (o.max_total_deg.to_radians() - self.steered_rad.abs()).max(0.0);
         let step = (o.max_rate_deg_per_s.to_radians() * DT).min(left);
-        let yaw = steer_yaw(v, target, o.min_speed_mps, step);
-        if yaw != 0.0 {
-            let pivot = p.plan.frames[i].pose.root;
-            rotate_plan(&mut p.plan, i, pivot, yaw);
-            let heading = plan_velocity(&p.plan, i, o.lookahead_frames, DT);
-            self.steered_rad += yaw;
-            self.counters.steered_frames += 1;
-            if let Some(h) = heading {
-                self.input.catch_up_heading(h);
-            }
+        let yaw = steer_yaw(v, self.input.command(), o.min_speed_mps, step);
+        let Some(p) = self.plan.as_mut().filter(|_| yaw != 0.0) else {
+            return;
+        };
+        let pivot = p.plan.frames[i].pose.root;
+        rotate_plan(&mut p.plan, i, pivot, yaw);
+        let heading = plan_velocity(&p.plan, i, o.lookahead_frames, DT);
+        self.steered_rad += yaw;
+        self.counters.steered_frames += 1;
+        if let Some(h) = heading {
+            self.input.catch_up_heading(h);
         }
     }
 

@@ -343,8 +343,8 @@ mod tests {
         assert_eq!(s.velocity(), Vec2::ZERO);
     }
 
-    #[test]
-    fn the_preview_is_the_velocity_the_next_frames_will_have() {
+    /// Two seconds of dribbling up, and the input that turns right.
+    fn dribbling_up() -> (InputState, ControlInput) {
         let mut state = InputState::default();
         let up = ControlInput {
             direction: Some(Direction8::Up),
@@ -357,6 +357,12 @@ mod tests {
             direction: Some(Direction8::Right),
             ..up
         };
+        (state, right)
+    }
+
+    #[test]
+    fn the_preview_is_the_velocity_the_next_frames_will_have() {
+        let (mut state, right) = dribbling_up();
         let preview = state.preview_velocities(&right, 45, 1.0 / 30.0);
         assert_eq!(preview.len(), 45);
         let before = state.velocity();
@@ -387,18 +393,7 @@ mod tests {
 
     #[test]
     fn the_smoothing_catches_up_with_a_heading_nearer_the_command_only() {
-        let mut s = InputState::default();
-        let up = ControlInput {
-            direction: Some(Direction8::Up),
-            skill: Skill::Dribble,
-        };
-        for _ in 0..60 {
-            s.update(&up, 1.0 / 30.0);
-        }
-        let right = ControlInput {
-            direction: Some(Direction8::Right),
-            ..up
-        };
+        let (mut s, right) = dribbling_up();
         s.update(&right, 1.0 / 30.0);
         let speed = s.velocity().length();
         // Further from the command than the smoothing: ignored.

@@ -76,7 +76,7 @@ pub fn steer_yaw(
 
 /// Turns the plan's frames from `from` on (and the trajectory samples from
 /// the same index) by `yaw_rad` about `pivot`: roots, facings, the
-/// controlled ball, its velocity and spin.
+/// controlled ball, its velocity and its orientation.
 pub fn rotate_plan(plan: &mut Plan, from: usize, pivot: Vec3, yaw_rad: f32) {
     if yaw_rad == 0.0 {
         return;

@@ -464,21 +464,22 @@ impl Session {
         let spliced = self.splice(first);
         // The rewound controller held the old input: give it the new one.
         self.controller.set_input(input);
-        let margin = replan_at.saturating_sub(first);
-        match spliced {
+        // With nothing generated to replace (the page is about to run out),
+        // a stale plan that can be steered still gives steered frames now.
+        let steer_now = spliced.is_none() && self.controller.steering_possible();
+        if spliced.is_some() {
             // The page has frames up to `first`: the stale plan, steered,
             // fills the time until the new plan can be ready.
-            Some(_) => self.controller.request_replan_at(replan_at),
-            // Nothing generated to replace (the page is about to run out):
-            // steered frames now and the plan after them, if the stale plan
-            // can be steered; else plan with the new input at once.
-            None if self.controller.steering_possible() => {
-                let next = self.controller.next_frame();
-                self.controller.request_replan_at(next + margin);
-            }
-            None => self.controller.request_replan(),
+            self.controller.request_replan_at(replan_at);
+        } else if steer_now {
+            let next = self.controller.next_frame();
+            self.controller
+                .request_replan_at(next + replan_at.saturating_sub(first));
+        } else {
+            // Nothing to replace or steer: plan with the new input at once.
+            self.controller.request_replan();
         }
-        self.deliver_before_replan = spliced.is_some() || self.controller.steering_possible();
+        self.deliver_before_replan = spliced.is_some() || steer_now;
         Ok(spliced)
     }
 
