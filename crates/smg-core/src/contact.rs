@@ -68,26 +68,31 @@ impl ContactLabels {
 /// The official code's contact thresholds.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContactThresholds {
-    /// Ankle height below which the ankle may touch the ground (0.10 m).
-    pub ankle_height: f32,
-    /// Foot-joint height below which the foot may touch the ground (0.05 m).
-    pub foot_height: f32,
-    /// Speed below which a low joint is in contact (0.01 m per frame).
-    pub speed_per_frame: f32,
-    /// Foot–ball distance for contact (0.15 m).
-    pub ball_distance: f32,
-    /// Foot–ball distance for contact when the foot is lifted (0.3 m).
-    pub lifted_ball_distance: f32,
+    /// Ankle height below which the ankle may touch the ground, m. Default 0.10.
+    #[serde(alias = "ankle_height")]
+    pub ankle_height_m: f32,
+    /// Foot-joint (toe) height below which the foot may touch the ground, m. Default 0.05.
+    #[serde(alias = "foot_height")]
+    pub foot_height_m: f32,
+    /// Speed below which a low joint is in contact, m per frame. Default 0.01.
+    #[serde(alias = "speed_per_frame")]
+    pub speed_m_per_frame: f32,
+    /// Foot–ball distance for contact, m. Default 0.15.
+    #[serde(alias = "ball_distance")]
+    pub ball_distance_m: f32,
+    /// Foot–ball distance for contact when the foot is lifted, m. Default 0.3.
+    #[serde(alias = "lifted_ball_distance")]
+    pub lifted_ball_distance_m: f32,
 }
 
 impl Default for ContactThresholds {
     fn default() -> Self {
         ContactThresholds {
-            ankle_height: 0.10,
-            foot_height: 0.05,
-            speed_per_frame: 0.01,
-            ball_distance: 0.15,
-            lifted_ball_distance: 0.3,
+            ankle_height_m: 0.10,
+            foot_height_m: 0.05,
+            speed_m_per_frame: 0.01,
+            ball_distance_m: 0.15,
+            lifted_ball_distance_m: 0.3,
         }
     }
 }
@@ -105,19 +110,21 @@ impl ContactThresholds {
         let mut out = ContactLabels::default();
         for (k, &j) in GROUND_JOINTS.iter().enumerate() {
             let limit = if k < 2 {
-                self.ankle_height
+                self.ankle_height_m
             } else {
-                self.foot_height
+                self.foot_height_m
             };
             let speed = (joints[j] - neighbour[j]).length();
-            out.ground[k] = joints[j].y < limit && speed < self.speed_per_frame;
+            out.ground[k] = joints[j].y < limit && speed < self.speed_m_per_frame;
         }
         if let Some(ball) = ball {
             for (k, &j) in BALL_JOINTS.iter().enumerate() {
                 let ankle = if k == 0 { L_ANKLE } else { R_ANKLE };
-                let lifted = joints[ankle].y > self.ankle_height && joints[j].y > self.foot_height;
+                let lifted =
+                    joints[ankle].y > self.ankle_height_m && joints[j].y > self.foot_height_m;
                 let d = (joints[j] - ball).length();
-                out.ball[k] = d < self.ball_distance || (lifted && d < self.lifted_ball_distance);
+                out.ball[k] =
+                    d < self.ball_distance_m || (lifted && d < self.lifted_ball_distance_m);
             }
         }
         out

@@ -26,12 +26,13 @@ pub struct HfteParams {
     /// trajectory error (7.3° → 4.4°) and the frames a turn takes to show
     /// (docs/runtime.md, "Responsiveness"), for 1 % on FID.
     pub position: f32,
-    /// Facing blend exponent: factor 1 − (1 − w)^2.2.
+    /// Facing blend exponent: factor 1 − (1 − w)^p. Default 2.2 (CAMDM's).
     pub direction: f32,
-    /// Idle pull exponent: factor 1 − (1 − w)^1.6.
+    /// Idle pull exponent: factor 1 − (1 − w)^p. Default 1.6 (CAMDM's).
     pub idle: f32,
-    /// Target speed below which the path is pulled to the idle point, m/s.
-    pub idle_speed: f32,
+    /// Target speed below which the path is pulled to the idle point, m/s. Default 0.1.
+    #[serde(alias = "idle_speed")]
+    pub idle_speed_mps: f32,
 }
 
 impl Default for HfteParams {
@@ -40,7 +41,7 @@ impl Default for HfteParams {
             position: 4.0,
             direction: 2.2,
             idle: 1.6,
-            idle_speed: 0.1,
+            idle_speed_mps: 0.1,
         }
     }
 }
@@ -124,7 +125,7 @@ pub fn blend(
     let synthetic = synthetic_path(velocities, n);
     let last_v = velocity_at(velocities, n.saturating_sub(1));
     let idle_point = synthetic.last().copied().unwrap_or(Vec2::ZERO);
-    let idle = last_v.length() < params.idle_speed;
+    let idle = last_v.length() < params.idle_speed_mps;
     predicted
         .iter()
         .enumerate()

@@ -27,11 +27,11 @@ use smg_physics::BallParams;
 /// Settings of a synthetic dataset.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SynthConfig {
-    /// Frames to generate at least (30 Hz).
+    /// Frames to generate at least (30 Hz). Default 320 000 (about 3 hours).
     pub frames: usize,
-    /// Seed: the same seed gives the same dataset.
+    /// Seed: the same seed gives the same dataset. Default 1.
     pub seed: u64,
-    /// Number of distinct players.
+    /// Number of distinct players (body proportions and styles). Default 32.
     pub players: u32,
 }
 

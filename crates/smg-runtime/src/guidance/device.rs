@@ -8,7 +8,7 @@ use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, 
 use smg_core::FPS;
 use smg_model::fk::{joint_positions, SkeletonOffsets};
 
-use super::{ContactLossParams, FOOT_JOINTS};
+use super::{foot_ground_limits_m, ContactLossParams, FOOT_JOINTS};
 
 /// Constant tensors the loss needs, built once per device.
 #[derive(Clone, Debug)]
@@ -32,7 +32,7 @@ impl LossTensors {
                 device,
             )
         };
-        let heights: Vec<f32> = FOOT_JOINTS.iter().map(|(_, h)| *h).collect();
+        let heights: Vec<f32> = foot_ground_limits_m().to_vec();
         LossTensors {
             mean: up(mean),
             std: up(std),
@@ -53,7 +53,7 @@ fn slice3(t: &Tensor<3>, from: usize, to: usize) -> Tensor<3> {
 pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossParams) -> Tensor<1> {
     let [b, f, _] = x0_normalised.dims();
     let x = x0_normalised * k.std.clone() + k.mean.clone();
-    let foot_joints: Vec<usize> = FOOT_JOINTS.iter().map(|(j, _)| *j).collect();
+    let foot_joints: Vec<usize> = FOOT_JOINTS.to_vec();
     let feet = joint_positions(x.clone(), &k.offsets, &foot_joints); // [b, f, 4, 3]
     let root = slice3(&x, ROOT_POS, ROOT_POS + 3);
     let rel = slice3(&x, BALL_REL, BALL_REL + 3);
@@ -72,7 +72,7 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
     let hit = Tensor::cat(
         vec![
             edge.clone(),
-            acc_norm.greater_elem(p.accel_threshold).float(),
+            acc_norm.greater_elem(p.accel_threshold_mps2).float(),
             edge,
         ],
         1,
@@ -95,7 +95,7 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
     let speed = Tensor::cat(vec![speed.clone().slice([0..b, 0..1, 0..4]), speed], 1);
     let thresholds = ContactThresholds::default();
     let grounded = height.lower(k.heights.clone()).float()
-        * speed.lower_elem(thresholds.speed_per_frame).float(); // [b, f, 4]
+        * speed.lower_elem(thresholds.speed_m_per_frame).float(); // [b, f, 4]
 
     let diff = feet - ball.unsqueeze_dim::<4>(2);
     let dist = diff
@@ -106,7 +106,11 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
         .reshape([b, f, 4]);
     let weighted = dist * (grounded * (p.lifted_preference - 1.0)).add_scalar(1.0);
     let d = weighted.min_dim(2); // [b, f, 1]
-    let far = d.clone().detach().greater_elem(p.contact_distance).float();
+    let far = d
+        .clone()
+        .detach()
+        .greater_elem(p.contact_distance_m)
+        .float();
     (d * far * ball_contact).sum_dim(2).sum_dim(1).reshape([b])
 }
 

@@ -9,7 +9,7 @@
 //! tensor operations (≈ 2 ms per guided step) with ≈ 0.1 ms of arithmetic;
 //! the tests check both against [`super::device`].
 
-use super::{ContactLossParams, FOOT_JOINTS};
+use super::{foot_ground_limits_m, ContactLossParams, FOOT_JOINTS};
 use crate::plan::PlannedFrame;
 use glam::{Mat3, Vec3};
 use smg_core::contact::ContactThresholds;
@@ -99,7 +99,7 @@ struct LegFk {
 impl HostLoss {
     /// From the motion normalisation (≥ 168 values each) and the skeleton.
     pub fn new(mean: &[f32], std: &[f32], skeleton: &Skeleton) -> HostLoss {
-        let feet: Vec<usize> = FOOT_JOINTS.iter().map(|(j, _)| *j).collect();
+        let feet: Vec<usize> = FOOT_JOINTS.to_vec();
         let (positioned, rotated) = chains_to(&feet);
         HostLoss {
             mean: mean[..NET_FRAME_DIM].to_vec(),
@@ -180,11 +180,11 @@ impl HostLoss {
                 continue;
             }
             let foot = nearest_foot(&fks[i].position, &fks[i - 1].position, ball, p);
-            if foot.distance <= p.contact_distance {
+            if foot.distance <= p.contact_distance_m {
                 continue;
             }
             loss += foot.distance;
-            let (joint, weight) = (FOOT_JOINTS[foot.index].0, foot.weight);
+            let (joint, weight) = (FOOT_JOINTS[foot.index], foot.weight);
             let diff = fks[i].position[joint] - ball;
             let d_pos = diff / (diff.length_squared() + 1e-8).sqrt() * weight;
             let row = &mut grad[i * n..(i + 1) * n];
@@ -248,7 +248,7 @@ impl HostLoss {
 /// Whether the ball's acceleration over three consecutive frames exceeds
 /// τ_a (the loss's ĉ_b: the ball is being played).
 fn ball_turns([before, now, after]: [Vec3; 3], p: &ContactLossParams) -> bool {
-    ((after - now * 2.0 + before) * (FPS * FPS)).length() > p.accel_threshold
+    ((after - now * 2.0 + before) * (FPS * FPS)).length() > p.accel_threshold_mps2
 }
 
 /// The foot joint nearest the ball on one frame.
@@ -270,13 +270,14 @@ fn nearest_foot(
     ball: Vec3,
     p: &ContactLossParams,
 ) -> NearestFoot {
-    let speed_limit = ContactThresholds::default().speed_per_frame;
+    let speed_limit = ContactThresholds::default().speed_m_per_frame;
     let mut best = NearestFoot {
         distance: f32::INFINITY,
         index: 0,
         weight: 1.0,
     };
-    for (index, &(j, height)) in FOOT_JOINTS.iter().enumerate() {
+    let heights = foot_ground_limits_m();
+    for (index, (&j, &height)) in FOOT_JOINTS.iter().zip(&heights).enumerate() {
         let grounded = now[j].y < height && (now[j] - before[j]).length() < speed_limit;
         let weight = if grounded { p.lifted_preference } else { 1.0 };
         let distance = ((now[j] - ball).length_squared() + 1e-8).sqrt() * weight;
@@ -320,7 +321,7 @@ pub fn planned_contact_loss(
                 return None;
             }
             let d = nearest_foot(&joints[i], &joints[i - 1], three[1], p).distance;
-            (d > p.contact_distance).then_some(d)
+            (d > p.contact_distance_m).then_some(d)
         })
         .sum()
 }

@@ -26,17 +26,24 @@ pub mod schedule;
 
 use serde::{Deserialize, Serialize};
 use smg_core::skeleton::joint;
+use smg_core::ContactThresholds;
 
 pub use schedule::GuidanceSchedule;
 
-/// The foot joints that may touch the ball, with their ground-height limits
-/// (m) for the ground-contact rule.
-pub const FOOT_JOINTS: [(usize, f32); 4] = [
-    (joint::L_ANKLE, 0.10),
-    (joint::R_ANKLE, 0.10),
-    (joint::L_FOOT, 0.05),
-    (joint::R_FOOT, 0.05),
-];
+/// The foot joints that may touch the ball: the ankles, then the toes.
+pub const FOOT_JOINTS: [usize; 4] = [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT];
+
+/// Each of [`FOOT_JOINTS`]' ground-height limits for the ground-contact rule,
+/// m: the official thresholds ([`ContactThresholds`]' ankle and foot heights).
+pub fn foot_ground_limits_m() -> [f32; 4] {
+    let t = ContactThresholds::default();
+    [
+        t.ankle_height_m,
+        t.ankle_height_m,
+        t.foot_height_m,
+        t.foot_height_m,
+    ]
+}
 
 /// Which gradient drives the guided step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -64,19 +71,22 @@ impl std::str::FromStr for GradientVariant {
 /// The contact-guidance constants of the paper.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContactLossParams {
-    /// τ_a, m/s² (2).
-    pub accel_threshold: f32,
-    /// τ_d, m (0.1).
-    pub contact_distance: f32,
-    /// w_d (2): a grounded joint's distance counts this many times.
+    /// τ_a: the ball's acceleration above which it is being touched, m/s². Default 2.
+    #[serde(alias = "accel_threshold")]
+    pub accel_threshold_mps2: f32,
+    /// τ_d: the foot–ball distance under which the loss is zero, m. Default 0.1.
+    #[serde(alias = "contact_distance")]
+    pub contact_distance_m: f32,
+    /// w_d: a grounded joint's distance counts this many times (a lifted foot
+    /// is preferred). Default 2.
     pub lifted_preference: f32,
 }
 
 impl Default for ContactLossParams {
     fn default() -> Self {
         ContactLossParams {
-            accel_threshold: 2.0,
-            contact_distance: 0.1,
+            accel_threshold_mps2: 2.0,
+            contact_distance_m: 0.1,
             lifted_preference: 2.0,
         }
     }
@@ -85,13 +95,13 @@ impl Default for ContactLossParams {
 /// Contact-guidance options of a planner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GuidanceOptions {
-    /// Which steps are guided.
+    /// Which steps are guided. Default [`GuidanceSchedule::END2`] (the last two, the paper's).
     pub schedule: GuidanceSchedule,
-    /// Which gradient drives the step.
+    /// Which gradient drives the step. Default [`GradientVariant::PredictedX0`] (the official code's).
     pub variant: GradientVariant,
-    /// DSG guidance rate w_r (0.5).
+    /// DSG guidance rate w_r. Default 0.5.
     pub rate: f32,
-    /// Loss constants.
+    /// Loss constants. Default the paper's ([`ContactLossParams::default`]).
     pub loss: ContactLossParams,
 }
 
