@@ -6,6 +6,7 @@ import { writeFile, mkdir } from 'node:fs/promises';
 import { existsSync } from 'node:fs';
 import { join } from 'node:path';
 import { repo, serve, launch, state, snap as snapTo, waitReady, STRICT_CSP } from './harness.mjs';
+import { turnLatency } from './latency.mjs';
 
 // Screenshots and the report go to an ignored folder; `UPDATE_DOCS=1` (or
 // `./scripts/update-screenshots.sh`) writes them into docs/screenshots instead.
@@ -19,67 +20,6 @@ function check(name, ok, detail) {
   results.push({ name, ok, detail });
   if (!ok) failures++;
   console.log(`${ok ? 'ok  ' : 'FAIL'} ${name}${detail ? ` — ${detail}` : ''}`);
-}
-
-/** Drives five 90° turns and a stop; returns the figures (see section 2b). */
-async function turnLatency(page) {
-  // The arrows are relative to the camera, which swings behind the player:
-  // → then ← then → … turns 90° each time (a staircase).
-  const arrows = ['ArrowRight', 'ArrowLeft', 'ArrowRight', 'ArrowLeft', 'ArrowRight', 'ArrowLeft'];
-  const samples = [];
-  const changes = [];
-  const t0 = Date.now();
-  const sample = async () => {
-    const x = await state(page);
-    if (x.root) samples.push({ t: Date.now() - t0, x: x.root[0], z: x.root[1] });
-    return x;
-  };
-  const before = await sample();
-  for (const key of arrows) {
-    changes.push(Date.now() - t0);
-    await page.keyboard.down(key);
-    const until = Date.now() + 3000;
-    while (Date.now() < until) { await sample(); await page.waitForTimeout(30); }
-    await page.keyboard.up(key);
-  }
-  const released = Date.now() - t0;
-  const untilStop = Date.now() + 4000;
-  while (Date.now() < untilStop) { await sample(); await page.waitForTimeout(30); }
-  const after = await state(page);
-  const at = (t) => samples.reduce((best, s) => (Math.abs(s.t - t) < Math.abs(best.t - t) ? s : best), samples[0]);
-  const direction = (a, b) => { const dx = b.x - a.x, dz = b.z - a.z; const n = Math.hypot(dx, dz); return n > 0.03 ? [dx / n, dz / n] : null; };
-  const angle = (u, v) => (Math.acos(Math.max(-1, Math.min(1, u[0] * v[0] + u[1] * v[1]))) * 180) / Math.PI;
-  const steady = (end) => direction(at(end - 1000), at(end));
-  // The heading is the displacement over the last `chordMs` (100 ms; the
-  // figures before this stop used 250 ms chords, which cannot read under 250 ms).
-  const responses = (chordMs) => {
-    const out = [];
-    for (let k = 1; k < arrows.length; k++) {
-      const start = changes[k];
-      const old = steady(start);
-      const next = steady(k + 1 < changes.length ? changes[k + 1] : released);
-      let firstMs = NaN, within45Ms = NaN;
-      for (const s of samples.filter((s) => s.t > start + chordMs && s.t < start + 3000)) {
-        const h = direction(at(s.t - chordMs), s);
-        if (!h || !old || !next) continue;
-        if (!Number.isFinite(firstMs) && angle(h, old) >= 15) firstMs = s.t - start;
-        if (!Number.isFinite(within45Ms) && angle(h, next) <= 45) within45Ms = s.t - start;
-      }
-      out.push({ firstMs, within45Ms });
-    }
-    return out;
-  };
-  const turns = responses(100);
-  const turnsChord250 = responses(250);
-  let stopMs = NaN;
-  for (const s of samples.filter((s) => s.t > released + 200)) {
-    const p = at(s.t - 200);
-    if (Math.hypot(s.x - p.x, s.z - p.z) / 0.2 < 0.5) { stopMs = s.t - released; break; }
-  }
-  const splices = (after.stats?.splices ?? 0) - (before.stats?.splices ?? 0);
-  const replaced = (after.stats?.replacedFrames ?? 0) - (before.stats?.replacedFrames ?? 0);
-  const discarded = (after.stats?.counters.rejected ?? 0) - (before.stats?.counters.rejected ?? 0);
-  return { turns, turnsChord250, stopMs, splices, replaced, discarded };
 }
 
 async function main() {
@@ -286,7 +226,7 @@ async function main() {
   const ms = (a) => a.map((v) => Number.isFinite(v) ? Math.round(v) : 'none').join(', ');
   const first250 = latency.turnsChord250.map((t) => t.firstMs);
   check('a 90° turn shows on screen within 1.5 s of the key (median of five)', median(first) <= 1500,
-    `first response ${ms(first)} ms (median ${Math.round(median(first))}; with 250 ms chords ${Math.round(median(first250))}); within 45° after ${ms(within)} ms (median ${Math.round(median(within))}); stop (under 0.5 m/s after letting go) ${Number.isFinite(latency.stopMs) ? Math.round(latency.stopMs) : 'never'} ms; splices ${latency.splices}, frames replaced ${latency.replaced}, plans discarded ${latency.discarded}`);
+    `first response ${ms(first)} ms (median ${Math.round(median(first))}; with 250 ms chords ${Math.round(median(first250))}); within 45° after ${ms(within)} ms (median ${Math.round(median(within))}); stop (under 0.5 m/s after letting go) ${Number.isFinite(latency.stopMs) ? Math.round(latency.stopMs) : 'never'} ms; splices ${latency.splices}, frames replaced ${latency.replaced}, plans discarded ${latency.discarded}, replans stopped by an input ${latency.interrupted}`);
 
   // 2c. A hidden tab: 30 s in the background, then back. The widget stops
   // (no frames played or planned) and resumes within a replan, where it was.

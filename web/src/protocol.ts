@@ -75,6 +75,8 @@ export interface Stats {
   replacedFrames?: number;
   /** Times the session moved to another device (a lost WebGPU device). */
   backendSwitches?: number;
+  /** Replans stopped part-way by an input that made them stale. */
+  interruptedPlans?: number;
 }
 
 /** Where the start-up time went in the worker, ms from the init message.

@@ -1,11 +1,13 @@
 // The inference worker: loads the wasm module and the weights, picks the
 // backend, and plays frames on request so the page never waits for a replan.
-import init, { Playground } from '../../pkg/smg_wasm.js';
+import init, { Playground, type ReplanInterrupt } from '../../pkg/smg_wasm.js';
 import type { Contract, FromWorker, Stats, ToWorker } from './protocol';
 
 /** When this worker started running (epoch ms), for the start-up report. */
 const bootAt = performance.timeOrigin + performance.now();
 let pg: Playground | null = null;
+/** Stops a replan under way when an input arrives (the session's `ReplanInterrupt`). */
+let interrupt: ReplanInterrupt | null = null;
 /** The module's linear memory (its size is reported with every batch). */
 let wasmMemory: WebAssembly.Memory | null = null;
 let busy = false;
@@ -87,6 +89,7 @@ async function handle(m: ToWorker) {
       backend = choice.backend;
       weights = { tgm: w.tgm, mdm: w.mdm };
       pg = await Playground.create(new Uint8Array(w.tgm), new Uint8Array(w.mdm), choice.backend, { ...m.options, tgmSha256: w.tgmSha256, mdmSha256: w.mdmSha256 });
+      interrupt = pg.replanInterrupt();
       // On WebGPU the first replan compiles the shaders: do it now, not in
       // the first frames the player sees.
       const warmUpMs = choice.backend === 'webgpu' ? await pg.warmUp() : 0;
@@ -154,7 +157,15 @@ async function pump() {
 post({ type: 'booted' });
 
 self.onmessage = (e: MessageEvent<ToWorker>) => {
-  // Inputs jump the queue so a key takes effect before more frames are made.
-  if (e.data.type === 'input') queue.unshift(e.data); else queue.push(e.data);
+  // Inputs jump the queue so a key takes effect before more frames are made,
+  // and stop a replan under way (the session yields between its denoising
+  // steps, so this runs during one): the stale plan is steered at once.
+  // Several inputs keep their order (a key released then the next pressed:
+  // the press must win), ahead of everything else.
+  if (e.data.type === 'input') {
+    const firstOther = queue.findIndex((q) => q.type !== 'input');
+    queue.splice(firstOther === -1 ? queue.length : firstOther, 0, e.data);
+    if (busy) interrupt?.request();
+  } else queue.push(e.data);
   void pump();
 };

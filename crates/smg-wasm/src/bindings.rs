@@ -26,6 +26,19 @@ pub struct Playground {
     session: Session,
 }
 
+/// A handle on the session's replan interrupt, usable while `advance` runs.
+#[wasm_bindgen]
+pub struct ReplanInterrupt(crate::session::ReplanInterrupt);
+
+#[wasm_bindgen]
+impl ReplanInterrupt {
+    /// Asks the replan under way to stop at its next denoising step (an input
+    /// has arrived that makes it stale; `setInputAt` follows).
+    pub fn request(&self) {
+        self.0.request();
+    }
+}
+
 async fn device_for(backend: &str) -> Result<(Device, String), JsError> {
     match backend {
         "cpu" => Ok((Device::flex(), "cpu".into())),
@@ -104,6 +117,15 @@ impl Playground {
             .set_input_at(&direction, &skill, shown)
             .map(|first| first.map_or(-1.0, |f| f as f64))
             .map_err(|e| JsError::new(&e))
+    }
+
+    /// The handle the worker raises when an input arrives while `advance`
+    /// runs (call it once, before any `advance`: during one the playground is
+    /// borrowed): the replan under way stops at its next denoising step so
+    /// the input can be applied (`session::ReplanInterrupt`).
+    #[wasm_bindgen(js_name = replanInterrupt)]
+    pub fn replan_interrupt(&self) -> ReplanInterrupt {
+        ReplanInterrupt(self.session.interrupt())
     }
 
     /// Plays `n` frames (replanning when due) and returns them packed in one

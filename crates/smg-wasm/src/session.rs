@@ -9,11 +9,14 @@ use smg_core::{Skill, JOINT_COUNT};
 use smg_runtime::bvh::write_bvh;
 use smg_runtime::input::{ControlInput, Direction8};
 use smg_runtime::plan::PlanTimings;
+use smg_runtime::sampler::Pause;
 use smg_runtime::GuidanceOptions;
 use smg_runtime::{
     Controller, ControllerOptions, Counters, GuidanceSchedule, Planner, PlannerError,
     PlannerOptions, StartMotion,
 };
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// Options a page passes when it creates a session (all optional; a missing
 /// one takes its value from [`SessionOptions::default`]).
@@ -205,6 +208,8 @@ pub struct SessionStats {
     pub replaced_frames: u64,
     /// Times the session moved to another device (a lost WebGPU device).
     pub backend_switches: u64,
+    /// Replans stopped part-way by an input that made them stale ([`ReplanInterrupt`]).
+    pub interrupted_plans: u64,
 }
 
 /// Timings of [`Session::bench_replans`], ms.
@@ -255,7 +260,90 @@ pub struct Session {
     recent: Vec<PlanTimings>,
     /// A splice is waiting for the page: the next advance stops before it replans.
     deliver_before_replan: bool,
+    /// Raised by the page's worker when an input arrives during a replan.
+    interrupt: ReplanInterrupt,
+    /// Replans stopped since the last accepted plan: after
+    /// [`MAX_INTERRUPTS_IN_A_ROW`] the next one runs to the end whatever
+    /// arrives, so a stream of inputs cannot starve the page.
+    interrupts_in_a_row: u32,
+    interrupted_plans: u64,
 }
+
+/// Time the page needs around the replan after a splice, ms: the steered
+/// frames travel to the page, its request for the next frames back, the new
+/// plan's frames to the page again, each waiting for the page's thread to be
+/// free between two draws (up to ~100 ms each with software WebGL). Without
+/// it the page ran out of frames for 0.3–0.4 s after most turns.
+pub const SPLICE_MESSAGES_MS: f64 = 200.0;
+
+/// Replans an input may stop one after the other before one must finish.
+pub const MAX_INTERRUPTS_IN_A_ROW: u32 = 3;
+
+/// A flag shared between the session and whoever receives the page's
+/// inputs: raised when an input arrives while a replan runs, it stops that
+/// replan at its next denoising step (the page's worker lets messages in
+/// between the steps), so the input is applied, and the stale plan steered,
+/// within one step instead of after the whole replan. The session lowers it
+/// when it applies an input. After [`MAX_INTERRUPTS_IN_A_ROW`] stopped
+/// replans the next one is not stopped.
+#[derive(Clone, Debug, Default)]
+pub struct ReplanInterrupt(Arc<AtomicBool>);
+
+impl ReplanInterrupt {
+    /// Asks the replan under way (if any) to stop at its next step.
+    pub fn request(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether a stop is asked for.
+    pub fn is_requested(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    fn clear(&self) {
+        self.0.store(false, Ordering::Relaxed);
+    }
+}
+
+/// The sampler's pause in a session: yields to the page's event loop (the
+/// worker's messages), then goes on unless an input asked to stop a replan
+/// that may be stopped.
+struct InputPause {
+    interrupt: ReplanInterrupt,
+    stoppable: bool,
+}
+
+impl Pause for InputPause {
+    async fn go_on(&mut self) -> bool {
+        if !self.stoppable {
+            return true;
+        }
+        next_task().await;
+        !self.interrupt.is_requested()
+    }
+}
+
+/// Waits for the event loop's next task (`setTimeout(0)`), so the messages
+/// that arrived meanwhile are handled.
+#[cfg(target_arch = "wasm32")]
+async fn next_task() {
+    use wasm_bindgen::{JsCast, JsValue};
+    let promise = js_sys::Promise::new(&mut |resolve, _reject| {
+        let global = js_sys::global();
+        let set_timeout = js_sys::Reflect::get(&global, &JsValue::from_str("setTimeout"))
+            .ok()
+            .and_then(|f| f.dyn_into::<js_sys::Function>().ok());
+        let _ = match set_timeout {
+            Some(f) => f.call2(&global, &resolve, &JsValue::from(0)),
+            None => resolve.call0(&JsValue::NULL),
+        };
+    });
+    let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
+}
+
+/// Natively nothing else runs on the thread: nothing to wait for.
+#[cfg(not(target_arch = "wasm32"))]
+async fn next_task() {}
 
 /// Frames between the one on screen when an input is handled and the first
 /// one its splice replaces (the messages to and from the worker).
@@ -343,6 +431,9 @@ impl Session {
             last_plan: None,
             recent: Vec::new(),
             deliver_before_replan: false,
+            interrupt: ReplanInterrupt::default(),
+            interrupts_in_a_row: 0,
+            interrupted_plans: 0,
         })
     }
 
@@ -393,7 +484,22 @@ impl Session {
             self.snapshots.push_back(snapshot);
             if self.controller.needs_plan() {
                 let req = self.controller.plan_request();
-                let plan = self.planner.plan(&req).await?;
+                let mut pause = InputPause {
+                    interrupt: self.interrupt.clone(),
+                    stoppable: self.interrupts_in_a_row < MAX_INTERRUPTS_IN_A_ROW,
+                };
+                let plan = match self.planner.plan_with_pause(&req, &mut pause).await {
+                    Err(PlannerError::Interrupted) => {
+                        // The input waiting is applied next (its splice
+                        // steers the plan in play); this frame is not played.
+                        self.snapshots.pop_back();
+                        self.interrupted_plans += 1;
+                        self.interrupts_in_a_row += 1;
+                        break;
+                    }
+                    plan => plan?,
+                };
+                self.interrupts_in_a_row = 0;
                 if self.recent.len() == 20 {
                     self.recent.remove(0);
                 }
@@ -457,6 +563,7 @@ impl Session {
     ) -> Result<Option<u64>, String> {
         let before = *self.controller.input();
         self.set_input(direction, skill)?;
+        self.interrupt.clear();
         if *self.controller.input() == before {
             return Ok(None);
         }
@@ -485,12 +592,14 @@ impl Session {
 
     /// Frames from the first replaced frame to the first frame of the plan
     /// made with the new input: enough for that replan (1.25 median replans,
-    /// for the slower ones). The time the input waited in the worker's queue
-    /// (behind a replan in progress) is not in it: the worker adds the frames
-    /// played meanwhile to `shown` (web/src/worker.ts).
+    /// for the slower ones) and for the round trips around it
+    /// ([`SPLICE_MESSAGES_MS`]). The time the input waited in the worker's
+    /// queue is not in it: the worker adds the frames played meanwhile to
+    /// `shown` (web/src/worker.ts).
     pub fn splice_margin(&self) -> u64 {
         let frame_ms = 1000.0 / smg_core::FPS as f64;
-        ((1.25 * self.median_plan_ms() / frame_ms).ceil() as u64).clamp(1, 28)
+        let ms = 1.25 * self.median_plan_ms() + SPLICE_MESSAGES_MS;
+        ((ms / frame_ms).ceil() as u64).clamp(1, 28)
     }
 
     /// Rewinds to the state before frame `first` if that frame was generated
@@ -577,7 +686,15 @@ impl Session {
             splices: self.splices,
             replaced_frames: self.replaced_frames,
             backend_switches: self.backend_switches,
+            interrupted_plans: self.interrupted_plans,
         }
+    }
+
+    /// The flag that stops a replan made stale by an input (see
+    /// [`ReplanInterrupt`]); the page's worker raises it when an input
+    /// arrives while [`Session::advance`] runs.
+    pub fn interrupt(&self) -> ReplanInterrupt {
+        self.interrupt.clone()
     }
 
     /// What runs the networks: `packed <kernel>` or `burn`.

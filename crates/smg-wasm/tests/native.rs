@@ -3,7 +3,7 @@
 
 use burn::tensor::Device;
 use smg_wasm::golden::{self, Golden};
-use smg_wasm::session::{FrameOut, MESSAGE_FRAMES};
+use smg_wasm::session::{FrameOut, MAX_INTERRUPTS_IN_A_ROW, MESSAGE_FRAMES};
 use smg_wasm::{Session, SessionOptions};
 
 fn weights(name: &str) -> Vec<u8> {
@@ -322,6 +322,62 @@ fn an_input_change_replaces_the_frames_not_yet_shown_and_plays_on_smoothly() {
     let next = futures_lite::future::block_on(a.advance(40)).unwrap();
     assert_eq!(next.len() as u64, a.splice_margin(), "steered frames first");
     assert!(a.stats().counters.steered_frames > steered_before);
+}
+
+#[test]
+fn an_input_arriving_during_a_replan_stops_it_a_few_times_in_a_row_at_most() {
+    let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+    let opts = golden::options();
+    let session = || {
+        let mut s = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
+        s.set_input("up", "dribble").unwrap();
+        // Replans every 15 frames: the next one is due 10 frames on.
+        let frames = futures_lite::future::block_on(s.advance(50)).unwrap();
+        (s, frames)
+    };
+    let (mut a, _) = session();
+    let (mut plain, _) = session();
+    let uninterrupted = futures_lite::future::block_on(plain.advance(40)).unwrap();
+    // The worker raises the flag as an input arrives during the next advance:
+    // its replan stops before a denoising step, and the advance returns the
+    // frames it had, exactly those of the uninterrupted run, none planned since.
+    let accepted = a.stats().counters.accepted;
+    a.interrupt().request();
+    let before_input = futures_lite::future::block_on(a.advance(40)).unwrap();
+    assert_eq!(before_input.len(), 10, "the advance stopped at its replan");
+    assert_eq!(before_input[..], uninterrupted[..10]);
+    assert_eq!(a.stats().interrupted_plans, 1);
+    assert_eq!(
+        a.stats().counters.accepted,
+        accepted,
+        "no plan was accepted"
+    );
+    // The input is applied (which lowers the flag) and the next batch is the
+    // plan in play steered. Inputs keep arriving during each replan after
+    // that: they stop it up to MAX_INTERRUPTS_IN_A_ROW times, then one runs.
+    let mut last = before_input[9].index;
+    for (k, direction) in ["right", "up", "right"].into_iter().enumerate() {
+        let shown = last - 3;
+        assert!(a
+            .set_input_at(direction, "dribble", shown)
+            .unwrap()
+            .is_some());
+        assert!(!a.interrupt().is_requested());
+        let steered = futures_lite::future::block_on(a.advance(40)).unwrap();
+        assert_eq!(steered[0].index, shown + MESSAGE_FRAMES);
+        last = steered[steered.len() - 1].index;
+        a.interrupt().request();
+        let stopped = k + 1 < MAX_INTERRUPTS_IN_A_ROW as usize;
+        let next = futures_lite::future::block_on(a.advance(5)).unwrap();
+        assert_eq!(next.is_empty(), stopped, "input {k}");
+        let interrupted = if stopped { k + 2 } else { k + 1 };
+        assert_eq!(a.stats().interrupted_plans, interrupted as u64);
+        if !stopped {
+            assert_eq!(a.stats().counters.accepted, accepted + 1, "one replan ran");
+            return;
+        }
+    }
+    unreachable!("a replan ran");
 }
 
 #[test]

@@ -19,7 +19,7 @@ use crate::guidance::host::HostLoss;
 use crate::guidance::{GradientVariant, GuidanceOptions};
 use crate::hfte::{blend, continue_from_past, straight_line, target_yaw, HfteParams};
 use crate::plan::{Plan, PlanTimings, PlannedFrame};
-use crate::sampler::{denoise, SamplingError, SamplingSchedule};
+use crate::sampler::{denoise, NoPause, Pause, SamplingError, SamplingSchedule};
 use burn::tensor::{Device, Tensor, TensorData};
 use denoisers::{host_values, BurnDenoiser, BurnNetwork, PackedDenoiser, SkillContrast};
 use glam::{Vec2, Vec3};
@@ -41,27 +41,31 @@ pub const GOAL_HORIZON_S: f32 = FUTURE_FRAMES as f32 / FPS;
 /// Options of a planner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlannerOptions {
-    /// Denoising steps (≤ the model's training steps; fewer are respaced). `None`: the model's.
+    /// Denoising steps (≤ the model's training steps; fewer are respaced).
+    /// Default `None`: the model's.
     pub steps: Option<usize>,
-    /// Contact guidance.
+    /// Contact guidance. Default the paper's ([`GuidanceOptions::default`]).
     pub guidance: GuidanceOptions,
-    /// Use the trajectory model (false: a straight line from the input, the "w/o TGM" ablation).
+    /// Use the trajectory model (false: a straight line from the input, the
+    /// "w/o TGM" ablation). Default true.
     pub use_tgm: bool,
-    /// HFTE blending.
+    /// HFTE blending. Default [`HfteParams::default`].
     pub hfte: HfteParams,
-    /// Correct the predicted path so it continues the past ([`continue_from_past`]).
+    /// Correct the predicted path so it continues the past
+    /// ([`continue_from_past`]). Default true.
     pub continuity: bool,
-    /// Smooth the planned motion over time ([`smooth_motion`]).
+    /// Smooth the planned motion over time ([`smooth_motion`]). Default true.
     pub smoothing: bool,
     /// HFTE's synthetic path follows the target velocity the input smoothing
     /// will reach over the plan ([`PlanRequest::future_velocity`]) instead of
-    /// holding today's (CAMDM): a plan made as a key goes down holds the turn.
+    /// holding today's (CAMDM): a plan made as a key goes down holds the
+    /// turn. Default true.
     #[serde(default = "default_true")]
     pub anticipate: bool,
     /// On the CPU (burn's flex device), run both networks on the packed
     /// engine of `smg-packed` instead of burn's generic kernels (same weights,
     /// 2.5–3× faster; guidance on the host, `guidance::host`). Ignored on
-    /// other devices.
+    /// other devices. Default true.
     #[serde(default = "default_true")]
     pub packed_cpu: bool,
     /// Classifier-free guidance on the skill, for a motion model trained
@@ -205,6 +209,9 @@ pub enum PlannerError {
     /// The packed CPU engine refused the weights or an input.
     #[error("packed CPU engine: {0}")]
     Packed(#[from] smg_packed::PackedError),
+    /// The sampler's [`Pause`] stopped the replan (a newer input made it stale).
+    #[error("the replan was stopped by a newer input")]
+    Interrupted,
 }
 
 /// The two networks on the packed CPU engine, with the timestep features.
@@ -364,6 +371,17 @@ impl Planner {
 
     /// Runs one replan.
     pub async fn plan(&self, req: &PlanRequest) -> Result<Plan, PlannerError> {
+        self.plan_with_pause(req, &mut NoPause).await
+    }
+
+    /// [`Planner::plan`], awaiting `pause` between the denoising steps
+    /// ([`crate::sampler::denoise`]): it lets other work run and may stop the
+    /// replan ([`PlannerError::Interrupted`]).
+    pub async fn plan_with_pause(
+        &self,
+        req: &PlanRequest,
+        pause: &mut impl Pause,
+    ) -> Result<Plan, PlannerError> {
         let t0 = Instant::now();
         let mut timings = PlanTimings::default();
         if req.past.len() < PAST_FRAMES {
@@ -536,7 +554,7 @@ impl Planner {
                     through_network: (guidance.variant == GradientVariant::ThroughNetwork)
                         .then(network),
                 };
-                denoise(&denoiser, &self.sampling, guidance, &mut timings)?
+                denoise(&denoiser, &self.sampling, guidance, &mut timings, pause).await?
             }
             None => {
                 let denoiser = BurnDenoiser {
@@ -546,7 +564,7 @@ impl Planner {
                         &self.device,
                     ),
                 };
-                let x = denoise(&denoiser, &self.sampling, guidance, &mut timings)?;
+                let x = denoise(&denoiser, &self.sampling, guidance, &mut timings, pause).await?;
                 Self::read(x).await?
             }
         };

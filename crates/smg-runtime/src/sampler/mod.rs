@@ -9,12 +9,16 @@
 //! (tensors stay on the device, guidance through autodiff) and the packed
 //! CPU engine (host vectors, guidance by the hand-written backward). Both are
 //! in `crate::planner`. [`steps`] holds the respaced step coefficients.
+//! Between two steps the loop awaits a [`Pause`]: the page's worker lets the
+//! messages that arrived meanwhile in there, and a key press can stop a
+//! replan whose input it makes stale (`PlannerError::Interrupted`).
 
 pub mod steps;
 
 use crate::guidance::{GradientVariant, GuidanceOptions};
 use crate::plan::PlanTimings;
 use crate::planner::PlannerError;
+use std::future::Future;
 pub use steps::{SamplingError, SamplingSchedule};
 use web_time::Instant;
 
@@ -67,18 +71,40 @@ pub trait Denoiser {
     ) -> Self::Motion;
 }
 
+/// What the sampler awaits between two denoising steps.
+pub trait Pause {
+    /// Lets other work run (on the page's worker: the messages waiting) and
+    /// says whether to go on with this replan (`false` stops it).
+    fn go_on(&mut self) -> impl Future<Output = bool>;
+}
+
+/// A pause that always goes on at once (native callers, benchmarks, tests).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoPause;
+
+impl Pause for NoPause {
+    async fn go_on(&mut self) -> bool {
+        true
+    }
+}
+
 /// Runs the denoising loop from x_T to x₀ over `schedule`, guiding the steps
 /// that `guidance.schedule` names; records each step's time and whether it
-/// was guided in `timings`.
-pub fn denoise<D: Denoiser>(
+/// was guided in `timings`. Before every step it awaits `pause` and stops
+/// with [`PlannerError::Interrupted`] when that says so.
+pub async fn denoise<D: Denoiser>(
     denoiser: &D,
     schedule: &SamplingSchedule,
     guidance: &GuidanceOptions,
     timings: &mut PlanTimings,
+    pause: &mut impl Pause,
 ) -> Result<D::Motion, PlannerError> {
     let steps = schedule.len();
     let mut x = denoiser.noise(0);
     for k in 0..steps {
+        if !pause.go_on().await {
+            return Err(PlannerError::Interrupted);
+        }
         let started = Instant::now();
         let step = Step {
             timestep: schedule.timesteps[k],
@@ -152,7 +178,9 @@ mod tests {
             schedule: GuidanceSchedule::END2,
             ..GuidanceOptions::default()
         };
-        denoise(&denoiser, &schedule, &guidance, &mut timings).unwrap();
+        let mut pause = NoPause;
+        let run = denoise(&denoiser, &schedule, &guidance, &mut timings, &mut pause);
+        futures_lite::future::block_on(run).unwrap();
         let calls = denoiser.calls.borrow();
         let timesteps: Vec<usize> = calls.iter().map(|c| c.0).collect();
         assert_eq!(timesteps, vec![7, 6, 5, 4, 3, 2, 1, 0]);
@@ -165,5 +193,30 @@ mod tests {
         assert_eq!(timings.mdm_steps_ms.len(), 8);
         // Every step but the last adds noise.
         assert!(calls[..7].iter().all(|c| c.2) && !calls[7].2);
+    }
+
+    /// Says stop on its `n`-th pause.
+    struct StopAfter(usize);
+
+    impl Pause for StopAfter {
+        async fn go_on(&mut self) -> bool {
+            self.0 = self.0.saturating_sub(1);
+            self.0 > 0
+        }
+    }
+
+    #[test]
+    fn a_pause_that_says_stop_ends_the_loop_before_the_next_step() {
+        let schedule = SamplingSchedule::respaced(&Schedule::cosine(8).unwrap(), 4).unwrap();
+        let denoiser = Recorder::default();
+        let mut timings = PlanTimings::default();
+        let guidance = GuidanceOptions::default();
+        let mut pause = StopAfter(3);
+        let run = denoise(&denoiser, &schedule, &guidance, &mut timings, &mut pause);
+        let result = futures_lite::future::block_on(run);
+        assert!(matches!(result, Err(PlannerError::Interrupted)));
+        // Two pauses went on, the third stopped the loop before its step.
+        assert_eq!(denoiser.calls.borrow().len(), 2);
+        assert_eq!(timings.mdm_steps_ms.len(), 2);
     }
 }
