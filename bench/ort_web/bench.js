@@ -1,5 +1,5 @@
 // One replan = the TGM once + 8 MDM calls (batch 1), as in bench/ort_native.py.
-// ?engine=ort-wasm|ort-webgpu|smg-cpu|smg-webgpu &threads=N &reps=N
+// ?engine=ort-wasm|ort-webgpu|smg-cpu|smg-webgpu|alternate|alternate-threads &threads=N &reps=N
 const params = new URLSearchParams(location.search);
 const engine = params.get('engine') ?? 'ort-wasm';
 const threads = Number(params.get('threads') ?? 1);
@@ -94,6 +94,32 @@ async function alternateBench() {
   return { engine, threads, crossOriginIsolated, ...stats(a), smg: stats(b), ratio: stats(b.map((v, i) => v / a[i])).median, reps };
 }
 
+/** The project's replan in a worker (smg-worker.js): the threaded build
+ *  with `smgThreads` > 1 (the main thread may not block on its pool). */
+async function smgWorker(smgThreads) {
+  const w = new Worker('./smg-worker.js', { type: 'module' });
+  const next = () => new Promise((resolve, reject) => {
+    w.onmessage = (e) => (e.data.error ? reject(new Error(e.data.error)) : resolve(e.data));
+  });
+  let reply = next();
+  w.postMessage({ init: { pkg: smgThreads > 1 ? '/pkg/threads/index.js' : '/pkg/smg_wasm.js', threads: smgThreads } });
+  const { engine: smgEngine } = await reply;
+  return { smgEngine, replan: async () => { reply = next(); w.postMessage({ replan: true }); return (await reply).ms; } };
+}
+
+/** As `alternateBench`, with the project's replan in a worker on two threads. */
+async function alternateThreadsBench() {
+  const sessions = await ortSessions();
+  const smg = await smgWorker(2);
+  const a = [], b = [];
+  for (let i = 0; i < reps + 2; i++) {
+    const ms = await ortReplan(sessions, i);
+    const ours = await smg.replan();
+    if (i >= 2) { a.push(ms); b.push(ours); }
+  }
+  return { engine, threads, crossOriginIsolated, smgEngine: smg.smgEngine, ...stats(a), smg: stats(b), ratio: stats(b.map((v, i) => v / a[i])).median, reps };
+}
+
 async function smgBench() {
   const pg = await smgPlayground(engine === 'smg-webgpu' ? 'webgpu' : 'cpu');
   const unguided = JSON.parse(await pg.benchReplan(reps, false));
@@ -101,6 +127,6 @@ async function smgBench() {
   return { engine, threads: 1, crossOriginIsolated, median: unguided.medianMs, p90: unguided.p90Ms, guidedMedian: guided.medianMs, guidedP90: guided.p90Ms, detail: { unguided, guided }, reps };
 }
 
-(engine === 'alternate' ? alternateBench() : engine.startsWith('ort') ? ortBench() : smgBench())
+(engine === 'alternate' ? alternateBench() : engine === 'alternate-threads' ? alternateThreadsBench() : engine.startsWith('ort') ? ortBench() : smgBench())
   .then((r) => { window.__result = r; out.textContent = JSON.stringify(r, null, 1); })
   .catch((e) => { window.__result = { engine, error: String(e && e.stack || e) }; out.textContent = String(e); });

@@ -19,7 +19,8 @@ const MIME = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/jav
 
 const server = createServer(async (req, res) => {
   let path = decodeURIComponent(new URL(req.url, 'http://x').pathname);
-  if (path.endsWith('/')) path += 'index.html';
+  // wasm-bindgen-rayon's workers import the threaded build by its folder (pkg/threads/index.js).
+  if (path.endsWith('/')) path += existsSync(join(root, path, 'index.html')) ? 'index.html' : 'index.js';
   const file = join(root, path);
   if (!file.startsWith(root) || !existsSync(file)) { res.writeHead(404); return res.end(); }
   const body = await readFile(file);
@@ -34,6 +35,7 @@ const runs = [
   ['ort-wasm', 2, 'onnxruntime-web wasm SIMD, 2 threads (COOP/COEP)'],
   ['smg-cpu', 1, 'smg wasm, packed engine (SIMD128), 1 thread'],
   ['alternate', 1, 'alternating in one page: onnxruntime-web 1 thread (unguided) / smg wasm (guided)'],
+  ['alternate-threads', 1, 'alternating in one page: onnxruntime-web 1 thread (unguided) / smg wasm threaded build, 2 threads, in a worker (guided)'],
   ['ort-webgpu', 1, 'onnxruntime-web WebGPU (SwiftShader)'],
   ['smg-webgpu', 1, 'smg wasm, burn-wgpu WebGPU (SwiftShader)'],
 ].filter(([e]) => !only || only.includes(e));
@@ -53,7 +55,7 @@ for (const [engine, threads, label] of runs) {
   await ctx.close();
   if (r.error) { console.log(`| ${label} | error: ${r.error.split('\n')[0]} | |`); continue; }
   if (r.smg) {
-    console.log(`| ${label} | ${r.median.toFixed(1)} / ${r.p90.toFixed(1)} vs ${r.smg.median.toFixed(1)} / ${r.smg.p90.toFixed(1)} (median ratio ${r.ratio.toFixed(2)}) | |`);
+    console.log(`| ${label}${r.smgEngine ? ` [${r.smgEngine}]` : ""} | ${r.median.toFixed(1)} / ${r.p90.toFixed(1)} vs ${r.smg.median.toFixed(1)} / ${r.smg.p90.toFixed(1)} (median ratio ${r.ratio.toFixed(2)}) | |`);
     continue;
   }
   const guided = r.guidedMedian ? `${r.guidedMedian.toFixed(1)} / ${r.guidedP90.toFixed(1)}` : '–';

@@ -18,7 +18,11 @@ const MIME = { '.svg': 'image/svg+xml', '.html': 'text/html', '.js': 'text/javas
 /** The policy of issue 15: what an embedding site with a strict CSP allows. */
 export const STRICT_CSP = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; worker-src 'self'";
 
-/** Serves the built site in `dist` on a free port; `/csp/…` adds the strict policy,
+/** The headers that make a page cross-origin isolated (SharedArrayBuffer, so the threaded build). */
+export const ISOLATION = { 'cross-origin-opener-policy': 'same-origin', 'cross-origin-embedder-policy': 'require-corp' };
+
+/** Serves the built site in `dist` on a free port, cross-origin isolated
+ *  (`ISOLATION`) except under `/single/…`; `/csp/…` adds the strict policy,
  *  `/missing|html|zeros|wrong/…` and `/bad/…` serve hostile weights. */
 export async function serve(dist) {
   const server = createServer(async (req, res) => {
@@ -39,6 +43,9 @@ export async function serve(dist) {
     // The built site under a strict Content-Security-Policy.
     const csp = path.startsWith('/csp/');
     if (csp) path = path.slice(4);
+    // The same site without cross-origin isolation (one thread).
+    const single = path.startsWith('/single/');
+    if (single) path = path.slice(7);
     if (path.startsWith('/bad/')) {
       // A wrong weights file: the first 4 KB of the real one (truncated).
       const real = await readFile(join(dist, 'weights', path.slice(5)));
@@ -50,7 +57,7 @@ export async function serve(dist) {
     const file = join(dist, path);
     if (!file.startsWith(dist) || !existsSync(file)) { res.writeHead(404); return res.end('not found'); }
     const body = await readFile(file);
-    const headers = { 'content-type': MIME[extname(file)] ?? 'application/octet-stream', 'content-length': body.length };
+    const headers = { 'content-type': MIME[extname(file)] ?? 'application/octet-stream', 'content-length': body.length, ...(single ? {} : ISOLATION) };
     if (csp) headers['content-security-policy'] = STRICT_CSP;
     res.writeHead(200, headers);
     res.end(body);

@@ -2,7 +2,7 @@
 // driven by playwright-core. Run: `node tests/e2e/playground.mjs` after
 // `./scripts/build-web.sh`. Env: SOAK_SECONDS (default 600; 0 skips the soak),
 // CHROMIUM (default /usr/bin/chromium). The hour-long soak is tests/e2e/soak.mjs.
-import { writeFile, mkdir } from 'node:fs/promises';
+import { writeFile, mkdir, readFile } from 'node:fs/promises';
 import { existsSync } from 'node:fs';
 import { join } from 'node:path';
 import { repo, serve, launch, state, snap as snapTo, waitReady, STRICT_CSP } from './harness.mjs';
@@ -483,6 +483,40 @@ async function main() {
       `the page did not start on WebGPU here: backend ${g.stats?.backend}, errors ${JSON.stringify(g.errors)}`);
   }
   await gpuPage.close();
+
+  // 8. Two threads. Served cross-origin isolated (the harness's default), the
+  // page runs the threaded build: the packed engine's products split over two
+  // Web Workers sharing the module's memory. Without isolation (/single/) it
+  // runs the default build on one thread and says why in its note. Replans
+  // are timed in each (guided, after the module has tiered up), one page
+  // after the other; the figures are printed (speed is benchmarked, not asserted).
+  // Nothing else plays meanwhile (two cores: a page left open halves the figures).
+  for (const open of ctx.pages()) await open.close();
+  const threadsBuilt = JSON.parse(await readFile(join(repo, 'pkg', 'threads', 'build.json'), 'utf8')).available;
+  const benchPage = async (path) => {
+    const p = await ctx.newPage();
+    const errors = [];
+    p.on('pageerror', (e) => errors.push(String(e)));
+    await p.goto(`${base}${path}index.html?quality=low&seed=2`);
+    const r = await waitReady(p, 90000);
+    for (let i = 0; i < 90 && r.ready; i++) {
+      const w = await state(p);
+      if ((w.stats?.counters.accepted ?? 0) >= 4) break;
+      await p.waitForTimeout(1000);
+    }
+    const note = await p.evaluate(() => document.querySelector('smg-playground').shadowRoot.querySelector('.note').textContent);
+    const bench = (reps) => p.evaluate((n) => document.querySelector('smg-playground').benchReplan(n, true), reps);
+    const report = r.ready ? (await bench(3), await bench(12)) : null;
+    const s = await state(p);
+    await p.close();
+    return { engine: s.stats?.engine ?? '', note, report, errors: [...r.errors, ...errors], isolated: path === '/' };
+  };
+  const twoThreads = await benchPage('/');
+  const oneThread = await benchPage('/single/');
+  const replanMs = (b) => (b.report ? `${b.report.medianMs.toFixed(0)} ms (p90 ${b.report.p90Ms.toFixed(0)})` : 'none');
+  check(threadsBuilt ? 'cross-origin isolated, the page plans on two threads; not isolated, on one with a note' : 'without the threaded build the page plans on one thread with a note',
+    (threadsBuilt ? /×2$/.test(twoThreads.engine) && /two threads/.test(twoThreads.note) : /built without/.test(twoThreads.note)) && !/×/.test(oneThread.engine) && /one thread/.test(oneThread.note) && !twoThreads.errors.length && !oneThread.errors.length && twoThreads.report && oneThread.report,
+    `isolated: engine ${twoThreads.engine}, replan ${replanMs(twoThreads)}; not isolated: engine ${oneThread.engine}, replan ${replanMs(oneThread)}; speed-up ${twoThreads.report && oneThread.report ? (oneThread.report.medianMs / twoThreads.report.medianMs).toFixed(2) : '–'}×; note "${oneThread.note.slice(0, 120)}"; errors ${JSON.stringify([...twoThreads.errors, ...oneThread.errors].slice(0, 2))}`);
 
   await writeFile(join(shots, 'e2e-report.json'), JSON.stringify({ date: new Date().toISOString(), results }, null, 2));
   await ctx.close();

@@ -1,5 +1,6 @@
 // Messages between the page and the inference worker.
 import type { WeightFiles } from './shared';
+import type { BackendChoice } from './backend';
 
 /** Where each field sits in a packed frame (crates/smg-wasm/src/session.rs FRAME_LAYOUT). */
 export interface FrameLayout {
@@ -97,13 +98,16 @@ export interface Startup {
 
 export type ToWorker =
   /** `module`: the page's compiled wasm; `weights`: both files and their manifests' SHA-256. */
-  | { type: 'init'; module: WebAssembly.Module; weights: WeightFiles; backend: 'auto' | 'cpu' | 'webgpu'; options: Record<string, unknown> }
+  /** `module`: the build `choice` needs (the threaded one when `choice.threads`). */
+  | { type: 'init'; module: WebAssembly.Module; weights: WeightFiles; choice: BackendChoice; options: Record<string, unknown> }
   /** `shown`: the index of the frame on screen; frames generated beyond
    *  it and a replan's margin are replaced (a 'frames' reply restarts there). */
   /** `shown`: the frame on screen when sent; `sentAt`: when (ms since the epoch, performance.timeOrigin + now). */
   | { type: 'input'; direction: string; skill: string; shown: number; sentAt: number }
   | { type: 'need'; count: number }
   | { type: 'bvh'; seconds: number }
+  /** Times `reps` replans from the current state (nothing played changes): the reply is a 'bench'. */
+  | { type: 'bench'; reps: number; guided: boolean }
   /** A test hook: destroys the worker's WebGPU devices, as a GPU reset would. */
   | { type: 'loseDevice' };
 
@@ -115,6 +119,8 @@ export type FromWorker =
    *  `wasmBytes`: the worker's wasm linear memory, bytes. */
   | { type: 'frames'; packed: Float64Array; stats: Stats; workerMs: number; wasmBytes: number }
   | { type: 'bvh'; text: string }
+  /** `report`: `session::BenchReport` (median, p90, per step, ms). */
+  | { type: 'bench'; report: Record<string, unknown> }
   /** Something the page should say, play going on (a lost device and the switch to the CPU). */
   | { type: 'notice'; message: string }
   | { type: 'error'; message: string };

@@ -4,6 +4,7 @@
 // cores for (one on a 2-core machine), so widgets on screen together take
 // turns instead of fighting over the CPU.
 import wasmUrl from '../../pkg/smg_wasm_bg.wasm?url';
+import threadsBuild from '../../pkg/threads/build.json';
 
 /** The bytes of both models and their manifests' SHA-256 (undefined when a manifest is missing). */
 export interface WeightFiles {
@@ -16,22 +17,34 @@ export interface WeightFiles {
 /** Progress of one file download, bytes. */
 export type Progress = (file: string, loaded: number, total: number) => void;
 
-let modulePromise: Promise<WebAssembly.Module> | null = null;
+const modulePromises = new Map<boolean, Promise<WebAssembly.Module>>();
 const weightPromises = new Map<string, Promise<WeightFiles>>();
 const listeners = new Map<string, Set<Progress>>();
 
-/** The wasm module, compiled once per page (a `WebAssembly.Module` can be posted to every worker). */
-export function sharedModule(): Promise<WebAssembly.Module> {
-  modulePromise ??= (async () => {
-    const res = await fetch(wasmUrl);
-    if (!res.ok) throw new Error(`could not load the wasm module: HTTP ${res.status} (${wasmUrl})`);
-    // Streaming compilation needs the application/wasm type; fall back to bytes.
-    if ((res.headers.get('content-type') ?? '').startsWith('application/wasm')) return WebAssembly.compileStreaming(res);
-    return WebAssembly.compile(await res.arrayBuffer());
-  })();
-  // A failed compile is not cached: the next widget tries again.
-  modulePromise.catch(() => { modulePromise = null; });
-  return modulePromise;
+/** The wasm module (the threaded build with `threads`), compiled once per
+ *  page (a `WebAssembly.Module` can be posted to every worker). */
+export function sharedModule(threads = false): Promise<WebAssembly.Module> {
+  let p = modulePromises.get(threads);
+  if (!p) {
+    p = (async () => {
+      const url = threads ? await threadsWasmUrl() : wasmUrl;
+      const res = await fetch(url);
+      if (!res.ok) throw new Error(`could not load the wasm module: HTTP ${res.status} (${url})`);
+      // Streaming compilation needs the application/wasm type; fall back to bytes.
+      if ((res.headers.get('content-type') ?? '').startsWith('application/wasm')) return WebAssembly.compileStreaming(res);
+      return WebAssembly.compile(await res.arrayBuffer());
+    })();
+    modulePromises.set(threads, p);
+    // A failed compile is not cached: the next widget tries again.
+    p.catch(() => modulePromises.delete(threads));
+  }
+  return p;
+}
+
+/** Where the threaded build's module is (a separate chunk: pages that do not use it never load it). */
+async function threadsWasmUrl(): Promise<string> {
+  if (!(threadsBuild as { available: boolean }).available) throw new Error('this site was built without the threaded module');
+  return (await import('../../pkg/threads/smg_wasm_bg.wasm?url')).default;
 }
 
 async function fetchWithProgress(url: string, file: string, base: string): Promise<ArrayBuffer> {

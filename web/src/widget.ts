@@ -10,6 +10,7 @@ import { TOUCH_STYLE, TouchControls, isTouchScreen } from './touch';
 import { RenderGovernor } from './render-governor';
 import { SKILLS, unpackFrames, type Contract, type Frame, type FromWorker, type Skill, type Startup, type Stats, type ToWorker } from './protocol';
 import { planGate, sharedModule, sharedWeights } from './shared';
+import { chooseBackend } from './backend';
 import { PageTelemetry } from './telemetry';
 
 const STYLE = `
@@ -235,10 +236,12 @@ export class SmgPlayground extends HTMLElement {
     const progress = (file: string, loaded: number, total: number) => {
       if (!this.ready && !this.errors.length) this.status.textContent = `Loading ${file}: ${(loaded / 1e6).toFixed(1)}${total ? ` / ${(total / 1e6).toFixed(1)}` : ''} MB`;
     };
-    Promise.all([sharedModule(), sharedWeights(base, progress)])
-      .then(([module, weights]) => {
+    // The backend decides which build to compile (the threaded CPU one where it can run).
+    const module = chooseBackend(backend).then((choice) => sharedModule(choice.threads).then((m) => ({ choice, module: m })));
+    Promise.all([module, sharedWeights(base, progress)])
+      .then(([{ choice, module }, weights]) => {
         this.loadMs = performance.now() - this.startedAt;
-        this.post({ type: 'init', module, weights, backend, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps, skillGuidance } });
+        this.post({ type: 'init', module, weights, choice, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps, skillGuidance } });
         // The first frames: the worker plans them right after the session exists.
         this.post({ type: 'need', count: 10 });
       })
@@ -297,6 +300,9 @@ export class SmgPlayground extends HTMLElement {
         break;
       case 'bvh':
         download(new Blob([m.text], { type: 'text/plain' }), 'smgdiff-playground.bvh');
+        break;
+      case 'bench':
+        this.benchWaiting.shift()?.(m.report);
         break;
       case 'notice':
         this.warnings.push(m.message);
@@ -453,6 +459,17 @@ export class SmgPlayground extends HTMLElement {
       this.hud.textContent = player + engine;
     }
     this.telemetry.loopWork.add(performance.now() - workStart);
+  }
+
+  private benchWaiting: ((report: Record<string, unknown>) => void)[] = [];
+
+  /** For tests and tools: times `reps` replans in the worker from the
+   *  current state (the session's `benchReplan`; the motion is left alone). */
+  benchReplan(reps = 10, guided = true): Promise<Record<string, unknown>> {
+    return new Promise((resolve) => {
+      this.benchWaiting.push(resolve);
+      this.post({ type: 'bench', reps, guided });
+    });
   }
 
   /** State for tests and tools: the last shown frame, figures, errors. */

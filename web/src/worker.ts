@@ -1,6 +1,7 @@
 // The inference worker: loads the wasm module and the weights, picks the
 // backend, and plays frames on request so the page never waits for a replan.
-import init, { Playground, type ReplanInterrupt } from '../../pkg/smg_wasm.js';
+import type { Playground, ReplanInterrupt } from '../../pkg/smg_wasm.js';
+import type * as Glue from '../../pkg/smg_wasm.js';
 import type { Contract, FromWorker, Stats, ToWorker } from './protocol';
 
 /** When this worker started running (epoch ms), for the start-up report. */
@@ -54,47 +55,33 @@ function moveToCpu() {
 const queue: ToWorker[] = [];
 const post = (m: FromWorker, transfer: Transferable[] = []) => (self as unknown as Worker).postMessage(m, transfer);
 
-/** 'auto': WebGPU on a hardware adapter; the CPU backend when there is none or it is a software fallback. */
-async function chooseBackend(wanted: 'auto' | 'cpu' | 'webgpu'): Promise<{ backend: 'cpu' | 'webgpu'; note: string }> {
-  const gpu = (navigator as unknown as { gpu?: { requestAdapter(): Promise<any> } }).gpu;
-  if (wanted === 'cpu') return { backend: 'cpu', note: 'CPU backend (chosen)' };
-  if (!gpu) {
-    if (wanted === 'webgpu') throw new Error('this browser has no WebGPU (navigator.gpu is missing); remove backend=webgpu to use the CPU backend');
-    return { backend: 'cpu', note: 'CPU backend: this browser has no WebGPU' };
-  }
-  const adapter = await gpu.requestAdapter();
-  if (!adapter) {
-    if (wanted === 'webgpu') throw new Error('WebGPU has no adapter here; remove backend=webgpu to use the CPU backend');
-    return { backend: 'cpu', note: 'CPU backend: no WebGPU adapter' };
-  }
-  const fallback = Boolean(adapter.info?.isFallbackAdapter ?? adapter.isFallbackAdapter);
-  if (wanted === 'webgpu') return { backend: 'webgpu', note: fallback ? 'WebGPU on a software adapter (slow; chosen)' : 'WebGPU' };
-  if (fallback) return { backend: 'cpu', note: 'CPU backend: the WebGPU adapter is a software fallback, which is slower here' };
-  return { backend: 'webgpu', note: 'WebGPU' };
-}
-
 async function handle(m: ToWorker) {
   switch (m.type) {
     case 'init': {
       // The page compiled the module and fetched the weights (once for all
       // its widgets); instantiate, ask for a WebGPU adapter, build the session.
       const t0 = performance.now();
-      let wasmMs = 0;
-      const [, choice] = await Promise.all([
-        init({ module_or_path: m.module }).then((exports) => { wasmMemory = exports.memory; wasmMs = performance.now() - t0; }),
-        chooseBackend(m.backend),
-      ]);
+      const choice = m.choice;
+      // The page compiled the build its choice needs: the threaded one shares
+      // its memory with the rayon pool's workers, started here.
+      const glue: typeof Glue = choice.threads
+        ? ((await import('../../pkg/threads/index.js')) as unknown as typeof Glue)
+        : await import('../../pkg/smg_wasm.js');
+      const exports = await glue.default({ module_or_path: m.module });
+      wasmMemory = exports.memory;
+      if (choice.threads) await (glue as unknown as { initThreadPool(n: number): Promise<void> }).initThreadPool(2);
+      const wasmMs = performance.now() - t0;
       const t1 = performance.now();
       const w = m.weights;
       backend = choice.backend;
       weights = { tgm: w.tgm, mdm: w.mdm };
-      pg = await Playground.create(new Uint8Array(w.tgm), new Uint8Array(w.mdm), choice.backend, { ...m.options, tgmSha256: w.tgmSha256, mdmSha256: w.mdmSha256 });
+      pg = await glue.Playground.create(new Uint8Array(w.tgm), new Uint8Array(w.mdm), choice.backend, { ...m.options, tgmSha256: w.tgmSha256, mdmSha256: w.mdmSha256 });
       interrupt = pg.replanInterrupt();
       // On WebGPU the first replan compiles the shaders: do it now, not in
       // the first frames the player sees.
       const warmUpMs = choice.backend === 'webgpu' ? await pg.warmUp() : 0;
       const createMs = performance.now() - t1;
-      const contract = Playground.contract() as Contract;
+      const contract = glue.Playground.contract() as Contract;
       post({ type: 'ready', backend: choice.backend, note: choice.note, startup: { bootAt, initAt: performance.timeOrigin + t0, wasmMs, createMs, warmUpMs }, contract });
       break;
     }
@@ -128,6 +115,9 @@ async function handle(m: ToWorker) {
     }
     case 'bvh':
       if (pg) post({ type: 'bvh', text: pg.exportBvh(m.seconds) });
+      break;
+    case 'bench':
+      if (pg) post({ type: 'bench', report: JSON.parse(await pg.benchReplan(m.reps, m.guided)) });
       break;
     case 'loseDevice':
       // A test hook: what a GPU reset between two replans does (the loss

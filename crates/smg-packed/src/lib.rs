@@ -28,6 +28,19 @@ pub use gemm::{matmul, PackedMatrix};
 pub use kernels::Kernel;
 pub use models::{MdmPrepared, MdmWeights, PackedMdm, PackedTgm, TgmWeights};
 
+/// Threads the large products are split over: the rayon pool's with the
+/// `parallel` feature (natively, and in the page's threaded build), else 1.
+pub fn threads() -> usize {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::current_num_threads()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        1
+    }
+}
+
 /// Errors of the engine.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PackedError {

@@ -11,6 +11,18 @@ pub fn start() {
     console_error_panic_hook::set_once();
 }
 
+/// The threaded build's pool: `initThreadPool(n)` starts `n` Web Workers
+/// that share this module's memory, for the packed engine's row-split
+/// products (call it once, after `init`, before the first replan).
+#[cfg(target_feature = "atomics")]
+pub use wasm_bindgen_rayon::init_thread_pool;
+
+/// Threads the packed engine splits its products over (1 in the default build).
+#[wasm_bindgen(js_name = engineThreads)]
+pub fn engine_threads() -> u32 {
+    smg_packed::threads() as u32
+}
+
 /// The frame contract of [`Playground::contract`].
 #[derive(serde::Serialize)]
 #[serde(rename_all = "camelCase")]
@@ -42,6 +54,7 @@ impl ReplanInterrupt {
 async fn device_for(backend: &str) -> Result<(Device, String), JsError> {
     match backend {
         "cpu" => Ok((Device::flex(), "cpu".into())),
+        #[cfg(not(target_feature = "atomics"))]
         "webgpu" => {
             let dev = Device::wgpu_options().init_async().await.map_err(|e| {
                 JsError::new(&format!(
@@ -50,6 +63,10 @@ async fn device_for(backend: &str) -> Result<(Device, String), JsError> {
             })?;
             Ok((dev, "webgpu".into()))
         }
+        #[cfg(target_feature = "atomics")]
+        "webgpu" => Err(JsError::new(
+            "this is the threaded CPU build, which has no WebGPU backend; use the CPU backend",
+        )),
         other => Err(JsError::new(&format!(
             "unknown backend {other:?} (cpu or webgpu)"
         ))),

@@ -198,7 +198,8 @@ pub struct SessionStats {
     pub skill: String,
     /// Frames per plan now (k).
     pub replan_every: usize,
-    /// What runs the networks: `packed <kernel>` (the CPU engine) or `burn`.
+    /// What runs the networks: `packed <kernel>` (the CPU engine; `×n` when
+    /// its products are split over n threads) or `burn`.
     pub engine: String,
     /// Denoising steps per replan now.
     pub steps: usize,
@@ -699,9 +700,10 @@ impl Session {
 
     /// What runs the networks: `packed <kernel>` or `burn`.
     pub fn engine(&self) -> String {
-        match self.planner.packed_kernel() {
-            Some(k) => format!("packed {}", k.name()),
-            None => "burn".into(),
+        match (self.planner.packed_kernel(), smg_packed::threads()) {
+            (Some(k), 1) => format!("packed {}", k.name()),
+            (Some(k), n) => format!("packed {} ×{n}", k.name()),
+            (None, _) => "burn".into(),
         }
     }
 
