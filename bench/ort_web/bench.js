@@ -1,5 +1,5 @@
 // One replan = the TGM once + 8 MDM calls (batch 1), as in bench/ort_native.py.
-// ?engine=ort-wasm|ort-webgpu|smg-cpu|smg-webgpu|alternate|alternate-threads &threads=N &reps=N
+// ?engine=ort-wasm|ort-webgpu|smg-cpu|smg-threads|smg-webgpu|alternate|alternate-threads &threads=N &reps=N
 const params = new URLSearchParams(location.search);
 const engine = params.get('engine') ?? 'ort-wasm';
 const threads = Number(params.get('threads') ?? 1);
@@ -120,6 +120,17 @@ async function alternateThreadsBench() {
   return { engine, threads, crossOriginIsolated, smgEngine: smg.smgEngine, ...stats(a), smg: stats(b), ratio: stats(b.map((v, i) => v / a[i])).median, reps };
 }
 
+/** The threaded build alone, in a worker (no onnxruntime-web in the page). */
+async function smgThreadsBench() {
+  const smg = await smgWorker(2);
+  const times = [];
+  for (let i = 0; i < reps + 2; i++) {
+    const ms = await smg.replan();
+    if (i >= 2) times.push(ms);
+  }
+  return { engine, threads: 2, crossOriginIsolated, smgEngine: smg.smgEngine, median: stats(times).median, p90: stats(times).p90, reps };
+}
+
 async function smgBench() {
   const pg = await smgPlayground(engine === 'smg-webgpu' ? 'webgpu' : 'cpu');
   const unguided = JSON.parse(await pg.benchReplan(reps, false));
@@ -127,6 +138,6 @@ async function smgBench() {
   return { engine, threads: 1, crossOriginIsolated, median: unguided.medianMs, p90: unguided.p90Ms, guidedMedian: guided.medianMs, guidedP90: guided.p90Ms, detail: { unguided, guided }, reps };
 }
 
-(engine === 'alternate' ? alternateBench() : engine === 'alternate-threads' ? alternateThreadsBench() : engine.startsWith('ort') ? ortBench() : smgBench())
+(engine === 'alternate' ? alternateBench() : engine === 'alternate-threads' ? alternateThreadsBench() : engine === 'smg-threads' ? smgThreadsBench() : engine.startsWith('ort') ? ortBench() : smgBench())
   .then((r) => { window.__result = r; out.textContent = JSON.stringify(r, null, 1); })
   .catch((e) => { window.__result = { engine, error: String(e && e.stack || e) }; out.textContent = String(e); });

@@ -34,6 +34,7 @@ const runs = [
   ['ort-wasm', 1, 'onnxruntime-web wasm SIMD, 1 thread'],
   ['ort-wasm', 2, 'onnxruntime-web wasm SIMD, 2 threads (COOP/COEP)'],
   ['smg-cpu', 1, 'smg wasm, packed engine (SIMD128), 1 thread'],
+  ['smg-threads', 2, 'smg wasm threaded build, 2 threads, in a worker (guided, 8 steps)'],
   ['alternate', 1, 'alternating in one page: onnxruntime-web 1 thread (unguided) / smg wasm (guided)'],
   ['alternate-threads', 1, 'alternating in one page: onnxruntime-web 1 thread (unguided) / smg wasm threaded build, 2 threads, in a worker (guided)'],
   ['ort-webgpu', 1, 'onnxruntime-web WebGPU (SwiftShader)'],
