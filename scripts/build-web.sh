@@ -27,7 +27,7 @@ if [ "${SMG_THREADS:-1}" != 0 ] && cargo +nightly --version >/dev/null 2>&1 \
   printf "export * from './smg_wasm.js';\nexport { default } from './smg_wasm.js';\n" > pkg/threads/index.js
   echo '{ "available": true }' > pkg/threads/build.json
 else
-  echo "note: no nightly toolchain with rust-src: the page will play on one thread (rustup component add rust-src --toolchain nightly)"
+  echo "note: no threaded build (SMG_THREADS=0, or no nightly toolchain with rust-src: rustup component add rust-src --toolchain nightly): the page will play on one thread"
   printf "export const unavailable = true;\nexport default async function init() { throw new Error('this site was built without the threaded module'); }\nexport async function initThreadPool() {}\nexport class Playground {}\n" > pkg/threads/smg_wasm.js
   cp pkg/threads/smg_wasm.js pkg/threads/index.js
   : > pkg/threads/smg_wasm_bg.wasm   # never fetched (build.json says so); the page's import needs a file
