@@ -111,9 +111,14 @@ async function smgWorker(smgThreads) {
 async function alternateThreadsBench() {
   const sessions = await ortSessions();
   const smg = await smgWorker(2);
+  // ?gap=ms: an idle pause before each engine's replan (to see whether one disturbs the next).
+  const gap = Number(params.get('gap') ?? 0);
+  const idle = () => new Promise((r) => setTimeout(r, gap));
   const a = [], b = [];
   for (let i = 0; i < reps + 2; i++) {
+    if (gap) await idle();
     const ms = await ortReplan(sessions, i);
+    if (gap) await idle();
     const ours = await smg.replan();
     if (i >= 2) { a.push(ms); b.push(ours); }
   }

@@ -37,12 +37,13 @@ const runs = [
   ['smg-threads', 2, 'smg wasm threaded build, 2 threads, in a worker (guided, 8 steps)'],
   ['alternate', 1, 'alternating in one page: onnxruntime-web 1 thread (unguided) / smg wasm (guided)'],
   ['alternate-threads', 1, 'alternating in one page: onnxruntime-web 1 thread (unguided) / smg wasm threaded build, 2 threads, in a worker (guided)'],
+  ['alternate-threads', 1, 'the same with 200 ms idle before each replan', '&gap=200'],
   ['ort-webgpu', 1, 'onnxruntime-web WebGPU (SwiftShader)'],
   ['smg-webgpu', 1, 'smg wasm, burn-wgpu WebGPU (SwiftShader)'],
 ].filter(([e]) => !only || only.includes(e));
 
 console.log(`| engine (headless Chromium, this machine) | ms per replan, median / p90 | guided (2 of 8 steps), median / p90 |\n|---|---|---|`);
-for (const [engine, threads, label] of runs) {
+for (const [engine, threads, label, extra = ''] of runs) {
   const ctx = await chromium.launchPersistentContext(await mkdtemp(join(tmpdir(), 'smg-bench-')), {
     executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
     headless: true,
@@ -50,7 +51,7 @@ for (const [engine, threads, label] of runs) {
   });
   const page = await ctx.newPage();
   const slow = engine.endsWith('webgpu');
-  await page.goto(`${base}/bench/ort_web/index.html?engine=${engine}&threads=${threads}&reps=${slow ? 2 : reps}`);
+  await page.goto(`${base}/bench/ort_web/index.html?engine=${engine}&threads=${threads}&reps=${slow ? 2 : reps}${extra}`);
   await page.waitForFunction(() => window.__result, null, { timeout: 900000 });
   const r = await page.evaluate(() => window.__result);
   await ctx.close();
