@@ -492,6 +492,8 @@ async function main() {
   // after the other; the figures are printed (speed is benchmarked, not asserted).
   // Nothing else plays meanwhile (two cores: a page left open halves the figures).
   for (const open of ctx.pages()) await open.close();
+  // …and what the closed pages left (their workers, the GPU process) settles first.
+  await new Promise((r) => setTimeout(r, 3000));
   const threadsBuilt = JSON.parse(await readFile(join(repo, 'pkg', 'threads', 'build.json'), 'utf8')).available;
   const benchPage = async (path) => {
     const p = await ctx.newPage();
