@@ -515,10 +515,12 @@ async function main() {
   };
   const twoThreads = await benchPage('/');
   const oneThread = await benchPage('/single/');
-  const replanMs = (b) => (b.report ? `${b.report.medianMs.toFixed(0)} ms (p90 ${b.report.p90Ms.toFixed(0)})` : 'none');
+  // The pacing gives the faster page more denoising steps: compare per step too.
+  const perStep = (b) => (b.report?.stepsMs?.length ? b.report.stepsMs.reduce((x, y) => x + y, 0) / b.report.stepsMs.length : NaN);
+  const replanMs = (b) => (b.report ? `${b.report.medianMs.toFixed(0)} ms (p90 ${b.report.p90Ms.toFixed(0)}) with ${b.report.stepsMs?.length} steps, ${perStep(b).toFixed(1)} ms a step` : 'none');
   check(threadsBuilt ? 'cross-origin isolated, the page plans on two threads; not isolated, on one with a note' : 'without the threaded build the page plans on one thread with a note',
     (threadsBuilt ? /×2$/.test(twoThreads.engine) && /two threads/.test(twoThreads.note) : /built without/.test(twoThreads.note)) && !/×/.test(oneThread.engine) && /one thread/.test(oneThread.note) && !twoThreads.errors.length && !oneThread.errors.length && twoThreads.report && oneThread.report,
-    `isolated: engine ${twoThreads.engine}, replan ${replanMs(twoThreads)}; not isolated: engine ${oneThread.engine}, replan ${replanMs(oneThread)}; speed-up ${twoThreads.report && oneThread.report ? (oneThread.report.medianMs / twoThreads.report.medianMs).toFixed(2) : '–'}×; note "${oneThread.note.slice(0, 120)}"; errors ${JSON.stringify([...twoThreads.errors, ...oneThread.errors].slice(0, 2))}`);
+    `isolated: engine ${twoThreads.engine}, replan ${replanMs(twoThreads)}; not isolated: engine ${oneThread.engine}, replan ${replanMs(oneThread)}; speed-up per denoising step ${(perStep(oneThread) / perStep(twoThreads)).toFixed(2)}×; note "${oneThread.note.slice(0, 120)}"; errors ${JSON.stringify([...twoThreads.errors, ...oneThread.errors].slice(0, 2))}`);
 
   await writeFile(join(shots, 'e2e-report.json'), JSON.stringify({ date: new Date().toISOString(), results }, null, 2));
   await ctx.close();
