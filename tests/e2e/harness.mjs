@@ -99,3 +99,14 @@ export async function waitReady(page, timeoutMs = 120000) {
     await page.waitForTimeout(100);
   }
 }
+
+/** Waits (up to `seconds`) until the page has accepted `plans` plans: by then V8 has
+ *  tiered the wasm module up, so what follows measures behaviour, not start-up. */
+export async function waitTieredUp(page, plans = 4, seconds = 90) {
+  for (let i = 0; i < seconds; i++) {
+    const w = await state(page);
+    if ((w.stats?.counters.accepted ?? 0) >= plans || w.errors.length) return w;
+    await page.waitForTimeout(1000);
+  }
+  return state(page);
+}

@@ -5,7 +5,7 @@
 import { writeFile, mkdir, readFile } from 'node:fs/promises';
 import { existsSync } from 'node:fs';
 import { join } from 'node:path';
-import { repo, serve, launch, state, snap as snapTo, waitReady, STRICT_CSP } from './harness.mjs';
+import { repo, serve, launch, state, snap as snapTo, waitReady, waitTieredUp, STRICT_CSP } from './harness.mjs';
 import { turnLatency } from './latency.mjs';
 
 // Screenshots and the report go to an ignored folder; `UPDATE_DOCS=1` (or
@@ -40,11 +40,7 @@ async function main() {
   check('the page loads the weights and generates frames', s.ready && s.frames >= 0 && !s.errors.length, `first frame after ${Math.round(s.firstFrameMs)} ms in the page (${Date.now() - t0} ms from navigation); backend ${s.stats?.backend} (${s.stats?.engine}); start-up: worker running at ${Math.round(s.startup?.workerBootMs)} ms, module compiled and weights fetched (once per page) at ${Math.round(s.startup?.weightsMs)} ms, init at ${Math.round(s.startup?.initMs)} ms, then instantiation ${Math.round(s.startup?.wasmMs)} ms, session ${Math.round(s.startup?.createMs)} ms, ready at ${Math.round(s.startup?.readyMs)} ms, first 10 frames (with the first replan) ${Math.round(s.startup?.firstBatchMs)} ms; scene set-up on the page's thread ${Math.round(s.startup?.sceneMs)} ms; errors ${JSON.stringify(s.errors)}`);
   // Let V8 finish tiering up the wasm module (tens of seconds for 33 MB on two cores):
   // this test is about behaviour, start-up time is benchmarked elsewhere.
-  for (let i = 0; i < 90; i++) {
-    const w = await state(page);
-    if ((w.stats?.counters.accepted ?? 0) >= 4) break;
-    await page.waitForTimeout(1000);
-  }
+  await waitTieredUp(page);
   // 1b. A shot at a goal from 20 m straight on. The page starts with the
   // camera looking along −Z, at the goal whose line is at z = −52.5: hold ↑,
   // steer back onto the goal's axis with ← or → (the arrows are relative to
@@ -270,11 +266,7 @@ async function main() {
     page.on('pageerror', (e) => consoleErrors.push(String(e)));
     await page.goto(`${base}/index.html?seed=2&quality=low`);
     await waitReady(page);
-    for (let i = 0; i < 90; i++) {
-      const w = await state(page);
-      if ((w.stats?.counters.accepted ?? 0) >= 4) break;
-      await page.waitForTimeout(1000);
-    }
+    await waitTieredUp(page);
     await page.evaluate(() => document.querySelector('smg-playground').resetGaps());
     const keys = ['ArrowUp', 'ArrowDown', 'ArrowLeft', 'ArrowRight'];
     const mem = [];
@@ -501,11 +493,7 @@ async function main() {
     p.on('pageerror', (e) => errors.push(String(e)));
     await p.goto(`${base}${path}index.html?quality=low&seed=2`);
     const r = await waitReady(p, 90000);
-    for (let i = 0; i < 90 && r.ready; i++) {
-      const w = await state(p);
-      if ((w.stats?.counters.accepted ?? 0) >= 4) break;
-      await p.waitForTimeout(1000);
-    }
+    if (r.ready) await waitTieredUp(p);
     const note = await p.evaluate(() => document.querySelector('smg-playground').shadowRoot.querySelector('.note').textContent);
     const bench = (reps) => p.evaluate((n) => document.querySelector('smg-playground').benchReplan(n, true), reps);
     const report = r.ready ? (await bench(3), await bench(12)) : null;

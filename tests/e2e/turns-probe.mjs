@@ -4,7 +4,7 @@
 // Run: node tests/e2e/turns-probe.mjs
 import { writeFile, mkdir } from 'node:fs/promises';
 import { join } from 'node:path';
-import { repo, serve, launch, state, waitReady } from './harness.mjs';
+import { repo, serve, launch, waitReady, waitTieredUp } from './harness.mjs';
 import { turnLatency } from './latency.mjs';
 
 const { server, base } = await serve(join(repo, 'web', 'dist'));
@@ -13,11 +13,7 @@ const page = await ctx.newPage();
 await page.goto(`${base}/index.html?seed=1&quality=low`);
 await waitReady(page);
 // As the e2e: let V8 tier the module up first.
-for (let i = 0; i < 90; i++) {
-  const w = await state(page);
-  if ((w.stats?.counters.accepted ?? 0) >= 4) break;
-  await page.waitForTimeout(1000);
-}
+await waitTieredUp(page);
 await page.keyboard.down('ArrowUp');
 await page.waitForTimeout(3000);
 await page.keyboard.up('ArrowUp');

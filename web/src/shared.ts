@@ -4,7 +4,6 @@
 // cores for (one on a 2-core machine), so widgets on screen together take
 // turns instead of fighting over the CPU.
 import wasmUrl from '../../pkg/smg_wasm_bg.wasm?url';
-import threadsBuild from '../../pkg/threads/build.json';
 
 /** The bytes of both models and their manifests' SHA-256 (undefined when a manifest is missing). */
 export interface WeightFiles {
@@ -41,9 +40,9 @@ export function sharedModule(threads = false): Promise<WebAssembly.Module> {
   return p;
 }
 
-/** Where the threaded build's module is (a separate chunk: pages that do not use it never load it). */
+/** Where the threaded build's module is (a separate chunk: pages that do not use it never
+ *  load it; `chooseBackend` asks for it only where it was built). */
 async function threadsWasmUrl(): Promise<string> {
-  if (!(threadsBuild as { available: boolean }).available) throw new Error('this site was built without the threaded module');
   return (await import('../../pkg/threads/smg_wasm_bg.wasm?url')).default;
 }
 

@@ -17,12 +17,6 @@ pub fn start() {
 #[cfg(target_feature = "atomics")]
 pub use wasm_bindgen_rayon::init_thread_pool;
 
-/// Threads the packed engine splits its products over (1 in the default build).
-#[wasm_bindgen(js_name = engineThreads)]
-pub fn engine_threads() -> u32 {
-    smg_packed::threads() as u32
-}
-
 /// The frame contract of [`Playground::contract`].
 #[derive(serde::Serialize)]
 #[serde(rename_all = "camelCase")]
