@@ -231,6 +231,7 @@ export class SmgPlayground extends HTMLElement {
     const seed = this.integerParam('seed', params, 0) ?? 0;
     const steps = this.integerParam('steps', params, 1);
     const skillGuidance = this.numberParam('skill-guidance', params, 0, 8);
+    const footLock = this.onOffParam('foot-lock', params);
     // The module and the weights come from the page's shared cache: fetched
     // and compiled once however many widgets the page has.
     const progress = (file: string, loaded: number, total: number) => {
@@ -241,7 +242,7 @@ export class SmgPlayground extends HTMLElement {
     Promise.all([module, sharedWeights(base, progress)])
       .then(([{ choice, module }, weights]) => {
         this.loadMs = performance.now() - this.startedAt;
-        this.post({ type: 'init', module, weights, choice, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps, skillGuidance } });
+        this.post({ type: 'init', module, weights, choice, options: { seed, adaptiveReplan: true, adaptiveSteps: true, steps, skillGuidance, ...(footLock === undefined ? {} : { footLock }) } });
         // The first frames: the worker plans them right after the session exists.
         this.post({ type: 'need', count: 10 });
       })
@@ -256,6 +257,16 @@ export class SmgPlayground extends HTMLElement {
     const v = Number(raw);
     if (Number.isInteger(v) && v >= min) return v;
     this.warnings.push(`${name} "${raw}" is not a whole number ≥ ${min}: using the default`);
+    return undefined;
+  }
+
+  /** An on/off attribute or URL parameter; undefined (the default) when absent or not understood. */
+  private onOffParam(name: string, params: URLSearchParams): boolean | undefined {
+    const raw = this.getAttribute(name) ?? params.get(name);
+    if (raw === null || raw === '') return undefined;
+    if (raw === 'on') return true;
+    if (raw === 'off') return false;
+    this.warnings.push(`${name} "${raw}" is not on or off: using the default`);
     return undefined;
   }
 

@@ -85,6 +85,7 @@ pub fn run(
             seed: 1,
             grad_clip: 1.0,
             event_lead_frames: None,
+            onset_oversample: None,
         },
         loss: MdmLossWeights::official(),
     };

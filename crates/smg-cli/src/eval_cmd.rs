@@ -53,6 +53,10 @@ pub struct EvalArgs {
     /// (`inf` switches the rule off, so a shot is the model's own; default: the runtime's).
     #[arg(long)]
     pub strike_foot_speed: Option<f32>,
+    /// Foot locking (planted feet held by leg IK) in every diffusion row
+    /// (default: the runtime's, on; motion matching always locks).
+    #[arg(long)]
+    pub foot_lock: Option<bool>,
 }
 
 /// Table 5's row without the shoot-strike rule.
@@ -153,6 +157,9 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             anyhow::bail!("--strike-foot-speed {speed}: must be a positive speed in m/s or inf");
         }
         rules.shot.foot_speed_mps = speed;
+    }
+    if let Some(on) = a.foot_lock {
+        rules.foot_lock.enabled = on;
     }
     // One evaluated row of a method, timed on stderr.
     let timed = |name: &str, method: &Method| -> Row {
@@ -296,6 +303,17 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             shot: smg_runtime::ShotOptions {
                 foot_speed_mps: f32::INFINITY,
                 ..rules.shot
+            },
+            ..rules
+        },
+    )?);
+    rule_rows.push(row_with(
+        "w/o foot locking",
+        base,
+        ControllerOptions {
+            foot_lock: smg_runtime::FootLockOptions {
+                enabled: false,
+                ..rules.foot_lock
             },
             ..rules
         },

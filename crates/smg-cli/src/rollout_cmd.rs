@@ -55,6 +55,9 @@ pub struct RolloutArgs {
     /// Backend: flex (CPU).
     #[arg(long, default_value = "flex")]
     pub backend: String,
+    /// Foot locking (planted feet held by leg IK).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub foot_lock: bool,
 }
 
 /// Reads a manifest's SHA-256 if there is one.
@@ -143,6 +146,10 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
             replan_every: a.replan_every,
             seed: a.seed,
             record_seconds: a.seconds + 1.0,
+            foot_lock: smg_runtime::FootLockOptions {
+                enabled: a.foot_lock,
+                ..Default::default()
+            },
             ..Default::default()
         },
     );

@@ -11,6 +11,7 @@
 pub mod contact;
 pub mod fk;
 pub mod frame;
+pub mod ik;
 pub mod mutate;
 pub mod normalize;
 pub mod rng;

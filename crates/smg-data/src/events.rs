@@ -61,6 +61,24 @@ pub fn keeps_window(start: usize, onset: Option<usize>, lead_frames: usize) -> b
     }
 }
 
+/// Frames after an event's onset within which a window's future may begin
+/// and still count as starting the event ([`starts_event`]).
+pub const ONSET_TAIL_FRAMES: usize = 4;
+
+/// Whether a window starting at `start` has its future begin within
+/// `lead_frames` before and [`ONSET_TAIL_FRAMES`] after the event's onset:
+/// the windows that teach the model to start the event from a past that does
+/// not show it yet.
+pub fn starts_event(start: usize, onset: Option<usize>, lead_frames: usize) -> bool {
+    match onset {
+        Some(onset) => {
+            let future = start + PAST_FRAMES;
+            future + lead_frames >= onset && future <= onset + ONSET_TAIL_FRAMES
+        }
+        None => false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,7 +4,7 @@ use smg_core::frame::{FRAME_DIM, NET_FRAME_DIM};
 use smg_core::trajectory::TRAJ_DIM;
 use smg_core::{NormStats, Rng, FUTURE_FRAMES, PAST_FRAMES};
 use smg_data::dataset::{Dataset, Split};
-use smg_data::events::{event_onset, keeps_window};
+use smg_data::events::{event_onset, keeps_window, starts_event};
 use smg_data::windows::{window, window_starts};
 
 /// Which windows a split offers: (clip index, start frame).
@@ -38,6 +38,29 @@ impl WindowIndex {
         self
     }
 
+    /// Each window whose future begins at an event's onset (up to
+    /// `lead_frames` before it, [`smg_data::events::starts_event`]) appears
+    /// `copies` times in all, so that batches hold more of the moments a key
+    /// press starts a shot or a celebration; unchanged when `oversample` is
+    /// `None` or the copies are 1.
+    pub fn oversample_onsets(mut self, ds: &Dataset, oversample: Option<OnsetOversample>) -> Self {
+        let Some(o) = oversample else { return self };
+        if o.copies <= 1 {
+            return self;
+        }
+        let onsets: Vec<Option<usize>> = ds.clips.iter().map(event_onset).collect();
+        let extra: Vec<(usize, usize)> = self
+            .entries
+            .iter()
+            .filter(|&&(clip, start)| starts_event(start, onsets[clip], o.lead_frames))
+            .copied()
+            .collect();
+        for _ in 1..o.copies {
+            self.entries.extend_from_slice(&extra);
+        }
+        self
+    }
+
     /// Number of windows.
     pub fn len(&self) -> usize {
         self.entries.len()
@@ -62,6 +85,20 @@ impl WindowIndex {
             .map(|i| self.entries[i * self.entries.len() / n])
             .collect()
     }
+}
+
+/// How [`WindowIndex::oversample_onsets`] repeats the windows at an event's onset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct OnsetOversample {
+    /// Copies of each onset window in all (1 leaves the index as it is).
+    pub copies: usize,
+    /// How many frames before the onset a window's future may begin.
+    #[serde(default = "default_onset_lead_frames")]
+    pub lead_frames: usize,
+}
+
+fn default_onset_lead_frames() -> usize {
+    8
 }
 
 /// A normalised batch in row-major host memory.
@@ -148,8 +185,7 @@ mod tests {
     use smg_core::Skill;
     use smg_data::synth::{generate_clip, ClipSpec};
 
-    #[test]
-    fn near_events_drops_only_the_lead_in_of_event_clips() {
+    fn shot_dribble_celebration() -> Dataset {
         let clips: Vec<_> = [Skill::Shoot, Skill::Dribble, Skill::Celebrate]
             .into_iter()
             .enumerate()
@@ -166,6 +202,40 @@ mod tests {
             .collect();
         let mut ds = Dataset::build(clips, 3, "test".into()).expect("a valid dataset");
         ds.split = vec![Split::Train; 3];
+        ds
+    }
+
+    #[test]
+    fn oversampling_repeats_only_the_windows_at_an_onset() {
+        let ds = shot_dribble_celebration();
+        let all = WindowIndex::new(&ds, Split::Train, 1);
+        let once = OnsetOversample {
+            copies: 1,
+            lead_frames: 8,
+        };
+        assert_eq!(all.clone().oversample_onsets(&ds, Some(once)), all);
+        let more = all
+            .clone()
+            .oversample_onsets(&ds, Some(OnsetOversample { copies: 4, ..once }));
+        let count =
+            |idx: &WindowIndex, clip: usize| idx.entries.iter().filter(|e| e.0 == clip).count();
+        assert_eq!(count(&more, 1), count(&all, 1), "a dribble has no onset");
+        // The shot's onset windows: futures from 8 frames before to 4 after.
+        let onset = event_onset(&ds.clips[0]).expect("the shot has an onset");
+        let at_onset = 8 + smg_data::events::ONSET_TAIL_FRAMES + 1;
+        assert_eq!(count(&more, 0), count(&all, 0) + 3 * at_onset);
+        assert!(more.entries[all.len()..]
+            .iter()
+            .all(|&(c, st)| c != 0 || st + PAST_FRAMES + 8 >= onset));
+        assert!(
+            count(&more, 2) > count(&all, 2),
+            "the celebration's onset repeats"
+        );
+    }
+
+    #[test]
+    fn near_events_drops_only_the_lead_in_of_event_clips() {
+        let ds = shot_dribble_celebration();
         let all = WindowIndex::new(&ds, Split::Train, 1);
         assert_eq!(all.clone().near_events(&ds, None), all);
         let near = all.clone().near_events(&ds, Some(6));

@@ -50,6 +50,11 @@ pub struct OptimSchedule {
     /// every window. The held-out windows are never filtered.
     #[serde(default)]
     pub event_lead_frames: Option<usize>,
+    /// Repeat the training windows at an event's onset
+    /// ([`crate::batch::WindowIndex::oversample_onsets`]); `None` keeps
+    /// every window once. The held-out windows are never repeated.
+    #[serde(default)]
+    pub onset_oversample: Option<crate::batch::OnsetOversample>,
 }
 
 /// Training configuration of the trajectory model.
@@ -398,8 +403,9 @@ macro_rules! training_loop {
     ($model:ident, $ds:ident, $opt:expr, $device:ident, $observer:ident, $progress:ident, $ema:ident, $kind:expr, $meta:expr, $loss:expr, $eval:expr, $fresh:expr) => {{
         let o: &OptimSchedule = $opt;
         let ad = $device.clone().autodiff();
-        let train_idx =
-            WindowIndex::new($ds, Split::Train, o.stride).near_events($ds, o.event_lead_frames);
+        let train_idx = WindowIndex::new($ds, Split::Train, o.stride)
+            .near_events($ds, o.event_lead_frames)
+            .oversample_onsets($ds, o.onset_oversample);
         let test_idx = WindowIndex::new($ds, Split::Test, o.stride.max(5));
         if train_idx.is_empty() {
             return Err(TrainError::NoWindows("training"));

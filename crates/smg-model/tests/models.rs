@@ -112,6 +112,7 @@ fn schedule(steps: usize) -> OptimSchedule {
         seed: 5,
         grad_clip: 1.0,
         event_lead_frames: None,
+        onset_oversample: None,
     }
 }
 

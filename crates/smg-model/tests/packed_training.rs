@@ -66,6 +66,7 @@ fn mdm_train_config(model: MdmConfig, steps: usize) -> MdmTrainConfig {
             seed: 9,
             grad_clip: 1.0,
             event_lead_frames: None,
+            onset_oversample: None,
         },
         loss: MdmLossWeights::official(),
     }

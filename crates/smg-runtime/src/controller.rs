@@ -8,6 +8,7 @@
 //! a replan can run synchronously ([`Controller::step_blocking`]), as an
 //! async task, or in a Web Worker while frames keep playing.
 
+use crate::foot_lock::{FootLock, FootLockOptions};
 use crate::inertialize::{BlendState, Decay3, Inertializer, BLEND_TIME_S};
 use crate::input::{ControlInput, InputState};
 use crate::plan::{Plan, PlanRejection, PlannedFrame};
@@ -70,6 +71,8 @@ pub struct ControllerOptions {
     /// Turning the plan in play towards the arrows until a plan made with
     /// them arrives ([`crate::steer`]).
     pub steer: SteerOptions,
+    /// Holding planted feet in place ([`crate::foot_lock`]). Default on.
+    pub foot_lock: FootLockOptions,
 }
 
 impl Default for ControllerOptions {
@@ -87,6 +90,7 @@ impl Default for ControllerOptions {
             acquire_radius_m: 0.75,
             ground_contact: true,
             steer: SteerOptions::default(),
+            foot_lock: FootLockOptions::default(),
         }
     }
 }
@@ -253,6 +257,8 @@ pub struct Controller {
     in_goal_s: f32,
     /// Metres the body is lifted to keep its joints above the ground.
     ground_lift: f32,
+    /// Which feet are held where they planted.
+    foot_lock: FootLock,
 }
 
 /// Seconds a scored ball rests in the net before a new one is placed at the
@@ -330,6 +336,7 @@ impl Controller {
             ball_free_s: 0.0,
             in_goal_s: 0.0,
             ground_lift: 0.0,
+            foot_lock: FootLock::default(),
             origin: DVec2::ZERO,
             frame: 0,
             counters: Counters::default(),
@@ -719,6 +726,19 @@ impl Controller {
         };
         self.joints = joints;
         self.history.push_back(state.clone());
+        // Foot locking changes what is played, not what the model sees: the
+        // next plan's past stays the model's own motion (locked pasts, tried
+        // first, slid more: 0.46 against 0.35 on `smg eval`).
+        let (state, joints) = if self.options.foot_lock.enabled {
+            let mut shown = state;
+            let global =
+                self.foot_lock
+                    .apply(&self.options.foot_lock, &self.skeleton, &mut shown.pose, DT);
+            (shown, global.positions)
+        } else {
+            self.foot_lock = FootLock::default();
+            (state, joints)
+        };
         while self.history.len() > PAST_FRAMES {
             self.history.pop_front();
         }
@@ -914,6 +934,7 @@ impl Controller {
         for j in self.joints.iter_mut() {
             *j -= shift;
         }
+        self.foot_lock.shift(shift);
         self.ball.state.position -= shift;
         if let Some(p) = &mut self.plan {
             shift_plan(&mut p.plan, shift);
@@ -969,6 +990,82 @@ mod tests {
         assert_eq!(c.counters.ball_returns, 1, "a new ball at the feet");
         let feet = c.history.back().unwrap().pose.root;
         assert!(horizontal_distance(c.ball.state.position, feet) < 1.0);
+    }
+
+    /// Plays 20 frames of a plan that glides the start pose forward at
+    /// 1 m/s (every foot slides), with or without foot locking; gives the
+    /// played left toes and the next plan's request.
+    fn glide(lock: bool) -> (Vec<Vec3>, PlanRequest) {
+        let mut c = Controller::new(
+            &StartMotion::standing(),
+            Skeleton::reference(),
+            ControllerOptions {
+                foot_lock: FootLockOptions {
+                    enabled: lock,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+        );
+        let mut start = c.history.back().expect("a past").pose.clone();
+        // The left toe 5 mm above its standing height.
+        let toe =
+            forward_kinematics(&c.skeleton, &start).positions[smg_core::skeleton::joint::L_FOOT];
+        start.root.y += c.skeleton.foot_height() + 0.005 - toe.y;
+        let frames = (1..=FUTURE_FRAMES)
+            .map(|i| {
+                let mut pose = start.clone();
+                pose.root.z += i as f32 * DT;
+                PlannedFrame {
+                    pose,
+                    ball: BallEstimate::Free,
+                    ball_velocity: Vec3::ZERO,
+                    ball_rotation: Quat::IDENTITY,
+                    control_weight: 0.0,
+                }
+            })
+            .collect();
+        let plan = Plan {
+            first_frame: c.next_frame(),
+            frames,
+            trajectory: Vec::new(),
+            timings: Default::default(),
+        };
+        c.accept(plan).expect("a plausible plan");
+        let toes = (0..20)
+            .map(|_| c.advance().joints[smg_core::skeleton::joint::L_FOOT])
+            .collect();
+        (toes, c.plan_request())
+    }
+
+    #[test]
+    fn foot_locking_holds_a_sliding_foot_and_leaves_the_models_past_alone() {
+        let slide = |toes: &[Vec3]| -> f32 {
+            toes.windows(2)
+                .map(|w| horizontal_distance(w[1], w[0]))
+                .sum()
+        };
+        let (free, free_request) = glide(false);
+        let (held, held_request) = glide(true);
+        // Held until the body is 0.2 m past it, released, planted again.
+        let still = held
+            .windows(2)
+            .filter(|w| horizontal_distance(w[1], w[0]) < 5e-3)
+            .count();
+        assert!(
+            still >= 6,
+            "the toe stood (within 5 mm a frame) on {still} of 19 frames"
+        );
+        assert!(
+            slide(&held) < 0.7 * slide(&free),
+            "the toe slid {} m with foot locking, {} m without",
+            slide(&held),
+            slide(&free)
+        );
+        assert_eq!(
+            held_request, free_request,
+            "the next plan sees the model's own motion either way"
+        );
     }
 
     #[test]

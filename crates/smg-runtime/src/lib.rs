@@ -11,6 +11,7 @@
 //! * [`planner`]: one replan on any burn device, as an `async fn`;
 //! * [`plan`]: planned frames and the safety check;
 //! * [`inertialize`]: blending each new plan in;
+//! * [`foot_lock`]: holding planted feet in place (two-bone IK);
 //! * [`steer`]: turning a plan made before the arrows changed, until the next one;
 //! * [`controller`]: playing frames at 30 Hz, the ball handoff, recentring;
 //! * [`bvh`] and [`script`]: export and timed input for headless rollouts;
@@ -18,6 +19,7 @@
 
 pub mod bvh;
 pub mod controller;
+pub mod foot_lock;
 pub mod guidance;
 pub mod hfte;
 pub mod inertialize;
@@ -30,6 +32,7 @@ pub mod start;
 pub mod steer;
 
 pub use controller::{Controller, ControllerOptions, Counters, PlayedFrame, ShotOptions};
+pub use foot_lock::FootLockOptions;
 pub use guidance::{GradientVariant, GuidanceOptions, GuidanceSchedule};
 pub use input::{ControlInput, Direction8};
 pub use plan::Plan;

@@ -45,6 +45,8 @@ pub struct SessionOptions {
     /// Classifier-free guidance scale on the skill (`smg_runtime::SkillGuidance`;
     /// 1 is off, the default; 0–8), for a motion model trained with skill dropout.
     pub skill_guidance: Option<f32>,
+    /// Hold planted feet in place by leg IK (`smg_runtime::foot_lock`); default on.
+    pub foot_lock: bool,
     /// Expected SHA-256 of the trajectory weights (from the manifest).
     pub tgm_sha256: Option<String>,
     /// Expected SHA-256 of the motion weights.
@@ -63,6 +65,7 @@ impl Default for SessionOptions {
             gradient: None,
             use_tgm: true,
             skill_guidance: None,
+            foot_lock: true,
             tgm_sha256: None,
             mdm_sha256: None,
         }
@@ -410,6 +413,10 @@ impl Session {
             ControllerOptions {
                 replan_every: k,
                 seed: options.seed,
+                foot_lock: smg_runtime::FootLockOptions {
+                    enabled: options.foot_lock,
+                    ..Default::default()
+                },
                 ..Default::default()
             },
         );
