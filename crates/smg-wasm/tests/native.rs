@@ -413,3 +413,29 @@ fn switching_the_backend_mid_session_plays_on_from_the_frame_reached() {
         .is_err());
     assert_eq!(s.stats().backend, "webgpu");
 }
+
+#[test]
+fn foot_locking_can_be_switched_off_by_the_page() {
+    let options: SessionOptions =
+        serde_json::from_str(r#"{"footLock": false}"#).expect("camelCase options");
+    assert!(!options.foot_lock);
+    assert!(
+        SessionOptions::default().foot_lock,
+        "on unless the page says off"
+    );
+    let run = |options: &SessionOptions| -> Vec<FrameOut> {
+        let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+        let mut s = Session::new(&t, &m, options, &Device::flex(), "cpu").unwrap();
+        s.set_input("right", "dribble").unwrap();
+        futures_lite::future::block_on(s.advance(60)).unwrap()
+    };
+    let (locked, free) = (run(&SessionOptions::default()), run(&options));
+    // Same plans (the model sees its own motion either way): the pelvis agrees,
+    // the feet do not.
+    let pelvis = |f: &FrameOut| [f.joints[0], f.joints[1], f.joints[2]];
+    assert!(locked
+        .iter()
+        .zip(&free)
+        .all(|(a, b)| pelvis(a) == pelvis(b)));
+    assert!(locked.iter().zip(&free).any(|(a, b)| a.joints != b.joints));
+}
