@@ -736,7 +736,6 @@ impl Controller {
                     .apply(&self.options.foot_lock, &self.skeleton, &mut shown.pose, DT);
             (shown, global.positions)
         } else {
-            self.foot_lock = FootLock::default();
             (state, joints)
         };
         while self.history.len() > PAST_FRAMES {
