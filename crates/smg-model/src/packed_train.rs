@@ -533,7 +533,7 @@ fn adamw_for(o: &OptimSchedule, net: &TokenNet) -> AdamW {
 }
 
 /// A burn model the CPU trainer trains: to and from a [`TokenNet`].
-trait TokenModel: burn::module::Module + Sized {
+trait TokenModel: burn::module::Module + burn::module::ModuleDisplay + Sized {
     fn to_net(&self, dropout: f64) -> Result<TokenNet, PackedError>;
     fn with_net(self, net: &TokenNet, device: &Device) -> Result<Self, WeightsError>;
 }
@@ -578,13 +578,8 @@ impl<C: serde::Serialize + serde::de::DeserializeOwned, M: TokenModel> PackedRun
         observer: &mut dyn TrainObserver,
         step_fn: &StepFn<'_>,
     ) -> Result<(M, Progress), TrainError> {
-        let (model, ema, mut progress) = start::<_, C>(
-            (self.fresh)(ad),
-            self.kind,
-            resume,
-            self.optim.ema_decay,
-            ad,
-        )?;
+        let (model, ema, mut progress) =
+            start::<_, C>((self.fresh)(ad), self.kind, resume, self.optim.ema_decay)?;
         let mut net = model.to_net(self.dropout).map_err(packed_err)?;
         let mut ema_net = ema
             .apply((self.fresh)(device), device)

@@ -5,7 +5,9 @@
 use crate::batch::{make_batch, HostBatch, WindowIndex};
 use crate::losses::{mdm_loss, norm_tensors, tgm_loss, MdmLossWeights};
 use crate::tokens::{one_hot, tensor2, tensor3};
-use crate::weights::{assign, parameters, save, ModelKind, Precision, WeightsMeta};
+use crate::weights::{
+    assign, load_parameters, parameters, read, save, ModelKind, Precision, WeightsMeta,
+};
 use crate::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
 use burn::module::Module;
 use burn::optim::grad_clipping::GradientClippingConfig;
@@ -139,10 +141,6 @@ impl Ema {
                 .map(|(p, s, d)| (p, (s, d)))
                 .collect(),
         }
-    }
-    /// From saved parameters.
-    pub fn from_params(params: HashMap<String, (Vec<usize>, Vec<f32>)>, decay: f32) -> Self {
-        Ema { decay, params }
     }
     /// Folds in the module's current parameters as `every` steps' worth of decay.
     pub fn update<M: Module>(&mut self, module: &M, every: usize) {
@@ -492,19 +490,17 @@ macro_rules! training_loop {
 
 /// The model, EMA and progress to start from: fresh, or a checkpoint's
 /// (weights and EMA checked against `fresh`'s parameters and `kind`).
-pub(crate) fn start<M: Module, C: serde::de::DeserializeOwned>(
+pub(crate) fn start<M: Module + burn::module::ModuleDisplay, C: serde::de::DeserializeOwned>(
     fresh: M,
     kind: ModelKind,
     resume: Option<Resume>,
     decay: f32,
-    device: &Device,
 ) -> Result<(M, Ema, Progress), TrainError> {
     match resume {
         Some(r) => {
-            let current: crate::weights::Parsed<C> = crate::weights::parse(r.model, kind, None)?;
-            let ema: crate::weights::Parsed<C> = crate::weights::parse(r.ema, kind, None)?;
-            let model = assign(fresh, current.params, device)?;
-            Ok((model, Ema::from_params(ema.params, decay), r.progress))
+            let load = |bytes, fresh| load_parameters(fresh, &mut read::<C>(bytes, kind, None)?.1);
+            let ema = Ema::new(&load(r.ema, fresh.clone())?, decay);
+            Ok((load(r.model, fresh)?, ema, r.progress))
         }
         None => {
             let ema = Ema::new(&fresh, decay);
@@ -535,7 +531,6 @@ pub fn train_tgm(
         ModelKind::Tgm,
         resume,
         cfg.optim.ema_decay,
-        &ad,
     )?;
     let loss = |m: &Tgm, b: &HostBatch, rng: &mut Rng, dev: &Device, _train: bool| {
         tgm_batch_loss(m, b, rng, dev)
@@ -590,7 +585,6 @@ pub fn train_mdm(
         ModelKind::Mdm,
         resume,
         cfg.optim.ema_decay,
-        &ad,
     )?;
     let loss = |m: &Mdm, b: &HostBatch, rng: &mut Rng, dev: &Device, train: bool| {
         mdm_batch_loss(

@@ -1,12 +1,19 @@
 //! Weight files: one safetensors file per model with every parameter (f16
 //! by default), the model kind and configuration, and the normalisation
-//! statistics it was trained with. Loading from a byte slice (for wasm)
-//! validates the SHA-256 (when the manifest's is given), the container, the
-//! model kind, and every parameter's presence and shape.
+//! statistics it was trained with. burn-store writes and applies the
+//! tensors (paths, casts, shapes, missing and left-over parameters); this
+//! module adds the project's own checks on top: the SHA-256 (when the
+//! manifest's is given), the model kind, finite values and the
+//! normalisation. Loading works from a byte slice, as the browser needs.
 
-use burn::module::{Module, ModuleMapper, ModuleVisitor, Param};
+use burn::module::{Module, ModuleDisplay, Param};
+use burn::store::burn_pack::Tensor as PackTensor;
+use burn::store::{
+    bridge, ApplyError, ApplyResult, FloatCastAdapter, ModuleAdapter, ModuleContext,
+    ModuleSnapshot, ModuleStore, SafetensorsStore, SafetensorsStoreError,
+};
 use burn::tensor::{DType, Device, Tensor, TensorData};
-use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use safetensors::tensor::SafeTensors;
 use serde::{de::DeserializeOwned, Serialize};
 use sha2::{Digest, Sha256};
 use smg_core::NormStats;
@@ -94,104 +101,73 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
-struct Collect {
-    path: Vec<String>,
-    out: Vec<(String, TensorData)>,
-}
-
-impl ModuleVisitor for Collect {
-    fn enter_module(&mut self, name: &str, _container_type: &str) {
-        self.path.push(name.to_string());
-    }
-    fn exit_module(&mut self, _name: &str, _container_type: &str) {
-        self.path.pop();
-    }
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        self.out.push((
-            self.path.join("."),
-            param.transform_for_save().val().into_data(),
-        ));
-    }
-}
-
 /// Every float parameter of a module by path, as f32 host data.
 pub fn parameters<M: Module>(module: &M) -> Vec<(String, Vec<usize>, Vec<f32>)> {
-    let mut c = Collect {
-        path: Vec::new(),
-        out: Vec::new(),
-    };
-    module.visit(&mut c);
-    c.out
+    module
+        .collect(None, None, false)
         .into_iter()
-        .map(|(p, d)| {
-            let shape = d.shape().to_vec();
-            let data = d.convert::<f32>().try_to_vec::<f32>().unwrap_or_default();
-            (p, shape, data)
+        .map(|t| {
+            let name = t.name.clone();
+            let data = bridge::into_data(t).map(|d| d.convert::<f32>());
+            let (shape, values) = match data {
+                Ok(d) => (
+                    d.shape().to_vec(),
+                    d.try_into_vec::<f32>().unwrap_or_default(),
+                ),
+                Err(_) => (Vec::new(), Vec::new()),
+            };
+            (name, shape, values)
         })
         .collect()
 }
 
-struct Assign<'a> {
-    path: Vec<String>,
-    tensors: HashMap<String, (Vec<usize>, Vec<f32>)>,
-    device: &'a Device,
-    error: Option<WeightsError>,
-}
-
-impl ModuleMapper for Assign<'_> {
-    fn enter_module(&mut self, name: &str, _container_type: &str) {
-        self.path.push(name.to_string());
-    }
-    fn exit_module(&mut self, _name: &str, _container_type: &str) {
-        self.path.pop();
-    }
-    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
-        let name = self.path.join(".");
-        let expected = param.lazy_shape().to_vec();
-        match self.tensors.remove(&name) {
-            None => {
-                self.error.get_or_insert(WeightsError::Missing(name));
-                param
-            }
-            Some((shape, _)) if shape != expected => {
-                self.error.get_or_insert(WeightsError::Shape {
-                    name,
-                    got: shape,
-                    expected,
-                });
-                param
-            }
-            Some((shape, data)) => {
-                let t =
-                    Tensor::<D>::from_data(TensorData::new(data, shape), (self.device, DType::F32));
-                let id = param.id;
-                param.transform_for_load(t, id)
-            }
-        }
-    }
-}
-
 /// Overwrites a module's parameters with named host tensors, checking that
 /// every parameter is present with the right shape and nothing is left over.
+/// Each tensor goes to the device of the parameter it replaces (`_device` is
+/// kept so that callers name where the module lives).
 pub fn assign<M: Module>(
-    module: M,
+    mut module: M,
     tensors: HashMap<String, (Vec<usize>, Vec<f32>)>,
-    device: &Device,
+    _device: &Device,
 ) -> Result<M, WeightsError> {
-    let mut a = Assign {
-        path: Vec::new(),
-        tensors,
-        device,
-        error: None,
-    };
-    let m = module.map(&mut a);
-    if let Some(e) = a.error {
-        return Err(e);
+    let tensors = tensors
+        .into_iter()
+        .map(|(name, (shape, data))| bridge::from_data(TensorData::new(data, shape), name, None))
+        .collect();
+    checked(module.apply(tensors, None, None, false), "")?;
+    Ok(module)
+}
+
+/// The first problem an application of tensors reports, if any; tensors
+/// whose path starts with `extra` may be left over.
+fn checked(result: ApplyResult, extra: &str) -> Result<(), WeightsError> {
+    if let Some(e) = result.errors.into_iter().next() {
+        return Err(match e {
+            ApplyError::ShapeMismatch {
+                path,
+                expected,
+                found,
+            } => WeightsError::Shape {
+                name: path,
+                got: found.to_vec(),
+                expected: expected.to_vec(),
+            },
+            other => WeightsError::Container(other.to_string()),
+        });
     }
-    if let Some(first) = a.tensors.keys().min().cloned() {
-        return Err(WeightsError::Unused(a.tensors.len(), first));
+    if let Some((path, _)) = result.missing.into_iter().min() {
+        return Err(WeightsError::Missing(path));
     }
-    Ok(m)
+    let mut unused: Vec<String> = result
+        .unused
+        .into_iter()
+        .filter(|p| extra.is_empty() || !p.starts_with(extra))
+        .collect();
+    unused.sort();
+    match unused.first() {
+        Some(first) => Err(WeightsError::Unused(unused.len(), first.clone())),
+        None => Ok(()),
+    }
 }
 
 /// What a weights file holds besides the parameters.
@@ -207,82 +183,95 @@ pub struct WeightsMeta<C> {
     pub provenance: String,
 }
 
-fn f16_bytes(v: &[f32]) -> Vec<u8> {
-    v.iter()
-        .flat_map(|x| half::f16::from_f32(*x).to_le_bytes())
-        .collect()
+/// A model with its normalisation as the file lays them out: `param.*`
+/// (stored at the chosen precision) and `norm.{motion,traj}.{mean,std}`
+/// (always f32).
+#[derive(Module, Debug)]
+struct Stored<M> {
+    param: M,
+    norm: Option<StoredNorms>,
 }
 
-fn f32_bytes(v: &[f32]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+#[derive(Module, Debug)]
+struct StoredNorms {
+    motion: StoredStats,
+    traj: StoredStats,
+}
+
+#[derive(Module, Debug)]
+struct StoredStats {
+    mean: Param<Tensor<1>>,
+    std: Param<Tensor<1>>,
+}
+
+impl StoredStats {
+    fn new(s: &NormStats, device: &Device) -> Self {
+        let param = |v: &[f32]| Param::from_data(TensorData::new(v.to_vec(), [v.len()]), device);
+        StoredStats {
+            mean: param(&s.mean),
+            std: param(&s.std),
+        }
+    }
+}
+
+/// Casts the model's parameters (not the normalisation) to the file's precision.
+#[derive(Clone)]
+struct ParamsTo(DType);
+
+impl ModuleAdapter for ParamsTo {
+    fn adapt(&self, tensor: PackTensor, ctx: ModuleContext<'_>) -> PackTensor {
+        match tensor.name.starts_with("param.") {
+            true => FloatCastAdapter::to(self.0).adapt(tensor, ctx),
+            false => tensor,
+        }
+    }
+    fn clone_box(&self) -> Box<dyn ModuleAdapter> {
+        Box::new(self.clone())
+    }
 }
 
 /// Serialises a module with its metadata.
-pub fn save<M: Module, C: Serialize>(
+pub fn save<M: Module + ModuleDisplay, C: Serialize>(
     module: &M,
     kind: ModelKind,
     meta: &WeightsMeta<C>,
     precision: Precision,
 ) -> Result<Vec<u8>, WeightsError> {
-    let params = parameters(module);
-    let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = params
-        .into_iter()
-        .map(|(p, shape, data)| match precision {
-            Precision::F16 => (format!("param.{p}"), Dtype::F16, shape, f16_bytes(&data)),
-            Precision::F32 => (format!("param.{p}"), Dtype::F32, shape, f32_bytes(&data)),
-        })
-        .collect();
-    for (name, s) in [
-        ("norm.motion", &meta.motion_norm),
-        ("norm.traj", &meta.traj_norm),
-    ] {
-        owned.push((
-            format!("{name}.mean"),
-            Dtype::F32,
-            vec![s.mean.len()],
-            f32_bytes(&s.mean),
-        ));
-        owned.push((
-            format!("{name}.std"),
-            Dtype::F32,
-            vec![s.std.len()],
-            f32_bytes(&s.std),
-        ));
-    }
-    let views: Vec<(String, TensorView)> = owned
-        .iter()
-        .map(|(n, d, s, b)| {
-            TensorView::new(*d, s.clone(), b)
-                .map(|v| (n.clone(), v))
-                .map_err(|e| WeightsError::Container(e.to_string()))
-        })
-        .collect::<Result<_, _>>()?;
-    let mut info = HashMap::new();
-    info.insert("format".to_string(), "smg-weights".to_string());
-    info.insert("model".to_string(), kind.name().to_string());
-    info.insert(
-        "config".to_string(),
-        serde_json::to_string(&meta.config).map_err(|e| WeightsError::Config(e.to_string()))?,
-    );
-    info.insert("provenance".to_string(), meta.provenance.clone());
-    safetensors::serialize(views, Some(info)).map_err(|e| WeightsError::Container(e.to_string()))
+    let device = module.devices().into_iter().next().unwrap_or_default();
+    let stored = Stored {
+        param: module.clone(),
+        norm: Some(StoredNorms {
+            motion: StoredStats::new(&meta.motion_norm, &device),
+            traj: StoredStats::new(&meta.traj_norm, &device),
+        }),
+    };
+    let config =
+        serde_json::to_string(&meta.config).map_err(|e| WeightsError::Config(e.to_string()))?;
+    let dtype = match precision {
+        Precision::F16 => DType::F16,
+        Precision::F32 => DType::F32,
+    };
+    let mut store = SafetensorsStore::from_bytes(None)
+        .metadata("format", FORMAT)
+        .metadata("model", kind.name())
+        .metadata("config", config)
+        .metadata("provenance", meta.provenance.clone())
+        .with_to_adapter(ParamsTo(dtype));
+    let container = |e: SafetensorsStoreError| WeightsError::Container(e.to_string());
+    stored.save_into(&mut store).map_err(container)?;
+    store.get_bytes().map_err(container)
 }
 
-/// A parsed weights file: metadata and named parameters (f32 on the host).
-pub struct Parsed<C> {
-    /// Metadata.
-    pub meta: WeightsMeta<C>,
-    /// Parameters by path.
-    pub params: HashMap<String, (Vec<usize>, Vec<f32>)>,
-}
+/// The `format` metadata of a weights file.
+const FORMAT: &str = "smg-weights";
 
-/// Parses and validates a weights file of `kind`; with `expected_sha` the
-/// bytes must hash to it first.
-pub fn parse<C: DeserializeOwned>(
+/// A weights file read on the host and checked (the SHA-256 when given, the
+/// container, the model kind, finite values): its metadata and its store.
+pub fn read<C: DeserializeOwned>(
     bytes: &[u8],
     kind: ModelKind,
     expected_sha: Option<&str>,
-) -> Result<Parsed<C>, WeightsError> {
+) -> Result<(WeightsMeta<C>, SafetensorsStore), WeightsError> {
     if let Some(expected) = expected_sha {
         let actual = sha256_hex(bytes);
         if !actual.eq_ignore_ascii_case(expected.trim()) {
@@ -292,11 +281,10 @@ pub fn parse<C: DeserializeOwned>(
             });
         }
     }
-    let st = SafeTensors::deserialize(bytes).map_err(|e| WeightsError::Container(e.to_string()))?;
     let (_, header) =
         SafeTensors::read_metadata(bytes).map_err(|e| WeightsError::Container(e.to_string()))?;
     let info = header.metadata().clone().unwrap_or_default();
-    if info.get("format").map(String::as_str) != Some("smg-weights") {
+    if info.get("format").map(String::as_str) != Some(FORMAT) {
         return Err(WeightsError::Container(
             "metadata `format` is not `smg-weights` (a dataset file?)".into(),
         ));
@@ -310,44 +298,34 @@ pub fn parse<C: DeserializeOwned>(
     }
     let config: C = serde_json::from_str(info.get("config").map(String::as_str).unwrap_or(""))
         .map_err(|e| WeightsError::Config(e.to_string()))?;
-    let mut params = HashMap::new();
+    let mut store = SafetensorsStore::from_bytes(Some(bytes.to_vec()))
+        .validate(false)
+        .allow_partial(true)
+        .with_from_adapter(FloatCastAdapter::to(DType::F32));
+    let container = |e: &dyn std::fmt::Display| WeightsError::Container(e.to_string());
     let mut norm: HashMap<String, Vec<f32>> = HashMap::new();
-    for (name, t) in st.tensors() {
-        let data: Vec<f32> = match t.dtype() {
-            Dtype::F16 => t
-                .data()
-                .chunks_exact(2)
-                .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
-                .collect(),
-            Dtype::F32 => t
-                .data()
-                .chunks_exact(4)
-                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                .collect(),
-            other => {
-                return Err(WeightsError::Container(format!(
-                    "tensor `{name}` has unsupported dtype {other:?}"
-                )))
-            }
-        };
-        if data.iter().any(|x| !x.is_finite()) {
-            return Err(WeightsError::Container(format!(
+    for (name, t) in store.get_all_tensors().map_err(|e| container(&e))? {
+        let data = bridge::to_data(t)
+            .map_err(|e| container(&e))?
+            .convert::<f32>();
+        let values = data
+            .try_into_vec::<f32>()
+            .map_err(|e| container(&format!("{e:?}")))?;
+        if values.iter().any(|x| !x.is_finite()) {
+            return Err(container(&format!(
                 "tensor `{name}` holds NaN or infinite values"
             )));
         }
-        if let Some(p) = name.strip_prefix("param.") {
-            params.insert(p.to_string(), (t.shape().to_vec(), data));
-        } else {
-            norm.insert(name, data);
+        if name.starts_with("norm.") {
+            norm.insert(name.clone(), values);
         }
     }
     let mut stats = |prefix: &str, dim: usize| -> Result<NormStats, WeightsError> {
-        let mean = norm
-            .remove(&format!("{prefix}.mean"))
-            .ok_or_else(|| WeightsError::Norm(format!("{prefix}.mean missing")))?;
-        let std = norm
-            .remove(&format!("{prefix}.std"))
-            .ok_or_else(|| WeightsError::Norm(format!("{prefix}.std missing")))?;
+        let mut take = |what: &str| {
+            norm.remove(&format!("{prefix}.{what}"))
+                .ok_or_else(|| WeightsError::Norm(format!("{prefix}.{what} missing")))
+        };
+        let (mean, std) = (take("mean")?, take("std")?);
         if mean.len() != dim || std.len() != dim || std.iter().any(|s| *s <= 0.0) {
             return Err(WeightsError::Norm(format!(
                 "{prefix} must hold {dim} means and positive deviations"
@@ -355,17 +333,30 @@ pub fn parse<C: DeserializeOwned>(
         }
         Ok(NormStats { mean, std })
     };
-    let motion_norm = stats("norm.motion", smg_core::frame::FRAME_DIM)?;
-    let traj_norm = stats("norm.traj", smg_core::trajectory::TRAJ_DIM)?;
-    Ok(Parsed {
-        meta: WeightsMeta {
-            config,
-            motion_norm,
-            traj_norm,
-            provenance: info.get("provenance").cloned().unwrap_or_default(),
-        },
-        params,
-    })
+    let meta = WeightsMeta {
+        motion_norm: stats("norm.motion", smg_core::frame::FRAME_DIM)?,
+        traj_norm: stats("norm.traj", smg_core::trajectory::TRAJ_DIM)?,
+        config,
+        provenance: info.get("provenance").cloned().unwrap_or_default(),
+    };
+    Ok((meta, store))
+}
+
+/// Fills `module`'s parameters (as f32) from a store made by [`read`],
+/// checking that every parameter is there with its shape and nothing else is.
+pub fn load_parameters<M: Module + ModuleDisplay>(
+    module: M,
+    store: &mut SafetensorsStore,
+) -> Result<M, WeightsError> {
+    let mut stored = Stored {
+        param: module,
+        norm: None,
+    };
+    let result = stored
+        .load_from(store)
+        .map_err(|e| WeightsError::Container(e.to_string()))?;
+    checked(result, "norm.")?;
+    Ok(stored.param)
 }
 
 /// Loads a trajectory model from weight bytes.
@@ -402,8 +393,8 @@ pub fn load_mdm(
     )
 }
 
-/// Parses a file of `kind`, checks its configuration and fills a fresh model.
-fn load<C: DeserializeOwned, M: Module>(
+/// Reads a file of `kind`, checks its configuration and fills a fresh model.
+fn load<C: DeserializeOwned, M: Module + ModuleDisplay>(
     bytes: &[u8],
     kind: ModelKind,
     expected_sha: Option<&str>,
@@ -411,10 +402,10 @@ fn load<C: DeserializeOwned, M: Module>(
     shape_error: fn(&C) -> Option<String>,
     init: fn(&C, &Device) -> M,
 ) -> Result<(M, WeightsMeta<C>), WeightsError> {
-    let p: Parsed<C> = parse(bytes, kind, expected_sha)?;
-    if let Some(e) = shape_error(&p.meta.config) {
+    let (meta, mut store) = read::<C>(bytes, kind, expected_sha)?;
+    if let Some(e) = shape_error(&meta.config) {
         return Err(WeightsError::Config(e));
     }
-    let model = assign(init(&p.meta.config, device), p.params, device)?;
-    Ok((model, p.meta))
+    let model = load_parameters(init(&meta.config, device), &mut store)?;
+    Ok((model, meta))
 }

@@ -240,6 +240,34 @@ fn bad_weights_are_rejected_with_clear_errors() {
         load_tgm(&shallow, None, &dev).err().unwrap(),
         WeightsError::Missing(_)
     ));
+    // Parameters the model does not have: a 2-layer file under a 1-layer config.
+    let deep = save(
+        &small_tgm().init(&dev),
+        ModelKind::Tgm,
+        &meta(
+            TgmConfig {
+                layers: 1,
+                ..small_tgm()
+            },
+            ds,
+        ),
+        Precision::F16,
+    )
+    .unwrap();
+    let e = load_tgm(&deep, None, &dev).err().unwrap();
+    assert!(matches!(e, WeightsError::Unused(n, _) if n > 0), "{e}");
+    // A NaN anywhere, here in the normalisation.
+    let mut poisoned = meta(small_tgm(), ds);
+    poisoned.traj_norm.mean[3] = f32::NAN;
+    let nan = save(
+        &small_tgm().init(&dev),
+        ModelKind::Tgm,
+        &poisoned,
+        Precision::F16,
+    )
+    .unwrap();
+    let e = load_tgm(&nan, None, &dev).err().unwrap();
+    assert!(e.to_string().contains("NaN"), "{e}");
     // A dataset file is not weights.
     let e = load_tgm(&ds.to_bytes().unwrap(), None, &dev).err().unwrap();
     assert!(matches!(e, WeightsError::Container(_)), "{e}");
