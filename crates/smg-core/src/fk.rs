@@ -35,23 +35,17 @@ pub struct GlobalPose {
 
 /// Forward kinematics: p_j = p_parent + R_parent · offset_j, R_j = R_parent · r_j.
 pub fn forward_kinematics(skeleton: &Skeleton, pose: &Pose) -> GlobalPose {
-    let mut positions = [Vec3::ZERO; JOINT_COUNT];
-    let mut rotations = [Quat::IDENTITY; JOINT_COUNT];
+    let mut g = GlobalPose {
+        positions: [pose.root; JOINT_COUNT],
+        rotations: pose.rotations,
+    };
     for j in 0..JOINT_COUNT {
-        let parent = PARENTS[j];
-        if parent < 0 {
-            positions[j] = pose.root;
-            rotations[j] = pose.rotations[j];
-        } else {
-            let p = parent as usize;
-            positions[j] = positions[p] + rotations[p] * skeleton.offsets[j];
-            rotations[j] = rotations[p] * pose.rotations[j];
+        if let Ok(p) = usize::try_from(PARENTS[j]) {
+            g.positions[j] = g.positions[p] + g.rotations[p] * skeleton.offsets[j];
+            g.rotations[j] = g.rotations[p] * pose.rotations[j];
         }
     }
-    GlobalPose {
-        positions,
-        rotations,
-    }
+    g
 }
 
 #[cfg(test)]

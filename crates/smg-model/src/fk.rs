@@ -45,21 +45,10 @@ pub struct SkeletonOffsets {
 impl SkeletonOffsets {
     /// Uploads the offsets of `skeleton` to `device`.
     pub fn new(skeleton: &Skeleton, device: &Device) -> Self {
-        let data: Vec<f32> = skeleton
-            .offsets
-            .iter()
-            .flat_map(|o| [o.x, o.y, o.z])
-            .collect();
+        let data = skeleton.offsets.map(|o| o.to_array()).concat();
         SkeletonOffsets {
             offsets: Tensor::<2>::from_data(TensorData::new(data, [JOINT_COUNT, 3]), device),
         }
-    }
-
-    fn joint(&self, j: usize) -> Tensor<3> {
-        self.offsets
-            .clone()
-            .slice([j..j + 1, 0..3])
-            .reshape([1, 1, 3])
     }
 }
 
@@ -67,13 +56,8 @@ impl SkeletonOffsets {
 /// rotations in slots 0–23, root position in slot 24): joint positions
 /// `[b, f, 24, 3]` in the frames' reference coordinates.
 pub fn forward_kinematics(frames: Tensor<3>, skeleton: &Skeleton, device: &Device) -> Tensor<4> {
-    forward_kinematics_with(frames, &SkeletonOffsets::new(skeleton, device))
-}
-
-/// Forward kinematics of every joint, `[b, f, 24, 3]`: see [`joint_positions`].
-pub fn forward_kinematics_with(frames: Tensor<3>, offsets: &SkeletonOffsets) -> Tensor<4> {
     let all: Vec<usize> = (0..JOINT_COUNT).collect();
-    joint_positions(frames, offsets, &all)
+    joint_positions(frames, &SkeletonOffsets::new(skeleton, device), &all)
 }
 
 /// Positions of the `wanted` joints, `[b, f, wanted.len(), 3]`, from
@@ -117,14 +101,16 @@ pub fn joint_positions(
             continue;
         }
         let p = PARENTS[j] as usize;
-        let (Some(parent_rot), Some(parent_pos)) = (globals[p].clone(), positions[p].clone())
-        else {
-            unreachable!("parents come before their children")
-        };
-        let offset = (parent_rot.clone() * offsets.joint(j))
-            .sum_dim(2)
-            .reshape([n, 3]);
-        positions[j] = Some(parent_pos + offset);
+        let parent_rot = globals[p]
+            .clone()
+            .expect("parents come before their children");
+        let offset = offsets
+            .offsets
+            .clone()
+            .slice([j..j + 1, 0..3])
+            .reshape([1, 1, 3]);
+        let offset = (parent_rot.clone() * offset).sum_dim(2).reshape([n, 3]);
+        positions[j] = Some(positions[p].clone().expect("parents come first") + offset);
         globals[j] = local.map(|l| parent_rot.matmul(l));
     }
     let out: Vec<Tensor<2>> = wanted
@@ -132,7 +118,7 @@ pub fn joint_positions(
         .map(|&j| {
             positions[j]
                 .clone()
-                .unwrap_or_else(|| unreachable!("every wanted joint was computed"))
+                .expect("every wanted joint was computed")
         })
         .collect();
     Tensor::stack::<3>(out, 1).reshape([b, f, wanted.len(), 3])
@@ -170,43 +156,26 @@ mod tests {
             rows.extend(encode(&f, &GroundFrame::WORLD, true));
             want.push(fk_ref(&skel, &pose).positions);
         }
-        let t = Tensor::<3>::from_data(TensorData::new(rows.clone(), [2, 2, FRAME_DIM]), &device);
-        let got = forward_kinematics(t, &skel, &device)
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap();
-        for (i, w) in want.iter().enumerate() {
-            for j in 0..JOINT_COUNT {
-                let g = Vec3::new(
-                    got[(i * 24 + j) * 3],
-                    got[(i * 24 + j) * 3 + 1],
-                    got[(i * 24 + j) * 3 + 2],
-                );
-                assert!(
-                    (g - w[j]).length() < 1e-4,
-                    "frame {i} joint {j}: {g:?} vs {:?}",
-                    w[j]
-                );
-            }
-        }
+        let t =
+            || Tensor::<3>::from_data(TensorData::new(rows.clone(), [2, 2, FRAME_DIM]), &device);
+        let all: Vec<usize> = (0..JOINT_COUNT).collect();
         let feet = [7, 8, 10, 11];
-        let t = Tensor::<3>::from_data(TensorData::new(rows.clone(), [2, 2, FRAME_DIM]), &device);
-        let got = joint_positions(t, &SkeletonOffsets::new(&skel, &device), &feet)
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap();
-        for (i, w) in want.iter().enumerate() {
-            for (k, &j) in feet.iter().enumerate() {
-                let g = Vec3::new(
-                    got[(i * 4 + k) * 3],
-                    got[(i * 4 + k) * 3 + 1],
-                    got[(i * 4 + k) * 3 + 2],
-                );
-                assert!(
-                    (g - w[j]).length() < 1e-4,
-                    "subset: frame {i} joint {j}: {g:?} vs {:?}",
-                    w[j]
-                );
+        let offsets = SkeletonOffsets::new(&skel, &device);
+        for (got, joints) in [
+            (forward_kinematics(t(), &skel, &device), &all[..]),
+            (joint_positions(t(), &offsets, &feet), &feet[..]),
+        ] {
+            let got = got.into_data().try_to_vec::<f32>().unwrap();
+            for (i, w) in want.iter().enumerate() {
+                for (k, &j) in joints.iter().enumerate() {
+                    let at = (i * joints.len() + k) * 3;
+                    let g = Vec3::new(got[at], got[at + 1], got[at + 2]);
+                    assert!(
+                        (g - w[j]).length() < 1e-4,
+                        "frame {i} joint {j}: {g:?} vs {:?}",
+                        w[j]
+                    );
+                }
             }
         }
     }

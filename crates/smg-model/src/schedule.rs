@@ -50,26 +50,15 @@ impl Schedule {
             acc *= 1.0 - b;
             alphas_cumprod.push(acc);
         }
-        let prev: Vec<f64> = (0..steps)
-            .map(|t| if t == 0 { 1.0 } else { alphas_cumprod[t - 1] })
-            .collect();
-        let c1: Vec<f64> = (0..steps)
-            .map(|t| betas[t] * prev[t].sqrt() / (1.0 - alphas_cumprod[t]))
-            .collect();
-        let c2: Vec<f64> = (0..steps)
-            .map(|t| (1.0 - prev[t]) * (1.0 - betas[t]).sqrt() / (1.0 - alphas_cumprod[t]))
-            .collect();
-        let variance: Vec<f64> = (0..steps)
-            .map(|t| betas[t] * (1.0 - prev[t]) / (1.0 - alphas_cumprod[t]))
-            .collect();
+        let (mut c1, mut c2, mut variance) = (Vec::new(), Vec::new(), Vec::new());
+        for (t, (&b, &a)) in betas.iter().zip(&alphas_cumprod).enumerate() {
+            let prev = if t == 0 { 1.0 } else { alphas_cumprod[t - 1] };
+            c1.push(b * prev.sqrt() / (1.0 - a));
+            c2.push((1.0 - prev) * (1.0 - b).sqrt() / (1.0 - a));
+            variance.push(b * (1.0 - prev) / (1.0 - a));
+        }
         let log_variance_clipped: Vec<f64> = (0..steps)
-            .map(|t| {
-                if t == 0 {
-                    variance.get(1).copied().unwrap_or(betas[0]).ln()
-                } else {
-                    variance[t].ln()
-                }
-            })
+            .map(|t| variance.get(t.max(1)).copied().unwrap_or(betas[0]).ln())
             .collect();
         Ok(Schedule {
             steps,

@@ -32,7 +32,7 @@ impl LossTensors {
                 device,
             )
         };
-        let heights: Vec<f32> = foot_ground_limits_m().to_vec();
+        let heights = foot_ground_limits_m().to_vec();
         LossTensors {
             mean: up(mean),
             std: up(std),
@@ -53,8 +53,7 @@ fn slice3(t: &Tensor<3>, from: usize, to: usize) -> Tensor<3> {
 pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossParams) -> Tensor<1> {
     let [b, f, _] = x0_normalised.dims();
     let x = x0_normalised * k.std.clone() + k.mean.clone();
-    let foot_joints: Vec<usize> = FOOT_JOINTS.to_vec();
-    let feet = joint_positions(x.clone(), &k.offsets, &foot_joints); // [b, f, 4, 3]
+    let feet = joint_positions(x.clone(), &k.offsets, &FOOT_JOINTS); // [b, f, 4, 3]
     let root = slice3(&x, ROOT_POS, ROOT_POS + 3);
     let rel = slice3(&x, BALL_REL, BALL_REL + 3);
     let w = slice3(&x, CONTROL_WEIGHT, CONTROL_WEIGHT + 1);
@@ -93,9 +92,8 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
         .sqrt()
         .reshape([b, f - 1, 4]);
     let speed = Tensor::cat(vec![speed.clone().slice([0..b, 0..1, 0..4]), speed], 1);
-    let thresholds = ContactThresholds::default();
-    let grounded = height.lower(k.heights.clone()).float()
-        * speed.lower_elem(thresholds.speed_m_per_frame).float(); // [b, f, 4]
+    let speed_limit = ContactThresholds::default().speed_m_per_frame;
+    let grounded = height.lower(k.heights.clone()).float() * speed.lower_elem(speed_limit).float();
 
     let diff = feet - ball.unsqueeze_dim::<4>(2);
     let dist = diff
@@ -193,32 +191,21 @@ mod tests {
         let dev = Device::flex();
         let mean = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
         let z = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
-        let x = dsg_step(
-            mean.clone(),
-            Tensor::zeros([1, 45, 168], &dev),
-            Some(z.clone()),
-            0.3,
-            0.5,
-        );
-        let want = mean.clone() + z * 0.3;
-        let e = vec(x)
-            .iter()
-            .zip(vec(want))
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0f32, f32::max);
-        assert!(e < 1e-5);
-        let last = dsg_step(
-            mean.clone(),
-            Tensor::zeros([1, 45, 168], &dev),
-            None,
-            0.3,
-            0.5,
-        );
-        let e = vec(last)
-            .iter()
-            .zip(vec(mean))
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0f32, f32::max);
-        assert!(e < 1e-6, "the last step without a gradient is the mean");
+        let zero = || Tensor::zeros([1, 45, 168], &dev);
+        for (noise, want, tol) in [
+            (Some(z.clone()), mean.clone() + z * 0.3, 1e-5),
+            (None, mean.clone(), 1e-6),
+        ] {
+            let x = dsg_step(mean.clone(), zero(), noise, 0.3, 0.5);
+            let e = vec(x)
+                .iter()
+                .zip(vec(want))
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f32, f32::max);
+            assert!(
+                e < tol,
+                "no gradient: the plain step (the mean on the last step)"
+            );
+        }
     }
 }

@@ -1,13 +1,7 @@
-//! The contact loss and the DSG step on the host (see the module above for
-//! the loss): the loss and its exact gradient with respect to the normalised
-//! x̂₀ by a hand-written backward pass (forward kinematics of the two leg
-//! chains, Gram–Schmidt 6D rotations, the ball from the control-weight
-//! encoding), the DSG step on host vectors, and the same loss measured on
-//! planned frames.
-//!
-//! On the CPU this replaces burn's autodiff graph of a few hundred small
-//! tensor operations (≈ 2 ms per guided step) with ≈ 0.1 ms of arithmetic;
-//! the tests check both against [`super::device`].
+//! The contact loss and its exact gradient by a hand-written backward pass
+//! (leg-chain FK, Gram–Schmidt 6D, the ball's encoding), the DSG step on host
+//! vectors, and the loss of planned frames: ≈ 0.1 ms per guided step instead of
+//! burn's ≈ 2 ms autodiff graph; the tests pin it to [`super::device`].
 
 use super::{foot_ground_limits_m, ContactLossParams, FOOT_JOINTS};
 use crate::plan::PlannedFrame;
@@ -99,8 +93,7 @@ struct LegFk {
 impl HostLoss {
     /// From the motion normalisation (≥ 168 values each) and the skeleton.
     pub fn new(mean: &[f32], std: &[f32], skeleton: &Skeleton) -> HostLoss {
-        let feet: Vec<usize> = FOOT_JOINTS.to_vec();
-        let (positioned, rotated) = chains_to(&feet);
+        let (positioned, rotated) = chains_to(&FOOT_JOINTS);
         HostLoss {
             mean: mean[..NET_FRAME_DIM].to_vec(),
             std: std[..NET_FRAME_DIM].to_vec(),
@@ -119,12 +112,9 @@ impl HostLoss {
         for &j in &self.rotated {
             fk.local[j] = Some(Rot6::new(&x[j * 6..j * 6 + 6]));
         }
-        let root = Vec3::new(x[ROOT_POS], x[ROOT_POS + 1], x[ROOT_POS + 2]);
-        for j in 0..JOINT_COUNT {
+        let root = Vec3::from_slice(&x[ROOT_POS..]);
+        for j in (0..JOINT_COUNT).filter(|&j| self.positioned[j]) {
             let p = PARENTS[j];
-            if !self.positioned[j] {
-                continue;
-            }
             let local = fk.local[j].map_or(Mat3::IDENTITY, |r| r.matrix());
             if p < 0 {
                 fk.position[j] = root;
@@ -147,44 +137,36 @@ impl HostLoss {
     ) -> (f32, Vec<f32>) {
         let n = NET_FRAME_DIM;
         let frames = x0_normalised.len() / n;
-        let x: Vec<f32> = x0_normalised
-            .chunks_exact(n)
-            .flat_map(|row| {
-                row.iter()
-                    .zip(&self.std)
-                    .zip(&self.mean)
-                    .map(|((v, s), m)| v * s + m)
-                    .collect::<Vec<_>>()
-            })
+        let x: Vec<f32> = (0..frames * n)
+            .map(|i| x0_normalised[i] * self.std[i % n] + self.mean[i % n])
             .collect();
         let fks: Vec<LegFk> = x.chunks_exact(n).map(|row| self.fk(row)).collect();
-        let balls: Vec<(Vec3, Vec3, f32, bool)> = x
+        let balls: Vec<(Vec3, Vec3, f32)> = x
             .chunks_exact(n)
             .map(|row| {
-                let root = Vec3::new(row[ROOT_POS], row[ROOT_POS + 1], row[ROOT_POS + 2]);
-                let rel = Vec3::new(row[BALL_REL], row[BALL_REL + 1], row[BALL_REL + 2]);
+                let (root, rel) = (
+                    Vec3::from_slice(&row[ROOT_POS..]),
+                    Vec3::from_slice(&row[BALL_REL..]),
+                );
                 let w = row[CONTROL_WEIGHT];
-                (
-                    root + rel / w.max(RELIABLE_WEIGHT),
-                    rel,
-                    w,
-                    w > RELIABLE_WEIGHT,
-                )
+                (root + rel / w.max(RELIABLE_WEIGHT), rel, w)
             })
             .collect();
         let mut loss = 0.0;
         let mut grad = vec![0.0f32; x.len()];
         for i in 1..frames.saturating_sub(1) {
-            let (ball, rel, w, reliable) = balls[i];
+            let (ball, rel, w) = balls[i];
+            let reliable = w > RELIABLE_WEIGHT;
             if !reliable || !ball_turns([balls[i - 1].0, ball, balls[i + 1].0], p) {
                 continue;
             }
-            let foot = nearest_foot(&fks[i].position, &fks[i - 1].position, ball, p);
-            if foot.distance <= p.contact_distance_m {
+            let (distance, index, weight) =
+                nearest_foot(&fks[i].position, &fks[i - 1].position, ball, p);
+            if distance <= p.contact_distance_m {
                 continue;
             }
-            loss += foot.distance;
-            let (joint, weight) = (FOOT_JOINTS[foot.index], foot.weight);
+            loss += distance;
+            let joint = FOOT_JOINTS[index];
             let diff = fks[i].position[joint] - ball;
             let d_pos = diff / (diff.length_squared() + 1e-8).sqrt() * weight;
             let row = &mut grad[i * n..(i + 1) * n];
@@ -195,14 +177,10 @@ impl HostLoss {
                 row[ROOT_POS + a] += d_ball[a];
                 row[BALL_REL + a] += d_ball[a] / w.max(RELIABLE_WEIGHT);
             }
-            if w > RELIABLE_WEIGHT {
-                row[CONTROL_WEIGHT] += -d_ball.dot(rel) / (w * w);
-            }
+            row[CONTROL_WEIGHT] += -d_ball.dot(rel) / (w * w); // w > w_min here
         }
-        for row in grad.chunks_exact_mut(n) {
-            for (g, s) in row.iter_mut().zip(&self.std) {
-                *g *= s;
-            }
+        for (i, g) in grad.iter_mut().enumerate() {
+            *g *= self.std[i % n];
         }
         (loss, grad)
     }
@@ -251,42 +229,25 @@ fn ball_turns([before, now, after]: [Vec3; 3], p: &ContactLossParams) -> bool {
     ((after - now * 2.0 + before) * (FPS * FPS)).length() > p.accel_threshold_mps2
 }
 
-/// The foot joint nearest the ball on one frame.
-struct NearestFoot {
-    /// Its distance, times w_d when it is grounded.
-    distance: f32,
-    /// Its index in [`FOOT_JOINTS`].
-    index: usize,
-    /// The factor applied to its distance (1 or w_d).
-    weight: f32,
-}
-
 /// The nearest foot joint to `ball` (grounded ones count w_d times, so a
 /// lifted foot is preferred), as the device loss's `min_dim` picks it, from
-/// this frame's and the previous frame's joint positions.
+/// this frame's and the previous frame's joint positions: its weighted
+/// distance, its index in [`FOOT_JOINTS`] and its weight (1 or w_d).
 fn nearest_foot(
     now: &[Vec3; JOINT_COUNT],
     before: &[Vec3; JOINT_COUNT],
     ball: Vec3,
     p: &ContactLossParams,
-) -> NearestFoot {
+) -> (f32, usize, f32) {
     let speed_limit = ContactThresholds::default().speed_m_per_frame;
-    let mut best = NearestFoot {
-        distance: f32::INFINITY,
-        index: 0,
-        weight: 1.0,
-    };
+    let mut best = (f32::INFINITY, 0, 1.0);
     let heights = foot_ground_limits_m();
     for (index, (&j, &height)) in FOOT_JOINTS.iter().zip(&heights).enumerate() {
         let grounded = now[j].y < height && (now[j] - before[j]).length() < speed_limit;
         let weight = if grounded { p.lifted_preference } else { 1.0 };
         let distance = ((now[j] - ball).length_squared() + 1e-8).sqrt() * weight;
-        if index == 0 || distance < best.distance {
-            best = NearestFoot {
-                distance,
-                index,
-                weight,
-            };
+        if index == 0 || distance < best.0 {
+            best = (distance, index, weight);
         }
     }
     best
@@ -320,7 +281,7 @@ pub fn planned_contact_loss(
             if !ball_turns(three, p) {
                 return None;
             }
-            let d = nearest_foot(&joints[i], &joints[i - 1], three[1], p).distance;
+            let d = nearest_foot(&joints[i], &joints[i - 1], three[1], p).0;
             (d > p.contact_distance_m).then_some(d)
         })
         .sum()
@@ -339,20 +300,13 @@ pub fn dsg_step(
     let g_norm = grad.iter().map(|g| g * g).sum::<f32>().sqrt();
     let sample = |i: usize| noise.map_or(0.0, |z| z[i] * sigma);
     if g_norm <= 1e-12 {
-        return mean
-            .iter()
-            .enumerate()
-            .map(|(i, m)| m + sample(i))
-            .collect();
+        return (0..mean.len()).map(|i| mean[i] + sample(i)).collect();
     }
     let d: Vec<f32> = (0..mean.len())
         .map(|i| sample(i) + (-grad[i] / g_norm * r - sample(i)) * rate)
         .collect();
     let d_norm = d.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-12);
-    mean.iter()
-        .zip(&d)
-        .map(|(m, v)| m + v / d_norm * r)
-        .collect()
+    (0..d.len()).map(|i| mean[i] + d[i] / d_norm * r).collect()
 }
 
 #[cfg(test)]
@@ -362,7 +316,7 @@ mod tests {
     use burn::tensor::{Device, Tensor, TensorData};
     use smg_core::Rng;
 
-    fn to_vec(t: Tensor<3>) -> Vec<f32> {
+    fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
         t.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
     }
 
@@ -371,27 +325,18 @@ mod tests {
     fn prediction(rng: &mut Rng, frames: usize) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
         let n = NET_FRAME_DIM;
         let mean: Vec<f32> = (0..n)
-            .map(|c| {
-                if c == ROOT_POS + 1 {
-                    0.9
-                } else if c == CONTROL_WEIGHT {
-                    0.6
-                } else if (c % 6 == 0 || c % 6 == 4) && c < 144 {
-                    1.0
-                } else {
-                    0.0
-                }
+            .map(|c| match c {
+                _ if c == ROOT_POS + 1 => 0.9,
+                _ if c == CONTROL_WEIGHT => 0.6,
+                0..144 if c % 6 == 0 || c % 6 == 4 => 1.0,
+                _ => 0.0,
             })
             .collect();
         let std: Vec<f32> = (0..n)
-            .map(|c| {
-                if c < 144 {
-                    0.3
-                } else if (BALL_REL..BALL_REL + 3).contains(&c) {
-                    0.4
-                } else {
-                    0.2
-                }
+            .map(|c| match c {
+                0..144 => 0.3,
+                _ if (BALL_REL..BALL_REL + 3).contains(&c) => 0.4,
+                _ => 0.2,
             })
             .collect();
         let x: Vec<f32> = (0..frames * n).map(|_| rng.normal()).collect();
@@ -412,12 +357,7 @@ mod tests {
             .autodiff()
             .require_grad();
         let device_loss = contact_loss(leaf.clone(), &tensors, &params);
-        let want_loss = device_loss
-            .clone()
-            .into_data()
-            .convert::<f32>()
-            .try_to_vec::<f32>()
-            .unwrap()[0];
+        let want_loss = to_vec(device_loss.clone())[0];
         let grads = device_loss.sum().backward();
         let want = to_vec(leaf.grad(&grads).unwrap());
         assert!(

@@ -10,14 +10,9 @@
 //! * d = min_j d_j; L = Σ_i d^i · 𝟙(d^i > τ_d) · ĉ_b^i.
 //!   (The paper's 𝟙/(𝟙 + δ) factor is this indicator up to δ.)
 //!
-//! Two implementations of the same loss and step, side by side:
-//! * [`device`]: tensor operations on the model's burn device, differentiated
-//!   by burn's autodiff (what a GPU backend runs: nothing is read back inside
-//!   a replan);
-//! * [`host`]: plain arithmetic with a hand-written backward pass (what the
-//!   packed CPU engine, hence the page's CPU backend and the CLI, runs).
-//!
-//! The tests in `host` pin the two to each other. [`schedule`] says which
+//! The same loss and step twice: [`device`] (burn tensors and autodiff, what a
+//! GPU backend runs) and [`host`] (a hand-written backward, what the packed CPU
+//! engine runs; its tests pin the two together). [`schedule`] says which
 //! denoising steps are guided; the sampler (`crate::sampler`) runs them.
 
 pub mod device;
@@ -37,12 +32,8 @@ pub const FOOT_JOINTS: [usize; 4] = [joint::L_ANKLE, joint::R_ANKLE, joint::L_FO
 /// m: the official thresholds ([`ContactThresholds`]' ankle and foot heights).
 pub fn foot_ground_limits_m() -> [f32; 4] {
     let t = ContactThresholds::default();
-    [
-        t.ankle_height_m,
-        t.ankle_height_m,
-        t.foot_height_m,
-        t.foot_height_m,
-    ]
+    let (a, f) = (t.ankle_height_m, t.foot_height_m);
+    [a, a, f, f]
 }
 
 /// Which gradient drives the guided step.

@@ -44,11 +44,7 @@ impl std::str::FromStr for GuidanceSchedule {
     type Err = String;
     /// Parses `none`, `endN`, `startM` or `startM+endN` (case-insensitive, spaces ignored).
     fn from_str(s: &str) -> Result<Self, String> {
-        let norm: String = s
-            .chars()
-            .filter(|c| !c.is_whitespace())
-            .collect::<String>()
-            .to_lowercase();
+        let norm = s.to_lowercase().replace(char::is_whitespace, "");
         if norm == "none" || norm.is_empty() {
             return Ok(GuidanceSchedule::NONE);
         }

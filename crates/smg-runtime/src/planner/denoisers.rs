@@ -6,19 +6,11 @@ use crate::guidance::host::{self, HostLoss};
 use crate::guidance::{ContactLossParams, GradientVariant};
 use crate::planner::PlannerError;
 use crate::sampler::{Denoiser, Step};
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{Tensor, TensorData};
 use smg_core::frame::NET_FRAME_DIM;
 use smg_core::FUTURE_FRAMES;
 use smg_model::Mdm;
 use smg_packed::PackedMdm;
-
-/// A `[1, 45, 168]` tensor of one motion from host values.
-fn motion_tensor(values: Vec<f32>, device: &Device) -> Tensor<3> {
-    Tensor::from_data(
-        TensorData::new(values, [1, FUTURE_FRAMES, NET_FRAME_DIM]),
-        device,
-    )
-}
 
 /// Host f32 values of data read from the device.
 pub(super) fn host_values(data: TensorData) -> Result<Vec<f32>, PlannerError> {
@@ -28,7 +20,8 @@ pub(super) fn host_values(data: TensorData) -> Result<Vec<f32>, PlannerError> {
 }
 
 /// The unconditioned condition tokens of a replan and the skill guidance
-/// that mixes their prediction with the conditioned one.
+/// that mixes their prediction with the conditioned one (on the steps at
+/// training timestep ≥ `guidance.min_timestep`).
 pub(super) struct SkillContrast<P> {
     /// The condition with no skill.
     pub unconditioned: P,
@@ -36,15 +29,8 @@ pub(super) struct SkillContrast<P> {
     pub guidance: crate::planner::SkillGuidance,
 }
 
-impl<P> SkillContrast<P> {
-    /// Whether the step at training timestep `t` is skill-guided.
-    fn applies(&self, t: usize) -> bool {
-        t >= self.guidance.min_timestep
-    }
-}
-
-/// burn's motion model with one replan's condition: the network and the
-/// contact loss's gradient through autodiff, all on the device.
+/// The sampler on burn's device, with one replan's condition: the network and
+/// the contact loss's gradient through autodiff, every motion a tensor there.
 pub(super) struct BurnNetwork<'a> {
     /// The motion model.
     pub mdm: &'a Mdm,
@@ -58,6 +44,9 @@ pub(super) struct BurnNetwork<'a> {
     pub prepared: smg_model::MdmPrepared,
     /// Skill guidance, when it is on.
     pub skill_contrast: Option<SkillContrast<smg_model::MdmPrepared>>,
+    /// All of the replan's noise, `[steps + 1, 45, 168]` (`None` beside the
+    /// packed engine, which has its own).
+    pub noise: Option<Tensor<3>>,
 }
 
 impl BurnNetwork<'_> {
@@ -66,7 +55,7 @@ impl BurnNetwork<'_> {
             .mdm
             .step(x_t.clone(), self.time[t].clone(), &self.prepared);
         match &self.skill_contrast {
-            Some(c) if c.applies(t) => {
+            Some(c) if t >= c.guidance.min_timestep => {
                 let u = self
                     .mdm
                     .step(x_t.clone(), self.time[t].clone(), &c.unconditioned);
@@ -75,26 +64,34 @@ impl BurnNetwork<'_> {
             _ => x0,
         }
     }
+}
 
-    /// x̂₀ and ∇ of the contact loss with respect to x̂₀ (the official code's
-    /// variant) or to x_t through the network (the paper's text).
-    fn predict_x0_with_gradient(
+impl Denoiser for BurnNetwork<'_> {
+    type Motion = Tensor<3>;
+
+    fn noise(&self, k: usize) -> Tensor<3> {
+        let noise = self.noise.clone().expect("burn's sampler has its noise");
+        noise.slice([k..k + 1, 0..FUTURE_FRAMES, 0..NET_FRAME_DIM])
+    }
+
+    fn predict(
         &self,
         x_t: &Tensor<3>,
         t: usize,
-        variant: GradientVariant,
-    ) -> (Tensor<3>, Tensor<3>) {
-        match variant {
-            GradientVariant::PredictedX0 => {
+        variant: Option<GradientVariant>,
+    ) -> Result<(Tensor<3>, Option<Tensor<3>>), PlannerError> {
+        Ok(match variant {
+            None => (self.predict_x0(x_t, t), None),
+            Some(GradientVariant::PredictedX0) => {
                 let x0 = self.predict_x0(x_t, t);
                 let leaf = x0.clone().autodiff().require_grad();
                 let grads = contact_loss(leaf.clone(), self.loss, &self.params)
                     .sum()
                     .backward();
                 let grad = leaf.grad(&grads).unwrap_or_else(|| x0.zeros_like());
-                (x0, grad)
+                (x0, Some(grad))
             }
-            GradientVariant::ThroughNetwork => {
+            Some(GradientVariant::ThroughNetwork) => {
                 let leaf = x_t.clone().autodiff().require_grad();
                 let x0 = self
                     .mdm
@@ -103,40 +100,9 @@ impl BurnNetwork<'_> {
                     .sum()
                     .backward();
                 let grad = leaf.grad(&grads).unwrap_or_else(|| x_t.zeros_like());
-                (x0.inner(), grad)
+                (x0.inner(), Some(grad))
             }
-        }
-    }
-}
-
-/// The sampler on burn's device: every motion stays a tensor there.
-pub(super) struct BurnDenoiser<'a> {
-    /// The network with the replan's condition.
-    pub network: BurnNetwork<'a>,
-    /// All of the replan's noise, `[steps + 1, 45, 168]`.
-    pub noise: Tensor<3>,
-}
-
-impl Denoiser for BurnDenoiser<'_> {
-    type Motion = Tensor<3>;
-
-    fn noise(&self, k: usize) -> Tensor<3> {
-        self.noise
-            .clone()
-            .slice([k..k + 1, 0..FUTURE_FRAMES, 0..NET_FRAME_DIM])
-    }
-
-    fn predict_x0(&self, x_t: &Tensor<3>, t: usize) -> Result<Tensor<3>, PlannerError> {
-        Ok(self.network.predict_x0(x_t, t))
-    }
-
-    fn predict_x0_with_gradient(
-        &self,
-        x_t: &Tensor<3>,
-        t: usize,
-        variant: GradientVariant,
-    ) -> Result<(Tensor<3>, Tensor<3>), PlannerError> {
-        Ok(self.network.predict_x0_with_gradient(x_t, t, variant))
+        })
     }
 
     fn step(
@@ -178,6 +144,20 @@ pub(super) struct PackedDenoiser<'a> {
     pub through_network: Option<BurnNetwork<'a>>,
 }
 
+impl PackedDenoiser<'_> {
+    fn predict_x0(&self, x_t: &[f32], t: usize) -> Result<Vec<f32>, PlannerError> {
+        let mut x0 = self.mdm.forward(x_t, &self.time[t], &self.prepared)?;
+        let contrast = self.skill_contrast.as_ref();
+        if let Some(c) = contrast.filter(|c| t >= c.guidance.min_timestep) {
+            let u = self.mdm.forward(x_t, &self.time[t], &c.unconditioned)?;
+            for (x, u) in x0.iter_mut().zip(&u) {
+                *x = u + (*x - u) * c.guidance.scale;
+            }
+        }
+        Ok(x0)
+    }
+}
+
 impl Denoiser for PackedDenoiser<'_> {
     type Motion = Vec<f32>;
 
@@ -186,38 +166,32 @@ impl Denoiser for PackedDenoiser<'_> {
         self.noise[k * n..(k + 1) * n].to_vec()
     }
 
-    fn predict_x0(&self, x_t: &Vec<f32>, t: usize) -> Result<Vec<f32>, PlannerError> {
-        let mut x0 = self.mdm.forward(x_t, &self.time[t], &self.prepared)?;
-        if let Some(c) = self.skill_contrast.as_ref().filter(|c| c.applies(t)) {
-            let u = self.mdm.forward(x_t, &self.time[t], &c.unconditioned)?;
-            let scale = c.guidance.scale;
-            for (x, u) in x0.iter_mut().zip(&u) {
-                *x = u + (*x - u) * scale;
-            }
-        }
-        Ok(x0)
-    }
-
-    fn predict_x0_with_gradient(
+    fn predict(
         &self,
         x_t: &Vec<f32>,
         t: usize,
-        variant: GradientVariant,
-    ) -> Result<(Vec<f32>, Vec<f32>), PlannerError> {
+        variant: Option<GradientVariant>,
+    ) -> Result<(Vec<f32>, Option<Vec<f32>>), PlannerError> {
         match (variant, &self.through_network) {
-            (GradientVariant::ThroughNetwork, Some(network)) => {
-                let x = motion_tensor(x_t.clone(), &network.loss.mean.device());
-                let (x0, grad) = network.predict_x0_with_gradient(&x, t, variant);
-                Ok((host_values(x0.into_data())?, host_values(grad.into_data())?))
+            (Some(GradientVariant::ThroughNetwork), Some(network)) => {
+                let shape = [1, FUTURE_FRAMES, NET_FRAME_DIM];
+                let x = Tensor::from_data(
+                    TensorData::new(x_t.clone(), shape),
+                    &network.loss.mean.device(),
+                );
+                let (x0, grad) = network.predict(&x, t, variant)?;
+                let grad = grad.map(|g| host_values(g.into_data())).transpose()?;
+                Ok((host_values(x0.into_data())?, grad))
             }
-            (GradientVariant::ThroughNetwork, None) => Err(PlannerError::Request(
+            (Some(GradientVariant::ThroughNetwork), None) => Err(PlannerError::Request(
                 "the x_t gradient variant needs burn's network beside the packed engine".into(),
             )),
-            (GradientVariant::PredictedX0, _) => {
+            (Some(GradientVariant::PredictedX0), _) => {
                 let x0 = self.predict_x0(x_t, t)?;
                 let (_, grad) = self.loss.loss_and_gradient(&x0, &self.params);
-                Ok((x0, grad))
+                Ok((x0, Some(grad)))
             }
+            (None, _) => Ok((self.predict_x0(x_t, t)?, None)),
         }
     }
 
@@ -231,14 +205,12 @@ impl Denoiser for PackedDenoiser<'_> {
     ) -> Vec<f32> {
         let (c1, c2) = (step.c1, step.c2);
         let mut mean: Vec<f32> = x0.iter().zip(x_t).map(|(a, b)| a * c1 + b * c2).collect();
-        match (gradient, z) {
-            (Some(g), z) => host::dsg_step(&mean, &g, z.as_deref(), step.sigma, step.rate),
-            (None, z) => {
-                for (v, e) in mean.iter_mut().zip(z.iter().flatten()) {
-                    *v += e * step.sigma;
-                }
-                mean
-            }
+        if let Some(g) = gradient {
+            return host::dsg_step(&mean, &g, z.as_deref(), step.sigma, step.rate);
         }
+        for (v, e) in mean.iter_mut().zip(z.iter().flatten()) {
+            *v += e * step.sigma;
+        }
+        mean
     }
 }

@@ -4,13 +4,10 @@
 //! Host ↔ device traffic per replan: one upload of the conditions and all
 //! the noise, one read of the trajectory model's 45 × 8 output (HFTE runs on
 //! the host), one upload of the blended trajectory, and one read of the
-//! final 45 × 168 motion. The denoising loop is [`crate::sampler::denoise`];
-//! this module gives it one of two engines ([`denoisers`]): burn's network,
-//! with guidance (FK, contact loss, gradient, DSG) on the device through
-//! autodiff (`guidance::device`), or the packed CPU engine, with guidance on
-//! the host by a hand-written backward (`guidance::host`). Reads are `async`
-//! (`into_data_async`), so on WebGPU a replan is a future that never blocks
-//! the thread.
+//! final 45 × 168 motion. The denoising loop is [`crate::sampler::denoise`],
+//! on one of two engines ([`denoisers`]): burn's network (guidance on the
+//! device) or the packed CPU engine (guidance on the host). Reads are `async`,
+//! so on WebGPU a replan is a future that never blocks the thread.
 
 mod denoisers;
 
@@ -21,7 +18,7 @@ use crate::hfte::{blend, continue_from_past, straight_line, target_yaw, HftePara
 use crate::plan::{Plan, PlanTimings, PlannedFrame};
 use crate::sampler::{denoise, NoPause, Pause, SamplingError, SamplingSchedule};
 use burn::tensor::{Device, Tensor, TensorData};
-use denoisers::{host_values, BurnDenoiser, BurnNetwork, PackedDenoiser, SkillContrast};
+use denoisers::{host_values, BurnNetwork, PackedDenoiser, SkillContrast};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use smg_core::frame::{decode, encode, FRAME_DIM, NET_FRAME_DIM};
@@ -248,16 +245,11 @@ impl Planner {
         device: &Device,
         options: PlannerOptions,
     ) -> Result<Self, PlannerError> {
+        let refused = |model| move |source| PlannerError::Weights { model, source };
         let (tgm_model, tgm_meta) =
-            load_tgm(tgm, sha.0, device).map_err(|source| PlannerError::Weights {
-                model: "trajectory (tgm)",
-                source,
-            })?;
+            load_tgm(tgm, sha.0, device).map_err(refused("trajectory (tgm)"))?;
         let (mdm_model, mdm_meta) =
-            load_mdm(mdm, sha.1, device).map_err(|source| PlannerError::Weights {
-                model: "motion (mdm)",
-                source,
-            })?;
+            load_mdm(mdm, sha.1, device).map_err(refused("motion (mdm)"))?;
         Planner::new(tgm_model, tgm_meta, mdm_model, mdm_meta, device, options)
     }
 
@@ -343,11 +335,6 @@ impl Planner {
         self.packed.as_ref().map(|p| p.mdm.kernel())
     }
 
-    /// The device the models run on.
-    pub fn device(&self) -> &Device {
-        &self.device
-    }
-
     /// Changes guidance, trajectory-model use or HFTE without reloading.
     pub fn set_options(&mut self, options: PlannerOptions) -> Result<(), PlannerError> {
         let trained = Schedule::cosine(self.trained_steps).map_err(|_| SamplingError::Zero)?;
@@ -357,8 +344,8 @@ impl Planner {
         Ok(())
     }
 
-    fn tensor3(&self, data: Vec<f32>, s: usize, n: usize) -> Tensor<3> {
-        Tensor::from_data(TensorData::new(data, [1, s, n]), &self.device)
+    fn upload<const D: usize>(&self, data: Vec<f32>, shape: [usize; D]) -> Tensor<D> {
+        Tensor::from_data(TensorData::new(data, shape), &self.device)
     }
 
     async fn read(t: Tensor<3>) -> Result<Vec<f32>, PlannerError> {
@@ -396,11 +383,9 @@ impl Planner {
         let has_ball = req.skill.has_ball();
         let local_v = |v: Vec2| {
             let l = reference.to_local_vector(Vec3::new(v.x, 0.0, v.y));
-            if l.is_finite() {
-                Vec2::new(l.x, l.z)
-            } else {
-                Vec2::ZERO
-            }
+            Some(Vec2::new(l.x, l.z))
+                .filter(|_| l.is_finite())
+                .unwrap_or_default()
         };
         let (velocity, command) = (local_v(req.target_velocity), local_v(req.command_velocity));
         // HFTE's target velocities: one per planned frame when anticipating,
@@ -437,19 +422,11 @@ impl Planner {
         self.traj_norm.normalize(&mut goal);
         let mut rng = Rng::new(req.seed);
         let steps = self.sampling.len();
-        let traj_noise: Vec<f32> = (0..FUTURE_FRAMES * TRAJ_DIM)
-            .map(|_| rng.normal())
-            .collect();
-        let motion_noise: Vec<f32> = (0..(steps + 1) * FUTURE_FRAMES * NET_FRAME_DIM)
-            .map(|_| rng.normal())
-            .collect();
+        let mut normals = |n: usize| (0..n).map(|_| rng.normal()).collect::<Vec<f32>>();
+        let traj_noise = normals(FUTURE_FRAMES * TRAJ_DIM);
+        let motion_noise = normals((steps + 1) * FUTURE_FRAMES * NET_FRAME_DIM);
         let skill_host = one_hot(&[req.skill.index()], Skill::COUNT);
-        let skill = || {
-            Tensor::<2>::from_data(
-                TensorData::new(skill_host.clone(), [1, Skill::COUNT]),
-                &self.device,
-            )
-        };
+        let skill = || self.upload(skill_host.clone(), [1, Skill::COUNT]);
         timings.upload_ms = ms(t0);
 
         // Stage 1: trajectory.
@@ -460,12 +437,9 @@ impl Planner {
                 None => {
                     let out = self.tgm.forward(TgmInput {
                         skill: skill(),
-                        past: self.tensor3(past_traj, PAST_FRAMES, TRAJ_DIM),
-                        goal: Tensor::from_data(
-                            TensorData::new(goal.to_vec(), [1, TRAJ_DIM]),
-                            &self.device,
-                        ),
-                        noise: self.tensor3(traj_noise, FUTURE_FRAMES, TRAJ_DIM),
+                        past: self.upload(past_traj, [1, PAST_FRAMES, TRAJ_DIM]),
+                        goal: self.upload(goal.to_vec(), [1, TRAJ_DIM]),
+                        noise: self.upload(traj_noise, [1, FUTURE_FRAMES, TRAJ_DIM]),
                     });
                     Self::read(out).await?
                 }
@@ -494,16 +468,13 @@ impl Planner {
             straight_line(&velocities, FUTURE_FRAMES)
         };
         let mut traj_rows = Vec::with_capacity(FUTURE_FRAMES * TRAJ_DIM);
+        let zero = TrajSample {
+            position: Vec2::ZERO,
+            yaw: 0.0,
+        };
         for s in &trajectory {
-            let mut v = if s.position.is_finite() && s.yaw.is_finite() {
-                s.encode()
-            } else {
-                TrajSample {
-                    position: Vec2::ZERO,
-                    yaw: 0.0,
-                }
-                .encode()
-            };
+            let finite = s.position.is_finite() && s.yaw.is_finite();
+            let mut v = if finite { s } else { &zero }.encode();
             self.traj_norm.normalize(&mut v);
             traj_rows.extend_from_slice(&v);
         }
@@ -516,11 +487,11 @@ impl Planner {
         let burn_prepared = |skill: Tensor<2>| {
             self.mdm.prepare(&MdmCondition {
                 skill,
-                trajectory: self.tensor3(traj_rows.clone(), FUTURE_FRAMES, TRAJ_DIM),
-                past: self.tensor3(past_motion.clone(), PAST_FRAMES, NET_FRAME_DIM),
+                trajectory: self.upload(traj_rows.clone(), [1, FUTURE_FRAMES, TRAJ_DIM]),
+                past: self.upload(past_motion.clone(), [1, PAST_FRAMES, NET_FRAME_DIM]),
             })
         };
-        let network = || BurnNetwork {
+        let network = |noise| BurnNetwork {
             mdm: &self.mdm,
             time: &self.time,
             loss: &self.loss,
@@ -530,6 +501,7 @@ impl Planner {
                 unconditioned: burn_prepared(Tensor::zeros([1, Skill::COUNT], &self.device)),
                 guidance: contrast,
             }),
+            noise,
         };
         let raw = match &self.packed {
             Some(p) => {
@@ -552,18 +524,13 @@ impl Planner {
                     params: guidance.loss,
                     noise: &motion_noise,
                     through_network: (guidance.variant == GradientVariant::ThroughNetwork)
-                        .then(network),
+                        .then(|| network(None)),
                 };
                 denoise(&denoiser, &self.sampling, guidance, &mut timings, pause).await?
             }
             None => {
-                let denoiser = BurnDenoiser {
-                    network: network(),
-                    noise: Tensor::<3>::from_data(
-                        TensorData::new(motion_noise, [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM]),
-                        &self.device,
-                    ),
-                };
+                let shape = [steps + 1, FUTURE_FRAMES, NET_FRAME_DIM];
+                let denoiser = network(Some(self.upload(motion_noise, shape)));
                 let x = denoise(&denoiser, &self.sampling, guidance, &mut timings, pause).await?;
                 Self::read(x).await?
             }
@@ -646,6 +613,6 @@ pub fn smooth_motion(rows: &mut [[f32; FRAME_DIM]], past: &[[f32; FRAME_DIM]]) {
     }
 }
 
-fn ms(t: Instant) -> f64 {
+pub(crate) fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1000.0
 }

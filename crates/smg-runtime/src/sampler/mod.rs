@@ -4,14 +4,9 @@
 //! or, on the steps the guidance schedule names, moves against the contact
 //! loss's gradient by DSG ([`crate::guidance`]).
 //!
-//! The loop is written once, in [`denoise`]; the two engines that run the
-//! motion model implement [`Denoiser`]: burn's network on any device
-//! (tensors stay on the device, guidance through autodiff) and the packed
-//! CPU engine (host vectors, guidance by the hand-written backward). Both are
-//! in `crate::planner`. [`steps`] holds the respaced step coefficients.
-//! Between two steps the loop awaits a [`Pause`]: the page's worker lets the
-//! messages that arrived meanwhile in there, and a key press can stop a
-//! replan whose input it makes stale (`PlannerError::Interrupted`).
+//! The loop is written once, in [`denoise`], for both engines of
+//! `crate::planner` ([`Denoiser`]); [`steps`] holds the respaced step
+//! coefficients. Between two steps the loop awaits a [`Pause`].
 
 pub mod steps;
 
@@ -46,17 +41,14 @@ pub trait Denoiser {
     /// The sampler's noise: `k = 0` is x_T, `k ≥ 1` the z added by step k − 1.
     fn noise(&self, k: usize) -> Self::Motion;
 
-    /// x̂₀ predicted from x_t at training timestep `t`.
-    fn predict_x0(&self, x_t: &Self::Motion, t: usize) -> Result<Self::Motion, PlannerError>;
-
-    /// x̂₀ and the contact loss's gradient, with respect to x̂₀ or to x_t
-    /// (through the network) as `variant` says.
-    fn predict_x0_with_gradient(
+    /// x̂₀ predicted from x_t at training timestep `t` and, with a `variant`,
+    /// the contact loss's gradient with respect to x̂₀ or to x_t (through the network).
+    fn predict(
         &self,
         x_t: &Self::Motion,
         t: usize,
-        variant: GradientVariant,
-    ) -> Result<(Self::Motion, Self::Motion), PlannerError>;
+        variant: Option<GradientVariant>,
+    ) -> Result<(Self::Motion, Option<Self::Motion>), PlannerError>;
 
     /// One step from x_t given x̂₀: the posterior mean c₁·x̂₀ + c₂·x_t, then
     /// σ·z added (`gradient = None`: a plain DDPM step) or DSG against the
@@ -115,17 +107,10 @@ pub async fn denoise<D: Denoiser>(
         };
         let z = (k + 1 < steps).then(|| denoiser.noise(k + 1));
         let guided = guidance.schedule.guided(k, steps);
-        let (x0, gradient) = if guided {
-            let (x0, gradient) =
-                denoiser.predict_x0_with_gradient(&x, step.timestep, guidance.variant)?;
-            (x0, Some(gradient))
-        } else {
-            (denoiser.predict_x0(&x, step.timestep)?, None)
-        };
+        let variant = guided.then_some(guidance.variant);
+        let (x0, gradient) = denoiser.predict(&x, step.timestep, variant)?;
         x = denoiser.step(x0, &x, gradient, z, &step);
-        timings
-            .mdm_steps_ms
-            .push(started.elapsed().as_secs_f64() * 1000.0);
+        timings.mdm_steps_ms.push(crate::planner::ms(started));
         timings.guided.push(guided);
     }
     Ok(x)
@@ -150,16 +135,13 @@ mod tests {
         fn noise(&self, k: usize) -> f32 {
             k as f32
         }
-        fn predict_x0(&self, _: &f32, _: usize) -> Result<f32, PlannerError> {
-            Ok(0.0)
-        }
-        fn predict_x0_with_gradient(
+        fn predict(
             &self,
             _: &f32,
             _: usize,
-            _: GradientVariant,
-        ) -> Result<(f32, f32), PlannerError> {
-            Ok((0.0, 1.0))
+            v: Option<GradientVariant>,
+        ) -> Result<(f32, Option<f32>), PlannerError> {
+            Ok((0.0, v.map(|_| 1.0)))
         }
         fn step(&self, x0: f32, x_t: &f32, g: Option<f32>, z: Option<f32>, s: &Step) -> f32 {
             self.calls

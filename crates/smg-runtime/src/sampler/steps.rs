@@ -1,7 +1,5 @@
-//! The denoising steps a replan takes: the model's training timesteps, or an
-//! evenly spaced subset of them ("respacing"), with the DDPM posterior
-//! coefficients between consecutive kept timesteps (f64, from the training
-//! schedule of `smg_model::Schedule`).
+//! The denoising steps a replan takes ([`SamplingSchedule`]), in f64 from the
+//! training schedule of `smg_model::Schedule`.
 
 use smg_model::Schedule;
 
@@ -18,8 +16,6 @@ pub struct SamplingSchedule {
     pub c2: Vec<f64>,
     /// Posterior standard deviation (clipped at the last step to the one before, as in training).
     pub sigma: Vec<f64>,
-    /// √ᾱ of the first visited timestep (to noise a start point).
-    pub start_sqrt_alpha: f64,
 }
 
 /// A sampling schedule that cannot be built.
@@ -53,16 +49,12 @@ impl SamplingSchedule {
                 trained: t_max,
             });
         }
-        let mut timesteps: Vec<usize> = (0..steps)
+        let timesteps: Vec<usize> = (0..steps)
             .map(|k| {
                 ((t_max - 1) as f64 - k as f64 * (t_max - 1) as f64 / (steps.max(2) - 1) as f64)
                     .round() as usize
             })
             .collect();
-        if steps == 1 {
-            timesteps = vec![t_max - 1];
-        }
-        timesteps.dedup();
         let abar = |t: Option<usize>| t.map(|t| trained.alphas_cumprod[t]).unwrap_or(1.0);
         let (mut c1, mut c2, mut var) = (Vec::new(), Vec::new(), Vec::new());
         for (k, &t) in timesteps.iter().enumerate() {
@@ -84,7 +76,6 @@ impl SamplingSchedule {
             var[0] = trained.variance.get(1).copied().unwrap_or(trained.betas[0]);
         }
         Ok(SamplingSchedule {
-            start_sqrt_alpha: trained.sqrt_alphas_cumprod[timesteps[0]],
             sigma: var.iter().map(|v| v.sqrt()).collect(),
             timesteps,
             c1,
