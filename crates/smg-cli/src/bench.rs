@@ -30,8 +30,7 @@ pub fn run(backends: &[String], reps: usize) -> anyhow::Result<()> {
             trajectory: Tensor::zeros([1, 45, 8], &dev),
             past: Tensor::zeros([1, 10, 168], &dev),
         };
-        let mut tt = Vec::new();
-        let mut mt = Vec::new();
+        let (mut tt, mut mt) = (Vec::new(), Vec::new());
         for i in 0..reps + 2 {
             let t0 = Instant::now();
             let _ = tgm.forward(tin()).into_data();
@@ -140,29 +139,31 @@ pub fn replan(
     steps: Option<usize>,
 ) -> anyhow::Result<()> {
     use smg_runtime::{
-        ControlInput, Controller, ControllerOptions, Direction8, GuidanceSchedule, StartMotion,
+        ControlInput, Controller, ControllerOptions, Direction8, GuidanceSchedule, PlannerOptions,
+        StartMotion,
     };
     println!("| backend | guidance | replan ms (median / p90) | upload | TGM | HFTE | MDM steps (median each; * = guided) | read |");
     println!("|---|---|---|---|---|---|---|---|");
     for name in backends {
         let dev: Device = crate::backend::device(name)?;
-        let engines: &[bool] = if dev == Device::flex() {
-            &[true, false]
-        } else {
-            &[false]
-        };
-        for (&packed, schedule) in engines
-            .iter()
+        // The packed engine (on flex only) and burn's kernels, each guided and unguided.
+        let on_flex = dev == Device::flex();
+        for (packed, schedule) in [true, false]
+            .into_iter()
+            .filter(|&packed| !packed || on_flex)
             .flat_map(|p| [(p, GuidanceSchedule::END2), (p, GuidanceSchedule::NONE)])
         {
-            let mut opts = crate::rollout_cmd::planner_options(true, true, steps, None, None)?;
+            let mut opts = PlannerOptions {
+                steps,
+                packed_cpu: packed,
+                ..PlannerOptions::default()
+            };
             opts.guidance.schedule = schedule;
-            opts.packed_cpu = packed;
             let t_load = Instant::now();
             let planner = crate::rollout_cmd::load_planner(weights, &dev, opts)?;
             let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
             let label = match planner.packed_kernel() {
-                Some(k) => format!("{name} + packed {} ×{}", k.name(), rayon_threads()),
+                Some(k) => format!("{name} + packed {} ×{}", k.name(), smg_packed::threads()),
                 None => format!("{name} (burn kernels)"),
             };
             eprintln!("{label}: weights loaded and prepared in {load_ms:.0} ms");
@@ -211,15 +212,6 @@ pub fn replan(
         }
     }
     Ok(())
-}
-
-/// Threads of the pool the packed engine splits its products over.
-pub(crate) fn rayon_threads() -> usize {
-    std::env::var("RAYON_NUM_THREADS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .filter(|&n| n > 0)
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 /// `smg bench gemm`: GFLOP/s of the matrix products of one MDM training step

@@ -140,6 +140,6 @@ pub fn run(
             }
         }
     }
-    println!("\n(threads: {}; burn's own step: `smg bench models`; PyTorch: `python3 bench/torch_train.py`)", crate::bench::rayon_threads());
+    println!("\n(threads: {}; burn's own step: `smg bench models`; PyTorch: `python3 bench/torch_train.py`)", smg_packed::threads());
     Ok(())
 }

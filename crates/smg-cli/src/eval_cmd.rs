@@ -9,7 +9,7 @@ use smg_data::dataset::{Dataset, Split};
 use smg_eval::evaluate::{confusion_table, evaluate, table, window_features, Reference, Row};
 use smg_eval::frechet::Gaussian;
 use smg_eval::mm::MotionMatcher;
-use smg_eval::runner::{Method, Sequence};
+use smg_eval::runner::Method;
 use smg_runtime::{ControllerOptions, GuidanceSchedule, PlannerOptions};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -64,24 +64,17 @@ const NO_STRIKE_RULE: &str = "w/o the shoot-strike rule";
 
 fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
     let mut by_skill: BTreeMap<usize, Vec<&Clip>> = BTreeMap::new();
-    for (c, clip) in ds.clips.iter().enumerate() {
-        if ds.split[c] == Split::Test && clip.len() >= PAST_FRAMES + frames {
+    for clip in ds.clips_in(Split::Test) {
+        if clip.len() >= PAST_FRAMES + frames {
             by_skill.entry(clip.skill.index()).or_default().push(clip);
         }
     }
-    let mut out = Vec::new();
-    let mut round = 0;
-    while out.len() < n && by_skill.values().any(|v| v.len() > round) {
-        for v in by_skill.values() {
-            if let Some(c) = v.get(round) {
-                if out.len() < n {
-                    out.push(*c);
-                }
-            }
-        }
-        round += 1;
-    }
-    out
+    // Round robin over the skills: each one's first clip, then each one's second, ...
+    let rounds = by_skill.values().map(Vec::len).max().unwrap_or(0);
+    (0..rounds)
+        .flat_map(|round| by_skill.values().filter_map(move |v| v.get(round).copied()))
+        .take(n)
+        .collect()
 }
 
 /// Runs the evaluation and writes the Markdown.
@@ -113,10 +106,9 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         if ds.split[c] != Split::Train || clip.len() < 60 || c % if a.quick { 8 } else { 2 } != 0 {
             continue;
         }
-        let seq: Sequence = smg_eval::runner::ground_truth(clip, clip.len() - PAST_FRAMES);
         window_features(
             &classifier,
-            &seq,
+            &smg_eval::runner::ground_truth(clip, clip.len() - PAST_FRAMES),
             clip.skill,
             &device,
             &mut feats,
@@ -147,9 +139,8 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         }
         base.skill_guidance.scale = scale;
     }
-    let mut without_cgm = base;
+    let (mut without_cgm, mut without_tgm) = (base, base);
     without_cgm.guidance.schedule = GuidanceSchedule::NONE;
-    let mut without_tgm = base;
     without_tgm.use_tgm = false;
     let mut rules = ControllerOptions::default();
     if let Some(speed) = a.strike_foot_speed {
@@ -161,19 +152,13 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     if let Some(on) = a.foot_lock {
         rules.foot_lock.enabled = on;
     }
+    let eval = |name: &str, m: Option<&Method>, n: usize| {
+        evaluate(name, m, &clips, frames, n, &classifier, &reference, &device)
+    };
     // One evaluated row of a method, timed on stderr.
     let timed = |name: &str, method: &Method| -> Row {
         let t = Instant::now();
-        let r = evaluate(
-            name,
-            Some(method),
-            &clips,
-            frames,
-            seeds,
-            &classifier,
-            &reference,
-            &device,
-        );
+        let r = eval(name, Some(method), seeds);
         eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
         r
     };
@@ -182,30 +167,14 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             Ok(timed(name, &Method::Diffusion(&planner(o)?, rules)))
         };
     let row = |name: &str, o: PlannerOptions| row_with(name, o, rules);
-    let gt = evaluate(
-        "ground truth (held-out)",
-        None,
-        &clips,
-        frames,
-        1,
-        &classifier,
-        &reference,
-        &device,
-    );
+    let gt = eval("ground truth (held-out)", None, 1);
     // The base planner serves our row and the teacher-forcing diagnostic.
     let base_planner = planner(base)?;
     let ours = timed(
         "SMGDiff (ours: TGM + MDM, end2 guidance)",
         &Method::Diffusion(&base_planner, rules),
     );
-    let train: Vec<Clip> = ds
-        .clips
-        .iter()
-        .enumerate()
-        .filter(|(c, _)| ds.split[*c] == Split::Train)
-        .map(|(_, c)| c.clone())
-        .collect();
-    let mm = MotionMatcher::new(train);
+    let mm = MotionMatcher::new(ds.clips_in(Split::Train).cloned().collect());
     eprintln!("  motion matching over {} frames", mm.len());
     let mm_row = timed(
         "motion matching (Holden-style)",
@@ -217,9 +186,13 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         "diagnostic: ground-truth past at every replan (teacher forcing)",
         &Method::TeacherForced(&base_planner),
     );
+    // What the classifier calls each window, and Tables 1 and 2: in both reports.
+    let confusion = [&gt, &ours, &teacher].map(confusion_table).join("\n");
+    let t1 = table(&[gt, ours.clone(), mm_row]);
+    let t2 = table(&[ours.clone(), wo_tgm, wo_cgm, teacher]);
     if a.main_only {
         let md = format!(
-            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, strike foot speed {sf} m/s; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## Skills: what the classifier calls each window\n\n{c1}\n{c2}\n{c3}\n",
+            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, strike foot speed {sf} m/s; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
             data = a.data.display(),
             c = clips.len(),
             sec = seconds,
@@ -227,11 +200,6 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             sg = base.skill_guidance.scale,
             sf = rules.shot.foot_speed_mps,
             secs = t0.elapsed().as_secs_f32(),
-            c1 = confusion_table(&gt),
-            c2 = confusion_table(&ours),
-            c3 = confusion_table(&teacher),
-            t1 = table(&[gt, ours.clone(), mm_row]),
-            t2 = table(&[ours, wo_tgm, wo_cgm, teacher]),
         );
         println!("{md}");
         if let Some(out) = &a.out {
@@ -239,24 +207,22 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
+    let renamed = |name: &str| Row {
+        name: name.into(),
+        ..ours.clone()
+    };
     let mut steps_rows = Vec::new();
     for s in [2usize, 4] {
         let mut o = base;
         o.steps = Some(s);
-        steps_rows.push(row(
-            &format!("{s} steps (respaced from the T = 8 model)"),
-            o,
-        )?);
+        let name = format!("{s} steps (respaced from the T = 8 model)");
+        steps_rows.push(row(&name, o)?);
     }
-    let mut eight = ours.clone();
-    eight.name = "8 steps (the trained schedule)".into();
-    steps_rows.push(eight);
+    steps_rows.push(renamed("8 steps (the trained schedule)"));
     let mut sched_rows = Vec::new();
     for s in ["start1", "end1", "start2", "end2", "start1+end1"] {
         if s == "end2" {
-            let mut r = ours.clone();
-            r.name = "End 2".into();
-            sched_rows.push(r);
+            sched_rows.push(renamed("End 2"));
             continue;
         }
         let mut o = base;
@@ -269,63 +235,33 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     }
     // Table 5: the runtime rules that exist because the model was weak, each
     // switched off on its own.
-    let mut rule_rows = vec![{
-        let mut r = ours.clone();
-        r.name = "all runtime rules (shipped)".into();
-        r
-    }];
-    let mut camdm_hfte = base;
+    let mut rule_rows = vec![renamed("all runtime rules (shipped)")];
+    let (mut camdm_hfte, mut no_continuity) = (base, base);
     camdm_hfte.hfte.position = smg_runtime::hfte::CAMDM_POSITION_EXPONENT;
-    rule_rows.push(row_with(
-        "CAMDM's HFTE position exponent (0.4: the TGM's path until late in the plan)",
-        camdm_hfte,
-        rules,
-    )?);
-    let mut no_continuity = base;
     no_continuity.continuity = false;
-    rule_rows.push(row_with(
-        "w/o continuity correction of the TGM's first sample",
-        no_continuity,
-        rules,
-    )?);
-    rule_rows.push(row_with(
-        "w/o the model's ball kept on the ground",
-        base,
-        ControllerOptions {
-            ball_on_ground: false,
-            ..rules
-        },
-    )?);
-    rule_rows.push(row_with(
-        NO_STRIKE_RULE,
-        base,
-        ControllerOptions {
-            shot: smg_runtime::ShotOptions {
-                foot_speed_mps: f32::INFINITY,
-                ..rules.shot
-            },
-            ..rules
-        },
-    )?);
-    rule_rows.push(row_with(
-        "w/o foot locking",
-        base,
-        ControllerOptions {
-            foot_lock: smg_runtime::FootLockOptions {
-                enabled: false,
-                ..rules.foot_lock
-            },
-            ..rules
-        },
-    )?);
-    rule_rows.push(row_with(
-        "w/o the ball acquisition radius",
-        base,
-        ControllerOptions {
-            acquire_radius_m: f32::INFINITY,
-            ..rules
-        },
-    )?);
+    let (mut no_ball, mut no_strike, mut no_lock, mut no_radius) = (rules, rules, rules, rules);
+    no_ball.ball_on_ground = false;
+    no_strike.shot.foot_speed_mps = f32::INFINITY;
+    no_lock.foot_lock.enabled = false;
+    no_radius.acquire_radius_m = f32::INFINITY;
+    for (name, o, r) in [
+        (
+            "CAMDM's HFTE position exponent (0.4: the TGM's path until late in the plan)",
+            camdm_hfte,
+            rules,
+        ),
+        (
+            "w/o continuity correction of the TGM's first sample",
+            no_continuity,
+            rules,
+        ),
+        ("w/o the model's ball kept on the ground", base, no_ball),
+        (NO_STRIKE_RULE, base, no_strike),
+        ("w/o foot locking", base, no_lock),
+        ("w/o the ball acquisition radius", base, no_radius),
+    ] {
+        rule_rows.push(row_with(name, o, r)?);
+    }
     let mode = if a.quick {
         " --quick".to_string()
     } else {
@@ -343,7 +279,7 @@ Foot sliding is CAMDM's ratio (toe slide per contact frame / root motion per fra
 ## Table 1: ground truth vs ours vs motion matching\n\n{t1}\n\
 ## Table 2: ablations\n\n{t2}\n\
 The teacher-forcing row is a diagnostic, not a method: the planner gets the clip's own last ten frames at every replan and its plan plays 15 frames, so it separates what the model gets wrong from what the autoregressive rollout adds (its acceleration and trajectory error count the jumps back to the data at each replan).\n\n\
-### What the classifier calls each window\n\n{c1}\n{c2}\n{c3}\n\
+### What the classifier calls each window\n\n{confusion}\n\
 ## Table 3: denoising steps\n\n{t3}\n16 steps: not run — it needs a model trained with T = 16 (`configs/mdm.json` with `\"steps\": 16`, ≈ 40 min of CPU training); the shipped model has T = 8 and fewer steps are respaced from it.\n\n\
 ## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n\
 ## Table 5: runtime rules, each switched off on its own\n\n\
@@ -352,11 +288,6 @@ Without the strike rule a shot is the model's own; what the classifier calls eac
         data = a.data.display(),
         n = clips.len(),
         secs = t0.elapsed().as_secs_f32(),
-        c1 = confusion_table(&gt),
-        c2 = confusion_table(&ours),
-        c3 = confusion_table(&teacher),
-        t1 = table(&[gt, ours.clone(), mm_row]),
-        t2 = table(&[ours.clone(), wo_tgm, wo_cgm, teacher]),
         t3 = table(&steps_rows),
         t4 = table(&sched_rows),
         c5 = rule_rows
@@ -379,40 +310,27 @@ Without the strike rule a shot is the model's own; what the classifier calls eac
 fn steps_svg(rows: &[Row]) -> String {
     let (w, h, pad) = (520.0f32, 260.0f32, 46.0f32);
     let steps = [2.0f32, 4.0, 8.0];
-    let series: [(&str, &str, Vec<f32>); 2] = [
-        (
-            "FID",
-            "#2a5bd7",
-            rows.iter().map(|r| r.fid as f32).collect(),
-        ),
-        (
-            "ms / replan",
-            "#e07b00",
-            rows.iter()
-                .map(|r| r.ms_per_replan.unwrap_or(0.0) as f32)
-                .collect(),
-        ),
-    ];
+    let fid: Vec<f32> = rows.iter().map(|r| r.fid as f32).collect();
+    let ms: Vec<f32> = rows
+        .iter()
+        .map(|r| r.ms_per_replan.unwrap_or(0.0) as f32)
+        .collect();
+    let series = [("FID", "#2a5bd7", fid), ("ms / replan", "#e07b00", ms)];
+    let x_of = |x: f32| pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad);
     let mut s = format!("<svg xmlns='http://www.w3.org/2000/svg' width='{w}' height='{h}' font-family='sans-serif' font-size='12'><rect width='100%' height='100%' fill='white'/><text x='{pad}' y='18'>metric vs denoising steps (each curve scaled to its maximum)</text>");
     for (k, (name, colour, v)) in series.iter().enumerate() {
         let max = v.iter().copied().fold(1e-6f32, f32::max);
         let pts: Vec<String> = v
             .iter()
             .zip(steps)
-            .map(|(y, x)| {
-                format!(
-                    "{:.1},{:.1}",
-                    pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad),
-                    h - pad - y / max * (h - 2.0 * pad)
-                )
-            })
+            .map(|(y, x)| format!("{:.1},{:.1}", x_of(x), h - pad - y / max * (h - 2.0 * pad)))
             .collect();
         s += &format!("<polyline fill='none' stroke='{colour}' stroke-width='2' points='{}'/><text x='{}' y='{}' fill='{colour}'>{name} (max {max:.2})</text>", pts.join(" "), w - 190.0, 40.0 + k as f32 * 16.0);
     }
     for x in steps {
         s += &format!(
             "<text x='{:.1}' y='{}'>{x}</text>",
-            pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad) - 4.0,
+            x_of(x) - 4.0,
             h - pad + 18.0
         );
     }

@@ -16,6 +16,7 @@
 
 use glam::Vec2;
 use smg_core::{Skill, FPS};
+use smg_data::dataset::Split;
 use smg_eval::mm::MotionMatcher;
 use smg_eval::runner::Method;
 use smg_runtime::hfte::{HfteParams, CAMDM_POSITION_EXPONENT};
@@ -294,14 +295,7 @@ pub fn run(weights: &Path, data: &Path, seeds: usize, variants: bool) -> anyhow:
         return run_variants(&mut planner, seeds);
     }
     let ds = crate::load_dataset(data)?;
-    let train = ds
-        .clips
-        .iter()
-        .zip(&ds.split)
-        .filter(|(_, s)| **s == smg_data::dataset::Split::Train)
-        .map(|(c, _)| c.clone())
-        .collect();
-    let matcher = MotionMatcher::new(train);
+    let matcher = MotionMatcher::new(ds.clips_in(Split::Train).cloned().collect());
     let events = MOVEMENT_EVENTS
         .into_iter()
         .chain([Event::Skill(Skill::Trick), Event::Shot]);

@@ -1,17 +1,5 @@
-//! `smg`: the SMGDiff playground's command line.
-//!
-//! ```text
-//! smg data synth   --frames 320000 --seed 1 --out data/synth.safetensors
-//! smg data import  --soccer-x DIR --out data/soccer_x.safetensors
-//! smg data stats   data/synth.safetensors [--json]
-//! smg data preview data/synth.safetensors --clip 12 --out clip12.png
-//! smg data start-motion --out weights/start.json
-//! smg rollout --script inputs.json --seconds 10 --out clip.bvh [--json frames.json]
-//! smg bench replan [--backends flex]
-//! smg bench gemm
-//! smg bench train
-//! smg bench latency [--seeds 3] [--variants]
-//! ```
+//! `smg`: the SMGDiff playground's command line (`smg --help` lists the
+//! commands, `smg <command> --help` their flags).
 
 mod alloc_count;
 mod backend;
@@ -203,13 +191,17 @@ struct PreviewArgs {
     out: PathBuf,
 }
 
-fn bar(len: u64, what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(len);
-    pb.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({per_sec}, eta {eta})")
+/// A progress bar of `len` steps drawn with `template`.
+pub fn progress_bar(len: u64, template: &str) -> ProgressBar {
+    ProgressBar::new(len).with_style(
+        ProgressStyle::with_template(template)
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
-    );
+    )
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let pb = progress_bar(len, "{msg} [{bar:40}] {pos}/{len} ({per_sec}, eta {eta})");
     pb.set_message(what.to_string());
     pb
 }
@@ -261,9 +253,7 @@ fn import(a: &ImportArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let pb = bar(files.len() as u64, "importing");
-    let mut folders = Vec::new();
-    let mut clips = Vec::new();
-    let mut failures = Vec::new();
+    let (mut folders, mut clips, mut failures) = (Vec::new(), Vec::new(), Vec::new());
     for f in &files {
         let name = f.display().to_string();
         let player = player_of(f, &mut folders);
@@ -273,11 +263,9 @@ fn import(a: &ImportArgs) -> anyhow::Result<()> {
         match r {
             Ok(c) => clips.push(c),
             Err(e) if a.skip_bad => failures.push(e),
-            Err(e) => {
-                anyhow::bail!(
-                    "{e}\n(use --skip-bad to import the other files and list every failure)"
-                )
-            }
+            Err(e) => anyhow::bail!(
+                "{e}\n(use --skip-bad to import the other files and list every failure)"
+            ),
         }
         pb.inc(1);
     }
@@ -286,11 +274,8 @@ fn import(a: &ImportArgs) -> anyhow::Result<()> {
         eprintln!("skipped: {e}");
     }
     let n = clips.len();
-    let ds = Dataset::build(
-        clips,
-        a.seed,
-        format!("smg data import --soccer-x {}", a.soccer_x.display()),
-    )?;
+    let source = format!("smg data import --soccer-x {}", a.soccer_x.display());
+    let ds = Dataset::build(clips, a.seed, source)?;
     ds.save(&a.out)?;
     eprintln!(
         "imported {n} of {} files ({} frames), skipped {}; wrote {}",
@@ -325,12 +310,8 @@ fn stats(a: &StatsArgs) -> anyhow::Result<()> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&s)?);
     } else {
-        println!(
-            "# {}\n\nsource: {}\n\n{}",
-            a.file.display(),
-            ds.source,
-            s.markdown()
-        );
+        let (file, md) = (a.file.display(), s.markdown());
+        println!("# {file}\n\nsource: {}\n\n{md}", ds.source);
     }
     Ok(())
 }
@@ -339,9 +320,7 @@ fn preview(a: &PreviewArgs) -> anyhow::Result<()> {
     let ds = load_dataset(&a.file)?;
     let index = match a.clip.parse::<usize>() {
         Ok(i) if i < ds.clips.len() => i,
-        Ok(i) => {
-            anyhow::bail!("clip {i} does not exist ({} clips)", ds.clips.len())
-        }
+        Ok(i) => anyhow::bail!("clip {i} does not exist ({} clips)", ds.clips.len()),
         Err(_) => ds
             .clips
             .iter()

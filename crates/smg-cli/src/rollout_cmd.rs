@@ -3,9 +3,7 @@
 
 use anyhow::Context;
 use smg_runtime::bvh::write_bvh;
-use smg_runtime::hfte::HfteParams;
 use smg_runtime::script::InputScript;
-use smg_runtime::GuidanceOptions;
 use smg_runtime::{
     Controller, ControllerOptions, GradientVariant, GuidanceSchedule, Planner, PlannerOptions,
     StartMotion,
@@ -64,7 +62,7 @@ pub struct RolloutArgs {
 pub fn manifest_sha(weights: &Path, model: &str) -> Option<String> {
     let text = std::fs::read_to_string(weights.join(format!("{model}.manifest.json"))).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    v.get("sha256").and_then(|s| s.as_str()).map(str::to_string)
+    v["sha256"].as_str().map(str::to_string)
 }
 
 /// Loads the committed (or given) weights into a planner.
@@ -78,40 +76,8 @@ pub fn load_planner(
     };
     let (tgm, mdm) = (read("tgm.safetensors")?, read("mdm.safetensors")?);
     let (ts, ms) = (manifest_sha(weights, "tgm"), manifest_sha(weights, "mdm"));
-    Ok(Planner::from_bytes(
-        &tgm,
-        &mdm,
-        (ts.as_deref(), ms.as_deref()),
-        device,
-        options,
-    )?)
-}
-
-/// Planner options from the ablation switches.
-pub fn planner_options(
-    use_tgm: bool,
-    use_guidance: bool,
-    steps: Option<usize>,
-    schedule: Option<&str>,
-    gradient: Option<&str>,
-) -> anyhow::Result<PlannerOptions> {
-    let mut g = GuidanceOptions::default();
-    if let Some(s) = schedule {
-        g.schedule = s.parse::<GuidanceSchedule>().map_err(anyhow::Error::msg)?;
-    }
-    if !use_guidance {
-        g.schedule = GuidanceSchedule::NONE;
-    }
-    if let Some(v) = gradient {
-        g.variant = v.parse::<GradientVariant>().map_err(anyhow::Error::msg)?;
-    }
-    Ok(PlannerOptions {
-        steps,
-        guidance: g,
-        use_tgm,
-        hfte: HfteParams::default(),
-        ..PlannerOptions::default()
-    })
+    let sha = (ts.as_deref(), ms.as_deref());
+    Ok(Planner::from_bytes(&tgm, &mdm, sha, device, options)?)
 }
 
 /// Parses an input script, naming the file in any error.
@@ -131,45 +97,43 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
         anyhow::bail!("--replan-every must be 1–45 frames, got {}", a.replan_every);
     }
     let device = crate::backend::device(&a.backend)?;
-    let options = planner_options(
-        a.use_tgm,
-        a.use_guidance,
-        a.steps,
-        a.guidance_schedule.as_deref(),
-        a.gradient.as_deref(),
-    )?;
+    // The planner's options from the ablation switches.
+    let mut options = PlannerOptions {
+        steps: a.steps,
+        use_tgm: a.use_tgm,
+        ..PlannerOptions::default()
+    };
+    if let Some(s) = &a.guidance_schedule {
+        options.guidance.schedule = s.parse::<GuidanceSchedule>().map_err(anyhow::Error::msg)?;
+    }
+    if !a.use_guidance {
+        options.guidance.schedule = GuidanceSchedule::NONE;
+    }
+    if let Some(v) = &a.gradient {
+        options.guidance.variant = v.parse::<GradientVariant>().map_err(anyhow::Error::msg)?;
+    }
     let planner = load_planner(&a.weights, &device, options)?;
-    let mut ctl = Controller::new(
-        &StartMotion::standing(),
-        planner.skeleton().clone(),
-        ControllerOptions {
-            replan_every: a.replan_every,
-            seed: a.seed,
-            record_seconds: a.seconds + 1.0,
-            foot_lock: smg_runtime::FootLockOptions {
-                enabled: a.foot_lock,
-                ..Default::default()
-            },
-            ..Default::default()
-        },
-    );
+    let mut rules = ControllerOptions {
+        replan_every: a.replan_every,
+        seed: a.seed,
+        record_seconds: a.seconds + 1.0,
+        ..Default::default()
+    };
+    rules.foot_lock.enabled = a.foot_lock;
+    let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), rules);
     let frames = (a.seconds * smg_core::FPS).round() as usize;
     let mut played = Vec::with_capacity(frames);
     let mut plan_ms = Vec::new();
     let mut rejections: Vec<String> = Vec::new();
     let t0 = std::time::Instant::now();
     for i in 0..frames {
-        ctl.set_input(script.input_at(i as f32 / smg_core::FPS));
+        let t = i as f32 / smg_core::FPS;
+        ctl.set_input(script.input_at(t));
         if ctl.needs_plan() {
-            let req = ctl.plan_request();
-            let plan = planner.plan_blocking(&req)?;
+            let plan = planner.plan_blocking(&ctl.plan_request())?;
             plan_ms.push(plan.timings.total_ms);
             if let Err(e) = ctl.accept(plan) {
-                rejections.push(format!(
-                    "{:.2} s ({}): {e}",
-                    i as f32 / smg_core::FPS,
-                    ctl.input().skill.name()
-                ));
+                rejections.push(format!("{t:.2} s ({}): {e}", ctl.input().skill.name()));
             }
         }
         played.push(ctl.advance());

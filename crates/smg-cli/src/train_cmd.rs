@@ -2,7 +2,7 @@
 //! resume, the loss-curve plot and the weights manifest.
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 use smg_model::losses::MdmLossWeights;
 use smg_model::packed_train::{train_mdm_packed, train_tgm_packed};
@@ -82,18 +82,13 @@ pub struct TrainArgs {
 
 /// Which trainer runs, and in what precision (None: burn autodiff).
 fn cpu_trainer(a: &TrainArgs) -> anyhow::Result<Option<Precision>> {
-    let cpu = match (a.trainer.as_str(), a.backend.as_str()) {
-        ("auto", "flex") | ("cpu", "flex") => true,
-        ("auto", _) | ("burn", _) => false,
-        ("cpu", other) => {
-            anyhow::bail!(
-                "the CPU trainer runs on the flex backend only, not {other:?} (use --trainer burn)"
-            )
-        }
+    match (a.trainer.as_str(), a.backend.as_str()) {
+        ("auto" | "cpu", "flex") => {}
+        ("auto" | "burn", _) => return Ok(None),
+        ("cpu", other) => anyhow::bail!(
+            "the CPU trainer runs on the flex backend only, not {other:?} (use --trainer burn)"
+        ),
         (other, _) => anyhow::bail!("unknown trainer {other:?} (cpu, burn or auto)"),
-    };
-    if !cpu {
-        return Ok(None);
     }
     Ok(Some(match a.precision.as_str() {
         "auto" => Precision::fastest(),
@@ -166,25 +161,19 @@ fn write_checkpoint_file(path: &Path, bytes: &[u8]) {
 /// An SVG line plot of training and held-out losses (log scale).
 pub fn loss_svg(history: &[LogPoint], title: &str) -> String {
     let (w, h, pad) = (760.0f32, 420.0f32, 60.0f32);
+    let positive = |v: &f32| v.is_finite() && *v > 0.0;
     let pts: Vec<(usize, f32)> = history
         .iter()
-        .filter(|p| p.train.is_finite() && p.train > 0.0)
+        .filter(|p| positive(&p.train))
         .map(|p| (p.step, p.train))
         .collect();
     let held: Vec<(usize, f32)> = history
         .iter()
-        .filter_map(|p| {
-            p.held_out
-                .filter(|h| h.is_finite() && *h > 0.0)
-                .map(|h| (p.step, h))
-        })
+        .filter_map(|p| p.held_out.filter(positive).map(|h| (p.step, h)))
         .collect();
     let all: Vec<f32> = pts.iter().chain(&held).map(|p| p.1).collect();
-    let (lo, hi) = all
-        .iter()
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
+    let lo = all.iter().copied().fold(f32::INFINITY, f32::min);
+    let hi = all.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     let (lo, hi) = if lo.is_finite() && hi > lo {
         (lo.ln(), hi.ln())
     } else {
@@ -211,14 +200,12 @@ pub fn loss_svg(history: &[LogPoint], title: &str) -> String {
         h - pad + 30.0,
         max_step as usize
     );
-    svg += &format!(
-        "<polyline fill='none' stroke='#2a5bd7' stroke-width='1.5' points='{}'/>\n",
-        line(&pts)
-    );
-    svg += &format!(
-        "<polyline fill='none' stroke='#e07b00' stroke-width='2.5' points='{}'/>\n",
-        line(&held)
-    );
+    for (points, colour, width) in [(&pts, "#2a5bd7", "1.5"), (&held, "#e07b00", "2.5")] {
+        svg += &format!(
+            "<polyline fill='none' stroke='{colour}' stroke-width='{width}' points='{}'/>\n",
+            line(points)
+        );
+    }
     svg += &format!("<text x='{}' y='{}' fill='#2a5bd7'>train (mean per 10 steps)</text><text x='{}' y='{}' fill='#e07b00'>held-out (EMA-free model, fixed windows)</text>\n</svg>\n", w - 320.0, pad, w - 320.0, pad + 16.0);
     svg
 }
@@ -289,11 +276,9 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         (None, true) => Some(read_resume(&ckpt)?),
         (None, false) => None,
     };
-    let bar = ProgressBar::new(1);
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} steps, eta {eta} | {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+    let bar = crate::progress_bar(
+        1,
+        "{spinner} [{bar:30}] {pos}/{len} steps, eta {eta} | {msg}",
     );
     std::fs::create_dir_all(&ckpt)?;
     let log = std::fs::OpenOptions::new()
@@ -315,11 +300,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     });
     let provenance = format!("{command} (data {})", a.data.display());
     let pick = |cf_optim: OptimSchedule, paper: Option<OptimSchedule>| -> OptimSchedule {
-        let mut o = if a.full {
-            paper.unwrap_or(cf_optim)
-        } else {
-            cf_optim
-        };
+        let mut o = paper.filter(|_| a.full).unwrap_or(cf_optim);
         if let Some(s) = a.steps {
             o.steps = s;
             o.warmup = o.warmup.min(s / 4 + 1);
@@ -327,25 +308,13 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         }
         o
     };
-    let (bytes, history, schedule_used, config_json, loss_used, wall): (
-        Vec<u8>,
-        Vec<LogPoint>,
-        OptimSchedule,
-        serde_json::Value,
-        Option<MdmLossWeights>,
-        f64,
-    ) = match kind {
-        ModelKind::Tgm => {
-            let cf: ConfigFile<TgmConfig> =
-                serde_json::from_str(&text).with_context(|| config.display().to_string())?;
-            let cfg = TgmTrainConfig {
-                model: cf.model,
-                optim: pick(cf.optim, cf.paper_schedule),
-            };
+    // The two networks differ only in their types, trainers and loss weights.
+    macro_rules! train {
+        ($cfg:ident, $packed:ident, $burn:ident, $loss:expr) => {{
             let (model, progress) = match trainer {
-                Some(p) => train_tgm_packed(
+                Some(p) => $packed(
                     &ds,
-                    &cfg,
+                    &$cfg,
                     &device,
                     resume,
                     optimizer.as_deref(),
@@ -353,22 +322,28 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
                     provenance.clone(),
                     p,
                 ),
-                None => train_tgm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()),
+                None => $burn(&ds, &$cfg, &device, resume, &mut obs, provenance.clone()),
             }?;
             let meta = WeightsMeta {
-                config: cfg.model.clone(),
+                config: $cfg.model.clone(),
                 motion_norm: ds.norm.motion.clone(),
                 traj_norm: ds.norm.trajectory.clone(),
                 provenance,
             };
-            (
-                save(&model, kind, &meta, FilePrecision::F16)?,
-                progress.history,
-                cfg.optim,
-                serde_json::to_value(&cfg.model).unwrap_or_default(),
-                None,
-                progress.wall_s,
-            )
+            let bytes = save(&model, kind, &meta, FilePrecision::F16)?;
+            let config_json = serde_json::to_value(&$cfg.model).unwrap_or_default();
+            (bytes, progress, $cfg.optim, config_json, $loss)
+        }};
+    }
+    let (bytes, progress, schedule_used, config_json, loss_used) = match kind {
+        ModelKind::Tgm => {
+            let cf: ConfigFile<TgmConfig> =
+                serde_json::from_str(&text).with_context(|| config.display().to_string())?;
+            let cfg = TgmTrainConfig {
+                model: cf.model,
+                optim: pick(cf.optim, cf.paper_schedule),
+            };
+            train!(cfg, train_tgm_packed, train_tgm, None)
         }
         ModelKind::Mdm => {
             let cf: ConfigFile<MdmConfig> =
@@ -378,37 +353,13 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
                 optim: pick(cf.optim, cf.paper_schedule),
                 loss: cf.loss.unwrap_or_default(),
             };
-            let (model, progress) = match trainer {
-                Some(p) => train_mdm_packed(
-                    &ds,
-                    &cfg,
-                    &device,
-                    resume,
-                    optimizer.as_deref(),
-                    &mut obs,
-                    provenance.clone(),
-                    p,
-                ),
-                None => train_mdm(&ds, &cfg, &device, resume, &mut obs, provenance.clone()),
-            }?;
-            let meta = WeightsMeta {
-                config: cfg.model.clone(),
-                motion_norm: ds.norm.motion.clone(),
-                traj_norm: ds.norm.trajectory.clone(),
-                provenance,
-            };
-            (
-                save(&model, kind, &meta, FilePrecision::F16)?,
-                progress.history,
-                cfg.optim,
-                serde_json::to_value(&cfg.model).unwrap_or_default(),
-                Some(cfg.loss),
-                progress.wall_s,
-            )
+            train!(cfg, train_mdm_packed, train_mdm, Some(cfg.loss))
         }
     };
     bar.finish_and_clear();
-    let file = a.out.join(format!("{}.safetensors", kind.name()));
+    let (history, wall) = (progress.history, progress.wall_s);
+    let file_name = format!("{}.safetensors", kind.name());
+    let file = a.out.join(&file_name);
     std::fs::write(&file, &bytes)?;
     let svg = loss_svg(
         &history,
@@ -421,10 +372,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     );
     std::fs::write(a.out.join(format!("{}_loss.svg", kind.name())), svg)?;
     let manifest = Manifest {
-        file: file
-            .file_name()
-            .map(|f| f.to_string_lossy().into_owned())
-            .unwrap_or_default(),
+        file: file_name,
         sha256: sha256_hex(&bytes),
         bytes: bytes.len(),
         model: kind.name(),
