@@ -236,8 +236,9 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     // Table 5: the runtime rules that exist because the model was weak, each
     // switched off on its own.
     let mut rule_rows = vec![renamed("all runtime rules (shipped)")];
-    let (mut camdm_hfte, mut no_continuity) = (base, base);
+    let (mut camdm_hfte, mut camdm_facing, mut no_continuity) = (base, base, base);
     camdm_hfte.hfte.position = smg_runtime::hfte::CAMDM_POSITION_EXPONENT;
+    camdm_facing.hfte.direction = smg_runtime::hfte::CAMDM_DIRECTION_EXPONENT;
     no_continuity.continuity = false;
     let (mut no_ball, mut no_strike, mut no_lock, mut no_radius) = (rules, rules, rules, rules);
     no_ball.ball_on_ground = false;
@@ -248,6 +249,11 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         (
             "CAMDM's HFTE position exponent (0.4: the TGM's path until late in the plan)",
             camdm_hfte,
+            rules,
+        ),
+        (
+            "CAMDM's HFTE facing exponent (2.2: the input's facing later in the plan)",
+            camdm_facing,
             rules,
         ),
         (

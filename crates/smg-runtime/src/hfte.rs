@@ -15,6 +15,9 @@ use smg_core::FPS;
 /// takes over only near the plan's end).
 pub const CAMDM_POSITION_EXPONENT: f32 = 0.4;
 
+/// CAMDM's facing blend exponent.
+pub const CAMDM_DIRECTION_EXPONENT: f32 = 2.2;
+
 /// The blend exponents and the idle threshold.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HfteParams {
@@ -26,7 +29,11 @@ pub struct HfteParams {
     /// trajectory error (7.3° → 4.4°) and the frames a turn takes to show
     /// (docs/runtime.md, "Responsiveness"), for 1 % on FID.
     pub position: f32,
-    /// Facing blend exponent: factor 1 − (1 − w)^p. Default 2.2 (CAMDM's).
+    /// Facing blend exponent: factor 1 − (1 − w)^p. The default, 3.5, hands
+    /// the facing to the user's input sooner than CAMDM's 2.2
+    /// ([`CAMDM_DIRECTION_EXPONENT`]): with this project's trajectory model
+    /// that takes the orientation error from 9.7° to 8.9° for 0.1° of
+    /// trajectory error (docs/runtime.md, "Responsiveness").
     pub direction: f32,
     /// Idle pull exponent: factor 1 − (1 − w)^p. Default 1.6 (CAMDM's).
     pub idle: f32,
@@ -39,7 +46,7 @@ impl Default for HfteParams {
     fn default() -> Self {
         HfteParams {
             position: 4.0,
-            direction: 2.2,
+            direction: 3.5,
             idle: 1.6,
             idle_speed_mps: 0.1,
         }
@@ -109,7 +116,7 @@ pub fn target_yaw(velocity: Vec2, current: f32) -> f32 {
 /// i = 0..n−1, w = i/n (never 1, so the end has no jump: an exponent under 1
 /// has an unbounded slope at w = 1), position factor 1 − (1 − w)^p
 /// ([`HfteParams::position`]), facing factor
-/// 1 − (1 − w)^2.2 (towards v[i]'s direction), and when the last target speed
+/// 1 − (1 − w)^d ([`HfteParams::direction`], towards v[i]'s direction), and when the last target speed
 /// is under 0.1 m/s an extra pull to the idle point (where p_syn stops) with
 /// factor 1 − (1 − w)^1.6.
 ///
