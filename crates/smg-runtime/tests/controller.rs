@@ -503,13 +503,28 @@ fn skill_guidance_changes_the_plan_the_same_way_on_both_engines() {
         scale: 2.5,
         ..SkillGuidance::default()
     };
-    let plain = planner(PlannerOptions::default());
+    // Contact guidance is off here: its frame selection is a hard threshold
+    // (the ball's acceleration against τ_a), so the engines' last-digit
+    // differences (burn flex sums in a different order when other tests load
+    // its thread pool) can flip one frame in or out and move a joint by
+    // millimetres. The contact path's parity is
+    // `the_packed_cpu_engine_plans_what_burn_plans`'s job.
+    let no_contact_guidance = smg_runtime::GuidanceOptions {
+        schedule: GuidanceSchedule::NONE,
+        ..Default::default()
+    };
+    let plain = planner(PlannerOptions {
+        guidance: no_contact_guidance,
+        ..Default::default()
+    });
     let packed = planner(PlannerOptions {
         skill_guidance: guided,
+        guidance: no_contact_guidance,
         ..Default::default()
     });
     let burn = planner(PlannerOptions {
         skill_guidance: guided,
+        guidance: no_contact_guidance,
         packed_cpu: false,
         ..Default::default()
     });
@@ -537,6 +552,7 @@ fn skill_guidance_changes_the_plan_the_same_way_on_both_engines() {
     let skeleton = plain.skeleton();
     let moved = largest_joint_difference(skeleton, &p, &a);
     let engines = largest_joint_difference(skeleton, &a, &b);
+    eprintln!("skill guidance moved a joint {moved:e} m; the engines differ by {engines:e} m");
     assert!(
         moved > 1e-3,
         "guidance at scale 2.5 moved no joint more than {moved} m"
