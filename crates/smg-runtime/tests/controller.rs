@@ -505,8 +505,8 @@ fn skill_guidance_changes_the_plan_the_same_way_on_both_engines() {
     };
     // Contact guidance is off here: its frame selection is a hard threshold
     // (the ball's acceleration against τ_a), so the engines' last-digit
-    // differences (burn flex sums in a different order when other tests load
-    // its thread pool) can flip one frame in or out and move a joint by
+    // differences (which vary from run to run when other tests load the
+    // thread pool) can flip one frame in or out and move a joint by
     // millimetres. The contact path's parity is
     // `the_packed_cpu_engine_plans_what_burn_plans`'s job.
     let no_contact_guidance = smg_runtime::GuidanceOptions {
