@@ -2,8 +2,7 @@
 
 use burn::tensor::Device;
 
-/// The device for a backend name: `flex` (the CPU default), or `wgpu` in a
-/// build with `--features wgpu` (a GPU through Vulkan/Metal/DX12, or lavapipe).
+/// The device for a backend name: `flex` (CPU), or `wgpu` in a `--features wgpu` build.
 pub fn device(name: &str) -> anyhow::Result<Device> {
     match name {
         "flex" | "cpu" => Ok(Device::flex()),
@@ -12,18 +11,16 @@ pub fn device(name: &str) -> anyhow::Result<Device> {
         #[cfg(feature = "ndarray")]
         #[allow(deprecated)]
         "ndarray" => Ok(Device::ndarray()),
-        other => Err(anyhow::anyhow!(
-            "unknown backend {other:?}; this build offers: flex{}{}",
-            if cfg!(feature = "ndarray") {
-                ", ndarray"
-            } else {
-                ""
-            },
-            if cfg!(feature = "wgpu") {
-                ", wgpu"
-            } else {
-                " (rebuild with `--features wgpu` for the GPU backend)"
-            }
-        )),
+        other => {
+            let ndarray = match cfg!(feature = "ndarray") {
+                true => ", ndarray",
+                false => "",
+            };
+            let wgpu = match cfg!(feature = "wgpu") {
+                true => ", wgpu",
+                false => " (rebuild with `--features wgpu` for the GPU backend)",
+            };
+            anyhow::bail!("unknown backend {other:?}; this build offers: flex{ndarray}{wgpu}")
+        }
     }
 }

@@ -53,9 +53,7 @@ pub fn run(backends: &[String], reps: usize) -> anyhow::Result<()> {
         let ad = dev.clone().autodiff();
         let train_rate = |f: &dyn Fn()| {
             let t0 = Instant::now();
-            for _ in 0..2 {
-                f();
-            }
+            (0..2).for_each(|_| f());
             2.0 * 16.0 / t0.elapsed().as_secs_f64()
         };
         let tgm_ad = TgmConfig::default().init(&ad);
@@ -95,13 +93,10 @@ pub fn run(backends: &[String], reps: usize) -> anyhow::Result<()> {
 /// Rows of `bench models` for the packed CPU engine, one per kernel this CPU has.
 fn packed_models(reps: usize) -> anyhow::Result<()> {
     let dev = Device::flex();
-    let (tgm, mdm) = (
-        TgmConfig::default().init(&dev),
-        MdmConfig::default().init(&dev),
-    );
+    let tgm = TgmConfig::default().init(&dev);
+    let mdm = MdmConfig::default().init(&dev);
     for kernel in smg_packed::Kernel::available() {
-        let ft = tgm.to_packed(kernel)?;
-        let fm = mdm.to_packed(kernel)?;
+        let (ft, fm) = (tgm.to_packed(kernel)?, mdm.to_packed(kernel)?);
         let prepared = fm.prepare(&one_hot(&[0], 6), &[0.0; 45 * 8], &[0.0; 10 * 168])?;
         let time = smg_model::tokens::sinusoid(3.0, 256);
         let (mut tt, mut mt) = (Vec::new(), Vec::new());
@@ -129,9 +124,8 @@ fn packed_models(reps: usize) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `smg bench replan`: milliseconds per replan with the committed weights
-/// (TGM + HFTE + every denoising step, the last two guided by default), with
-/// the breakdown, on each backend; also the unguided replan for the ratio.
+/// `smg bench replan`: milliseconds per replan of the committed weights and their
+/// breakdown, guided and unguided, on each backend.
 pub fn replan(
     backends: &[String],
     reps: usize,
@@ -194,11 +188,8 @@ pub fn replan(
             let (tm, tp) = pick(&|t| t.total_ms);
             let per_step: Vec<String> = (0..runs[0].mdm_steps_ms.len())
                 .map(|k| {
-                    format!(
-                        "{:.1}{}",
-                        pick(&|t| t.mdm_steps_ms[k]).0,
-                        if runs[0].guided[k] { "*" } else { "" }
-                    )
+                    let guided = if runs[0].guided[k] { "*" } else { "" };
+                    format!("{:.1}{guided}", pick(&|t| t.mdm_steps_ms[k]).0)
                 })
                 .collect();
             println!(
@@ -214,10 +205,8 @@ pub fn replan(
     Ok(())
 }
 
-/// `smg bench gemm`: GFLOP/s of the matrix products of one MDM training step
-/// (batch 32 × 102 tokens = 3264 rows, d = 256, feed-forward 1024) with the
-/// AMX bf16 tiles (f32 sums) beside the packed f32 kernels, on every core
-/// the rayon pool has.
+/// `smg bench gemm`: GFLOP/s of one MDM training step's matrix products (3264 rows:
+/// batch 32 × 102 tokens), AMX bf16 tiles beside the packed f32 kernels.
 pub fn gemm(reps: usize) -> anyhow::Result<()> {
     use smg_packed::amx::{self, PackedBf16};
     use smg_packed::{matmul, Kernel, PackedMatrix};
@@ -229,13 +218,13 @@ pub fn gemm(reps: usize) -> anyhow::Result<()> {
     ];
     println!("| m × k × n | AMX bf16 GFLOP/s (median) | packed f32 GFLOP/s per kernel (median) |");
     println!("|---|---|---|");
+    let values = |len: usize, prime: usize| -> Vec<f32> {
+        (0..len)
+            .map(|i| ((i * prime) % 1000) as f32 / 1000.0 - 0.5)
+            .collect()
+    };
     for (m, k, n) in shapes {
-        let a: Vec<f32> = (0..m * k)
-            .map(|i| ((i * 7919) % 1000) as f32 / 1000.0 - 0.5)
-            .collect();
-        let b: Vec<f32> = (0..k * n)
-            .map(|i| ((i * 104_729) % 1000) as f32 / 1000.0 - 0.5)
-            .collect();
+        let (a, b) = (values(m * k, 7919), values(k * n, 104_729));
         let mut c = vec![0f32; m * n];
         let flop = 2.0 * (m * k * n) as f64;
         let time = |f: &mut dyn FnMut()| {
@@ -253,10 +242,9 @@ pub fn gemm(reps: usize) -> anyhow::Result<()> {
             let packed = PackedBf16::from_rows(&b, k, n);
             let mut ok = true;
             let g = time(&mut || ok &= amx::matmul_bf16(&a, m, &packed, &mut c).is_ok());
-            if ok {
-                format!("{g:.0}")
-            } else {
-                "failed".into()
+            match ok {
+                true => format!("{g:.0}"),
+                false => "failed".into(),
             }
         } else {
             "not available".into()
@@ -267,10 +255,8 @@ pub fn gemm(reps: usize) -> anyhow::Result<()> {
             let g = time(&mut || matmul(&a, k, m, &packed, &mut c, n));
             f32_cells.push(format!("{} {g:.0}", kernel.name()));
         }
-        println!(
-            "| {m} × {k} × {n} | {amx_cell} | {} |",
-            f32_cells.join(", ")
-        );
+        let f32_cells = f32_cells.join(", ");
+        println!("| {m} × {k} × {n} | {amx_cell} | {f32_cells} |");
     }
     Ok(())
 }

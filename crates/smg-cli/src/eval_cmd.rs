@@ -64,10 +64,9 @@ const NO_STRIKE_RULE: &str = "w/o the shoot-strike rule";
 
 fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
     let mut by_skill: BTreeMap<usize, Vec<&Clip>> = BTreeMap::new();
-    for clip in ds.clips_in(Split::Test) {
-        if clip.len() >= PAST_FRAMES + frames {
-            by_skill.entry(clip.skill.index()).or_default().push(clip);
-        }
+    let long_enough = |clip: &&Clip| clip.len() >= PAST_FRAMES + frames;
+    for clip in ds.clips_in(Split::Test).filter(long_enough) {
+        by_skill.entry(clip.skill.index()).or_default().push(clip);
     }
     // Round robin over the skills: each one's first clip, then each one's second, ...
     let rounds = by_skill.values().map(Vec::len).max().unwrap_or(0);
@@ -80,10 +79,9 @@ fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
 /// Runs the evaluation and writes the Markdown.
 pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let t0 = Instant::now();
-    let (clips_n, seconds, seeds) = if a.quick {
-        (2, 2.5, 2)
-    } else {
-        (a.clips, a.seconds, a.seeds)
+    let (clips_n, seconds, seeds) = match a.quick {
+        true => (2, 2.5, 2),
+        false => (a.clips, a.seconds, a.seeds),
     };
     let frames = (seconds * smg_core::FPS) as usize;
     let ds = crate::load_dataset(&a.data)?;
@@ -94,10 +92,8 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let classifier = smg_eval::classifier_file::load(&bytes, &device)?;
     let clips = pick_clips(&ds, clips_n, frames);
     if clips.is_empty() {
-        anyhow::bail!(
-            "the held-out split has no clip of {} frames",
-            PAST_FRAMES + frames
-        );
+        let needed = PAST_FRAMES + frames;
+        anyhow::bail!("the held-out split has no clip of {needed} frames");
     }
     // Reference statistics: classifier features of training windows per skill.
     let mut feats = BTreeMap::new();
@@ -128,15 +124,13 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let planner = |o: PlannerOptions| crate::rollout_cmd::load_planner(&a.weights, &device, o);
     let mut base = PlannerOptions::default();
     if let Some(position) = a.hfte_position {
-        if !(position.is_finite() && position > 0.0) {
-            anyhow::bail!("--hfte-position {position}: must be a positive number");
-        }
+        let ok = position.is_finite() && position > 0.0;
+        anyhow::ensure!(ok, "--hfte-position {position}: must be a positive number");
         base.hfte.position = position;
     }
     if let Some(scale) = a.skill_guidance {
-        if !(scale.is_finite() && (0.0..=10.0).contains(&scale)) {
-            anyhow::bail!("--skill-guidance {scale}: must be in [0, 10]");
-        }
+        let ok = scale.is_finite() && (0.0..=10.0).contains(&scale);
+        anyhow::ensure!(ok, "--skill-guidance {scale}: must be in [0, 10]");
         base.skill_guidance.scale = scale;
     }
     let (mut without_cgm, mut without_tgm) = (base, base);
@@ -149,9 +143,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         }
         rules.shot.foot_speed_mps = speed;
     }
-    if let Some(on) = a.foot_lock {
-        rules.foot_lock.enabled = on;
-    }
+    rules.foot_lock.enabled = a.foot_lock.unwrap_or(rules.foot_lock.enabled);
     let eval = |name: &str, m: Option<&Method>, n: usize| {
         evaluate(name, m, &clips, frames, n, &classifier, &reference, &device)
     };
@@ -170,16 +162,12 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let gt = eval("ground truth (held-out)", None, 1);
     // The base planner serves our row and the teacher-forcing diagnostic.
     let base_planner = planner(base)?;
-    let ours = timed(
-        "SMGDiff (ours: TGM + MDM, end2 guidance)",
-        &Method::Diffusion(&base_planner, rules),
-    );
+    let base_method = Method::Diffusion(&base_planner, rules);
+    let ours = timed("SMGDiff (ours: TGM + MDM, end2 guidance)", &base_method);
     let mm = MotionMatcher::new(ds.clips_in(Split::Train).cloned().collect());
     eprintln!("  motion matching over {} frames", mm.len());
-    let mm_row = timed(
-        "motion matching (Holden-style)",
-        &Method::MotionMatching(&mm),
-    );
+    let matching = Method::MotionMatching(&mm);
+    let mm_row = timed("motion matching (Holden-style)", &matching);
     let wo_tgm = row("w/o TGM (straight-line trajectory)", without_tgm)?;
     let wo_cgm = row("w/o CGM (no contact guidance)", without_cgm)?;
     let teacher = timed(
@@ -221,20 +209,18 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     steps_rows.push(renamed("8 steps (the trained schedule)"));
     let mut sched_rows = Vec::new();
     for s in ["start1", "end1", "start2", "end2", "start1+end1"] {
-        if s == "end2" {
-            sched_rows.push(renamed("End 2"));
-            continue;
-        }
         let mut o = base;
         o.guidance.schedule = s.parse().map_err(anyhow::Error::msg)?;
         let label = s
             .replace("start", "Start ")
             .replace("end", "End ")
             .replace('+', " + ");
-        sched_rows.push(row(&label, o)?);
+        sched_rows.push(match s {
+            "end2" => renamed(&label),
+            _ => row(&label, o)?,
+        });
     }
-    // Table 5: the runtime rules that exist because the model was weak, each
-    // switched off on its own.
+    // Table 5: the runtime rules that exist because the model was weak, each switched off.
     let mut rule_rows = vec![renamed("all runtime rules (shipped)")];
     let (mut camdm_hfte, mut camdm_facing, mut no_continuity) = (base, base, base);
     camdm_hfte.hfte.position = smg_runtime::hfte::CAMDM_POSITION_EXPONENT;
@@ -268,13 +254,9 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     ] {
         rule_rows.push(row_with(name, o, r)?);
     }
-    let mode = if a.quick {
-        " --quick".to_string()
-    } else {
-        format!(
-            " --clips {} --seconds {} --seeds {}",
-            a.clips, a.seconds, a.seeds
-        )
+    let mode = match a.quick {
+        true => " --quick".to_string(),
+        false => format!(" --clips {clips_n} --seconds {seconds} --seeds {seeds}"),
     };
     let md = format!(
         "# Evaluation: the paper's Tables 1–4 on this project's held-out data\n\n\
@@ -334,11 +316,8 @@ fn steps_svg(rows: &[Row]) -> String {
         s += &format!("<polyline fill='none' stroke='{colour}' stroke-width='2' points='{}'/><text x='{}' y='{}' fill='{colour}'>{name} (max {max:.2})</text>", pts.join(" "), w - 190.0, 40.0 + k as f32 * 16.0);
     }
     for x in steps {
-        s += &format!(
-            "<text x='{:.1}' y='{}'>{x}</text>",
-            x_of(x) - 4.0,
-            h - pad + 18.0
-        );
+        let (text_x, text_y) = (x_of(x) - 4.0, h - pad + 18.0);
+        s += &format!("<text x='{text_x:.1}' y='{text_y}'>{x}</text>");
     }
     s + "</svg>\n"
 }
@@ -372,10 +351,8 @@ pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> anyhow::Result
         "sha256": smg_model::weights::sha256_hex(&bytes),
         "command": format!("smg train classifier --data {} --steps {steps}", data.display()),
     });
-    std::fs::write(
-        out.join("classifier.manifest.json"),
-        serde_json::to_string_pretty(&manifest)?,
-    )?;
+    let manifest = serde_json::to_string_pretty(&manifest)?;
+    std::fs::write(out.join("classifier.manifest.json"), manifest)?;
     eprintln!("classifier: held-out accuracy {:.1} % (chance {:.1} %) after {steps} steps in {:.0} s; wrote {}", acc * 100.0, 100.0 / 6.0, t0.elapsed().as_secs_f32(), out.join("classifier.safetensors").display());
     Ok(())
 }

@@ -207,10 +207,11 @@ fn bar(len: u64, what: &str) -> ProgressBar {
 }
 
 fn synth(a: &SynthArgs) -> anyhow::Result<()> {
+    let (frames, seed, players) = (a.frames, a.seed, a.players);
     let cfg = SynthConfig {
-        frames: a.frames,
-        seed: a.seed,
-        players: a.players,
+        frames,
+        seed,
+        players,
     };
     let specs = plan_specs(&cfg);
     let pb = bar(specs.len() as u64, "generating clips");
@@ -218,23 +219,18 @@ fn synth(a: &SynthArgs) -> anyhow::Result<()> {
     let clips = generate(&cfg, &|_| pb.inc(1));
     pb.finish_and_clear();
     let gen_s = t0.elapsed().as_secs_f32();
-    let frames: usize = clips.iter().map(|c| c.len()).sum();
+    let generated: usize = clips.iter().map(|c| c.len()).sum();
+    let version = env!("CARGO_PKG_VERSION");
     let source = format!(
-        "smg data synth --frames {} --seed {} --players {} (generator {})",
-        a.frames,
-        a.seed,
-        a.players,
-        env!("CARGO_PKG_VERSION")
+        "smg data synth --frames {frames} --seed {seed} --players {players} (generator {version})"
     );
-    let ds = Dataset::build(clips, a.seed, source)?;
+    let ds = Dataset::build(clips, seed, source)?;
     ds.save(&a.out)?;
     let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
     eprintln!(
-        "{} clips, {} frames in {:.1} s ({:.0} frames/s generation, {:.1} s total); wrote {} ({:.1} MB)",
+        "{} clips, {generated} frames in {gen_s:.1} s ({:.0} frames/s generation, {:.1} s total); wrote {} ({:.1} MB)",
         ds.clips.len(),
-        frames,
-        gen_s,
-        frames as f32 / gen_s.max(1e-6),
+        generated as f32 / gen_s.max(1e-6),
         t0.elapsed().as_secs_f32(),
         a.out.display(),
         size as f64 / 1e6
@@ -291,8 +287,7 @@ fn import(a: &ImportArgs) -> anyhow::Result<()> {
 pub const DEFAULT_DATA_COMMAND: &str =
     "smg data synth --frames 640000 --seed 11 --players 48 --out data/synth.safetensors";
 
-/// Loads a dataset; a missing file's error says how to make one (the
-/// loader's own errors already name the file).
+/// Loads a dataset; a missing file's error says how to make one.
 pub fn load_dataset(path: &std::path::Path) -> anyhow::Result<Dataset> {
     if !path.exists() {
         anyhow::bail!(
@@ -380,8 +375,7 @@ fn main() -> ExitCode {
     }
 }
 
-/// An error and its causes on one line, each cause once: the libraries'
-/// errors often repeat their source in their own message already.
+/// An error and its causes on one line, each once (messages often repeat their source).
 fn error_chain(e: &anyhow::Error) -> String {
     let mut message = e.to_string();
     for cause in e.chain().skip(1) {

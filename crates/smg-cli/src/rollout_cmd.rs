@@ -158,8 +158,7 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
     let c = ctl.counters();
     let end = played.last().map(|f| f.world_root()).unwrap_or_default();
     eprintln!(
-        "{} frames ({:.1} s) in {:.1} s; {} plans (median {:.0} ms), {} discarded, {} starved frames, {} ball returns; end root ({:.2}, {:.2}) m; wrote {}",
-        frames,
+        "{frames} frames ({:.1} s) in {:.1} s; {} plans (median {:.0} ms), {} discarded, {} starved frames, {} ball returns; end root ({:.2}, {:.2}) m; wrote {}",
         a.seconds,
         t0.elapsed().as_secs_f32(),
         c.accepted,
@@ -188,9 +187,7 @@ pub fn start_motion(out: &Path, seed: u64) -> anyhow::Result<()> {
     };
     let clip = generate_clip(&spec, seed);
     let (a, b) = (60usize, 70usize);
-    if clip.len() < b {
-        anyhow::bail!("the generated standing clip is too short");
-    }
+    anyhow::ensure!(clip.len() >= b, "the generated standing clip is too short");
     let last = &clip.frames[b - 1].pose;
     let from = GroundFrame::from_root(last.root, last.rotations[0]);
     let to = GroundFrame {

@@ -145,9 +145,8 @@ impl TrainObserver for Observer {
     }
 }
 
-/// Writes one checkpoint file through a temporary file and a rename, so an
-/// interrupted write leaves the previous file whole. A failure is reported,
-/// not fatal: training goes on and the next checkpoint tries again.
+/// Writes one checkpoint file through a temporary file and a rename (an interrupted
+/// write leaves the previous file whole); a failure is reported, not fatal.
 fn write_checkpoint_file(path: &Path, bytes: &[u8]) {
     let tmp = path.with_extension("tmp");
     if let Err(e) = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path)) {
@@ -162,15 +161,11 @@ fn write_checkpoint_file(path: &Path, bytes: &[u8]) {
 pub fn loss_svg(history: &[LogPoint], title: &str) -> String {
     let (w, h, pad) = (760.0f32, 420.0f32, 60.0f32);
     let positive = |v: &f32| v.is_finite() && *v > 0.0;
-    let pts: Vec<(usize, f32)> = history
-        .iter()
-        .filter(|p| positive(&p.train))
-        .map(|p| (p.step, p.train))
-        .collect();
-    let held: Vec<(usize, f32)> = history
-        .iter()
-        .filter_map(|p| p.held_out.filter(positive).map(|h| (p.step, h)))
-        .collect();
+    let series = |value: fn(&LogPoint) -> Option<f32>| -> Vec<(usize, f32)> {
+        let point = |p: &LogPoint| value(p).filter(positive).map(|v| (p.step, v));
+        history.iter().filter_map(point).collect()
+    };
+    let (pts, held) = (series(|p| Some(p.train)), series(|p| p.held_out));
     let all: Vec<f32> = pts.iter().chain(&held).map(|p| p.1).collect();
     let lo = all.iter().copied().fold(f32::INFINITY, f32::min);
     let hi = all.iter().copied().fold(f32::NEG_INFINITY, f32::max);
@@ -194,12 +189,8 @@ pub fn loss_svg(history: &[LogPoint], title: &str) -> String {
         let v = (lo + (hi - lo) * k as f32 / 4.0).exp();
         svg += &format!("<text x='4' y='{:.1}'>{v:.3}</text>\n", y(v) + 4.0);
     }
-    svg += &format!(
-        "<text x='{:.1}' y='{}'>step {}</text>\n",
-        w - pad - 60.0,
-        h - pad + 30.0,
-        max_step as usize
-    );
+    let (text_x, text_y, last) = (w - pad - 60.0, h - pad + 30.0, max_step as usize);
+    svg += &format!("<text x='{text_x:.1}' y='{text_y}'>step {last}</text>\n");
     for (points, colour, width) in [(&pts, "#2a5bd7", "1.5"), (&held, "#e07b00", "2.5")] {
         svg += &format!(
             "<polyline fill='none' stroke='{colour}' stroke-width='{width}' points='{}'/>\n",
@@ -358,24 +349,19 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     };
     bar.finish_and_clear();
     let (history, wall) = (progress.history, progress.wall_s);
-    let file_name = format!("{}.safetensors", kind.name());
+    let name = kind.name();
+    let file_name = format!("{name}.safetensors");
     let file = a.out.join(&file_name);
     std::fs::write(&file, &bytes)?;
-    let svg = loss_svg(
-        &history,
-        &format!(
-            "{} loss ({} steps, batch {})",
-            kind.name().to_uppercase(),
-            schedule_used.steps,
-            schedule_used.batch_size
-        ),
-    );
-    std::fs::write(a.out.join(format!("{}_loss.svg", kind.name())), svg)?;
+    let (steps, batch) = (schedule_used.steps, schedule_used.batch_size);
+    let title = name.to_uppercase() + &format!(" loss ({steps} steps, batch {batch})");
+    let svg = loss_svg(&history, &title);
+    std::fs::write(a.out.join(format!("{name}_loss.svg")), svg)?;
     let manifest = Manifest {
         file: file_name,
         sha256: sha256_hex(&bytes),
         bytes: bytes.len(),
-        model: kind.name(),
+        model: name,
         precision: "f16",
         config: &config_json,
         schedule: &schedule_used,
@@ -395,16 +381,10 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         backend: &backend_label,
         command,
     };
-    std::fs::write(
-        a.out.join(format!("{}.manifest.json", kind.name())),
-        serde_json::to_string_pretty(&manifest)?,
-    )?;
-    eprintln!(
-        "wrote {} ({:.1} MB, sha256 {}) in {:.0} s",
-        file.display(),
-        bytes.len() as f64 / 1e6,
-        manifest.sha256,
-        t0.elapsed().as_secs_f64()
-    );
+    let manifest_json = serde_json::to_string_pretty(&manifest)?;
+    std::fs::write(a.out.join(format!("{name}.manifest.json")), manifest_json)?;
+    let (mb, seconds) = (bytes.len() as f64 / 1e6, t0.elapsed().as_secs_f64());
+    let (file, sha) = (file.display(), &manifest.sha256);
+    eprintln!("wrote {file} ({mb:.1} MB, sha256 {sha}) in {seconds:.0} s");
     Ok(())
 }

@@ -59,15 +59,12 @@ mod tests {
         let s = Skeleton::reference();
         let g = forward_kinematics(&s, &Pose::rest(s.offsets[0]));
         let r = s.rest_positions();
-        for j in 0..JOINT_COUNT {
-            assert!((g.positions[j] - r[j]).length() < 1e-6);
-        }
+        assert!(g.positions.iter().zip(r).all(|(p, r)| p.distance(r) < 1e-6));
     }
 
     #[test]
     fn hand_computed_pose() {
-        // A 1 m skeleton with unit offsets would be easier, but the real one
-        // checks the chain: pelvis yawed 90°, left hip flexed 90° (leg forward).
+        // The real skeleton, pelvis yawed 90°, left hip flexed 90° (leg forward).
         let s = Skeleton::reference();
         let mut pose = Pose::rest(Vec3::new(1.0, 1.0, 2.0));
         pose.rotations[PELVIS] = Quat::from_rotation_y(FRAC_PI_2);

@@ -89,7 +89,7 @@ impl GroundFrame {
 
 /// One trajectory sample: ground position and facing, as 8 numbers
 /// `[x, z, r00, r01, r02, r10, r11, r12]` (6D of the yaw rotation).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrajSample {
     /// Ground position.
     pub position: Vec2,

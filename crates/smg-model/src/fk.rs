@@ -10,12 +10,7 @@ pub fn rot6d_to_matrix(d: Tensor<2>) -> Tensor<3> {
     let a1 = d.clone().slice([0..n, 0..3]);
     let a2 = d.slice([0..n, 3..6]);
     let normalize = |v: Tensor<2>| {
-        let len = v
-            .clone()
-            .powf_scalar(2.0)
-            .sum_dim(1)
-            .add_scalar(1e-8)
-            .sqrt();
+        let len = (v.clone().powf_scalar(2.0).sum_dim(1) + 1e-8).sqrt();
         v / len
     };
     let b1 = normalize(a1);
@@ -35,8 +30,7 @@ pub fn cross(a: Tensor<2>, b: Tensor<2>) -> Tensor<2> {
     Tensor::cat(vec![x, y, z], 1)
 }
 
-/// The skeleton's bone offsets as one device tensor `[24, 3]`, built once
-/// and reused by every forward-kinematics call (no upload per call).
+/// The skeleton's bone offsets as one device tensor `[24, 3]`, uploaded once.
 #[derive(Clone, Debug)]
 pub struct SkeletonOffsets {
     offsets: Tensor<2>,
@@ -52,18 +46,15 @@ impl SkeletonOffsets {
     }
 }
 
-/// Forward kinematics of denormalised frames `[b, f, ≥147]` (6D joint
-/// rotations in slots 0–23, root position in slot 24): joint positions
-/// `[b, f, 24, 3]` in the frames' reference coordinates.
+/// Joint positions `[b, f, 24, 3]` of denormalised frames `[b, f, ≥147]` (6D
+/// rotations in slots 0–23, the root position in slot 24).
 pub fn forward_kinematics(frames: Tensor<3>, skeleton: &Skeleton, device: &Device) -> Tensor<4> {
     let all: Vec<usize> = (0..JOINT_COUNT).collect();
     joint_positions(frames, &SkeletonOffsets::new(skeleton, device), &all)
 }
 
-/// Positions of the `wanted` joints, `[b, f, wanted.len(), 3]`, from
-/// denormalised frames `[b, f, ≥ 147]` (6D rotations then the root
-/// position). Only the chains from the root to those joints are computed
-/// (the contact loss needs 4 foot joints: 7 rotations instead of 24).
+/// Positions of the `wanted` joints, `[b, f, wanted.len(), 3]`, from denormalised
+/// frames `[b, f, ≥ 147]`, computing only the chains from the root to them.
 pub fn joint_positions(
     frames: Tensor<3>,
     offsets: &SkeletonOffsets,
@@ -74,18 +65,16 @@ pub fn joint_positions(
     let (needs_position, needs_rotation) = chains_to(wanted);
     let rotated: Vec<usize> = (0..JOINT_COUNT).filter(|&j| needs_rotation[j]).collect();
     let flat = frames.reshape([n, w]);
-    let sixd = Tensor::cat(
-        rotated
-            .iter()
-            .map(|&j| flat.clone().slice([0..n, j * 6..j * 6 + 6]))
-            .collect(),
-        1,
-    );
+    let sixd = rotated
+        .iter()
+        .map(|&j| flat.clone().slice([0..n, j * 6..j * 6 + 6]));
+    let sixd = Tensor::cat(sixd.collect(), 1);
     let rots =
         rot6d_to_matrix(sixd.reshape([n * rotated.len(), 6])).reshape([n, rotated.len(), 3, 3]);
     let root = flat.slice([0..n, ROOT_POS..ROOT_POS + 3]);
     let mut globals: Vec<Option<Tensor<3>>> = vec![None; JOINT_COUNT];
     let mut positions: Vec<Option<Tensor<2>>> = vec![None; JOINT_COUNT];
+    let bones = &offsets.offsets;
     for j in 0..JOINT_COUNT {
         if !needs_position[j] {
             continue;
@@ -101,27 +90,16 @@ pub fn joint_positions(
             continue;
         }
         let p = PARENTS[j] as usize;
-        let parent_rot = globals[p]
-            .clone()
-            .expect("parents come before their children");
-        let offset = offsets
-            .offsets
-            .clone()
-            .slice([j..j + 1, 0..3])
-            .reshape([1, 1, 3]);
+        let parent_rot = globals[p].clone().expect("parents come first");
+        let offset = bones.clone().slice([j..j + 1, 0..3]).reshape([1, 1, 3]);
         let offset = (parent_rot.clone() * offset).sum_dim(2).reshape([n, 3]);
         positions[j] = Some(positions[p].clone().expect("parents come first") + offset);
         globals[j] = local.map(|l| parent_rot.matmul(l));
     }
-    let out: Vec<Tensor<2>> = wanted
+    let out = wanted
         .iter()
-        .map(|&j| {
-            positions[j]
-                .clone()
-                .expect("every wanted joint was computed")
-        })
-        .collect();
-    Tensor::stack::<3>(out, 1).reshape([b, f, wanted.len(), 3])
+        .map(|&j| positions[j].clone().expect("wanted joints are computed"));
+    Tensor::stack::<3>(out.collect(), 1).reshape([b, f, wanted.len(), 3])
 }
 
 #[cfg(test)]
@@ -142,9 +120,8 @@ mod tests {
         for _ in 0..4 {
             let mut pose = Pose::rest(Vec3::new(rng.normal(), 0.9, rng.normal()));
             for r in pose.rotations.iter_mut() {
-                *r = Quat::from_scaled_axis(
-                    Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.5,
-                );
+                let axis = Vec3::new(rng.normal(), rng.normal(), rng.normal());
+                *r = Quat::from_scaled_axis(axis * 0.5);
             }
             let f = FrameState {
                 pose: pose.clone(),
@@ -169,12 +146,8 @@ mod tests {
             for (i, w) in want.iter().enumerate() {
                 for (k, &j) in joints.iter().enumerate() {
                     let at = (i * joints.len() + k) * 3;
-                    let g = Vec3::new(got[at], got[at + 1], got[at + 2]);
-                    assert!(
-                        (g - w[j]).length() < 1e-4,
-                        "frame {i} joint {j}: {g:?} vs {:?}",
-                        w[j]
-                    );
+                    let (g, w) = (Vec3::from_slice(&got[at..at + 3]), w[j]);
+                    assert!(g.distance(w) < 1e-4, "frame {i} joint {j}: {g} vs {w}");
                 }
             }
         }

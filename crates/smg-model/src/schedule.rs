@@ -95,11 +95,8 @@ mod tests {
         for t in 0..4 {
             assert!((s.c1[t] - c1[t]).abs() < 5e-5, "c1[{t}] = {}", s.c1[t]);
             assert!((s.c2[t] - c2[t]).abs() < 5e-5, "c2[{t}] = {}", s.c2[t]);
-            assert!(
-                (s.log_variance_clipped[t] - lv[t]).abs() < 5e-5,
-                "logvar[{t}] = {}",
-                s.log_variance_clipped[t]
-            );
+            let logvar = s.log_variance_clipped[t];
+            assert!((logvar - lv[t]).abs() < 5e-5, "logvar[{t}] = {logvar}");
         }
     }
 
@@ -109,10 +106,7 @@ mod tests {
             let s = Schedule::cosine(steps).unwrap();
             assert!(s.alphas_cumprod.windows(2).all(|w| w[1] < w[0]));
             assert!(s.betas.iter().all(|b| *b > 0.0 && *b <= 0.999));
-            assert!(
-                s.alphas_cumprod[steps - 1] < 0.05,
-                "x_T is nearly pure noise"
-            );
+            assert!(s.alphas_cumprod[steps - 1] < 0.05, "x_T is noise");
         }
         assert!(Schedule::cosine(0).is_err());
     }

@@ -1,10 +1,7 @@
-//! Weight files: one safetensors file per model with every parameter (f16
-//! by default), the model kind and configuration, and the normalisation
-//! statistics it was trained with. burn-store writes and applies the
-//! tensors (paths, casts, shapes, missing and left-over parameters); this
-//! module adds the project's own checks on top: the SHA-256 (when the
-//! manifest's is given), the model kind, finite values and the
-//! normalisation. Loading works from a byte slice, as the browser needs.
+//! Weight files: one safetensors file per model with its parameters (f16 by
+//! default), kind, configuration and normalisation. burn-store writes and applies
+//! the tensors; this module checks the SHA-256, the kind, finite values and the
+//! normalisation. Loading works from bytes, as the browser needs.
 
 use burn::module::{Module, ModuleDisplay, Param};
 use burn::store::burn_pack::Tensor as PackTensor;
@@ -108,23 +105,17 @@ pub fn parameters<M: Module>(module: &M) -> Vec<(String, Vec<usize>, Vec<f32>)> 
         .into_iter()
         .map(|t| {
             let name = t.name.clone();
-            let data = bridge::into_data(t).map(|d| d.convert::<f32>());
-            let (shape, values) = match data {
-                Ok(d) => (
-                    d.shape().to_vec(),
-                    d.try_into_vec::<f32>().unwrap_or_default(),
-                ),
-                Err(_) => (Vec::new(), Vec::new()),
+            let Ok(data) = bridge::into_data(t).map(|d| d.convert::<f32>()) else {
+                return (name, Vec::new(), Vec::new());
             };
-            (name, shape, values)
+            let shape = data.shape().to_vec();
+            (name, shape, data.try_into_vec::<f32>().unwrap_or_default())
         })
         .collect()
 }
 
-/// Overwrites a module's parameters with named host tensors, checking that
-/// every parameter is present with the right shape and nothing is left over.
-/// Each tensor goes to the device of the parameter it replaces (`_device` is
-/// kept so that callers name where the module lives).
+/// Overwrites a module's parameters with named host tensors, checking that each is
+/// there with its shape and nothing is left over (on the parameters' devices).
 pub fn assign<M: Module>(
     mut module: M,
     tensors: HashMap<String, (Vec<usize>, Vec<f32>)>,
@@ -138,8 +129,7 @@ pub fn assign<M: Module>(
     Ok(module)
 }
 
-/// The first problem an application of tensors reports, if any; tensors
-/// whose path starts with `extra` may be left over.
+/// The first problem an application reports; tensors under `extra` may be left over.
 fn checked(result: ApplyResult, extra: &str) -> Result<(), WeightsError> {
     if let Some(e) = result.errors.into_iter().next() {
         return Err(match e {
@@ -158,14 +148,12 @@ fn checked(result: ApplyResult, extra: &str) -> Result<(), WeightsError> {
     if let Some((path, _)) = result.missing.into_iter().min() {
         return Err(WeightsError::Missing(path));
     }
-    let mut unused: Vec<String> = result
+    let unused = result
         .unused
-        .into_iter()
-        .filter(|p| extra.is_empty() || !p.starts_with(extra))
-        .collect();
-    unused.sort();
-    match unused.first() {
-        Some(first) => Err(WeightsError::Unused(unused.len(), first.clone())),
+        .iter()
+        .filter(|p| extra.is_empty() || !p.starts_with(extra));
+    match unused.clone().min() {
+        Some(first) => Err(WeightsError::Unused(unused.count(), first.clone())),
         None => Ok(()),
     }
 }
@@ -183,9 +171,8 @@ pub struct WeightsMeta<C> {
     pub provenance: String,
 }
 
-/// A model with its normalisation as the file lays them out: `param.*`
-/// (stored at the chosen precision) and `norm.{motion,traj}.{mean,std}`
-/// (always f32).
+/// The file's layout: `param.*` (at the chosen precision) and
+/// `norm.{motion,traj}.{mean,std}` (f32).
 #[derive(Module, Debug)]
 struct Stored<M> {
     param: M,
@@ -265,8 +252,8 @@ pub fn save<M: Module + ModuleDisplay, C: Serialize>(
 /// The `format` metadata of a weights file.
 const FORMAT: &str = "smg-weights";
 
-/// A weights file read on the host and checked (the SHA-256 when given, the
-/// container, the model kind, finite values): its metadata and its store.
+/// A weights file's metadata and store, checked (SHA-256 when given, container,
+/// kind, finite values).
 pub fn read<C: DeserializeOwned>(
     bytes: &[u8],
     kind: ModelKind,
@@ -281,8 +268,8 @@ pub fn read<C: DeserializeOwned>(
             });
         }
     }
-    let (_, header) =
-        SafeTensors::read_metadata(bytes).map_err(|e| WeightsError::Container(e.to_string()))?;
+    let container = |e: &dyn std::fmt::Display| WeightsError::Container(e.to_string());
+    let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| container(&e))?;
     let info = header.metadata().clone().unwrap_or_default();
     if info.get("format").map(String::as_str) != Some(FORMAT) {
         return Err(WeightsError::Container(
@@ -302,15 +289,11 @@ pub fn read<C: DeserializeOwned>(
         .validate(false)
         .allow_partial(true)
         .with_from_adapter(FloatCastAdapter::to(DType::F32));
-    let container = |e: &dyn std::fmt::Display| WeightsError::Container(e.to_string());
     let mut norm: HashMap<String, Vec<f32>> = HashMap::new();
     for (name, t) in store.get_all_tensors().map_err(|e| container(&e))? {
-        let data = bridge::to_data(t)
-            .map_err(|e| container(&e))?
-            .convert::<f32>();
-        let values = data
-            .try_into_vec::<f32>()
-            .map_err(|e| container(&format!("{e:?}")))?;
+        let data = bridge::to_data(t).map_err(|e| container(&e))?;
+        let converted = data.convert::<f32>().try_into_vec::<f32>();
+        let values = converted.map_err(|e| container(&format!("{e:?}")))?;
         if values.iter().any(|x| !x.is_finite()) {
             return Err(container(&format!(
                 "tensor `{name}` holds NaN or infinite values"
@@ -342,8 +325,7 @@ pub fn read<C: DeserializeOwned>(
     Ok((meta, store))
 }
 
-/// Fills `module`'s parameters (as f32) from a store made by [`read`],
-/// checking that every parameter is there with its shape and nothing else is.
+/// Fills `module`'s parameters (as f32) from a store made by [`read`], checked as [`assign`].
 pub fn load_parameters<M: Module + ModuleDisplay>(
     module: M,
     store: &mut SafetensorsStore,
@@ -365,15 +347,9 @@ pub fn load_tgm(
     expected_sha: Option<&str>,
     device: &Device,
 ) -> Result<(crate::Tgm, WeightsMeta<crate::TgmConfig>), WeightsError> {
+    use crate::TgmConfig as C;
     let kind = ModelKind::Tgm;
-    load(
-        bytes,
-        kind,
-        expected_sha,
-        device,
-        crate::TgmConfig::shape_error,
-        crate::TgmConfig::init,
-    )
+    load(bytes, kind, expected_sha, device, C::shape_error, C::init)
 }
 
 /// Loads a motion diffusion model from weight bytes.
@@ -382,15 +358,9 @@ pub fn load_mdm(
     expected_sha: Option<&str>,
     device: &Device,
 ) -> Result<(crate::Mdm, WeightsMeta<crate::MdmConfig>), WeightsError> {
+    use crate::MdmConfig as C;
     let kind = ModelKind::Mdm;
-    load(
-        bytes,
-        kind,
-        expected_sha,
-        device,
-        crate::MdmConfig::shape_error,
-        crate::MdmConfig::init,
-    )
+    load(bytes, kind, expected_sha, device, C::shape_error, C::init)
 }
 
 /// Reads a file of `kind`, checks its configuration and fills a fresh model.

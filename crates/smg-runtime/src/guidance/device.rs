@@ -1,6 +1,5 @@
-//! The contact loss and the DSG step as tensor operations on the model's
-//! burn device (see the module above for the loss): differentiable through
-//! burn's autodiff, with no read back to the host inside a replan.
+//! The contact loss and the DSG step as burn tensor operations (differentiable,
+//! no read back to the host inside a replan).
 
 use burn::tensor::{Device, Tensor, TensorData};
 use smg_core::contact::ContactThresholds;
@@ -26,18 +25,14 @@ pub struct LossTensors {
 impl LossTensors {
     /// Uploads the normalisation statistics (first 168 of the 174 numbers) and the skeleton.
     pub fn new(mean: &[f32], std: &[f32], skeleton: &smg_core::Skeleton, device: &Device) -> Self {
-        let up = |v: &[f32]| {
-            Tensor::<3>::from_data(
-                TensorData::new(v[..NET_FRAME_DIM].to_vec(), [1, 1, NET_FRAME_DIM]),
-                device,
-            )
+        let up = |v: &[f32], shape: [usize; 3]| {
+            Tensor::<3>::from_data(TensorData::new(v.to_vec(), shape), device)
         };
-        let heights = foot_ground_limits_m().to_vec();
         LossTensors {
-            mean: up(mean),
-            std: up(std),
+            mean: up(&mean[..NET_FRAME_DIM], [1, 1, NET_FRAME_DIM]),
+            std: up(&std[..NET_FRAME_DIM], [1, 1, NET_FRAME_DIM]),
             offsets: SkeletonOffsets::new(skeleton, device),
-            heights: Tensor::from_data(TensorData::new(heights, [1, 1, 4]), device),
+            heights: up(&foot_ground_limits_m(), [1, 1, 4]),
         }
     }
 }
@@ -47,9 +42,8 @@ fn slice3(t: &Tensor<3>, from: usize, to: usize) -> Tensor<3> {
     t.clone().slice([0..b, 0..f, from..to])
 }
 
-/// Per-sample contact loss `[b]` of normalised predictions `[b, 45, 168]`.
-/// Differentiable in `x0_normalised`; the indicators are computed on
-/// detached values.
+/// Per-sample contact loss `[b]` of normalised predictions `[b, 45, 168]`
+/// (differentiable; the indicators are computed on detached values).
 pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossParams) -> Tensor<1> {
     let [b, f, _] = x0_normalised.dims();
     let x = x0_normalised * k.std.clone() + k.mean.clone();
@@ -62,61 +56,39 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
 
     // ĉ_b from the ball's second difference (frames 1..f−1), zero at the ends.
     let bd = ball.clone().detach();
-    let acc = (bd.clone().slice([0..b, 2..f, 0..3])
-        - bd.clone().slice([0..b, 1..f - 1, 0..3]) * 2.0
-        + bd.slice([0..b, 0..f - 2, 0..3]))
-        * (FPS * FPS);
+    let frames = |r: std::ops::Range<usize>| bd.clone().slice([0..b, r, 0..3]);
+    let acc = (frames(2..f) - frames(1..f - 1) * 2.0 + frames(0..f - 2)) * (FPS * FPS);
     let acc_norm = acc.powf_scalar(2.0).sum_dim(2).sqrt(); // [b, f−2, 1]
     let edge = Tensor::<3>::zeros([b, 1, 1], &x.device());
-    let hit = Tensor::cat(
-        vec![
-            edge.clone(),
-            acc_norm.greater_elem(p.accel_threshold_mps2).float(),
-            edge,
-        ],
-        1,
-    );
+    let turns = acc_norm.greater_elem(p.accel_threshold_mps2).float();
+    let hit = Tensor::cat(vec![edge.clone(), turns, edge], 1);
     let ball_contact = hit * reliable; // [b, f, 1]
 
     // Foot joints and their ground contact (official rule) on detached values.
     let fd = feet.clone().detach();
-    let height = fd
-        .clone()
-        .slice([0..b, 0..f, 0..4, 1..2])
-        .reshape([b, f, 4]);
-    let step =
-        fd.clone().slice([0..b, 1..f, 0..4, 0..3]) - fd.clone().slice([0..b, 0..f - 1, 0..4, 0..3]);
-    let speed = step
-        .powf_scalar(2.0)
-        .sum_dim(3)
-        .sqrt()
-        .reshape([b, f - 1, 4]);
+    let feet_at = |frames: std::ops::Range<usize>, axes: std::ops::Range<usize>| {
+        fd.clone().slice([0..b, frames, 0..4, axes])
+    };
+    let height = feet_at(0..f, 1..2).reshape([b, f, 4]);
+    let step = feet_at(1..f, 0..3) - feet_at(0..f - 1, 0..3);
+    let squared_norm = |t: Tensor<4>| t.powf_scalar(2.0).sum_dim(3);
+    let speed = squared_norm(step).sqrt().reshape([b, f - 1, 4]);
     let speed = Tensor::cat(vec![speed.clone().slice([0..b, 0..1, 0..4]), speed], 1);
     let speed_limit = ContactThresholds::default().speed_m_per_frame;
     let grounded = height.lower(k.heights.clone()).float() * speed.lower_elem(speed_limit).float();
 
     let diff = feet - ball.unsqueeze_dim::<4>(2);
-    let dist = diff
-        .powf_scalar(2.0)
-        .sum_dim(3)
-        .add_scalar(1e-8)
-        .sqrt()
-        .reshape([b, f, 4]);
+    let dist = (squared_norm(diff) + 1e-8).sqrt().reshape([b, f, 4]);
     let weighted = dist * (grounded * (p.lifted_preference - 1.0)).add_scalar(1.0);
     let d = weighted.min_dim(2); // [b, f, 1]
-    let far = d
-        .clone()
-        .detach()
-        .greater_elem(p.contact_distance_m)
-        .float();
+    let contact_distance = p.contact_distance_m;
+    let far = d.clone().detach().greater_elem(contact_distance).float();
     (d * far * ball_contact).sum_dim(2).sum_dim(1).reshape([b])
 }
 
-/// The DSG step: with g the loss gradient, r = √n·σ,
-/// d* = −r·g/‖g‖, d_sample = σ·z, d = d_sample + w_r·(d* − d_sample) and
-/// x_{t−1} = mean + r·d/‖d‖ (norms per sample). With `noise == None` (the
-/// last step, which adds no noise) d_sample = 0. A zero gradient leaves the
-/// plain step: mean + σ·z.
+/// The DSG step: with r = √n·σ, d* = −r·g/‖g‖, d_sample = σ·z (0 without
+/// `noise`), d = d_sample + w_r·(d* − d_sample): x_{t−1} = mean + r·d/‖d‖ (norms
+/// per sample); mean + σ·z for a zero gradient.
 pub fn dsg_step(
     mean: Tensor<3>,
     grad: Tensor<3>,
@@ -151,28 +123,23 @@ mod tests {
         t.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
     }
 
+    fn normal(dev: &Device) -> Tensor<3> {
+        Tensor::random([1, 45, 168], Distribution::Normal(0.0, 1.0), dev)
+    }
+
     #[test]
     fn dsg_keeps_the_step_on_the_sphere() {
         let dev = Device::flex();
-        let mean = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
-        let grad = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
-        let z = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
-        for (sigma, noise) in [
-            (0.3f32, Some(z.clone())),
-            (0.05, Some(z.clone())),
-            (0.2, None),
-        ] {
-            let x = dsg_step(mean.clone(), grad.clone(), noise, sigma, 0.5);
+        let (mean, grad, z) = (normal(&dev), normal(&dev), normal(&dev));
+        for (sigma, noise) in [(0.3f32, Some(&z)), (0.05, Some(&z)), (0.2, None)] {
+            let x = dsg_step(mean.clone(), grad.clone(), noise.cloned(), sigma, 0.5);
             let d: f32 = vec(x - mean.clone())
                 .iter()
                 .map(|v| v * v)
                 .sum::<f32>()
                 .sqrt();
             let want = (45.0f32 * 168.0).sqrt() * sigma;
-            assert!(
-                (d - want).abs() < 1e-3 * want,
-                "‖x − mean‖ = {d}, √n·σ = {want}"
-            );
+            assert!((d - want).abs() < 1e-3 * want, "‖x − mean‖ {d} vs {want}");
         }
     }
 
@@ -180,7 +147,7 @@ mod tests {
     fn dsg_moves_against_the_gradient() {
         let dev = Device::flex();
         let mean = Tensor::<3>::zeros([1, 45, 168], &dev);
-        let grad = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
+        let grad = normal(&dev);
         let x = dsg_step(mean, grad.clone(), None, 0.1, 0.5);
         let dot: f32 = vec(x).iter().zip(vec(grad)).map(|(a, b)| a * b).sum();
         assert!(dot < 0.0);
@@ -189,23 +156,15 @@ mod tests {
     #[test]
     fn zero_gradient_is_the_plain_step() {
         let dev = Device::flex();
-        let mean = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
-        let z = Tensor::<3>::random([1, 45, 168], Distribution::Normal(0.0, 1.0), &dev);
+        let (mean, z) = (normal(&dev), normal(&dev));
         let zero = || Tensor::zeros([1, 45, 168], &dev);
         for (noise, want, tol) in [
             (Some(z.clone()), mean.clone() + z * 0.3, 1e-5),
             (None, mean.clone(), 1e-6),
         ] {
             let x = dsg_step(mean.clone(), zero(), noise, 0.3, 0.5);
-            let e = vec(x)
-                .iter()
-                .zip(vec(want))
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0f32, f32::max);
-            assert!(
-                e < tol,
-                "no gradient: the plain step (the mean on the last step)"
-            );
+            let e = vec(x - want).iter().fold(0.0f32, |m, v| m.max(v.abs()));
+            assert!(e < tol, "no gradient: the plain step");
         }
     }
 }

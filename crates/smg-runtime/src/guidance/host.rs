@@ -1,7 +1,6 @@
-//! The contact loss and its exact gradient by a hand-written backward pass
-//! (leg-chain FK, Gram–Schmidt 6D, the ball's encoding), the DSG step on host
-//! vectors, and the loss of planned frames: ≈ 0.1 ms per guided step instead of
-//! burn's ≈ 2 ms autodiff graph; the tests pin it to [`super::device`].
+//! The contact loss with a hand-written backward pass (≈ 0.1 ms a guided step,
+//! burn's autodiff ≈ 2 ms), the DSG step on host vectors, and the loss of planned
+//! frames; the tests pin it to [`super::device`].
 
 use super::{foot_ground_limits_m, ContactLossParams, FOOT_JOINTS};
 use crate::plan::PlannedFrame;
@@ -40,8 +39,7 @@ struct Rot6 {
 
 impl Rot6 {
     fn new(d: &[f32]) -> Rot6 {
-        let a1 = Vec3::new(d[0], d[1], d[2]);
-        let a2 = Vec3::new(d[3], d[4], d[5]);
+        let (a1, a2) = (Vec3::from_slice(&d[..3]), Vec3::from_slice(&d[3..6]));
         let l1 = (a1.length_squared() + 1e-8).sqrt();
         let b1 = a1 / l1;
         let u = a2 - b1 * b1.dot(a2);
@@ -144,11 +142,8 @@ impl HostLoss {
         let balls: Vec<(Vec3, Vec3, f32)> = x
             .chunks_exact(n)
             .map(|row| {
-                let (root, rel) = (
-                    Vec3::from_slice(&row[ROOT_POS..]),
-                    Vec3::from_slice(&row[BALL_REL..]),
-                );
-                let w = row[CONTROL_WEIGHT];
+                let root = Vec3::from_slice(&row[ROOT_POS..]);
+                let (rel, w) = (Vec3::from_slice(&row[BALL_REL..]), row[CONTROL_WEIGHT]);
                 (root + rel / w.max(RELIABLE_WEIGHT), rel, w)
             })
             .collect();
@@ -229,10 +224,8 @@ fn ball_turns([before, now, after]: [Vec3; 3], p: &ContactLossParams) -> bool {
     ((after - now * 2.0 + before) * (FPS * FPS)).length() > p.accel_threshold_mps2
 }
 
-/// The nearest foot joint to `ball` (grounded ones count w_d times, so a
-/// lifted foot is preferred), as the device loss's `min_dim` picks it, from
-/// this frame's and the previous frame's joint positions: its weighted
-/// distance, its index in [`FOOT_JOINTS`] and its weight (1 or w_d).
+/// The nearest foot joint to `ball` (grounded ones count w_d times) as the device
+/// loss picks it: weighted distance, index in [`FOOT_JOINTS`] and weight.
 fn nearest_foot(
     now: &[Vec3; JOINT_COUNT],
     before: &[Vec3; JOINT_COUNT],
@@ -241,8 +234,7 @@ fn nearest_foot(
 ) -> (f32, usize, f32) {
     let speed_limit = ContactThresholds::default().speed_m_per_frame;
     let mut best = (f32::INFINITY, 0, 1.0);
-    let heights = foot_ground_limits_m();
-    for (index, (&j, &height)) in FOOT_JOINTS.iter().zip(&heights).enumerate() {
+    for (index, (&j, &height)) in FOOT_JOINTS.iter().zip(&foot_ground_limits_m()).enumerate() {
         let grounded = now[j].y < height && (now[j] - before[j]).length() < speed_limit;
         let weight = if grounded { p.lifted_preference } else { 1.0 };
         let distance = ((now[j] - ball).length_squared() + 1e-8).sqrt() * weight;
@@ -253,10 +245,8 @@ fn nearest_foot(
     best
 }
 
-/// The contact loss of planned frames as they will be played (decoded, in
-/// play coordinates): the measure of how far guidance has brought a plan's
-/// feet to its ball. Frames count where the ball is controlled with a
-/// reliable weight on that frame and both neighbours.
+/// The contact loss of decoded planned frames (play coordinates), on frames
+/// whose ball, and both neighbours', is controlled with a reliable weight.
 pub fn planned_contact_loss(
     frames: &[PlannedFrame],
     skeleton: &Skeleton,
@@ -320,6 +310,13 @@ mod tests {
         t.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
     }
 
+    fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
+        a.iter()
+            .zip(b)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max)
+    }
+
     /// A prediction with plausible scales: unit-ish 6D rotations, a root at
     /// pelvis height, a ball near the feet that jumps around.
     fn prediction(rng: &mut Rng, frames: usize) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
@@ -360,35 +357,22 @@ mod tests {
         let want_loss = to_vec(device_loss.clone())[0];
         let grads = device_loss.sum().backward();
         let want = to_vec(leaf.grad(&grads).unwrap());
-        assert!(
-            loss > 1.0,
-            "the crafted prediction should have contact frames (loss {loss})"
-        );
+        assert!(loss > 1.0, "no contact frames (loss {loss})");
         assert!(
             (loss - want_loss).abs() < 1e-3 * want_loss.max(1.0),
             "loss {loss} vs burn {want_loss}"
         );
         let scale = want.iter().map(|v| v.abs()).fold(0.0f32, f32::max);
-        let worst = grad
-            .iter()
-            .zip(&want)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0f32, f32::max);
-        assert!(
-            worst < 1e-3 * scale,
-            "gradient differs from burn's by {worst} (largest component {scale})"
-        );
+        let worst = max_abs_diff(&grad, &want);
+        assert!(worst < 1e-3 * scale, "gradient off by {worst} of {scale}");
     }
 
     #[test]
     fn host_dsg_matches_the_device_step() {
         let dev = Device::flex();
         let mut rng = Rng::new(5);
-        let v = |rng: &mut Rng| {
-            (0..45 * NET_FRAME_DIM)
-                .map(|_| rng.normal())
-                .collect::<Vec<f32>>()
-        };
+        let n = 45 * NET_FRAME_DIM;
+        let v = |rng: &mut Rng| (0..n).map(|_| rng.normal()).collect::<Vec<f32>>();
         let (mean, grad, noise) = (v(&mut rng), v(&mut rng), v(&mut rng));
         let t = |d: &[f32]| {
             Tensor::<3>::from_data(TensorData::new(d.to_vec(), [1, 45, NET_FRAME_DIM]), &dev)
@@ -396,18 +380,10 @@ mod tests {
         for noise in [Some(&noise[..]), None] {
             let host = dsg_step(&mean, &grad, noise, 0.3, 0.5);
             let device = to_vec(device::dsg_step(t(&mean), t(&grad), noise.map(t), 0.3, 0.5));
-            let worst = host
-                .iter()
-                .zip(&device)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0f32, f32::max);
+            let worst = max_abs_diff(&host, &device);
             assert!(worst < 1e-4, "DSG differs by {worst}");
         }
-        let zero = vec![0.0; mean.len()];
-        assert_eq!(
-            dsg_step(&mean, &zero, None, 0.3, 0.5),
-            mean,
-            "no gradient: the plain step"
-        );
+        let plain = dsg_step(&mean, &vec![0.0; mean.len()], None, 0.3, 0.5);
+        assert_eq!(plain, mean, "no gradient: the plain step");
     }
 }

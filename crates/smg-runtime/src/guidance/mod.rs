@@ -10,10 +10,8 @@
 //! * d = min_j d_j; L = Σ_i d^i · 𝟙(d^i > τ_d) · ĉ_b^i.
 //!   (The paper's 𝟙/(𝟙 + δ) factor is this indicator up to δ.)
 //!
-//! The same loss and step twice: [`device`] (burn tensors and autodiff, what a
-//! GPU backend runs) and [`host`] (a hand-written backward, what the packed CPU
-//! engine runs; its tests pin the two together). [`schedule`] says which
-//! denoising steps are guided; the sampler (`crate::sampler`) runs them.
+//! [`device`] (burn autodiff) and [`host`] (a hand-written backward, for the
+//! packed CPU engine) compute the same loss and step; [`schedule`] picks the steps.
 
 pub mod device;
 pub mod host;
@@ -28,8 +26,7 @@ pub use schedule::GuidanceSchedule;
 /// The foot joints that may touch the ball: the ankles, then the toes.
 pub const FOOT_JOINTS: [usize; 4] = [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT];
 
-/// Each of [`FOOT_JOINTS`]' ground-height limits for the ground-contact rule,
-/// m: the official thresholds ([`ContactThresholds`]' ankle and foot heights).
+/// [`FOOT_JOINTS`]' ground-height limits, m ([`ContactThresholds`]' ankle and foot heights).
 pub fn foot_ground_limits_m() -> [f32; 4] {
     let t = ContactThresholds::default();
     let (a, f) = (t.ankle_height_m, t.foot_height_m);
@@ -68,8 +65,7 @@ pub struct ContactLossParams {
     /// τ_d: the foot–ball distance under which the loss is zero, m. Default 0.1.
     #[serde(alias = "contact_distance")]
     pub contact_distance_m: f32,
-    /// w_d: a grounded joint's distance counts this many times (a lifted foot
-    /// is preferred). Default 2.
+    /// w_d: a grounded joint's distance counts this many times. Default 2.
     pub lifted_preference: f32,
 }
 

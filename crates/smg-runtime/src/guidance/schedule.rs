@@ -22,11 +22,6 @@ impl GuidanceSchedule {
     pub fn guided(&self, k: usize, steps: usize) -> bool {
         k < self.start || k + self.end >= steps
     }
-
-    /// Number of guided steps among `steps`.
-    pub fn count(&self, steps: usize) -> usize {
-        (0..steps).filter(|k| self.guided(*k, steps)).count()
-    }
 }
 
 impl std::fmt::Display for GuidanceSchedule {
@@ -77,13 +72,10 @@ mod tests {
         assert_eq!(s, GuidanceSchedule { start: 1, end: 1 });
         let guided: Vec<usize> = (0..8).filter(|k| s.guided(*k, 8)).collect();
         assert_eq!(guided, vec![0, 7]);
-        assert_eq!("end2".parse::<GuidanceSchedule>().unwrap().count(8), 2);
-        assert!(
-            GuidanceSchedule::END2.guided(6, 8)
-                && GuidanceSchedule::END2.guided(7, 8)
-                && !GuidanceSchedule::END2.guided(5, 8)
-        );
-        assert_eq!("none".parse::<GuidanceSchedule>().unwrap().count(8), 0);
+        assert_eq!("end2".parse(), Ok(GuidanceSchedule::END2));
+        let end2 = GuidanceSchedule::END2;
+        assert!(end2.guided(6, 8) && end2.guided(7, 8) && !end2.guided(5, 8));
+        assert_eq!("none".parse(), Ok(GuidanceSchedule::NONE));
         assert!("middle3".parse::<GuidanceSchedule>().is_err());
         assert_eq!(GuidanceSchedule { start: 2, end: 0 }.to_string(), "start2");
     }

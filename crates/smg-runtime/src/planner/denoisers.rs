@@ -19,9 +19,8 @@ pub(super) fn host_values(data: TensorData) -> Result<Vec<f32>, PlannerError> {
         .map_err(|e| PlannerError::Read(format!("{e:?}")))
 }
 
-/// The unconditioned condition tokens of a replan and the skill guidance
-/// that mixes their prediction with the conditioned one (on the steps at
-/// training timestep ≥ `guidance.min_timestep`).
+/// A replan's condition tokens without the skill, and the skill guidance that
+/// mixes their prediction with the conditioned one.
 pub(super) struct SkillContrast<P> {
     /// The condition with no skill.
     pub unconditioned: P,
@@ -29,8 +28,7 @@ pub(super) struct SkillContrast<P> {
     pub guidance: crate::planner::SkillGuidance,
 }
 
-/// The sampler on burn's device, with one replan's condition: the network and
-/// the contact loss's gradient through autodiff, every motion a tensor there.
+/// The sampler on burn's device with one replan's condition (gradients by autodiff).
 pub(super) struct BurnNetwork<'a> {
     /// The motion model.
     pub mdm: &'a Mdm,
@@ -44,21 +42,17 @@ pub(super) struct BurnNetwork<'a> {
     pub prepared: smg_model::MdmPrepared,
     /// Skill guidance, when it is on.
     pub skill_contrast: Option<SkillContrast<smg_model::MdmPrepared>>,
-    /// All of the replan's noise, `[steps + 1, 45, 168]` (`None` beside the
-    /// packed engine, which has its own).
+    /// All of the replan's noise, `[steps + 1, 45, 168]` (`None` beside the packed engine).
     pub noise: Option<Tensor<3>>,
 }
 
 impl BurnNetwork<'_> {
     fn predict_x0(&self, x_t: &Tensor<3>, t: usize) -> Tensor<3> {
-        let x0 = self
-            .mdm
-            .step(x_t.clone(), self.time[t].clone(), &self.prepared);
+        let time = || self.time[t].clone();
+        let x0 = self.mdm.step(x_t.clone(), time(), &self.prepared);
         match &self.skill_contrast {
             Some(c) if t >= c.guidance.min_timestep => {
-                let u = self
-                    .mdm
-                    .step(x_t.clone(), self.time[t].clone(), &c.unconditioned);
+                let u = self.mdm.step(x_t.clone(), time(), &c.unconditioned);
                 u.clone() + (x0 - u) * c.guidance.scale
             }
             _ => x0,
@@ -93,9 +87,8 @@ impl Denoiser for BurnNetwork<'_> {
             }
             Some(GradientVariant::ThroughNetwork) => {
                 let leaf = x_t.clone().autodiff().require_grad();
-                let x0 = self
-                    .mdm
-                    .step(leaf.clone(), self.time[t].clone(), &self.prepared);
+                let time = self.time[t].clone();
+                let x0 = self.mdm.step(leaf.clone(), time, &self.prepared);
                 let grads = contact_loss(x0.clone(), self.loss, &self.params)
                     .sum()
                     .backward();
@@ -122,8 +115,7 @@ impl Denoiser for BurnNetwork<'_> {
     }
 }
 
-/// The sampler on the packed CPU engine: host vectors, the network on the
-/// packed kernels, guidance by [`HostLoss`]'s hand-written backward.
+/// The sampler on the packed CPU engine, guided by [`HostLoss`]'s hand-written backward.
 pub(super) struct PackedDenoiser<'a> {
     /// The motion model on the engine.
     pub mdm: &'a PackedMdm,
@@ -139,8 +131,7 @@ pub(super) struct PackedDenoiser<'a> {
     pub params: ContactLossParams,
     /// All of the replan's noise, `(steps + 1) × 45 × 168` values.
     pub noise: &'a [f32],
-    /// burn's network, for the gradient through the network (the x_t
-    /// variant, which the hand-written backward does not cover).
+    /// burn's network, for the gradient through the network (the x_t variant).
     pub through_network: Option<BurnNetwork<'a>>,
 }
 

@@ -1,13 +1,8 @@
-//! One replan: the trajectory model (with HFTE) and the guided diffusion
-//! sampler, on any burn device.
-//!
-//! Host ↔ device traffic per replan: one upload of the conditions and all
-//! the noise, one read of the trajectory model's 45 × 8 output (HFTE runs on
-//! the host), one upload of the blended trajectory, and one read of the
-//! final 45 × 168 motion. The denoising loop is [`crate::sampler::denoise`],
-//! on one of two engines ([`denoisers`]): burn's network (guidance on the
-//! device) or the packed CPU engine (guidance on the host). Reads are `async`,
-//! so on WebGPU a replan is a future that never blocks the thread.
+//! One replan: the trajectory model (with HFTE) and the guided diffusion sampler
+//! ([`crate::sampler::denoise`]) on burn's network (guidance on the device) or
+//! the packed CPU engine (guidance on the host), see [`denoisers`]. Per replan the
+//! host uploads the conditions and noise and the blended trajectory, and reads the
+//! TGM's 45 × 8 output and the final 45 × 168 motion, `async` (no blocking on WebGPU).
 
 mod denoisers;
 
@@ -19,9 +14,9 @@ use crate::plan::{Plan, PlanTimings, PlannedFrame};
 use crate::sampler::{denoise, NoPause, Pause, SamplingError, SamplingSchedule};
 use burn::tensor::{Device, Tensor, TensorData};
 use denoisers::{host_values, BurnNetwork, PackedDenoiser, SkillContrast};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec3Swizzles};
 use serde::{Deserialize, Serialize};
-use smg_core::frame::{decode, encode, FRAME_DIM, NET_FRAME_DIM};
+use smg_core::frame::{decode, encode, BallEstimate, FRAME_DIM, NET_FRAME_DIM};
 use smg_core::trajectory::{TrajSample, TRAJ_DIM};
 use smg_core::{
     FrameState, GroundFrame, NormStats, Rng, Skeleton, Skill, FPS, FUTURE_FRAMES, PAST_FRAMES,
@@ -38,52 +33,40 @@ pub const GOAL_HORIZON_S: f32 = FUTURE_FRAMES as f32 / FPS;
 /// Options of a planner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlannerOptions {
-    /// Denoising steps (≤ the model's training steps; fewer are respaced).
-    /// Default `None`: the model's.
+    /// Denoising steps (≤ the model's training steps; fewer are respaced). Default the model's.
     pub steps: Option<usize>,
     /// Contact guidance. Default the paper's ([`GuidanceOptions::default`]).
     pub guidance: GuidanceOptions,
-    /// Use the trajectory model (false: a straight line from the input, the
-    /// "w/o TGM" ablation). Default true.
+    /// Use the trajectory model (false: a straight line, the "w/o TGM" ablation). Default true.
     pub use_tgm: bool,
     /// HFTE blending. Default [`HfteParams::default`].
     pub hfte: HfteParams,
-    /// Correct the predicted path so it continues the past
-    /// ([`continue_from_past`]). Default true.
+    /// Correct the predicted path so it continues the past ([`continue_from_past`]). Default true.
     pub continuity: bool,
     /// Smooth the planned motion over time ([`smooth_motion`]). Default true.
     pub smoothing: bool,
-    /// HFTE's synthetic path follows the target velocity the input smoothing
-    /// will reach over the plan ([`PlanRequest::future_velocity`]) instead of
-    /// holding today's (CAMDM): a plan made as a key goes down holds the
-    /// turn. Default true.
+    /// HFTE's synthetic path follows the velocity the input smoothing will reach
+    /// ([`PlanRequest::future_velocity`]), not today's (CAMDM). Default true.
     #[serde(default = "default_true")]
     pub anticipate: bool,
-    /// On the CPU (burn's flex device), run both networks on the packed
-    /// engine of `smg-packed` instead of burn's generic kernels (same weights,
-    /// 2.5–3× faster; guidance on the host, `guidance::host`). Ignored on
-    /// other devices. Default true.
+    /// On burn's flex device, run both networks on `smg-packed`'s engine (same
+    /// weights, 2.5–3× faster, guidance on the host). Ignored elsewhere. Default true.
     #[serde(default = "default_true")]
     pub packed_cpu: bool,
-    /// Classifier-free guidance on the skill, for a motion model trained
-    /// with skill dropout ([`SkillGuidance`]; off by default).
+    /// Classifier-free guidance on the skill ([`SkillGuidance`]; off by default).
     #[serde(default)]
     pub skill_guidance: SkillGuidance,
 }
 
-/// Classifier-free guidance on the skill: on the denoising steps at training
-/// timestep ≥ `min_timestep`, x̂₀ = x̂₀(no skill) + `scale` · (x̂₀(skill) −
-/// x̂₀(no skill)), which strengthens what the skill changes in the motion
-/// over what the past and the trajectory already say. One more network pass
-/// on each such step. Needs a model trained with `skill_dropout` (its "no
-/// skill" means something); `scale` 1 is off.
+/// Classifier-free guidance on the skill: at training timesteps ≥ `min_timestep`,
+/// x̂₀ = x̂₀(no skill) + `scale` · (x̂₀(skill) − x̂₀(no skill)), one more network
+/// pass a step. Needs a model trained with `skill_dropout`; `scale` 1 is off.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SkillGuidance {
     /// Guidance scale (1: the plain conditional model). Default 1.
     pub scale: f32,
-    /// The least training timestep it applies at (the noisiest steps decide
-    /// what motion it is; the last ones, where contact guidance runs, refine). Default 2.
+    /// The least training timestep it applies at (the noisiest steps decide the motion). Default 2.
     pub min_timestep: usize,
 }
 
@@ -134,10 +117,9 @@ pub struct PlanRequest {
     pub target_velocity: Vec2,
     /// Commanded velocity (x, z), m/s: gives the target point G.
     pub command_velocity: Vec2,
-    /// The smoothed target velocity (x, z, m/s) at each planned frame if the
-    /// input stays as it is ([`crate::input::InputState::preview_velocities`]);
-    /// HFTE's synthetic path follows it (a shorter list repeats its last
-    /// value). Empty: `target_velocity` throughout (CAMDM's constant velocity).
+    /// The smoothed target velocity (x, z, m/s) at each planned frame if the input
+    /// stays ([`crate::input::InputState::preview_velocities`]), for HFTE's path; a
+    /// short list repeats its last value, an empty one means `target_velocity`.
     pub future_velocity: Vec<Vec2>,
     /// Seed of this plan's noise.
     pub seed: u64,
@@ -146,17 +128,10 @@ pub struct PlanRequest {
 }
 
 impl PlanRequest {
-    /// The request that replays recorded motion from frame `start`: the
-    /// `PAST_FRAMES` frames from there as the past, and as target and command
-    /// velocity the root's mean horizontal velocity over the `FUTURE_FRAMES`
-    /// frames after them (fewer where the recording ends sooner). `None`
-    /// where the recording has no frame after the past.
-    pub fn replaying(
-        frames: &[FrameState],
-        start: usize,
-        skill: Skill,
-        seed: u64,
-    ) -> Option<PlanRequest> {
+    /// The request that replays recorded motion: the `PAST_FRAMES` frames from
+    /// `start` as the past, and as both velocities the root's mean horizontal one
+    /// over the (up to) `FUTURE_FRAMES` after them; `None` if there is none.
+    pub fn replaying(frames: &[FrameState], start: usize, skill: Skill, seed: u64) -> Option<Self> {
         let last = start + PAST_FRAMES - 1;
         let until = (last + FUTURE_FRAMES).min(frames.len().checked_sub(1)?);
         if until <= last {
@@ -189,10 +164,7 @@ pub enum PlannerError {
         source: WeightsError,
     },
     /// The two files do not belong together.
-    #[error(
-        "the trajectory (tgm) and motion (mdm) weights were trained on different normalisation \
-         statistics (files of two different runs?)"
-    )]
+    #[error("the trajectory (tgm) and motion (mdm) weights were trained on different normalisation statistics (files of two different runs?)")]
     MismatchedWeights,
     /// The step count cannot be sampled with this model.
     #[error(transparent)]
@@ -272,12 +244,8 @@ impl Planner {
             .map(|t| mdm.time_features(&[t], device))
             .collect();
         let skeleton = Skeleton::reference();
-        let loss = LossTensors::new(
-            &mdm_meta.motion_norm.mean,
-            &mdm_meta.motion_norm.std,
-            &skeleton,
-            device,
-        );
+        let norm = &mdm_meta.motion_norm;
+        let loss = LossTensors::new(&norm.mean, &norm.std, &skeleton, device);
         let packed = if options.packed_cpu && *device == Device::flex() {
             let kernel = Kernel::detect();
             let d = mdm_meta.config.d_model;
@@ -285,11 +253,7 @@ impl Planner {
                 tgm: tgm.to_packed(kernel)?,
                 mdm: mdm.to_packed(kernel)?,
                 time: (0..trained.steps).map(|t| sinusoid(t as f32, d)).collect(),
-                loss: HostLoss::new(
-                    &mdm_meta.motion_norm.mean,
-                    &mdm_meta.motion_norm.std,
-                    &skeleton,
-                ),
+                loss: HostLoss::new(&norm.mean, &norm.std, &skeleton),
             })
         } else {
             None
@@ -361,9 +325,8 @@ impl Planner {
         self.plan_with_pause(req, &mut NoPause).await
     }
 
-    /// [`Planner::plan`], awaiting `pause` between the denoising steps
-    /// ([`crate::sampler::denoise`]): it lets other work run and may stop the
-    /// replan ([`PlannerError::Interrupted`]).
+    /// [`Planner::plan`], awaiting `pause` between the denoising steps: it lets
+    /// other work run and may stop the replan ([`PlannerError::Interrupted`]).
     pub async fn plan_with_pause(
         &self,
         req: &PlanRequest,
@@ -371,25 +334,18 @@ impl Planner {
     ) -> Result<Plan, PlannerError> {
         let t0 = Instant::now();
         let mut timings = PlanTimings::default();
-        if req.past.len() < PAST_FRAMES {
-            return Err(PlannerError::Request(format!(
-                "{} past frames, {PAST_FRAMES} needed",
-                req.past.len()
-            )));
-        }
-        let past = &req.past[req.past.len() - PAST_FRAMES..];
-        let last = &past[PAST_FRAMES - 1];
-        let reference = GroundFrame::from_root(last.pose.root, last.pose.rotations[0]);
+        let n = req.past.len();
+        let too_few = || PlannerError::Request(format!("{n} past frames, {PAST_FRAMES} needed"));
+        let past = &req.past[n.checked_sub(PAST_FRAMES).ok_or_else(too_few)?..];
+        let ground = |f: &FrameState| GroundFrame::from_root(f.pose.root, f.pose.rotations[0]);
+        let reference = ground(&past[PAST_FRAMES - 1]);
         let has_ball = req.skill.has_ball();
         let local_v = |v: Vec2| {
             let l = reference.to_local_vector(Vec3::new(v.x, 0.0, v.y));
-            Some(Vec2::new(l.x, l.z))
-                .filter(|_| l.is_finite())
-                .unwrap_or_default()
+            Some(l.xz()).filter(|_| l.is_finite()).unwrap_or_default()
         };
         let (velocity, command) = (local_v(req.target_velocity), local_v(req.command_velocity));
-        // HFTE's target velocities: one per planned frame when anticipating,
-        // else today's for all of them (hfte repeats a slice's last value).
+        // HFTE's target velocities: one per planned frame when anticipating, else today's.
         let velocities: Vec<Vec2> = if self.options.anticipate && !req.future_velocity.is_empty() {
             req.future_velocity.iter().map(|v| local_v(*v)).collect()
         } else {
@@ -402,9 +358,7 @@ impl Planner {
         let mut past_rows = Vec::with_capacity(PAST_FRAMES);
         let mut past_samples = Vec::with_capacity(PAST_FRAMES);
         for f in past {
-            let g =
-                reference.to_local_frame(&GroundFrame::from_root(f.pose.root, f.pose.rotations[0]));
-            let sample = TrajSample::from_frame(&g);
+            let sample = TrajSample::from_frame(&reference.to_local_frame(&ground(f)));
             past_samples.push(sample);
             past_rows.push(encode(f, &reference, has_ball));
             let mut t = sample.encode();
@@ -431,50 +385,43 @@ impl Planner {
 
         // Stage 1: trajectory.
         let t1 = Instant::now();
-        let predicted: Vec<TrajSample> = if self.options.use_tgm {
-            let raw = match &self.packed {
-                Some(p) => p.tgm.forward(&skill_host, &past_traj, &goal, &traj_noise)?,
-                None => {
-                    let out = self.tgm.forward(TgmInput {
-                        skill: skill(),
-                        past: self.upload(past_traj, [1, PAST_FRAMES, TRAJ_DIM]),
-                        goal: self.upload(goal.to_vec(), [1, TRAJ_DIM]),
-                        noise: self.upload(traj_noise, [1, FUTURE_FRAMES, TRAJ_DIM]),
-                    });
-                    Self::read(out).await?
-                }
-            };
-            raw.chunks_exact(TRAJ_DIM)
-                .map(|c| {
-                    let mut v = [0.0f32; TRAJ_DIM];
-                    v.copy_from_slice(c);
-                    self.traj_norm.denormalize(&mut v);
-                    TrajSample::decode(&v)
-                })
-                .collect()
-        } else {
-            Vec::new()
+        let raw = match &self.packed {
+            _ if !self.options.use_tgm => Vec::new(),
+            Some(p) => p.tgm.forward(&skill_host, &past_traj, &goal, &traj_noise)?,
+            None => {
+                let out = self.tgm.forward(TgmInput {
+                    skill: skill(),
+                    past: self.upload(past_traj, [1, PAST_FRAMES, TRAJ_DIM]),
+                    goal: self.upload(goal.to_vec(), [1, TRAJ_DIM]),
+                    noise: self.upload(traj_noise, [1, FUTURE_FRAMES, TRAJ_DIM]),
+                });
+                Self::read(out).await?
+            }
         };
+        let predicted: Vec<TrajSample> = raw
+            .chunks_exact(TRAJ_DIM)
+            .map(|c| {
+                let mut v = [0.0f32; TRAJ_DIM];
+                v.copy_from_slice(c);
+                self.traj_norm.denormalize(&mut v);
+                TrajSample::decode(&v)
+            })
+            .collect();
         timings.tgm_ms = ms(t1);
         let t2 = Instant::now();
-        let trajectory = if self.options.use_tgm {
-            let predicted = if self.options.continuity {
-                continue_from_past(&predicted, past_samples[PAST_FRAMES - 2])
-            } else {
-                predicted
-            };
-            blend(&predicted, &velocities, &self.options.hfte)
-        } else {
-            straight_line(&velocities, FUTURE_FRAMES)
+        let hfte = &self.options.hfte;
+        let trajectory = match (self.options.use_tgm, self.options.continuity) {
+            (false, _) => straight_line(&velocities, FUTURE_FRAMES),
+            (true, false) => blend(&predicted, &velocities, hfte),
+            (true, true) => {
+                let continued = continue_from_past(&predicted, past_samples[PAST_FRAMES - 2]);
+                blend(&continued, &velocities, hfte)
+            }
         };
         let mut traj_rows = Vec::with_capacity(FUTURE_FRAMES * TRAJ_DIM);
-        let zero = TrajSample {
-            position: Vec2::ZERO,
-            yaw: 0.0,
-        };
         for s in &trajectory {
             let finite = s.position.is_finite() && s.yaw.is_finite();
-            let mut v = if finite { s } else { &zero }.encode();
+            let mut v = if finite { *s } else { TrajSample::default() }.encode();
             self.traj_norm.normalize(&mut v);
             traj_rows.extend_from_slice(&v);
         }
@@ -505,21 +452,19 @@ impl Planner {
         };
         let raw = match &self.packed {
             Some(p) => {
+                let prepare = |skill: &[f32]| p.mdm.prepare(skill, &traj_rows, &past_motion);
                 let denoiser = PackedDenoiser {
                     mdm: &p.mdm,
                     time: &p.time,
-                    prepared: p.mdm.prepare(&skill_host, &traj_rows, &past_motion)?,
-                    skill_contrast: match contrast.is_on() {
-                        true => Some(SkillContrast {
-                            unconditioned: p.mdm.prepare(
-                                &[0.0; Skill::COUNT],
-                                &traj_rows,
-                                &past_motion,
-                            )?,
+                    prepared: prepare(&skill_host)?,
+                    skill_contrast: contrast
+                        .is_on()
+                        .then(|| prepare(&[0.0; Skill::COUNT]))
+                        .transpose()?
+                        .map(|unconditioned| SkillContrast {
+                            unconditioned,
                             guidance: contrast,
                         }),
-                        false => None,
-                    },
                     loss: &p.loss,
                     params: guidance.loss,
                     noise: &motion_noise,
@@ -557,11 +502,7 @@ impl Planner {
                 let d = decode(v, &reference);
                 PlannedFrame {
                     pose: d.pose,
-                    ball: if has_ball {
-                        d.ball
-                    } else {
-                        smg_core::frame::BallEstimate::Free
-                    },
+                    ball: if has_ball { d.ball } else { BallEstimate::Free },
                     ball_velocity: d.ball_velocity,
                     ball_rotation: d.ball_rotation,
                     control_weight: if has_ball { d.control_weight } else { 0.0 },
@@ -588,24 +529,16 @@ impl Planner {
     }
 }
 
-/// Temporal smoothing of planned frames (denormalised, reference
-/// coordinates): one pass of the binomial kernel [1, 4, 6, 4, 1] / 16 over
-/// the 168 network numbers, padded on the left by the last two played frames
-/// (so the plan stays attached to the past) and by reflection on the right.
-/// It removes the frame-to-frame jitter of a briefly trained model; switch it
-/// off with `PlannerOptions::smoothing`.
+/// Temporal smoothing of planned frames (denormalised): the binomial kernel
+/// [1, 4, 6, 4, 1] / 16 over the 168 network numbers, padded by the last two
+/// played frames on the left and by reflection on the right.
 pub fn smooth_motion(rows: &mut [[f32; FRAME_DIM]], past: &[[f32; FRAME_DIM]]) {
     const K: [f32; 5] = [1.0 / 16.0, 4.0 / 16.0, 6.0 / 16.0, 4.0 / 16.0, 1.0 / 16.0];
     let n = rows.len();
     if n < 3 || past.len() < 2 {
         return;
     }
-    let padded: Vec<[f32; FRAME_DIM]> = past[past.len() - 2..]
-        .iter()
-        .copied()
-        .chain(rows.iter().copied())
-        .chain([rows[n - 2], rows[n - 3]])
-        .collect();
+    let padded = [&past[past.len() - 2..], rows, &[rows[n - 2], rows[n - 3]]].concat();
     for (i, row) in rows.iter_mut().enumerate() {
         for c in 0..NET_FRAME_DIM {
             row[c] = (0..5).map(|k| K[k] * padded[i + k][c]).sum();

@@ -1,12 +1,8 @@
-//! The guided diffusion sampler (paper §3.3, the denoising loop of Fig. 2):
-//! from noise x_T, each step predicts x̂₀ with the motion model, forms the
-//! posterior mean c₁·x̂₀ + c₂·x_t, and either adds σ·z (a plain DDPM step)
-//! or, on the steps the guidance schedule names, moves against the contact
-//! loss's gradient by DSG ([`crate::guidance`]).
-//!
-//! The loop is written once, in [`denoise`], for both engines of
-//! `crate::planner` ([`Denoiser`]); [`steps`] holds the respaced step
-//! coefficients. Between two steps the loop awaits a [`Pause`].
+//! The guided diffusion sampler (paper §3.3, Fig. 2): from noise x_T, each step
+//! predicts x̂₀, forms the posterior mean c₁·x̂₀ + c₂·x_t and adds σ·z or, on the
+//! guided steps, moves against the contact loss's gradient by DSG
+//! ([`crate::guidance`]). [`denoise`] is the loop for both engines ([`Denoiser`]);
+//! [`steps`] holds the respaced coefficients.
 
 pub mod steps;
 
@@ -32,8 +28,8 @@ pub struct Step {
     pub rate: f32,
 }
 
-/// One engine's motion model, as the sampler sees it. A motion is the 45 ×
-/// 168 normalised future frames of one plan, in the engine's own storage.
+/// One engine's motion model, as the sampler sees it; a motion is a plan's 45 × 168
+/// normalised future frames in the engine's own storage.
 pub trait Denoiser {
     /// A motion (x_t, x̂₀, a gradient or noise).
     type Motion;
@@ -41,8 +37,8 @@ pub trait Denoiser {
     /// The sampler's noise: `k = 0` is x_T, `k ≥ 1` the z added by step k − 1.
     fn noise(&self, k: usize) -> Self::Motion;
 
-    /// x̂₀ predicted from x_t at training timestep `t` and, with a `variant`,
-    /// the contact loss's gradient with respect to x̂₀ or to x_t (through the network).
+    /// x̂₀ from x_t at training timestep `t` and, with a `variant`, the contact
+    /// loss's gradient with respect to x̂₀ or x_t.
     fn predict(
         &self,
         x_t: &Self::Motion,
@@ -50,9 +46,8 @@ pub trait Denoiser {
         variant: Option<GradientVariant>,
     ) -> Result<(Self::Motion, Option<Self::Motion>), PlannerError>;
 
-    /// One step from x_t given x̂₀: the posterior mean c₁·x̂₀ + c₂·x_t, then
-    /// σ·z added (`gradient = None`: a plain DDPM step) or DSG against the
-    /// gradient at rate w_r (`Some`). `z` is `None` on the last step.
+    /// One step from x_t given x̂₀: the posterior mean plus σ·z, or DSG against
+    /// `gradient` when there is one; `z` is `None` on the last step.
     fn step(
         &self,
         x0: Self::Motion,
@@ -65,8 +60,7 @@ pub trait Denoiser {
 
 /// What the sampler awaits between two denoising steps.
 pub trait Pause {
-    /// Lets other work run (on the page's worker: the messages waiting) and
-    /// says whether to go on with this replan (`false` stops it).
+    /// Lets other work run and says whether to go on with this replan.
     fn go_on(&mut self) -> impl Future<Output = bool>;
 }
 
@@ -80,10 +74,9 @@ impl Pause for NoPause {
     }
 }
 
-/// Runs the denoising loop from x_T to x₀ over `schedule`, guiding the steps
-/// that `guidance.schedule` names; records each step's time and whether it
-/// was guided in `timings`. Before every step it awaits `pause` and stops
-/// with [`PlannerError::Interrupted`] when that says so.
+/// Denoises from x_T to x₀ over `schedule`, guiding the steps `guidance.schedule`
+/// names and recording each step's time in `timings`; stops with
+/// [`PlannerError::Interrupted`] when `pause` (awaited before each step) says so.
 pub async fn denoise<D: Denoiser>(
     denoiser: &D,
     schedule: &SamplingSchedule,
@@ -144,9 +137,8 @@ mod tests {
             Ok((0.0, v.map(|_| 1.0)))
         }
         fn step(&self, x0: f32, x_t: &f32, g: Option<f32>, z: Option<f32>, s: &Step) -> f32 {
-            self.calls
-                .borrow_mut()
-                .push((s.timestep, g.is_some(), z.is_some()));
+            let call = (s.timestep, g.is_some(), z.is_some());
+            self.calls.borrow_mut().push(call);
             x0 * s.c1 + x_t * s.c2 + z.unwrap_or(0.0) * s.sigma
         }
     }

@@ -3,9 +3,8 @@
 
 use smg_model::Schedule;
 
-/// The denoising steps actually taken at inference: the model's training
-/// timesteps, or an evenly spaced subset of them ("respacing"), with the
-/// posterior coefficients between consecutive kept timesteps.
+/// The denoising steps taken at inference: the training timesteps or an evenly
+/// spaced subset ("respacing"), with the posterior coefficients between them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SamplingSchedule {
     /// Training timesteps visited, from noisiest to cleanest (fed to the network).
@@ -60,10 +59,9 @@ impl SamplingSchedule {
         for (k, &t) in timesteps.iter().enumerate() {
             let (a_t, a_s) = (abar(Some(t)), abar(timesteps.get(k + 1).copied()));
             // The step to x_0 (a_s = 1) is exact; others are capped like the training betas.
-            let beta = if k + 1 == timesteps.len() {
-                1.0 - a_t
-            } else {
-                (1.0 - a_t / a_s).min(0.999)
+            let beta = match k + 1 == timesteps.len() {
+                true => 1.0 - a_t,
+                false => (1.0 - a_t / a_s).min(0.999),
             };
             c1.push(beta * a_s.sqrt() / (1.0 - a_t));
             c2.push((1.0 - a_s) * (1.0 - beta).sqrt() / (1.0 - a_t));
@@ -105,12 +103,8 @@ mod tests {
         assert_eq!(r.timesteps, vec![7, 6, 5, 4, 3, 2, 1, 0]);
         for (k, &t) in r.timesteps.iter().enumerate() {
             assert!((r.c1[k] - s.c1[t]).abs() < 1e-12 && (r.c2[k] - s.c2[t]).abs() < 1e-12);
-            assert!(
-                (r.sigma[k] - s.sigma(t)).abs() < 1e-9,
-                "step {t}: {} vs {}",
-                r.sigma[k],
-                s.sigma(t)
-            );
+            let (got, want) = (r.sigma[k], s.sigma(t));
+            assert!((got - want).abs() < 1e-9, "step {t}: {got} vs {want}");
         }
     }
 
