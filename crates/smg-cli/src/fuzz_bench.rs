@@ -16,7 +16,7 @@ use smg_data::import::pickle::unpickle;
 use smg_data::import::soccer_x::{clip_from_bytes, ImportOptions};
 use smg_data::import::torch::pickle_bytes;
 use smg_data::synth::{generate, SynthConfig};
-use smg_model::weights::{load_mdm, load_tgm, save, ModelKind, Precision, WeightsMeta};
+use smg_model::weights::{load, save, ModelKind, Precision, WeightsMeta};
 use smg_model::{MdmConfig, TgmConfig};
 use smg_runtime::{Planner, PlannerOptions};
 use std::path::Path;
@@ -68,8 +68,8 @@ fn small_weights(weights: &Path) -> anyhow::Result<(Vec<u8>, Vec<u8>)> {
     let read = |f: &str| {
         std::fs::read(weights.join(f)).with_context(|| weights.join(f).display().to_string())
     };
-    let (_, tgm_meta) = load_tgm(&read("tgm.safetensors")?, None, &device)?;
-    let (_, mdm_meta) = load_mdm(&read("mdm.safetensors")?, None, &device)?;
+    let (_, tgm_meta) = load::<TgmConfig>(&read("tgm.safetensors")?, None, &device)?;
+    let (_, mdm_meta) = load::<MdmConfig>(&read("mdm.safetensors")?, None, &device)?;
     let tgm_cfg = TgmConfig {
         layers: 1,
         heads: 2,

@@ -1,5 +1,7 @@
 //! Network configurations: the paper's values are the defaults.
 
+use crate::weights::{ModelKind, StoredConfig};
+use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
 /// The trajectory generation model (paper §3.1, supplementary §A.1).
@@ -115,18 +117,26 @@ fn transformer_shape_error(
     None
 }
 
-impl TgmConfig {
-    /// Why these sizes cannot be built, if they cannot.
-    pub fn shape_error(&self) -> Option<String> {
+impl StoredConfig for TgmConfig {
+    type Model = crate::Tgm;
+    const KIND: ModelKind = ModelKind::Tgm;
+    fn build(&self, device: &Device) -> crate::Tgm {
+        self.init(device)
+    }
+    fn shape_error(&self) -> Option<String> {
         transformer_shape_error(self.layers, self.heads, self.d_model, self.d_ff).or_else(|| {
             (!(0.0..1.0).contains(&self.dropout)).then(|| format!("dropout {}", self.dropout))
         })
     }
 }
 
-impl MdmConfig {
-    /// Why these sizes cannot be built, if they cannot.
-    pub fn shape_error(&self) -> Option<String> {
+impl StoredConfig for MdmConfig {
+    type Model = crate::Mdm;
+    const KIND: ModelKind = ModelKind::Mdm;
+    fn build(&self, device: &Device) -> crate::Mdm {
+        self.init(device)
+    }
+    fn shape_error(&self) -> Option<String> {
         transformer_shape_error(self.layers, self.heads, self.d_model, self.d_ff)
             .or_else(|| {
                 (!(2..=32).contains(&self.steps))

@@ -128,8 +128,8 @@ impl Mdm {
 mod tests {
     use super::*;
     use crate::tokens::{one_hot, sinusoid, tensor2, tensor3};
-    use crate::weights::{load_mdm, load_tgm};
-    use crate::{MdmCondition, TgmInput};
+    use crate::weights::load;
+    use crate::{MdmCondition, MdmConfig, TgmConfig, TgmInput};
     use burn::tensor::Device;
     use smg_core::frame::NET_FRAME_DIM;
     use smg_core::trajectory::TRAJ_DIM;
@@ -158,7 +158,7 @@ mod tests {
     #[test]
     fn packed_tgm_matches_burn_on_the_committed_weights() {
         let dev = Device::flex();
-        let (tgm, _) = load_tgm(&weights("tgm"), None, &dev).unwrap();
+        let (tgm, _) = load::<TgmConfig>(&weights("tgm"), None, &dev).unwrap();
         let mut rng = Rng::new(11);
         let (skill, past, goal, z) = (
             one_hot(&[2], 6),
@@ -187,7 +187,7 @@ mod tests {
     #[test]
     fn packed_mdm_matches_burn_on_the_committed_weights() {
         let dev = Device::flex();
-        let (mdm, _) = load_mdm(&weights("mdm"), None, &dev).unwrap();
+        let (mdm, _) = load::<MdmConfig>(&weights("mdm"), None, &dev).unwrap();
         let mut rng = Rng::new(12);
         let (skill, traj, past, x) = (
             one_hot(&[0], 6),
@@ -225,7 +225,7 @@ mod tests {
     #[test]
     fn wrong_input_lengths_are_errors_not_panics() {
         let dev = Device::flex();
-        let (mdm, _) = load_mdm(&weights("mdm"), None, &dev).unwrap();
+        let (mdm, _) = load::<MdmConfig>(&weights("mdm"), None, &dev).unwrap();
         let packed = mdm.to_packed(Kernel::detect()).unwrap();
         assert!(matches!(
             packed.prepare(&[1.0; 5], &[0.0; 360], &[0.0; 1680]),

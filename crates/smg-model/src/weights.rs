@@ -341,41 +341,30 @@ pub fn load_parameters<M: Module + ModuleDisplay>(
     Ok(stored.param)
 }
 
-/// Loads a trajectory model from weight bytes.
-pub fn load_tgm(
-    bytes: &[u8],
-    expected_sha: Option<&str>,
-    device: &Device,
-) -> Result<(crate::Tgm, WeightsMeta<crate::TgmConfig>), WeightsError> {
-    use crate::TgmConfig as C;
-    let kind = ModelKind::Tgm;
-    load(bytes, kind, expected_sha, device, C::shape_error, C::init)
+/// A model configuration that builds its network from a weights file.
+pub trait StoredConfig: DeserializeOwned {
+    /// The network it builds.
+    type Model: Module + ModuleDisplay;
+    /// The kind its files are written with.
+    const KIND: ModelKind;
+    /// Why these sizes cannot be built, if they cannot.
+    fn shape_error(&self) -> Option<String>;
+    /// A fresh network of these sizes.
+    fn build(&self, device: &Device) -> Self::Model;
 }
 
-/// Loads a motion diffusion model from weight bytes.
-pub fn load_mdm(
+/// Loads a model from weight bytes: `load::<TgmConfig>` for the trajectory
+/// model, `load::<MdmConfig>` for the motion model. Checks the file as
+/// [`read`] does and its sizes before building the network.
+pub fn load<C: StoredConfig>(
     bytes: &[u8],
     expected_sha: Option<&str>,
     device: &Device,
-) -> Result<(crate::Mdm, WeightsMeta<crate::MdmConfig>), WeightsError> {
-    use crate::MdmConfig as C;
-    let kind = ModelKind::Mdm;
-    load(bytes, kind, expected_sha, device, C::shape_error, C::init)
-}
-
-/// Reads a file of `kind`, checks its configuration and fills a fresh model.
-fn load<C: DeserializeOwned, M: Module + ModuleDisplay>(
-    bytes: &[u8],
-    kind: ModelKind,
-    expected_sha: Option<&str>,
-    device: &Device,
-    shape_error: fn(&C) -> Option<String>,
-    init: fn(&C, &Device) -> M,
-) -> Result<(M, WeightsMeta<C>), WeightsError> {
-    let (meta, mut store) = read::<C>(bytes, kind, expected_sha)?;
-    if let Some(e) = shape_error(&meta.config) {
+) -> Result<(C::Model, WeightsMeta<C>), WeightsError> {
+    let (meta, mut store) = read::<C>(bytes, C::KIND, expected_sha)?;
+    if let Some(e) = meta.config.shape_error() {
         return Err(WeightsError::Config(e));
     }
-    let model = load_parameters(init(&meta.config, device), &mut store)?;
+    let model = load_parameters(meta.config.build(device), &mut store)?;
     Ok((model, meta))
 }

@@ -162,12 +162,12 @@ fn save_load_is_bit_exact_and_f16_is_close() {
     let ds = tiny_dataset();
     let m = small_mdm().init(&dev);
     let bytes = save(&m, ModelKind::Mdm, &meta(small_mdm(), ds), Precision::F32).unwrap();
-    let (back, meta_back) = load_mdm(&bytes, Some(&sha256_hex(&bytes)), &dev).unwrap();
+    let (back, meta_back) = load::<MdmConfig>(&bytes, Some(&sha256_hex(&bytes)), &dev).unwrap();
     assert_eq!(parameters(&m), parameters(&back));
     assert_eq!(meta_back.config, small_mdm());
     assert_eq!(meta_back.motion_norm, ds.norm.motion);
     let half = save(&m, ModelKind::Mdm, &meta(small_mdm(), ds), Precision::F16).unwrap();
-    let (h, _) = load_mdm(&half, None, &dev).unwrap();
+    let (h, _) = load::<MdmConfig>(&half, None, &dev).unwrap();
     for ((_, _, a), (_, _, b)) in parameters(&m).iter().zip(parameters(&h).iter()) {
         for (x, y) in a.iter().zip(b) {
             assert!((x - y).abs() <= 1e-3 * x.abs().max(1e-2));
@@ -175,7 +175,7 @@ fn save_load_is_bit_exact_and_f16_is_close() {
     }
     // And f16 saving is stable: saving the loaded model again gives the same parameters.
     let again = save(&h, ModelKind::Mdm, &meta(small_mdm(), ds), Precision::F16).unwrap();
-    let (h2, _) = load_mdm(&again, None, &dev).unwrap();
+    let (h2, _) = load::<MdmConfig>(&again, None, &dev).unwrap();
     assert_eq!(parameters(&h), parameters(&h2));
 }
 
@@ -191,12 +191,12 @@ fn bad_weights_are_rejected_with_clear_errors() {
     )
     .unwrap();
     // Truncated.
-    let e = load_tgm(&tgm_bytes[..tgm_bytes.len() - 100], None, &dev)
+    let e = load::<TgmConfig>(&tgm_bytes[..tgm_bytes.len() - 100], None, &dev)
         .err()
         .unwrap();
     assert!(matches!(e, WeightsError::Container(_)), "{e}");
     // The other model.
-    let e = load_mdm(&tgm_bytes, None, &dev).err().unwrap();
+    let e = load::<MdmConfig>(&tgm_bytes, None, &dev).err().unwrap();
     assert_eq!(
         e,
         WeightsError::WrongModel {
@@ -206,7 +206,7 @@ fn bad_weights_are_rejected_with_clear_errors() {
     );
     assert!(e.to_string().contains("tgm weights file, expected mdm"));
     // SHA mismatch.
-    let e = load_tgm(&tgm_bytes, Some(&"0".repeat(64)), &dev)
+    let e = load::<TgmConfig>(&tgm_bytes, Some(&"0".repeat(64)), &dev)
         .err()
         .unwrap();
     assert!(matches!(e, WeightsError::Sha { .. }), "{e}");
@@ -222,7 +222,7 @@ fn bad_weights_are_rejected_with_clear_errors() {
         Precision::F16,
     )
     .unwrap();
-    let e = load_tgm(&mislabelled, None, &dev).err().unwrap();
+    let e = load::<TgmConfig>(&mislabelled, None, &dev).err().unwrap();
     assert!(matches!(e, WeightsError::Shape { .. }), "{e}");
     // A missing parameter: a 1-layer file under a 2-layer config.
     let shallow = save(
@@ -237,7 +237,7 @@ fn bad_weights_are_rejected_with_clear_errors() {
     )
     .unwrap();
     assert!(matches!(
-        load_tgm(&shallow, None, &dev).err().unwrap(),
+        load::<TgmConfig>(&shallow, None, &dev).err().unwrap(),
         WeightsError::Missing(_)
     ));
     // Parameters the model does not have: a 2-layer file under a 1-layer config.
@@ -254,7 +254,7 @@ fn bad_weights_are_rejected_with_clear_errors() {
         Precision::F16,
     )
     .unwrap();
-    let e = load_tgm(&deep, None, &dev).err().unwrap();
+    let e = load::<TgmConfig>(&deep, None, &dev).err().unwrap();
     assert!(matches!(e, WeightsError::Unused(n, _) if n > 0), "{e}");
     // A NaN anywhere, here in the normalisation.
     let mut poisoned = meta(small_tgm(), ds);
@@ -266,10 +266,12 @@ fn bad_weights_are_rejected_with_clear_errors() {
         Precision::F16,
     )
     .unwrap();
-    let e = load_tgm(&nan, None, &dev).err().unwrap();
+    let e = load::<TgmConfig>(&nan, None, &dev).err().unwrap();
     assert!(e.to_string().contains("NaN"), "{e}");
     // A dataset file is not weights.
-    let e = load_tgm(&ds.to_bytes().unwrap(), None, &dev).err().unwrap();
+    let e = load::<TgmConfig>(&ds.to_bytes().unwrap(), None, &dev)
+        .err()
+        .unwrap();
     assert!(matches!(e, WeightsError::Container(_)), "{e}");
 }
 
@@ -328,7 +330,7 @@ fn committed_mdm_beats_random_weights_on_held_out_windows() {
         );
     };
     let dev = Device::flex();
-    let (trained, meta) = load_mdm(&bytes, None, &dev).unwrap();
+    let (trained, meta) = load::<MdmConfig>(&bytes, None, &dev).unwrap();
     // Unseen players and seed: a fresh held-out set.
     let ds = Dataset::build(
         generate(
@@ -363,7 +365,7 @@ fn committed_tgm_beats_random_weights_on_held_out_windows() {
     let bytes = std::fs::read(&path)
         .unwrap_or_else(|_| panic!("committed weights missing at {}", path.display()));
     let dev = Device::flex();
-    let (trained, meta) = load_tgm(&bytes, None, &dev).unwrap();
+    let (trained, meta) = load::<TgmConfig>(&bytes, None, &dev).unwrap();
     let ds = Dataset::build(
         generate(
             &SynthConfig {

@@ -182,7 +182,8 @@ fn committed_mdm() -> TokenNet {
         "/../../weights/mdm.safetensors"
     ))
     .expect("committed weights");
-    let (mdm, _) = smg_model::weights::load_mdm(&bytes, None, &Device::flex()).unwrap();
+    let (mdm, _) =
+        smg_model::weights::load::<smg_model::MdmConfig>(&bytes, None, &Device::flex()).unwrap();
     mdm.token_net(0.0).unwrap()
 }
 

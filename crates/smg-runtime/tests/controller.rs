@@ -266,7 +266,9 @@ fn the_loss_tensor_matches_its_host_twin_and_has_a_gradient() {
         },
         ..Default::default()
     });
-    let (_, meta) = smg_model::weights::load_mdm(&weights("mdm.safetensors"), None, &dev).unwrap();
+    let (_, meta) =
+        smg_model::weights::load::<smg_model::MdmConfig>(&weights("mdm.safetensors"), None, &dev)
+            .unwrap();
     let k = LossTensors::new(
         &meta.motion_norm.mean,
         &meta.motion_norm.std,

@@ -22,7 +22,7 @@ use smg_core::{
     FrameState, GroundFrame, NormStats, Rng, Skeleton, Skill, FPS, FUTURE_FRAMES, PAST_FRAMES,
 };
 use smg_model::tokens::{one_hot, sinusoid};
-use smg_model::weights::{load_mdm, load_tgm, WeightsError, WeightsMeta};
+use smg_model::weights::{load, WeightsError, WeightsMeta};
 use smg_model::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
 use smg_packed::{Kernel, PackedMdm, PackedTgm};
 use web_time::Instant;
@@ -219,9 +219,9 @@ impl Planner {
     ) -> Result<Self, PlannerError> {
         let refused = |model| move |source| PlannerError::Weights { model, source };
         let (tgm_model, tgm_meta) =
-            load_tgm(tgm, sha.0, device).map_err(refused("trajectory (tgm)"))?;
+            load::<TgmConfig>(tgm, sha.0, device).map_err(refused("trajectory (tgm)"))?;
         let (mdm_model, mdm_meta) =
-            load_mdm(mdm, sha.1, device).map_err(refused("motion (mdm)"))?;
+            load::<MdmConfig>(mdm, sha.1, device).map_err(refused("motion (mdm)"))?;
         Planner::new(tgm_model, tgm_meta, mdm_model, mdm_meta, device, options)
     }
 
