@@ -30,6 +30,11 @@ fi
 for f in tgm.safetensors tgm.manifest.json tgm_loss.svg mdm.safetensors mdm.manifest.json mdm_loss.svg; do
   [ -s "$tmp/w/$f" ] || { echo "training did not write $f"; exit 1; }
 done
+# A warm start on other data keeps its normalisation, so the continued TGM still pairs with the MDM.
+./target/release/smg data synth --frames 6000 --seed 8 --out "$tmp/smoke8.safetensors"
+./target/release/smg train tgm --steps 2 --init "$tmp/w/tgm.safetensors" --data "$tmp/smoke8.safetensors" --out "$tmp/w8" --checkpoints "$tmp/ck8"
+cp "$tmp/w/mdm.safetensors" "$tmp/w/mdm.manifest.json" "$tmp/w8/"
+./target/release/smg rollout --weights "$tmp/w8" --script tests/fixtures/rollout/dribble_turn_shoot.json --seconds 1 --out "$tmp/w8.bvh"
 # A rollout with the committed weights: BVH and JSON written, a bad script refused.
 ./target/release/smg rollout --script tests/fixtures/rollout/dribble_turn_shoot.json --seconds 3 --out "$tmp/r.bvh" --json "$tmp/r.json"
 head -1 "$tmp/r.bvh" | grep -q HIERARCHY

@@ -10,7 +10,9 @@ use smg_model::train::{
     train_mdm, train_tgm, LogPoint, MdmTrainConfig, OptimSchedule, Progress, Resume,
     TgmTrainConfig, TrainObserver,
 };
-use smg_model::weights::{save, sha256_hex, ModelKind, Precision as FilePrecision, WeightsMeta};
+use smg_model::weights::{
+    read, save, sha256_hex, ModelKind, Precision as FilePrecision, WeightsMeta,
+};
 use smg_model::{MdmConfig, TgmConfig};
 use smg_packed::train::Precision;
 use std::path::{Path, PathBuf};
@@ -242,7 +244,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         }
     };
     let device = crate::backend::device(&a.backend)?;
-    let ds = crate::load_dataset(&a.data)?;
+    let mut ds = crate::load_dataset(&a.data)?;
     let config = a
         .config
         .clone()
@@ -267,6 +269,14 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         (None, true) => Some(read_resume(&ckpt)?),
         (None, false) => None,
     };
+    // A warm start keeps the normalisation its network learned with, so a
+    // continuation on fresh data still pairs with the other model of its run.
+    if let Some((model, _, _)) = &resume_bytes {
+        let (meta, _) =
+            read::<serde_json::Value>(model, kind, None).context("the weights to continue from")?;
+        ds.norm.motion = meta.motion_norm;
+        ds.norm.trajectory = meta.traj_norm;
+    }
     let bar = crate::progress_bar(
         1,
         "{spinner} [{bar:30}] {pos}/{len} steps, eta {eta} | {msg}",
