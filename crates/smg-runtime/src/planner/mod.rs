@@ -164,7 +164,10 @@ pub enum PlannerError {
         source: WeightsError,
     },
     /// The two files do not belong together.
-    #[error("the trajectory (tgm) and motion (mdm) weights were trained on different normalisation statistics (files of two different runs?)")]
+    #[error(
+        "the trajectory (tgm) and motion (mdm) weights were trained on different normalisation \
+         statistics (files of two different runs?)"
+    )]
     MismatchedWeights,
     /// The step count cannot be sampled with this model.
     #[error(transparent)]
