@@ -2,9 +2,9 @@
 //! visibly starts, found from the motion itself so that imported clips get
 //! one too.
 //!
-//! A shot clip is a dribbled approach of 1.5–2.4 s and then the strike; a
-//! celebration starts with 0.3–2 s of running or standing before the arms go
-//! up. A window whose past is in that lead-in and whose label is the event
+//! A shot clip is a run-up of 1.5–2.4 s (most often dribbled) and then the
+//! strike; a celebration starts with 0.3–2 s of running or standing before
+//! the arms go up, after a dribble of 1.2–2.2 s in most clips. A window whose past is in that lead-in and whose label is the event
 //! teaches the model that the event happens "somewhere in the next 1.5 s",
 //! and a model replanning every half second from its own past then puts it
 //! off for ever (the rollout gap in docs/training.md). Training can keep only
@@ -116,7 +116,8 @@ mod tests {
             if let Some(onset) = event_onset(&c) {
                 found += 1;
                 let t = onset as f32 / FPS;
-                assert!(t < 3.0, "clip {index}: onset at {t} s");
+                // A dribble of up to 2.2 s, then 0.3–2 s before the arms go up.
+                assert!(t < 5.0, "clip {index}: onset at {t} s");
             }
         }
         assert!(found >= 10, "only {found} of 12 celebrations have an onset");

@@ -103,8 +103,9 @@ fn motion_quality_invariants() {
 }
 
 #[test]
-fn shots_leave_at_20_to_35_m_per_s() {
-    for i in 0..6 {
+fn shots_leave_at_20_to_35_m_per_s_most_at_the_end_of_a_dribble() {
+    let mut dribbled = 0;
+    for i in 0..8 {
         let c = generate_clip(
             &ClipSpec {
                 index: 100 + i,
@@ -121,9 +122,38 @@ fn shots_leave_at_20_to_35_m_per_s() {
             .map(|f| f.ball_velocity.length())
             .fold(0.0, f32::max);
         assert!((19.0..=35.5).contains(&top), "{}: {top}", c.name);
-        let touches = c.frames.iter().filter(|f| f.contacts.any_ball()).count();
-        assert_eq!(touches, 1, "one strike");
+        // One touch sends the ball off fast (the strike); any others are the
+        // run-up's dribble touches, which keep the ball at the player's feet.
+        let strike = c
+            .frames
+            .iter()
+            .position(|f| f.contacts.any_ball() && f.ball_velocity.length() > 8.0)
+            .expect("a strike");
+        let fast_touches = c
+            .frames
+            .iter()
+            .filter(|f| f.contacts.any_ball() && f.ball_velocity.length() > 8.0)
+            .count();
+        assert_eq!(fast_touches, 1, "{}: one strike", c.name);
+        let touches = c.frames[..strike]
+            .iter()
+            .filter(|f| f.contacts.any_ball())
+            .count();
+        if touches > 0 {
+            dribbled += 1;
+            // From the first touch to the strike the ball stays within 1.5 m.
+            let first = c
+                .frames
+                .iter()
+                .position(|f| f.contacts.any_ball())
+                .unwrap_or(0);
+            for f in &c.frames[first..strike] {
+                let d = (f.ball_position - f.pose.root).with_y(0.0).length();
+                assert!(d < 1.5, "{}: the dribbled ball {d:.2} m away", c.name);
+            }
+        }
     }
+    assert!(dribbled >= 4, "{dribbled} of 8 shots dribbled into");
 }
 
 #[test]
@@ -154,6 +184,45 @@ fn celebration_jumps_leave_the_ground() {
             .count();
     }
     assert!(flights > 5, "no jump flight phases found");
+}
+
+#[test]
+fn most_celebrations_start_at_the_end_of_a_dribble_and_let_the_ball_go() {
+    let mut dribbled = 0;
+    for i in 0..10 {
+        let c = generate_clip(
+            &ClipSpec {
+                index: 300 + i,
+                player: i as u32,
+                skill: Skill::Celebrate,
+                trick: None,
+                seconds: 6.0,
+            },
+            3,
+        );
+        let touches: Vec<usize> = (0..c.frames.len())
+            .filter(|&k| c.frames[k].contacts.any_ball())
+            .collect();
+        let (Some(&first), Some(&last)) = (touches.first(), touches.last()) else {
+            continue;
+        };
+        dribbled += 1;
+        // The dribble keeps the ball at the feet and ends within 2.5 s.
+        assert!(last < 75, "{}: a touch at frame {last}", c.name);
+        for f in &c.frames[first..=last] {
+            let d = (f.ball_position - f.pose.root).with_y(0.0).length();
+            assert!(d < 1.5, "{}: the dribbled ball {d:.2} m away", c.name);
+        }
+        // Then the ball rolls out and stays still: no touch, no flight.
+        let end = c.frames.last().expect("frames");
+        assert!(
+            end.ball_velocity.length() < 0.5,
+            "{}: the ball still rolls",
+            c.name
+        );
+        assert!(end.ball_position.y < 0.2, "{}", c.name);
+    }
+    assert!(dribbled >= 3, "{dribbled} of 10 celebrations dribbled into");
 }
 
 #[test]

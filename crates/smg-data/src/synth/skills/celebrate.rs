@@ -1,5 +1,7 @@
 //! Celebrations: arms raised, fist pumps, jumps with a real flight phase,
-//! and the airplane run with arms out. The ball is left where it was.
+//! and the airplane run with arms out. Most start at the end of a dribble (a
+//! last touch sends the ball on and the player lets it go), the rest with the
+//! ball left where it was.
 
 use super::common::*;
 use crate::synth::assemble::ClipPlan;
@@ -29,7 +31,23 @@ fn ramp(t: f32, a: f32, b: f32, fade: f32) -> f32 {
     ((t - a) / fade).clamp(0.0, 1.0) * ((b - t) / fade).clamp(0.0, 1.0)
 }
 
-/// Builds a celebration clip of about `seconds`.
+/// Share of celebrations that start at the end of a dribble: a player
+/// presses celebrate while dribbling, so that transition is what the model
+/// must learn.
+pub const DRIBBLED_SHARE: f32 = 0.6;
+
+/// The dribbled run-in of a celebration, if this one has one: its duration
+/// in seconds and its velocity.
+fn run_in(ctx: &mut SkillCtx, yaw: f32) -> Option<(f32, Vec2)> {
+    if !ctx.rng.chance(DRIBBLED_SHARE) {
+        return None;
+    }
+    let seconds = ctx.rng.range(1.2, 2.2);
+    Some((seconds, dir2(yaw) * ctx.rng.range(2.0, 4.0)))
+}
+
+/// Builds a celebration clip of about `seconds` (longer by the run-in when
+/// it starts from a dribble).
 pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     let variant = *ctx.rng.pick(&[
         Celebration::ArmsRaised,
@@ -38,8 +56,12 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
         Celebration::Airplane,
     ]);
     let (start, yaw) = random_start(ctx.rng);
-    let n = frames_for(seconds);
-    let cmds = match variant {
+    let dribble_in = run_in(ctx, yaw);
+    // Everything of the celebration itself starts after the run-in.
+    let lead = dribble_in.map_or(0.0, |(s, _)| s);
+    let clip_seconds = seconds + lead;
+    let n = frames_for(clip_seconds);
+    let mut cmds = match variant {
         Celebration::ArmsRaised => vec![
             Command {
                 duration: ctx.rng.range(1.0, 2.0),
@@ -84,7 +106,22 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
             c
         }
     };
-    let v0 = if variant == Celebration::Airplane {
+    let v0 = if let Some((run_s, velocity)) = dribble_in {
+        if variant == Celebration::ArmsRaised {
+            // Its own jog in is replaced by the dribble.
+            cmds.remove(0);
+        }
+        cmds.insert(
+            0,
+            Command {
+                duration: run_s,
+                velocity,
+                facing: None,
+                halflife: 0.3,
+            },
+        );
+        velocity * 0.8
+    } else if variant == Celebration::Airplane {
         cmds[0].velocity * 0.7
     } else {
         Vec2::ZERO
@@ -93,10 +130,10 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     let mut feet = initial_feet(&path, ctx.style, ctx.skel);
     let mut overrides_jumps = Vec::new();
     if variant == Celebration::Jump {
-        let mut t = ctx.rng.range(0.8, 1.5);
+        let mut t = lead + ctx.rng.range(0.8, 1.5);
         let mut from = 0.0;
         for _ in 0..1 + ctx.rng.below(2) {
-            if t + 1.6 > seconds {
+            if t + 1.6 > clip_seconds {
                 break;
             }
             let t_to = snap(t + 0.35);
@@ -125,14 +162,31 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     } else {
         plan_all(&path, ctx.style, ctx.skel, &mut feet);
     }
-    // The ball is left where it was: resting a little way off.
+    // The ball is left where it was, resting a little way off, unless the
+    // run-in dribbles it: then its last touch sends it on to roll out.
     let a = yaw + ctx.rng.range(-2.0, 2.0);
     let b = start + dir2(a) * ctx.rng.range(0.6, 2.5);
-    let ball = BallTrack::new(ctx.params, BallState::resting(b.x, b.y, &ctx.params));
+    let mut ball = BallTrack::new(ctx.params, BallState::resting(b.x, b.y, &ctx.params));
+    if dribble_in.is_some() {
+        let mut dribbled = BallTrack::new(ctx.params, BallState::resting(0.0, 0.0, &ctx.params));
+        let touches = plan_touches(
+            ctx,
+            &path,
+            &mut feet,
+            &mut dribbled,
+            0.2,
+            lead - 0.3,
+            None,
+            true,
+        );
+        if !touches.is_empty() {
+            ball = dribbled;
+        }
+    }
     let mut plan = ClipPlan::new(ctx.style.clone(), Skill::Celebrate, None, path, feet, ball);
     plan.watch_ball = false;
-    let t_a = ctx.rng.range(0.3, 1.2);
-    let t_b = (seconds - ctx.rng.range(0.5, 1.5)).max(t_a + 1.5);
+    let t_a = lead + ctx.rng.range(0.3, 1.2);
+    let t_b = (clip_seconds - ctx.rng.range(0.5, 1.5)).max(t_a + 1.5);
     let pump_side = if ctx.rng.chance(0.7) {
         ctx.style.foot
     } else {
@@ -180,7 +234,7 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
                         elbow: 0.12,
                     }; 2],
                 );
-                o.arm_weight = ramp(t, t_a, t_b.min(seconds - 1.3), 0.4);
+                o.arm_weight = ramp(t, t_a, t_b.min(clip_seconds - 1.3), 0.4);
                 o.look = Some((0.0, -0.1));
             }
             Celebration::Jump => {}

@@ -1,5 +1,6 @@
-//! Shooting: a run-up of a few strides at an angle, a plant foot beside the
-//! ball, a whip of the kicking leg through it, arms out, a follow-through;
+//! Shooting: a run-up of a few strides at an angle (most often dribbling the
+//! ball, else towards a ball at rest), a plant foot beside the ball, a whip
+//! of the kicking leg through it, arms out, a follow-through;
 //! the ball leaves at 20–35 m/s with 5–25° of elevation and flies by the physics.
 
 use super::common::*;
@@ -32,6 +33,50 @@ fn after_shot_command(rng: &mut Rng, shot_yaw: f32, seconds: f32) -> Command {
         facing: None,
         halflife: 0.6,
     }
+}
+
+/// Share of shots struck at the end of a dribble (the rest from a ball at
+/// rest, as a set piece): a player presses shoot while dribbling, so the
+/// run-up with the ball at the feet is the transition the model must learn.
+pub const DRIBBLED_SHARE: f32 = 0.8;
+
+/// The ball of the run-up: most often dribbled (touches on the run-up's
+/// strides until a stride before `plant_s`, the last one rolling it to
+/// `strike_at` at `strike_s`), else resting at `strike_at` all along.
+fn approach_ball(
+    ctx: &mut SkillCtx,
+    path: &[crate::synth::path::RootKey],
+    feet: &mut [crate::synth::feet::FootTrack; 2],
+    strike_at: Vec3,
+    strike_s: f32,
+    plant_s: f32,
+) -> BallTrack {
+    let params = ctx.params;
+    let resting = || {
+        BallTrack::new(
+            params,
+            BallState::resting(strike_at.x, strike_at.z, &params),
+        )
+    };
+    if !ctx.rng.chance(DRIBBLED_SHARE) {
+        return resting();
+    }
+    let mut ball = resting();
+    let touches = plan_touches(
+        ctx,
+        path,
+        feet,
+        &mut ball,
+        0.2,
+        plant_s - 0.3,
+        Some((strike_at, strike_s)),
+        true,
+    );
+    if touches.is_empty() {
+        // A run-up too short or too slow for a touch: the ball waits.
+        return resting();
+    }
+    ball
 }
 
 /// Builds a shot clip of about `seconds` (at least 4.5 s).
@@ -114,13 +159,10 @@ pub fn build(ctx: &mut SkillCtx, seconds: f32) -> ClipPlan {
     let ball_pos = Vec3::new(plant_ankle.x, ctx.params.radius, plant_ankle.z)
         + to_kick_side * 0.24
         + sdir * 0.06;
-    let mut ball = BallTrack::new(
-        ctx.params,
-        BallState::resting(ball_pos.x, ball_pos.z, &ctx.params),
-    );
     // The kick.
     let t_s = snap(t_td + 0.2);
     let t_lo = kick_lift.unwrap_or(t_td + 1.0 / FPS).min(t_s - 0.2);
+    let mut ball = approach_ball(ctx, &path, &mut feet, ball_pos, t_s, t_td.min(t_lo));
     let t_land = t_s + 0.5;
     let r = ctx.params.radius;
     let track = &feet[kick.index()];
