@@ -199,8 +199,14 @@ impl Encoder {
         self.layers.len() * (per_layer + 2 * tokens * tokens * self.d)
     }
 
-    /// Runs every layer over `x` (`tokens × d_model`, row-major) in place.
+    /// Runs every layer over `x` (`tokens × d_model`, row-major) in place, on
+    /// a thread of the pool where there is one ([`crate::on_pool`]).
     pub fn forward(&self, x: &mut [f32]) {
+        crate::on_pool(|| self.forward_here(x));
+    }
+
+    /// [`Encoder::forward`] on the calling thread.
+    fn forward_here(&self, x: &mut [f32]) {
         let d = self.d;
         let t = x.len() / d;
         let mut qkv = vec![0.0f32; t * 3 * d];

@@ -41,6 +41,19 @@ pub fn threads() -> usize {
     }
 }
 
+/// Runs `work` on a thread of the rayon pool (feature `parallel`, a pool of
+/// more than one thread, called from outside it), so that the row splits
+/// inside it are local forks that the other pool thread steals, not one
+/// injection into the pool and one wake-up of the caller per product. Where
+/// the caller already is a pool thread, or there is no pool, it runs here.
+pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    #[cfg(feature = "parallel")]
+    if rayon::current_thread_index().is_none() && rayon::current_num_threads() > 1 {
+        return rayon::scope(|_| work());
+    }
+    work()
+}
+
 /// Errors of the engine.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PackedError {
