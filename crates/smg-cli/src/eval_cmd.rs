@@ -53,6 +53,15 @@ pub struct EvalArgs {
     /// (`inf` switches the rule off, so a shot is the model's own; default: the runtime's).
     #[arg(long)]
     pub strike_foot_speed: Option<f32>,
+    /// The contact guidance's DSG rate w_r for every guided row, in (0, 1]
+    /// (default: the runtime's).
+    #[arg(long)]
+    pub guidance_rate: Option<f32>,
+    /// How far contact guidance moves the last denoising step, which adds no
+    /// noise, for every guided row: noise (0, the official code's; default),
+    /// guided-dims (√n_g·σ over the numbers the loss depends on) or sphere (√n·σ).
+    #[arg(long)]
+    pub last_step_radius: Option<smg_runtime::LastStepRadius>,
     /// Foot locking (planted feet held by leg IK) in every diffusion row
     /// (default: the runtime's, on; motion matching always locks).
     #[arg(long)]
@@ -133,6 +142,14 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         anyhow::ensure!(ok, "--skill-guidance {scale}: must be in [0, 10]");
         base.skill_guidance.scale = scale;
     }
+    if let Some(rate) = a.guidance_rate {
+        let ok = rate.is_finite() && rate > 0.0 && rate <= 1.0;
+        anyhow::ensure!(ok, "--guidance-rate {rate}: must be in (0, 1]");
+        base.guidance.rate = rate;
+    }
+    if let Some(last) = a.last_step_radius {
+        base.guidance.last_step = last;
+    }
     let (mut without_cgm, mut without_tgm) = (base, base);
     without_cgm.guidance.schedule = GuidanceSchedule::NONE;
     without_tgm.use_tgm = false;
@@ -180,12 +197,14 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let t2 = table(&[ours.clone(), wo_tgm, wo_cgm, teacher]);
     if a.main_only {
         let md = format!(
-            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, strike foot speed {sf} m/s; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
+            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, contact guidance rate {gr}, last-step radius {lr:?}, strike foot speed {sf} m/s; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
             data = a.data.display(),
             c = clips.len(),
             sec = seconds,
             hp = base.hfte.position,
             sg = base.skill_guidance.scale,
+            gr = base.guidance.rate,
+            lr = base.guidance.last_step,
             sf = rules.shot.foot_speed_mps,
             secs = t0.elapsed().as_secs_f32(),
         );

@@ -33,7 +33,7 @@ pub mod steer;
 
 pub use controller::{Controller, ControllerOptions, Counters, PlayedFrame, ShotOptions};
 pub use foot_lock::FootLockOptions;
-pub use guidance::{GradientVariant, GuidanceOptions, GuidanceSchedule};
+pub use guidance::{GradientVariant, GuidanceOptions, GuidanceSchedule, LastStepRadius};
 pub use input::{ControlInput, Direction8};
 pub use plan::Plan;
 pub use planner::{PlanRequest, Planner, PlannerError, PlannerOptions, SkillGuidance};

@@ -240,7 +240,12 @@ fn plan_contact_loss(p: &Planner, req: &PlanRequest) -> f32 {
 #[test]
 fn guidance_lowers_the_contact_loss_where_the_ball_turns_away_from_the_feet() {
     let windows = touch_windows(6);
-    let guided = planner(PlannerOptions::default());
+    // The official radius leaves the last step unguided and the plan's
+    // contact loss where it is (docs/results.md); the guided-dims radius
+    // shows the loss and its gradient at work.
+    let mut o = PlannerOptions::default();
+    o.guidance.last_step = smg_runtime::LastStepRadius::GuidedDims;
+    let guided = planner(o);
     let mut off = PlannerOptions::default();
     off.guidance.schedule = GuidanceSchedule::NONE;
     let unguided = planner(off);

@@ -7,7 +7,7 @@ use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, 
 use smg_core::FPS;
 use smg_model::fk::{joint_positions, SkeletonOffsets};
 
-use super::{foot_ground_limits_m, ContactLossParams, FOOT_JOINTS};
+use super::{foot_ground_limits_m, ContactLossParams, LastStepRadius, FOOT_JOINTS};
 
 /// Constant tensors the loss needs, built once per device.
 #[derive(Clone, Debug)]
@@ -86,27 +86,40 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
     (d * far * ball_contact).sum_dim(2).sum_dim(1).reshape([b])
 }
 
-/// The DSG step: with r = √n·σ, d* = −r·g/‖g‖, d_sample = σ·z (0 without
-/// `noise`), d = d_sample + w_r·(d* − d_sample): x_{t−1} = mean + r·d/‖d‖ (norms
-/// per sample); mean + σ·z for a zero gradient.
+/// The DSG step: with r = √n·σ, d* = −r·g/‖g‖, d_sample = σ·z,
+/// d = d_sample + w_r·(d* − d_sample): x_{t−1} = mean + r·d/‖d‖ (norms per
+/// sample); mean + σ·z for a zero gradient. Without `noise` (the last step,
+/// which adds none) the step is mean − radius·g/‖g‖ with the radius
+/// `last_step` picks ([`LastStepRadius`]; docs/results.md, "Contact
+/// guidance's last step").
 pub fn dsg_step(
     mean: Tensor<3>,
     grad: Tensor<3>,
     noise: Option<Tensor<3>>,
     sigma: f32,
     rate: f32,
+    last_step: LastStepRadius,
 ) -> Tensor<3> {
-    let [b, f, c] = mean.dims();
+    let [_, f, c] = mean.dims();
     let n = (f * c) as f32;
     let r = n.sqrt() * sigma;
     let norm = |t: Tensor<3>| t.powf_scalar(2.0).sum_dim(2).sum_dim(1); // [b, 1, 1] of squared norms
     let g_norm = norm(grad.clone()).sqrt();
     let has_grad = g_norm.clone().greater_elem(1e-12).float();
-    let d_star = grad / g_norm.clamp_min(1e-12) * (-r);
-    let d_sample = match &noise {
-        Some(z) => z.clone() * sigma,
-        None => Tensor::zeros([b, f, c], &mean.device()),
+    let Some(z) = noise else {
+        let radius = match last_step {
+            LastStepRadius::Noise => return mean,
+            // √n_g·σ over the n_g numbers the loss depends on.
+            LastStepRadius::GuidedDims => {
+                let n_g = grad.clone().abs().greater_elem(0.0).float();
+                n_g.sum_dim(2).sum_dim(1).sqrt() * sigma
+            }
+            LastStepRadius::Sphere => has_grad.clone() * r,
+        };
+        return mean - grad / g_norm.clamp_min(1e-12) * radius * has_grad;
     };
+    let d_star = grad / g_norm.clamp_min(1e-12) * (-r);
+    let d_sample = z * sigma;
     let d = d_sample.clone() + (d_star - d_sample.clone()) * rate;
     let d_norm = norm(d.clone()).sqrt().clamp_min(1e-12);
     let guided = mean.clone() + d / d_norm * r;
@@ -117,7 +130,7 @@ pub fn dsg_step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use burn::tensor::Distribution;
+    use burn::tensor::{Distribution, TensorData};
 
     fn vec(t: Tensor<3>) -> Vec<f32> {
         t.into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
@@ -131,8 +144,15 @@ mod tests {
     fn dsg_keeps_the_step_on_the_sphere() {
         let dev = Device::flex();
         let (mean, grad, z) = (normal(&dev), normal(&dev), normal(&dev));
-        for (sigma, noise) in [(0.3f32, Some(&z)), (0.05, Some(&z)), (0.2, None)] {
-            let x = dsg_step(mean.clone(), grad.clone(), noise.cloned(), sigma, 0.5);
+        for (sigma, noise) in [(0.3f32, &z), (0.05, &z)] {
+            let x = dsg_step(
+                mean.clone(),
+                grad.clone(),
+                Some(noise.clone()),
+                sigma,
+                0.5,
+                LastStepRadius::Noise,
+            );
             let d: f32 = vec(x - mean.clone())
                 .iter()
                 .map(|v| v * v)
@@ -147,10 +167,63 @@ mod tests {
     fn dsg_moves_against_the_gradient() {
         let dev = Device::flex();
         let mean = Tensor::<3>::zeros([1, 45, 168], &dev);
-        let grad = normal(&dev);
-        let x = dsg_step(mean, grad.clone(), None, 0.1, 0.5);
-        let dot: f32 = vec(x).iter().zip(vec(grad)).map(|(a, b)| a * b).sum();
-        assert!(dot < 0.0);
+        let (grad, z) = (normal(&dev), normal(&dev));
+        let x = dsg_step(
+            mean.clone(),
+            grad.clone(),
+            Some(z.clone()),
+            0.1,
+            0.5,
+            LastStepRadius::Noise,
+        );
+        let dot = |a: Tensor<3>| -> f32 {
+            vec(a)
+                .iter()
+                .zip(vec(grad.clone()))
+                .map(|(a, b)| a * b)
+                .sum()
+        };
+        // Against the gradient, further than the noise alone goes.
+        assert!(dot(x) < dot(z * 0.1) - 1.0);
+    }
+
+    #[test]
+    fn the_last_step_moves_by_a_noise_norm_over_the_guided_dimensions_only() {
+        let dev = Device::flex();
+        let mean = normal(&dev);
+        // A gradient on 100 of the 7 560 numbers, as the contact loss's is sparse.
+        let mut g = vec![0.0f32; 45 * 168];
+        for (k, v) in g.iter_mut().step_by(75).enumerate() {
+            *v = if k % 2 == 0 { 1.0 } else { -2.0 };
+        }
+        let count = g.iter().filter(|v| **v != 0.0).count() as f32;
+        let grad = Tensor::<3>::from_data(TensorData::new(g.clone(), [1, 45, 168]), &dev);
+        let last = LastStepRadius::GuidedDims;
+        let unmoved = vec(dsg_step(
+            mean.clone(),
+            grad.clone(),
+            None,
+            0.18,
+            0.5,
+            LastStepRadius::Noise,
+        ) - mean.clone());
+        assert!(
+            unmoved.iter().all(|v| *v == 0.0),
+            "the official radius: the mean"
+        );
+        let step = vec(dsg_step(mean.clone(), grad, None, 0.18, 0.5, last) - mean);
+        let norm = step.iter().map(|v| v * v).sum::<f32>().sqrt();
+        let want = count.sqrt() * 0.18;
+        assert!(
+            (norm - want).abs() < 1e-3 * want,
+            "‖step‖ {norm} vs √n_g·σ {want}"
+        );
+        let off_support = step.iter().zip(&g).filter(|(_, g)| **g == 0.0);
+        assert!(
+            off_support.clone().all(|(s, _)| *s == 0.0),
+            "only the guided numbers move"
+        );
+        assert!(step.iter().zip(&g).map(|(s, g)| s * g).sum::<f32>() < 0.0);
     }
 
     #[test]
@@ -162,7 +235,14 @@ mod tests {
             (Some(z.clone()), mean.clone() + z * 0.3, 1e-5),
             (None, mean.clone(), 1e-6),
         ] {
-            let x = dsg_step(mean.clone(), zero(), noise, 0.3, 0.5);
+            let x = dsg_step(
+                mean.clone(),
+                zero(),
+                noise,
+                0.3,
+                0.5,
+                LastStepRadius::Sphere,
+            );
             let e = vec(x - want).iter().fold(0.0f32, |m, v| m.max(v.abs()));
             assert!(e < tol, "no gradient: the plain step");
         }

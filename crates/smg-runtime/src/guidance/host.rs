@@ -2,7 +2,7 @@
 //! burn's autodiff ≈ 2 ms), the DSG step on host vectors, and the loss of planned
 //! frames; the tests pin it to [`super::device`].
 
-use super::{foot_ground_limits_m, ContactLossParams, FOOT_JOINTS};
+use super::{foot_ground_limits_m, ContactLossParams, LastStepRadius, FOOT_JOINTS};
 use crate::plan::PlannedFrame;
 use glam::{Mat3, Vec3};
 use smg_core::contact::ContactThresholds;
@@ -284,11 +284,27 @@ pub fn dsg_step(
     noise: Option<&[f32]>,
     sigma: f32,
     rate: f32,
+    last_step: LastStepRadius,
 ) -> Vec<f32> {
     let n = mean.len() as f32;
     let r = n.sqrt() * sigma;
     let g_norm = grad.iter().map(|g| g * g).sum::<f32>().sqrt();
-    let sample = |i: usize| noise.map_or(0.0, |z| z[i] * sigma);
+    let Some(z) = noise else {
+        let radius = match last_step {
+            LastStepRadius::Noise => 0.0,
+            LastStepRadius::GuidedDims => {
+                (grad.iter().filter(|g| **g != 0.0).count() as f32).sqrt() * sigma
+            }
+            LastStepRadius::Sphere => r,
+        };
+        if g_norm <= 1e-12 || radius == 0.0 {
+            return mean.to_vec();
+        }
+        return (0..mean.len())
+            .map(|i| mean[i] - grad[i] / g_norm * radius)
+            .collect();
+    };
+    let sample = |i: usize| z[i] * sigma;
     if g_norm <= 1e-12 {
         return (0..mean.len()).map(|i| mean[i] + sample(i)).collect();
     }
@@ -378,12 +394,19 @@ mod tests {
             Tensor::<3>::from_data(TensorData::new(d.to_vec(), [1, 45, NET_FRAME_DIM]), &dev)
         };
         for noise in [Some(&noise[..]), None] {
-            let host = dsg_step(&mean, &grad, noise, 0.3, 0.5);
-            let device = to_vec(device::dsg_step(t(&mean), t(&grad), noise.map(t), 0.3, 0.5));
-            let worst = max_abs_diff(&host, &device);
-            assert!(worst < 1e-4, "DSG differs by {worst}");
+            for last in [
+                LastStepRadius::Noise,
+                LastStepRadius::GuidedDims,
+                LastStepRadius::Sphere,
+            ] {
+                let host = dsg_step(&mean, &grad, noise, 0.3, 0.5, last);
+                let device = device::dsg_step(t(&mean), t(&grad), noise.map(t), 0.3, 0.5, last);
+                let worst = max_abs_diff(&host, &to_vec(device));
+                assert!(worst < 1e-4, "DSG ({last:?}) differs by {worst}");
+            }
         }
-        let plain = dsg_step(&mean, &vec![0.0; mean.len()], None, 0.3, 0.5);
+        let zero = vec![0.0; mean.len()];
+        let plain = dsg_step(&mean, &zero, None, 0.3, 0.5, LastStepRadius::Sphere);
         assert_eq!(plain, mean, "no gradient: the plain step");
     }
 }

@@ -79,6 +79,38 @@ impl Default for ContactLossParams {
     }
 }
 
+/// How far the last denoising step, which adds no noise, moves against the
+/// contact gradient (DSG's sphere has radius √n·σ only where noise is drawn).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LastStepRadius {
+    /// 0, the official code's r = ‖sample − mean‖: the last step is the
+    /// posterior mean, and guidance acts through the noisy guided steps.
+    #[default]
+    Noise,
+    /// √n_g·σ over the n_g numbers the loss depends on: as far as one noise
+    /// draw would move them. Lowers the plan's contact loss by two thirds.
+    GuidedDims,
+    /// √n·σ, the noisy steps' sphere (about 20 normalised units at T = 8,
+    /// all along the sparse contact gradient): this project's step until
+    /// 2026-12-21, which doubled the rollouts' missed contacts.
+    Sphere,
+}
+
+impl std::str::FromStr for LastStepRadius {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "noise" => Ok(LastStepRadius::Noise),
+            "guided-dims" => Ok(LastStepRadius::GuidedDims),
+            "sphere" => Ok(LastStepRadius::Sphere),
+            _ => Err(format!(
+                "unknown last-step radius {s:?} (expected noise, guided-dims or sphere)"
+            )),
+        }
+    }
+}
+
 /// Contact-guidance options of a planner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GuidanceOptions {
@@ -90,6 +122,9 @@ pub struct GuidanceOptions {
     pub rate: f32,
     /// Loss constants. Default the paper's ([`ContactLossParams::default`]).
     pub loss: ContactLossParams,
+    /// The last step's radius. Default [`LastStepRadius::Noise`] (the official code's).
+    #[serde(default)]
+    pub last_step: LastStepRadius,
 }
 
 impl Default for GuidanceOptions {
@@ -99,6 +134,7 @@ impl Default for GuidanceOptions {
             variant: GradientVariant::PredictedX0,
             rate: 0.5,
             loss: ContactLossParams::default(),
+            last_step: LastStepRadius::Noise,
         }
     }
 }

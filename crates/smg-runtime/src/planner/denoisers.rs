@@ -108,7 +108,7 @@ impl Denoiser for BurnNetwork<'_> {
     ) -> Tensor<3> {
         let mean = x0 * step.c1 + x_t.clone() * step.c2;
         match (gradient, z) {
-            (Some(g), z) => device::dsg_step(mean, g, z, step.sigma, step.rate),
+            (Some(g), z) => device::dsg_step(mean, g, z, step.sigma, step.rate, step.last_step),
             (None, Some(z)) => mean + z * step.sigma,
             (None, None) => mean,
         }
@@ -197,7 +197,14 @@ impl Denoiser for PackedDenoiser<'_> {
         let (c1, c2) = (step.c1, step.c2);
         let mut mean: Vec<f32> = x0.iter().zip(x_t).map(|(a, b)| a * c1 + b * c2).collect();
         if let Some(g) = gradient {
-            return host::dsg_step(&mean, &g, z.as_deref(), step.sigma, step.rate);
+            return host::dsg_step(
+                &mean,
+                &g,
+                z.as_deref(),
+                step.sigma,
+                step.rate,
+                step.last_step,
+            );
         }
         for (v, e) in mean.iter_mut().zip(z.iter().flatten()) {
             *v += e * step.sigma;

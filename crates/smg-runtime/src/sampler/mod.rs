@@ -26,6 +26,8 @@ pub struct Step {
     pub sigma: f32,
     /// DSG guidance rate w_r (used on guided steps).
     pub rate: f32,
+    /// The radius of a guided step that adds no noise (the last).
+    pub last_step: crate::guidance::LastStepRadius,
 }
 
 /// One engine's motion model, as the sampler sees it; a motion is a plan's 45 × 168
@@ -97,6 +99,7 @@ pub async fn denoise<D: Denoiser>(
             c2: schedule.c2[k] as f32,
             sigma: schedule.sigma[k] as f32,
             rate: guidance.rate,
+            last_step: guidance.last_step,
         };
         let z = (k + 1 < steps).then(|| denoiser.noise(k + 1));
         let guided = guidance.schedule.guided(k, steps);
