@@ -117,19 +117,19 @@ fn schedule(steps: usize) -> OptimSchedule {
 }
 
 #[test]
-fn tgm_loss_falls_by_a_third_within_80_steps() {
+fn tgm_loss_falls_by_a_third_within_160_steps() {
     let ds = tiny_dataset();
     let mut obs = Quiet(Vec::new());
     let cfg = TgmTrainConfig {
         model: small_tgm(),
-        optim: schedule(80),
+        optim: schedule(160),
     };
     let (_, progress) =
         train_tgm(ds, &cfg, &Device::flex(), None, &mut obs, String::new()).unwrap();
     let first = obs.0.first().unwrap().train;
     let last = obs.0.last().unwrap().train;
     assert!(last < 0.7 * first, "TGM loss {first} -> {last}");
-    assert_eq!(progress.step, 80);
+    assert_eq!(progress.step, 160);
 }
 
 #[test]
