@@ -58,8 +58,8 @@ pub struct EvalArgs {
     #[arg(long)]
     pub guidance_rate: Option<f32>,
     /// How far contact guidance moves the last denoising step, which adds no
-    /// noise, for every guided row: noise (0, the official code's; default),
-    /// guided-dims (√n_g·σ over the numbers the loss depends on) or sphere (√n·σ).
+    /// noise, for every guided row: noise (0, the official code's),
+    /// guided-dims (√n_g·σ over the numbers the loss depends on) or sphere (√n·σ; default).
     #[arg(long)]
     pub last_step_radius: Option<smg_runtime::LastStepRadius>,
     /// Foot locking (planted feet held by leg IK) in every diffusion row

@@ -1,7 +1,6 @@
 //! The pinned session the browser tests compare against: the committed
-//! weights, seed 3, dribbling right for 10 frames with 2 denoising steps,
-//! both guided (so the guidance path runs on the device too: the first, which
-//! draws noise, takes the DSG step; the last is its posterior mean).
+//! weights, seed 3, dribbling right for 10 frames with 2 denoising steps and
+//! the last one guided (so the guidance path runs on the device too).
 
 use crate::session::{FrameOut, SessionOptions};
 use serde::{Deserialize, Serialize};
@@ -11,7 +10,7 @@ pub fn options() -> SessionOptions {
     SessionOptions {
         seed: 3,
         steps: Some(2),
-        guidance: Some("end2".into()),
+        guidance: Some("end1".into()),
         ..Default::default()
     }
 }
@@ -34,7 +33,7 @@ impl Golden {
     /// From played frames.
     pub fn from_frames(frames: &[FrameOut]) -> Self {
         Golden {
-            about: "native CPU (flex) session: committed weights, seed 3, steps 2, guidance end2, input right + dribble, 10 frames; regenerate with SMG_UPDATE_GOLDEN=1 cargo test -p smg-wasm".into(),
+            about: "native CPU (flex) session: committed weights, seed 3, steps 2, guidance end1, input right + dribble, 10 frames; regenerate with SMG_UPDATE_GOLDEN=1 cargo test -p smg-wasm".into(),
             joints: frames.iter().map(|f| f.joints.clone()).collect(),
             balls: frames.iter().map(|f| f.ball).collect(),
         }

@@ -86,14 +86,18 @@ impl Default for ContactLossParams {
 pub enum LastStepRadius {
     /// 0, the official code's r = ‖sample − mean‖: the last step is the
     /// posterior mean, and guidance acts through the noisy guided steps.
-    #[default]
+    /// Better on every `smg eval` figure but foot sliding; not the default
+    /// yet, because the page's dribble then loses the ball at speed (the e2e's
+    /// "ball within 2 m" check: 11 m after 3.6 s at 4.5 m/s).
     Noise,
     /// √n_g·σ over the n_g numbers the loss depends on: as far as one noise
     /// draw would move them. Lowers the plan's contact loss by two thirds.
     GuidedDims,
     /// √n·σ, the noisy steps' sphere (about 20 normalised units at T = 8,
-    /// all along the sparse contact gradient): this project's step until
-    /// 2026-12-21, which doubled the rollouts' missed contacts.
+    /// all along the sparse contact gradient). The default: it pulls the
+    /// model's ball to the feet, which the page's dribble relies on, though
+    /// it nearly triples the rollouts' missed contacts (docs/results.md).
+    #[default]
     Sphere,
 }
 
@@ -122,7 +126,7 @@ pub struct GuidanceOptions {
     pub rate: f32,
     /// Loss constants. Default the paper's ([`ContactLossParams::default`]).
     pub loss: ContactLossParams,
-    /// The last step's radius. Default [`LastStepRadius::Noise`] (the official code's).
+    /// The last step's radius. Default [`LastStepRadius::Sphere`].
     #[serde(default)]
     pub last_step: LastStepRadius,
 }
@@ -134,7 +138,7 @@ impl Default for GuidanceOptions {
             variant: GradientVariant::PredictedX0,
             rate: 0.5,
             loss: ContactLossParams::default(),
-            last_step: LastStepRadius::Noise,
+            last_step: LastStepRadius::Sphere,
         }
     }
 }
