@@ -102,6 +102,14 @@ fn motion_quality_invariants() {
     );
 }
 
+/// A dribbled ball stays within 1.5 m of the root (on the ground plane) over `frames`.
+fn assert_ball_at_the_feet(c: &smg_data::clip::Clip, frames: std::ops::Range<usize>) {
+    for f in &c.frames[frames] {
+        let d = (f.ball_position - f.pose.root).with_y(0.0).length();
+        assert!(d < 1.5, "{}: the dribbled ball {d:.2} m away", c.name);
+    }
+}
+
 #[test]
 fn shots_leave_at_20_to_35_m_per_s_most_at_the_end_of_a_dribble() {
     let mut dribbled = 0;
@@ -147,10 +155,7 @@ fn shots_leave_at_20_to_35_m_per_s_most_at_the_end_of_a_dribble() {
                 .iter()
                 .position(|f| f.contacts.any_ball())
                 .unwrap_or(0);
-            for f in &c.frames[first..strike] {
-                let d = (f.ball_position - f.pose.root).with_y(0.0).length();
-                assert!(d < 1.5, "{}: the dribbled ball {d:.2} m away", c.name);
-            }
+            assert_ball_at_the_feet(&c, first..strike);
         }
     }
     assert!(dribbled >= 4, "{dribbled} of 8 shots dribbled into");
@@ -209,10 +214,7 @@ fn most_celebrations_start_at_the_end_of_a_dribble_and_let_the_ball_go() {
         dribbled += 1;
         // The dribble keeps the ball at the feet and ends within 2.5 s.
         assert!(last < 75, "{}: a touch at frame {last}", c.name);
-        for f in &c.frames[first..=last] {
-            let d = (f.ball_position - f.pose.root).with_y(0.0).length();
-            assert!(d < 1.5, "{}: the dribbled ball {d:.2} m away", c.name);
-        }
+        assert_ball_at_the_feet(&c, first..last + 1);
         // Then the ball rolls out and stays still: no touch, no flight.
         let end = c.frames.last().expect("frames");
         assert!(

@@ -107,16 +107,16 @@ pub fn dsg_step(
     let g_norm = norm(grad.clone()).sqrt();
     let has_grad = g_norm.clone().greater_elem(1e-12).float();
     let Some(z) = noise else {
-        let radius = match last_step {
-            LastStepRadius::Noise => return mean,
+        let unit = grad.clone() / g_norm.clamp_min(1e-12) * has_grad;
+        return match last_step {
+            LastStepRadius::Noise => mean,
             // √n_g·σ over the n_g numbers the loss depends on.
             LastStepRadius::GuidedDims => {
-                let n_g = grad.clone().abs().greater_elem(0.0).float();
-                n_g.sum_dim(2).sum_dim(1).sqrt() * sigma
+                let n_g = grad.abs().greater_elem(0.0).float().sum_dim(2).sum_dim(1);
+                mean - unit * (n_g.sqrt() * sigma)
             }
-            LastStepRadius::Sphere => has_grad.clone() * r,
+            LastStepRadius::Sphere => mean - unit * r,
         };
-        return mean - grad / g_norm.clamp_min(1e-12) * radius * has_grad;
     };
     let d_star = grad / g_norm.clamp_min(1e-12) * (-r);
     let d_sample = z * sigma;
@@ -218,9 +218,9 @@ mod tests {
             (norm - want).abs() < 1e-3 * want,
             "‖step‖ {norm} vs √n_g·σ {want}"
         );
-        let off_support = step.iter().zip(&g).filter(|(_, g)| **g == 0.0);
+        let mut off_support = step.iter().zip(&g).filter(|(_, g)| **g == 0.0);
         assert!(
-            off_support.clone().all(|(s, _)| *s == 0.0),
+            off_support.all(|(s, _)| *s == 0.0),
             "only the guided numbers move"
         );
         assert!(step.iter().zip(&g).map(|(s, g)| s * g).sum::<f32>() < 0.0);
