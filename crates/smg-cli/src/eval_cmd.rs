@@ -59,13 +59,21 @@ pub struct EvalArgs {
     pub guidance_rate: Option<f32>,
     /// How far contact guidance moves the last denoising step, which adds no
     /// noise, for every guided row: noise (0, the official code's),
-    /// guided-dims (√n_g·σ over the numbers the loss depends on) or sphere (√n·σ; default).
+    /// guided-dims (√n_g·σ over the numbers the loss depends on) or sphere (√n·σ); default noise.
     #[arg(long)]
     pub last_step_radius: Option<smg_runtime::LastStepRadius>,
     /// Foot locking (planted feet held by leg IK) in every diffusion row
     /// (default: the runtime's, on; motion matching always locks).
     #[arg(long)]
     pub foot_lock: Option<bool>,
+    /// Keep the model's ball on the ground in every diffusion row (default:
+    /// the runtime's, on; off shows the model's own ball height).
+    #[arg(long)]
+    pub ball_on_ground: Option<bool>,
+    /// Decode the planned ball from b' and w_b together (default: the
+    /// runtime's, on; off divides b' by the predicted w_b alone).
+    #[arg(long)]
+    pub settle_ball: Option<bool>,
 }
 
 /// Table 5's row without the shoot-strike rule.
@@ -150,6 +158,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     if let Some(last) = a.last_step_radius {
         base.guidance.last_step = last;
     }
+    base.settle_ball = a.settle_ball.unwrap_or(base.settle_ball);
     let (mut without_cgm, mut without_tgm) = (base, base);
     without_cgm.guidance.schedule = GuidanceSchedule::NONE;
     without_tgm.use_tgm = false;
@@ -161,6 +170,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         rules.shot.foot_speed_mps = speed;
     }
     rules.foot_lock.enabled = a.foot_lock.unwrap_or(rules.foot_lock.enabled);
+    rules.ball_on_ground = a.ball_on_ground.unwrap_or(rules.ball_on_ground);
     let eval = |name: &str, m: Option<&Method>, n: usize| {
         evaluate(name, m, &clips, frames, n, &classifier, &reference, &device)
     };
@@ -242,6 +252,8 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     // Table 5: the runtime rules that exist because the model was weak, each switched off.
     let mut rule_rows = vec![renamed("all runtime rules (shipped)")];
     let (mut camdm_hfte, mut camdm_facing, mut no_continuity) = (base, base, base);
+    let mut divided_ball = base;
+    divided_ball.settle_ball = false;
     camdm_hfte.hfte.position = smg_runtime::hfte::CAMDM_POSITION_EXPONENT;
     camdm_facing.hfte.direction = smg_runtime::hfte::CAMDM_DIRECTION_EXPONENT;
     no_continuity.continuity = false;
@@ -267,6 +279,11 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             rules,
         ),
         ("w/o the model's ball kept on the ground", base, no_ball),
+        (
+            "w/o the ball settled from b' and w_b (b' / w_b alone)",
+            divided_ball,
+            rules,
+        ),
         (NO_STRIKE_RULE, base, no_strike),
         ("w/o foot locking", base, no_lock),
         ("w/o the ball acquisition radius", base, no_radius),

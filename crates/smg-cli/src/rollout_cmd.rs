@@ -47,6 +47,10 @@ pub struct RolloutArgs {
     /// Gradient for guidance: x0 (w.r.t. the predicted motion, default) or xt (through the network).
     #[arg(long)]
     pub gradient: Option<String>,
+    /// How far contact guidance moves the last denoising step: noise (0, the
+    /// official code's), guided-dims or sphere (default: the runtime's).
+    #[arg(long)]
+    pub last_step_radius: Option<smg_runtime::LastStepRadius>,
     /// Frames played from each plan before the next replan.
     #[arg(long, default_value_t = 15)]
     pub replan_every: usize,
@@ -111,6 +115,9 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
     }
     if let Some(v) = &a.gradient {
         options.guidance.variant = v.parse::<GradientVariant>().map_err(anyhow::Error::msg)?;
+    }
+    if let Some(last) = a.last_step_radius {
+        options.guidance.last_step = last;
     }
     let planner = load_planner(&a.weights, &device, options)?;
     let mut rules = ControllerOptions {

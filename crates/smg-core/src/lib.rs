@@ -8,6 +8,7 @@
 //! * Quaternions are glam's (x, y, z, w); rotation matrices act on column vectors.
 //! * "6D" is the first two **rows** of a rotation matrix (Zhou et al., as CAMDM uses it).
 
+pub mod ball_decode;
 pub mod contact;
 pub mod fk;
 pub mod frame;

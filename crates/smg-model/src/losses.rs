@@ -154,11 +154,15 @@ pub fn mdm_loss(
         .reshape([b, f - 1, 4]);
     let mask = contacts.clone().slice([0..b, 0..f - 1, 0..4]);
     let foot = (foot_vel * mask).mean();
-    // Ball: reference-frame position from b' / w_b; penalise horizontal
-    // acceleration (m/s²) where no foot touches it and the ball is controlled.
+    // Ball: reference-frame position from the predicted b' over the data's
+    // w_b; penalise horizontal acceleration (m/s²) where no foot touches it and
+    // the ball is controlled. (Over the *predicted* w_b, clamped at 0.2, the
+    // loss taught the shipped MDM to park its w_b just under the clamp, where
+    // the division stops passing gradient: w_b ≈ 0.19 whatever the ball did.)
     let root = den_p.clone().slice([0..b, 0..f, ROOT_POS..ROOT_POS + 3]);
     let rel = den_p.clone().slice([0..b, 0..f, BALL_REL..BALL_REL + 3]);
-    let wb = den_p
+    let wb = den_t
+        .clone()
         .slice([0..b, 0..f, CONTROL_WEIGHT..CONTROL_WEIGHT + 1])
         .clamp(0.2, 1.0);
     let ball = root + rel / wb;

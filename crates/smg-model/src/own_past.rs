@@ -16,7 +16,9 @@
 use crate::batch::{make_batch, HostBatch};
 use crate::tokens::{one_hot, sinusoid};
 use crate::Schedule;
+use smg_core::ball_decode::settle_plan;
 use smg_core::frame::{decode, encode, BallEstimate, FrameState, FRAME_DIM, NET_FRAME_DIM};
+use smg_core::CONTROL_RADIUS;
 use smg_core::{GroundFrame, NormStats, Rng, Skill, FUTURE_FRAMES, PAST_FRAMES};
 use smg_data::dataset::Dataset;
 use smg_data::windows::ground_frame;
@@ -97,15 +99,24 @@ fn planned_frames(
     norm: &NormStats,
     reference: &GroundFrame,
     first: usize,
+    start_ball_m: f32,
     data_ball: impl Fn(usize) -> FrameState,
 ) -> Vec<FrameState> {
-    (first..first + PAST_FRAMES)
+    // The ball as the runtime decodes it: the whole plan's b' and w_b settled
+    // from the last data frame's distance (`smg_core::ball_decode`).
+    let mut rows: Vec<[f32; FRAME_DIM]> = (0..FUTURE_FRAMES)
         .map(|f| {
             let mut v = [0.0f32; FRAME_DIM];
             for (k, slot) in v.iter_mut().take(NET_FRAME_DIM).enumerate() {
                 *slot = x0[f * NET_FRAME_DIM + k] * norm.std[k] + norm.mean[k];
             }
-            let decoded = decode(&v, reference);
+            v
+        })
+        .collect();
+    settle_plan(&mut rows, start_ball_m);
+    (first..first + PAST_FRAMES)
+        .map(|f| {
+            let decoded = decode(&rows[f], reference);
             let data = data_ball(f - first);
             FrameState {
                 pose: decoded.pose,
@@ -181,6 +192,13 @@ fn replace_pasts(
             norm,
             &reference,
             first,
+            {
+                let last = &clip.frames[start + PAST_FRAMES - 1];
+                let (r, b) = (last.pose.root, last.ball_position);
+                glam::Vec2::new(b.x - r.x, b.z - r.z)
+                    .length()
+                    .min(CONTROL_RADIUS)
+            },
             |j| clip.frames[start + OWN_PAST_LAG + j].clone(),
         );
         let last = &frames[PAST_FRAMES - 1].pose;

@@ -1,5 +1,5 @@
 //! The controller with the committed weights: determinism, the safety guard,
-//! continuity at plan boundaries, guidance lowering the contact loss, and a
+//! continuity at plan boundaries, the contact gradient lowering the contact loss, and a
 //! ten-minute session of random input.
 
 use burn::tensor::{Device, Tensor, TensorData};
@@ -8,7 +8,7 @@ use smg_core::fk::forward_kinematics;
 use smg_core::frame::{BallEstimate, NET_FRAME_DIM};
 use smg_core::{Rng, Skill, FPS};
 use smg_runtime::guidance::device::{contact_loss, LossTensors};
-use smg_runtime::guidance::host::planned_contact_loss;
+use smg_runtime::guidance::host::{planned_contact_loss, HostLoss};
 use smg_runtime::guidance::ContactLossParams;
 use smg_runtime::input::{ControlInput, Direction8};
 use smg_runtime::{
@@ -238,58 +238,76 @@ fn plan_contact_loss(p: &Planner, req: &PlanRequest) -> f32 {
 }
 
 #[test]
-fn guidance_lowers_the_contact_loss_where_the_ball_turns_away_from_the_feet() {
-    let windows = touch_windows(6);
-    // The official radius leaves the last step unguided and the plan's
-    // contact loss where it is (docs/results.md); the guided-dims radius
-    // shows the loss and its gradient at work.
-    let mut o = PlannerOptions::default();
-    o.guidance.last_step = smg_runtime::LastStepRadius::GuidedDims;
-    let guided = planner(o);
-    let mut off = PlannerOptions::default();
-    off.guidance.schedule = GuidanceSchedule::NONE;
-    let unguided = planner(off);
-    let with: f32 = windows.iter().map(|w| plan_contact_loss(&guided, w)).sum();
-    let without: f32 = windows
-        .iter()
-        .map(|w| plan_contact_loss(&unguided, w))
-        .sum();
-    assert!(without > 0.0, "the windows must trigger the loss");
-    assert!(
-        with < 0.8 * without,
-        "contact loss with guidance {with:.2} vs without {without:.2}"
-    );
+fn the_contact_gradient_lowers_the_contact_loss_of_every_touch_windows_plan() {
+    // A small step against the host gradient (which the device's autodiff
+    // matches) lowers the loss of each unguided plan by what the gradient
+    // predicts. (A full guided step need not: moving the ball in one frame
+    // makes it turn in the next, docs/results.md.)
+    let p = planner(unguided());
+    let (norm, host) = loss_of_the_shipped_model();
+    let params = ContactLossParams::default();
+    let mut checked = 0;
+    for req in touch_windows(6) {
+        let x = encoded_plan(&p, &req, &norm);
+        let (loss, g) = host.loss_and_gradient(&x, &params);
+        let g_norm = g.iter().map(|v| v * v).sum::<f32>().sqrt();
+        if loss == 0.0 || g_norm == 0.0 {
+            continue;
+        }
+        let step = 1e-4;
+        let stepped: Vec<f32> = x
+            .iter()
+            .zip(&g)
+            .map(|(x, g)| x - step * g / g_norm)
+            .collect();
+        let (after, _) = host.loss_and_gradient(&stepped, &params);
+        assert!(
+            after < loss - 0.5 * step * g_norm,
+            "loss {loss:.4} → {after:.4}, predicted fall {:.4}",
+            step * g_norm
+        );
+        checked += 1;
+    }
+    assert!(checked >= 4, "only {checked} windows have a contact loss");
 }
 
-#[test]
-fn the_loss_tensor_matches_its_host_twin_and_has_a_gradient() {
-    let dev = Device::flex();
-    let p = planner(PlannerOptions {
+fn unguided() -> PlannerOptions {
+    PlannerOptions {
         guidance: smg_runtime::GuidanceOptions {
             schedule: GuidanceSchedule::NONE,
             ..Default::default()
         },
         ..Default::default()
-    });
-    let (_, meta) =
-        smg_model::weights::load::<smg_model::MdmConfig>(&weights("mdm.safetensors"), None, &dev)
-            .unwrap();
-    let k = LossTensors::new(
+    }
+}
+
+/// The shipped MDM's normalisation and the host contact loss over it.
+fn loss_of_the_shipped_model() -> (smg_core::NormStats, HostLoss) {
+    let (_, meta) = smg_model::weights::load::<smg_model::MdmConfig>(
+        &weights("mdm.safetensors"),
+        None,
+        &Device::flex(),
+    )
+    .unwrap();
+    let host = HostLoss::new(
         &meta.motion_norm.mean,
         &meta.motion_norm.std,
         &smg_core::Skeleton::reference(),
-        &dev,
     );
-    let req = &touch_windows(1)[0];
+    (meta.motion_norm, host)
+}
+
+/// `req`'s plan re-encoded in its reference frame, normalised, `45 × 168`:
+/// the plan's own ball state (w_b as planned, 0 for a free ball; b' = w_b · (ball − root)).
+fn encoded_plan(p: &Planner, req: &PlanRequest, norm: &smg_core::NormStats) -> Vec<f32> {
     let plan = p.plan_blocking(req).unwrap();
-    // Re-encode the plan in its reference frame and evaluate both forms of the loss.
     let last = req.past.last().unwrap();
     let reference = smg_core::GroundFrame::from_root(last.pose.root, last.pose.rotations[0]);
     let mut rows = Vec::new();
     for f in &plan.frames {
-        let ball = match f.ball {
-            BallEstimate::Controlled { position } => position,
-            BallEstimate::Free => f.pose.root,
+        let (ball, w) = match f.ball {
+            BallEstimate::Controlled { position } => (position, f.control_weight),
+            BallEstimate::Free => (f.pose.root, 0.0),
         };
         let state = smg_core::FrameState {
             pose: f.pose.clone(),
@@ -299,19 +317,30 @@ fn the_loss_tensor_matches_its_host_twin_and_has_a_gradient() {
             contacts: Default::default(),
         };
         let mut v = smg_core::frame::encode(&state, &reference, true);
-        // The plan's own ball state, not one re-derived from the position:
-        // w_b as the model predicted it (0 for a free ball), b' = w_b · (ball − root).
-        let w = match f.ball {
-            BallEstimate::Controlled { .. } => f.control_weight,
-            BallEstimate::Free => 0.0,
-        };
         let rel = reference.to_local_vector(ball - f.pose.root) * w;
         v[smg_core::frame::BALL_REL..smg_core::frame::BALL_REL + 3]
             .copy_from_slice(&rel.to_array());
         v[smg_core::frame::CONTROL_WEIGHT] = w;
-        meta.motion_norm.normalize(&mut v);
+        norm.normalize(&mut v);
         rows.extend_from_slice(&v[..NET_FRAME_DIM]);
     }
+    rows
+}
+
+#[test]
+fn the_loss_tensor_matches_its_host_twin_and_has_a_gradient() {
+    let dev = Device::flex();
+    let p = planner(unguided());
+    let (norm, _) = loss_of_the_shipped_model();
+    let k = LossTensors::new(
+        &norm.mean,
+        &norm.std,
+        &smg_core::Skeleton::reference(),
+        &dev,
+    );
+    let req = &touch_windows(1)[0];
+    // Re-encode the plan in its reference frame and evaluate both forms of the loss.
+    let rows = encoded_plan(&p, req, &norm);
     let x = Tensor::<3>::from_data(TensorData::new(rows, [1, 45, NET_FRAME_DIM]), &dev);
     let device_loss = contact_loss(x.clone(), &k, &ContactLossParams::default())
         .into_data()
@@ -683,6 +712,49 @@ fn a_shot_from_twenty_metres_straight_on_scores() {
              the ball crossed the line at {crossed:?}; the player at {root:?})",
             n.last_shot_mps,
             n.woodwork
+        );
+    }
+}
+
+/// Share of frames 1 s on whose ball is the model's and within `radius_m` of the root.
+fn ball_held_share(frames: &[PlayedFrame], radius_m: f32) -> f32 {
+    let held = frames[30..]
+        .iter()
+        .filter(|f| {
+            let (r, b) = (f.world_root(), f.world_ball());
+            let d = Vec2::new((b.x - r.x) as f32, (b.z - r.z) as f32).length();
+            f.ball_controlled && d < radius_m
+        })
+        .count();
+    held as f32 / (frames.len() - 30) as f32
+}
+
+#[test]
+fn a_full_speed_dribble_keeps_the_models_ball_at_the_feet() {
+    // 6 s of ↑ (5.5 m/s at the end), the model's own ball: b' and w_b
+    // settled together (with b' / w_b alone the shipped model's ball runs out
+    // to 2 m within the first plan and is lost).
+    for radius in [
+        smg_runtime::LastStepRadius::Noise,
+        smg_runtime::LastStepRadius::Sphere,
+    ] {
+        let mut o = PlannerOptions::default();
+        o.guidance.last_step = radius;
+        let p = planner(o);
+        let (frames, c) = run(&p, 3, 180, |_| ControlInput {
+            direction: Some(Direction8::Up),
+            skill: Skill::Dribble,
+        });
+        let share = ball_held_share(&frames, 1.2);
+        assert!(
+            share > 0.95,
+            "{radius:?}: ball held in {:.0} % of frames",
+            share * 100.0
+        );
+        assert_eq!(
+            c.counters().ball_returns,
+            0,
+            "{radius:?}: the ball was lost"
         );
     }
 }

@@ -2,12 +2,15 @@
 //! no read back to the host inside a replan).
 
 use burn::tensor::{Device, Tensor, TensorData};
+use smg_core::ball_decode::NEAR_SIDE_MIN_WEIGHT;
 use smg_core::contact::ContactThresholds;
-use smg_core::frame::{BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, ROOT_POS};
-use smg_core::FPS;
+use smg_core::frame::{BALL_REL, NET_FRAME_DIM, ROOT_POS};
+use smg_core::{CONTROL_RADIUS, FPS};
 use smg_model::fk::{joint_positions, SkeletonOffsets};
 
-use super::{foot_ground_limits_m, ContactLossParams, LastStepRadius, FOOT_JOINTS};
+use super::{
+    foot_ground_limits_m, ContactLossParams, LastStepRadius, FOOT_JOINTS, MIN_GUIDED_OFFSET_M,
+};
 
 /// Constant tensors the loss needs, built once per device.
 #[derive(Clone, Debug)]
@@ -50,9 +53,23 @@ pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossPa
     let feet = joint_positions(x.clone(), &k.offsets, &FOOT_JOINTS); // [b, f, 4, 3]
     let root = slice3(&x, ROOT_POS, ROOT_POS + 3);
     let rel = slice3(&x, BALL_REL, BALL_REL + 3);
-    let w = slice3(&x, CONTROL_WEIGHT, CONTROL_WEIGHT + 1);
-    let reliable = w.clone().detach().greater_elem(RELIABLE_WEIGHT).float();
-    let ball = root + rel / w.clamp_min(RELIABLE_WEIGHT); // [b, f, 3]
+    // The ball over the w_b that agrees with b' on the near side
+    // (`smg_core::ball_decode::near_side_weight`), not over the predicted w_b.
+    let rd = rel.clone().detach();
+    let offset = (slice3(&rd, 0, 1).powf_scalar(2.0) + slice3(&rd, 2, 3).powf_scalar(2.0)).sqrt();
+    let reliable = offset
+        .clone()
+        .greater_equal_elem(MIN_GUIDED_OFFSET_M)
+        .float();
+    let w = (offset
+        .mul_scalar(-4.0 / CONTROL_RADIUS)
+        .add_scalar(1.0)
+        .clamp_min(0.0)
+        .sqrt())
+    .add_scalar(1.0)
+    .mul_scalar(0.5)
+    .clamp_min(NEAR_SIDE_MIN_WEIGHT);
+    let ball = root + rel / w; // [b, f, 3]
 
     // ĉ_b from the ball's second difference (frames 1..f−1), zero at the ends.
     let bd = ball.clone().detach();

@@ -2,13 +2,14 @@
 //! burn's autodiff ≈ 2 ms), the DSG step on host vectors, and the loss of planned
 //! frames; the tests pin it to [`super::device`].
 
-use super::{foot_ground_limits_m, ContactLossParams, LastStepRadius, FOOT_JOINTS};
+use super::{
+    foot_ground_limits_m, ContactLossParams, LastStepRadius, FOOT_JOINTS, MIN_GUIDED_OFFSET_M,
+};
 use crate::plan::PlannedFrame;
 use glam::{Mat3, Vec3};
+use smg_core::ball_decode::near_side_weight;
 use smg_core::contact::ContactThresholds;
-use smg_core::frame::{
-    BallEstimate, BALL_REL, CONTROL_WEIGHT, NET_FRAME_DIM, RELIABLE_WEIGHT, ROOT_POS,
-};
+use smg_core::frame::{BallEstimate, BALL_REL, NET_FRAME_DIM, RELIABLE_WEIGHT, ROOT_POS};
 use smg_core::skeleton::{chains_to, Skeleton, JOINT_COUNT, PARENTS};
 use smg_core::FPS;
 
@@ -143,15 +144,16 @@ impl HostLoss {
             .chunks_exact(n)
             .map(|row| {
                 let root = Vec3::from_slice(&row[ROOT_POS..]);
-                let (rel, w) = (Vec3::from_slice(&row[BALL_REL..]), row[CONTROL_WEIGHT]);
-                (root + rel / w.max(RELIABLE_WEIGHT), rel, w)
+                let rel = Vec3::from_slice(&row[BALL_REL..]);
+                let w = near_side_weight(rel.x.hypot(rel.z));
+                (root + rel / w, rel, w)
             })
             .collect();
         let mut loss = 0.0;
         let mut grad = vec![0.0f32; x.len()];
         for i in 1..frames.saturating_sub(1) {
             let (ball, rel, w) = balls[i];
-            let reliable = w > RELIABLE_WEIGHT;
+            let reliable = rel.x.hypot(rel.z) >= MIN_GUIDED_OFFSET_M;
             if !reliable || !ball_turns([balls[i - 1].0, ball, balls[i + 1].0], p) {
                 continue;
             }
@@ -166,13 +168,12 @@ impl HostLoss {
             let d_pos = diff / (diff.length_squared() + 1e-8).sqrt() * weight;
             let row = &mut grad[i * n..(i + 1) * n];
             self.backward_foot(&fks[i], joint, d_pos, row);
-            // ball = root + rel / max(w, w_min)
+            // ball = root + rel / ŵ, ŵ held constant (as the device detaches it)
             let d_ball = -d_pos;
             for a in 0..3 {
                 row[ROOT_POS + a] += d_ball[a];
-                row[BALL_REL + a] += d_ball[a] / w.max(RELIABLE_WEIGHT);
+                row[BALL_REL + a] += d_ball[a] / w;
             }
-            row[CONTROL_WEIGHT] += -d_ball.dot(rel) / (w * w); // w > w_min here
         }
         for (i, g) in grad.iter_mut().enumerate() {
             *g *= self.std[i % n];
@@ -320,6 +321,7 @@ mod tests {
     use super::*;
     use crate::guidance::device::{self, contact_loss, LossTensors};
     use burn::tensor::{Device, Tensor, TensorData};
+    use smg_core::frame::CONTROL_WEIGHT;
     use smg_core::Rng;
 
     fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {

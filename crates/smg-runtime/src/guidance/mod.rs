@@ -26,6 +26,10 @@ pub use schedule::GuidanceSchedule;
 /// The foot joints that may touch the ball: the ankles, then the toes.
 pub const FOOT_JOINTS: [usize; 4] = [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT];
 
+/// Frames whose |b'_xz| is below this, m, are not guided: b' ≈ 0 is a free
+/// ball (or one exactly under the root), and the near-side decoding would put it at the root.
+pub const MIN_GUIDED_OFFSET_M: f32 = 0.02;
+
 /// [`FOOT_JOINTS`]' ground-height limits, m ([`ContactThresholds`]' ankle and foot heights).
 pub fn foot_ground_limits_m() -> [f32; 4] {
     let t = ContactThresholds::default();
@@ -85,19 +89,20 @@ impl Default for ContactLossParams {
 #[serde(rename_all = "kebab-case")]
 pub enum LastStepRadius {
     /// 0, the official code's r = ‖sample − mean‖: the last step is the
-    /// posterior mean, and guidance acts through the noisy guided steps.
-    /// Better on every `smg eval` figure but foot sliding; not the default
-    /// yet, because the page's dribble then loses the ball at speed (the e2e's
-    /// "ball within 2 m" check: 11 m after 3.6 s at 4.5 m/s).
+    /// posterior mean, and guidance acts through the noisy guided steps. The
+    /// default since the planned ball is decoded from b' and w_b together
+    /// ([`smg_core::ball_decode`]): before, the page's fast dribble lost the
+    /// ball with it (11 m after 3.6 s at 4.5 m/s), because the shipped model's
+    /// w_b put the ball 2 m out and only the sphere's pull brought it back.
+    #[default]
     Noise,
     /// √n_g·σ over the n_g numbers the loss depends on: as far as one noise
-    /// draw would move them. Lowers the plan's contact loss by two thirds.
+    /// draw would move them.
     GuidedDims,
     /// √n·σ, the noisy steps' sphere (about 20 normalised units at T = 8,
-    /// all along the sparse contact gradient). The default: it pulls the
-    /// model's ball to the feet, which the page's dribble relies on, though
-    /// it nearly triples the rollouts' missed contacts (docs/results.md).
-    #[default]
+    /// all along the sparse contact gradient): with the ball decoded right it
+    /// moves the plan so far that a fifth of the rollouts' ball turns have no
+    /// foot at them (docs/results.md).
     Sphere,
 }
 
@@ -126,7 +131,7 @@ pub struct GuidanceOptions {
     pub rate: f32,
     /// Loss constants. Default the paper's ([`ContactLossParams::default`]).
     pub loss: ContactLossParams,
-    /// The last step's radius. Default [`LastStepRadius::Sphere`].
+    /// The last step's radius. Default [`LastStepRadius::Noise`].
     #[serde(default)]
     pub last_step: LastStepRadius,
 }
@@ -138,7 +143,7 @@ impl Default for GuidanceOptions {
             variant: GradientVariant::PredictedX0,
             rate: 0.5,
             loss: ContactLossParams::default(),
-            last_step: LastStepRadius::Sphere,
+            last_step: LastStepRadius::Noise,
         }
     }
 }

@@ -16,6 +16,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 use denoisers::{host_values, BurnNetwork, PackedDenoiser, SkillContrast};
 use glam::{Vec2, Vec3, Vec3Swizzles};
 use serde::{Deserialize, Serialize};
+use smg_core::ball_decode::{encoded_distance_m, settle_plan};
 use smg_core::frame::{decode, encode, BallEstimate, FRAME_DIM, NET_FRAME_DIM};
 use smg_core::trajectory::{TrajSample, TRAJ_DIM};
 use smg_core::{
@@ -56,6 +57,11 @@ pub struct PlannerOptions {
     /// Classifier-free guidance on the skill ([`SkillGuidance`]; off by default).
     #[serde(default)]
     pub skill_guidance: SkillGuidance,
+    /// Decode the planned ball from b' and w_b together, continuing the played
+    /// ball ([`smg_core::ball_decode`]), not from b' / w_b alone (false: the
+    /// division, which puts the shipped model's ball up to 2 m from the feet). Default true.
+    #[serde(default = "default_true")]
+    pub settle_ball: bool,
 }
 
 /// Classifier-free guidance on the skill: at training timesteps ≥ `min_timestep`,
@@ -102,6 +108,7 @@ impl Default for PlannerOptions {
             anticipate: true,
             packed_cpu: true,
             skill_guidance: SkillGuidance::default(),
+            settle_ball: true,
         }
     }
 }
@@ -498,6 +505,11 @@ impl Planner {
             .collect();
         if self.options.smoothing {
             smooth_motion(&mut rows, &past_rows[PAST_FRAMES - 2..]);
+        }
+        if has_ball && self.options.settle_ball {
+            // The ball from |b'| and w_b together, continuing the played ball.
+            let last_played = encoded_distance_m(&past_rows[PAST_FRAMES - 1]);
+            settle_plan(&mut rows, last_played);
         }
         let frames = rows
             .iter()
