@@ -622,6 +622,11 @@ impl Controller {
         if model_ball {
             let mut p = blended.ball;
             if self.ball_controlled != model_ball {
+                // Taken over from the simulator: the blend's ball offset was
+                // built while the simulator had the ball, so start from the
+                // plan's own ball and fade from the played one to it.
+                self.inertia.clear_ball();
+                p = target.ball;
                 self.ball_jump = Some((Decay3::new(prev_ball - p, Vec3::ZERO, BLEND_TIME_S), 0.0));
             }
             if let Some((d, t)) = &mut self.ball_jump {
@@ -677,16 +682,22 @@ impl Controller {
                 let fwd = Vec3::new(fwd.x, 0.0, fwd.z)
                     .try_normalize()
                     .unwrap_or(Vec3::Z);
+                // Played to the feet: rolling with the player, so that a
+                // running player meets it where the next plan (asked for
+                // now) puts the model's ball.
+                let run = self.input.velocity();
+                let velocity = Vec3::new(run.x, 0.0, run.y);
                 self.ball.state = BallState {
                     position: pose.root * Vec3::new(1.0, 0.0, 1.0)
                         + fwd * self.options.ball_return_ahead_m
                         + Vec3::Y * self.options.ball.radius,
-                    velocity: Vec3::ZERO,
-                    spin: Vec3::ZERO,
+                    velocity,
+                    spin: rolling_spin(velocity, self.options.ball.radius),
                     rotation: self.ball.state.rotation,
                 };
                 self.ball_free_s = 0.0;
                 self.counters.ball_returns += 1;
+                self.replan_now = true;
             }
         }
         self.ball_controlled = model_ball;

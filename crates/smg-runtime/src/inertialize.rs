@@ -141,6 +141,13 @@ impl Inertializer {
         self.elapsed < BLEND_TIME_S
     }
 
+    /// Drops the ball's offset: from now on the blend shows the plan's own
+    /// ball (when the model takes over a ball the simulator had, the offset
+    /// was built from a ball nobody saw).
+    pub fn clear_ball(&mut self) {
+        self.ball = Decay3::default();
+    }
+
     /// Applies the offset at the current time to a target pose and ball, then advances by `dt`.
     pub fn apply(&mut self, target: &BlendState, dt: f32) -> BlendState {
         let out = self.peek(target);

@@ -74,6 +74,33 @@ fn run(
     (out, c)
 }
 
+/// [`run`] with each plan arriving `latency` frames after it was asked for,
+/// as in the page, where a replan takes a few hundred milliseconds.
+fn run_with_latency(
+    p: &Planner,
+    seed: u64,
+    frames: usize,
+    latency: usize,
+    input: impl Fn(usize) -> ControlInput,
+) -> (Vec<PlayedFrame>, Controller) {
+    let mut c = controller(p, seed);
+    let mut pending: Option<(usize, Plan)> = None;
+    let mut out = Vec::with_capacity(frames);
+    for i in 0..frames {
+        c.set_input(input(i));
+        if pending.as_ref().is_some_and(|(due, _)| *due <= i) {
+            let (_, plan) = pending.take().expect("pending");
+            let _ = c.accept(plan);
+        }
+        if pending.is_none() && c.needs_plan() {
+            let req = c.plan_request();
+            pending = Some((i + latency, p.plan_blocking(&req).expect("plan")));
+        }
+        out.push(c.advance());
+    }
+    (out, c)
+}
+
 fn dribble_with_turns(i: usize) -> ControlInput {
     let direction = match i / 45 {
         0 | 1 => Some(Direction8::Right),
@@ -757,4 +784,45 @@ fn a_full_speed_dribble_keeps_the_models_ball_at_the_feet() {
             "{radius:?}: the ball was lost"
         );
     }
+}
+
+#[test]
+fn a_ball_brought_back_to_a_running_player_is_taken_at_once() {
+    // ↑ all along; a shot at 1.2 s; the ball comes back 2.5 s after it left.
+    // It is played to the feet rolling with the player and a plan is asked for
+    // at once, so the model takes it within a second, and without a jump.
+    // (At full speed it may lose it again a second later: the shipped
+    // model's b' runs past 1 m there, docs/runtime.md.)
+    // Plans arrive 9 frames (0.3 s) after they are asked for, as in the page.
+    let p = planner(PlannerOptions::default());
+    let (frames, c) = run_with_latency(&p, 0, 240, 9, |i| ControlInput {
+        direction: Some(Direction8::Up),
+        skill: if (36..60).contains(&i) {
+            Skill::Shoot
+        } else {
+            Skill::Dribble
+        },
+    });
+    assert!(c.counters().ball_returns >= 1, "the ball came back");
+    let back = (60..240)
+        .find(|&i| {
+            let (r, b) = (frames[i].world_root(), frames[i].world_ball());
+            Vec2::new((b.x - r.x) as f32, (b.z - r.z) as f32).length() < 0.6
+        })
+        .expect("the ball comes back");
+    let taken = (back..240)
+        .find(|&i| frames[i].ball_controlled)
+        .expect("the model takes the ball");
+    assert!(
+        taken - back <= 30,
+        "taken {} frames after it came back",
+        taken - back
+    );
+    // Taken over without a jump: a dribbled ball is never much faster than the player.
+    let fastest = frames[back..]
+        .iter()
+        .filter(|f| f.ball_controlled)
+        .map(|f| f.state.ball_velocity.length())
+        .fold(0.0f32, f32::max);
+    assert!(fastest < 12.0, "a controlled ball at {fastest:.1} m/s");
 }
