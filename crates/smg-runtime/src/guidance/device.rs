@@ -9,7 +9,8 @@ use smg_core::{CONTROL_RADIUS, FPS};
 use smg_model::fk::{joint_positions, SkeletonOffsets};
 
 use super::{
-    foot_ground_limits_m, ContactLossParams, LastStepRadius, FOOT_JOINTS, MIN_GUIDED_OFFSET_M,
+    foot_ground_limits_m, guided_number, ContactLossParams, LastStepRadius, FOOT_JOINTS,
+    MIN_GUIDED_OFFSET_M,
 };
 
 /// Constant tensors the loss needs, built once per device.
@@ -23,6 +24,8 @@ pub struct LossTensors {
     pub offsets: SkeletonOffsets,
     /// Ground-height limits of the foot joints `[1, 1, 4]`.
     heights: Tensor<3>,
+    /// 1 where guidance moves a number, 0 where it holds it (`guided_number`), `[1, 1, 168]`.
+    guided: Tensor<3>,
 }
 
 impl LossTensors {
@@ -36,6 +39,12 @@ impl LossTensors {
             std: up(&std[..NET_FRAME_DIM], [1, 1, NET_FRAME_DIM]),
             offsets: SkeletonOffsets::new(skeleton, device),
             heights: up(&foot_ground_limits_m(), [1, 1, 4]),
+            guided: up(
+                &(0..NET_FRAME_DIM)
+                    .map(|c| if guided_number(c) { 1.0 } else { 0.0 })
+                    .collect::<Vec<f32>>(),
+                [1, 1, NET_FRAME_DIM],
+            ),
         }
     }
 }
@@ -50,6 +59,9 @@ fn slice3(t: &Tensor<3>, from: usize, to: usize) -> Tensor<3> {
 pub fn contact_loss(x0_normalised: Tensor<3>, k: &LossTensors, p: &ContactLossParams) -> Tensor<1> {
     let [b, f, _] = x0_normalised.dims();
     let x = x0_normalised * k.std.clone() + k.mean.clone();
+    // The held numbers pass no gradient.
+    let held = k.guided.clone().neg().add_scalar(1.0);
+    let x = x.clone() * k.guided.clone() + x.detach() * held;
     let feet = joint_positions(x.clone(), &k.offsets, &FOOT_JOINTS); // [b, f, 4, 3]
     let root = slice3(&x, ROOT_POS, ROOT_POS + 3);
     let rel = slice3(&x, BALL_REL, BALL_REL + 3);

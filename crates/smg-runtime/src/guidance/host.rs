@@ -3,7 +3,8 @@
 //! frames; the tests pin it to [`super::device`].
 
 use super::{
-    foot_ground_limits_m, ContactLossParams, LastStepRadius, FOOT_JOINTS, MIN_GUIDED_OFFSET_M,
+    foot_ground_limits_m, guided_number, ContactLossParams, LastStepRadius, FOOT_JOINTS,
+    MIN_GUIDED_OFFSET_M,
 };
 use crate::plan::PlannedFrame;
 use glam::{Mat3, Vec3};
@@ -176,7 +177,11 @@ impl HostLoss {
             }
         }
         for (i, g) in grad.iter_mut().enumerate() {
-            *g *= self.std[i % n];
+            *g *= if guided_number(i % n) {
+                self.std[i % n]
+            } else {
+                0.0
+            };
         }
         (loss, grad)
     }

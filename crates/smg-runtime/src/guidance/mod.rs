@@ -26,6 +26,15 @@ pub use schedule::GuidanceSchedule;
 /// The foot joints that may touch the ball: the ankles, then the toes.
 pub const FOOT_JOINTS: [usize; 4] = [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT];
 
+/// Whether contact guidance moves number `c` of a frame (of 168). It leaves
+/// the pelvis's rotation (joint 0's 6D, which turns the whole body) and the
+/// root position alone: the path and the heading are the trajectory's (HFTE's),
+/// and letting the contact loss turn the pelvis raised the rollouts'
+/// trajectory error from 3.7° to 4.7° (docs/results.md).
+pub fn guided_number(c: usize) -> bool {
+    !(c < 6 || (smg_core::frame::ROOT_POS..smg_core::frame::ROOT_POS + 3).contains(&c))
+}
+
 /// Frames whose |b'_xz| is below this, m, are not guided: b' ≈ 0 is a free
 /// ball (or one exactly under the root), and the near-side decoding would put it at the root.
 pub const MIN_GUIDED_OFFSET_M: f32 = 0.02;
