@@ -63,9 +63,12 @@ pub fn settle_ball(v: &mut [f32; FRAME_DIM], previous_m: f32) -> f32 {
             + ((d - previous_m) / STEP_TOLERANCE_M).powi(2)
     };
     let d = (0..=CANDIDATES)
-        .map(|i| CONTROL_RADIUS * i as f32 / CANDIDATES as f32)
-        .min_by(|a, b| cost(*a).total_cmp(&cost(*b)))
-        .unwrap_or(previous_m);
+        .map(|i| {
+            let d = CONTROL_RADIUS * i as f32 / CANDIDATES as f32;
+            (cost(d), d)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or(previous_m, |(_, d)| d);
     let wd = 1.0 - d / CONTROL_RADIUS;
     if let Some(dir) = offset.try_normalize() {
         v[BALL_REL] = dir.x * wd * d;
@@ -92,7 +95,7 @@ pub const NEAR_SIDE_MIN_WEIGHT: f32 = 0.6;
 pub fn agrees(v: &[f32; FRAME_DIM]) -> bool {
     let w = v[CONTROL_WEIGHT].clamp(0.0, 1.0);
     let m = Vec2::new(v[BALL_REL], v[BALL_REL + 2]).length();
-    (m - w * CONTROL_RADIUS * (1.0 - w)).abs() < AGREEMENT_M
+    (m - w * encoded_distance_m(v)).abs() < AGREEMENT_M
 }
 
 /// Settles a plan's balls. A plan whose b' and w_b agree in at least

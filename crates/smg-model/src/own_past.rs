@@ -17,7 +17,9 @@ use crate::batch::{make_batch, HostBatch};
 use crate::tokens::{one_hot, sinusoid};
 use crate::Schedule;
 use smg_core::ball_decode::settle_plan;
-use smg_core::frame::{decode, encode, BallEstimate, FrameState, FRAME_DIM, NET_FRAME_DIM};
+use smg_core::frame::{
+    control_weight, decode, encode, BallEstimate, FrameState, FRAME_DIM, NET_FRAME_DIM,
+};
 use smg_core::CONTROL_RADIUS;
 use smg_core::{GroundFrame, NormStats, Rng, Skill, FUTURE_FRAMES, PAST_FRAMES};
 use smg_data::dataset::Dataset;
@@ -194,10 +196,7 @@ fn replace_pasts(
             first,
             {
                 let last = &clip.frames[start + PAST_FRAMES - 1];
-                let (r, b) = (last.pose.root, last.ball_position);
-                glam::Vec2::new(b.x - r.x, b.z - r.z)
-                    .length()
-                    .min(CONTROL_RADIUS)
+                CONTROL_RADIUS * (1.0 - control_weight(last.pose.root, last.ball_position))
             },
             |j| clip.frames[start + OWN_PAST_LAG + j].clone(),
         );

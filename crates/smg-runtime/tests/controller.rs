@@ -64,18 +64,12 @@ fn run(
     frames: usize,
     input: impl Fn(usize) -> ControlInput,
 ) -> (Vec<PlayedFrame>, Controller) {
-    let mut c = controller(p, seed);
-    let out = (0..frames)
-        .map(|i| {
-            c.set_input(input(i));
-            c.step_blocking(p).expect("plan")
-        })
-        .collect();
-    (out, c)
+    run_with_latency(p, seed, frames, 0, input)
 }
 
-/// [`run`] with each plan arriving `latency` frames after it was asked for,
-/// as in the page, where a replan takes a few hundred milliseconds.
+/// Plays `frames` frames with each plan arriving `latency` frames after it was
+/// asked for (0: at once, as `Controller::step_blocking`; the page's replans
+/// take a few hundred milliseconds).
 fn run_with_latency(
     p: &Planner,
     seed: u64,
@@ -88,13 +82,13 @@ fn run_with_latency(
     let mut out = Vec::with_capacity(frames);
     for i in 0..frames {
         c.set_input(input(i));
-        if pending.as_ref().is_some_and(|(due, _)| *due <= i) {
-            let (_, plan) = pending.take().expect("pending");
-            let _ = c.accept(plan);
-        }
         if pending.is_none() && c.needs_plan() {
             let req = c.plan_request();
             pending = Some((i + latency, p.plan_blocking(&req).expect("plan")));
+        }
+        if pending.as_ref().is_some_and(|(due, _)| *due <= i) {
+            let (_, plan) = pending.take().expect("pending");
+            let _ = c.accept(plan);
         }
         out.push(c.advance());
     }

@@ -141,20 +141,21 @@ impl HostLoss {
             .map(|i| x0_normalised[i] * self.std[i % n] + self.mean[i % n])
             .collect();
         let fks: Vec<LegFk> = x.chunks_exact(n).map(|row| self.fk(row)).collect();
-        let balls: Vec<(Vec3, Vec3, f32)> = x
+        let balls: Vec<(Vec3, f32, f32)> = x
             .chunks_exact(n)
             .map(|row| {
                 let root = Vec3::from_slice(&row[ROOT_POS..]);
                 let rel = Vec3::from_slice(&row[BALL_REL..]);
-                let w = near_side_weight(rel.x.hypot(rel.z));
-                (root + rel / w, rel, w)
+                let offset_m = rel.x.hypot(rel.z);
+                let w = near_side_weight(offset_m);
+                (root + rel / w, offset_m, w)
             })
             .collect();
         let mut loss = 0.0;
         let mut grad = vec![0.0f32; x.len()];
         for i in 1..frames.saturating_sub(1) {
-            let (ball, rel, w) = balls[i];
-            let reliable = rel.x.hypot(rel.z) >= MIN_GUIDED_OFFSET_M;
+            let (ball, offset_m, w) = balls[i];
+            let reliable = offset_m >= MIN_GUIDED_OFFSET_M;
             if !reliable || !ball_turns([balls[i - 1].0, ball, balls[i + 1].0], p) {
                 continue;
             }
