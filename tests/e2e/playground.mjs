@@ -183,7 +183,9 @@ async function main() {
     if (!Number.isFinite(over8Ms) && x.ballSpeed > 8) over8Ms = Date.now() - spaceAt;
   }
   await page.keyboard.up('ArrowUp');
-  check('the shoot key sends the ball off faster than 10 m/s', fastest > 10, `fastest ball ${fastest.toFixed(1)} m/s within 6 s; Space → ball over 8 m/s after ${Number.isFinite(over8Ms) ? Math.round(over8Ms) : 'never'} ms`);
+  const afterShot = await state(page);
+  const jumps = afterShot.stats?.counters.ballJumps ?? 0;
+  check('the shoot key sends the ball off faster than 10 m/s, and no faster than a kick', fastest > 10 && fastest <= 45 && jumps === 0, `fastest ball ${fastest.toFixed(1)} m/s within 6 s; Space → ball over 8 m/s after ${Number.isFinite(over8Ms) ? Math.round(over8Ms) : 'never'} ms; frames with a moved ball (over 45 m/s) ${jumps}${jumps ? ` (last: ${afterShot.stats?.counters.lastBallJump})` : ''}`);
 
   // 2a. A play session that switches all six skills with an arrow held, then
   // shoots: plans discarded (the safety check) and frames starved (playback
@@ -204,8 +206,9 @@ async function main() {
   const playPlans = delta((x) => x.stats?.counters.accepted) + delta((x) => x.stats?.counters.rejected);
   const playDiscarded = delta((x) => x.stats?.counters.rejected);
   const playStarved = delta((x) => x.stats?.counters.starved);
-  check('switching all six skills with an arrow held discards at most 5 % of plans', playPlans > 0 && playDiscarded <= 0.05 * playPlans && !playAfter.errors.length,
-    `${playPlans} plans, ${playDiscarded} discarded (last reason: ${playAfter.stats?.counters.lastRejection ?? 'none'}), ${playStarved} frames starved, playback out of frames ${delta((x) => x.stalls)} times, steered frames ${delta((x) => x.stats?.counters.steeredFrames)}`);
+  const playJumps = delta((x) => x.stats?.counters.ballJumps);
+  check('switching all six skills with an arrow held discards at most 5 % of plans and never moves the ball faster than a kick', playPlans > 0 && playDiscarded <= 0.05 * playPlans && playJumps === 0 && !playAfter.errors.length,
+    `${playPlans} plans, ${playDiscarded} discarded (last reason: ${playAfter.stats?.counters.lastRejection ?? 'none'}), ${playStarved} frames starved, playback out of frames ${delta((x) => x.stalls)} times, steered frames ${delta((x) => x.stats?.counters.steeredFrames)}, frames with a moved ball ${playJumps}${playJumps ? ` (last: ${playAfter.stats?.counters.lastBallJump})` : ''}`);
   await page.screenshot({ path: join(shots, 'playground-shot.png') });
 
   // 2b. Control to response, as a person plays: hold one arrow for 3 s, then
@@ -292,7 +295,7 @@ async function main() {
     const third = Math.max(1, Math.floor(mem.length / 3));
     const avg = (a) => a.reduce((p, c) => p + c, 0) / a.length;
     const growth = (avg(mem.slice(-third)) - avg(mem.slice(third, 2 * third))) / Math.max(1, avg(mem.slice(third, 2 * third)));
-    check(`soak ${soak} s: frames stay finite, no errors`, !bad, bad ?? `${end.frames} frames, ${end.stats?.counters.accepted} plans, ${end.stats?.counters.rejected} discarded`);
+    check(`soak ${soak} s: frames stay finite, no errors, the ball never moved faster than a kick`, !bad && !end.stats?.counters.ballJumps, bad ?? `${end.frames} frames, ${end.stats?.counters.accepted} plans, ${end.stats?.counters.rejected} discarded, frames with a moved ball ${end.stats?.counters.ballJumps ?? 0}${end.stats?.counters.ballJumps ? ` (last: ${end.stats?.counters.lastBallJump})` : ''}`);
     // With software WebGL (no GPU here) sharing two cores with the worker, frames are
     // late whenever the machine is busy: require 95 % within 100 ms and no gap over 2 s
     // (the report gives the exact figures; with a GPU the floor is 100 ms for every frame).

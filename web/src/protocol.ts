@@ -61,7 +61,7 @@ export interface Frame {
 
 export interface Stats {
   backend: string;
-  counters: { frames: number; requested: number; accepted: number; rejected: number; starved: number; ballReturns: number; recentred: number; lastRejection?: string | null; shots: number; goals: number; woodwork: number; lastShotMps: number; steeredFrames?: number };
+  counters: { frames: number; requested: number; accepted: number; rejected: number; starved: number; ballReturns: number; recentred: number; lastRejection?: string | null; shots: number; goals: number; woodwork: number; lastShotMps: number; steeredFrames?: number; ballJumps?: number; lastBallJump?: string | null };
   lastPlan?: { uploadMs: number; totalMs: number; tgmMs: number; hfteMs: number; mdmStepsMs: number[]; guided: boolean[]; readMs: number } | null;
   medianPlanMs: number;
   replanEvery: number;

@@ -98,15 +98,35 @@ pub fn agrees(v: &[f32; FRAME_DIM]) -> bool {
     (m - w * encoded_distance_m(v)).abs() < AGREEMENT_M
 }
 
+/// The most a trusted plan's ball distance from the root may change in one
+/// frame, m: a 32 m/s strike moves it 1.07 m. (One |b'_xz| fits a distance on
+/// either side of R/2, so a w_b that "agrees" can still put the ball on the
+/// other side from one frame to the next.)
+pub const MAX_TRUSTED_STEP_M: f32 = 1.2;
+
+/// Whether the distances a plan's w_b give ([`encoded_distance_m`]) run on from
+/// `start_m` without a step over [`MAX_TRUSTED_STEP_M`].
+fn continuous(rows: &[[f32; FRAME_DIM]], start_m: f32) -> bool {
+    let mut previous = start_m;
+    rows.iter().all(|v| {
+        let d = encoded_distance_m(v);
+        let ok = (d - previous).abs() <= MAX_TRUSTED_STEP_M;
+        previous = d;
+        ok
+    })
+}
+
 /// Settles a plan's balls. A plan whose b' and w_b agree in at least
-/// [`TRUSTED_SHARE`] of its frames (the data, a network that learned w_b) is
-/// left as it is: b' / w_b is then exact, a shot's ball included, which a fit
-/// that weighs the previous frame would hold back. Otherwise [`settle_ball`]
-/// runs on each frame in turn, the first continuing from `start_m` (the last
-/// played frame's distance, [`encoded_distance_m`]). Returns whether it settled.
+/// [`TRUSTED_SHARE`] of its frames (the data, a network that learned w_b), and
+/// whose ball runs on from `start_m` without jumping from one side of R/2 to
+/// the other, is left as it is: b' / w_b is then exact, a shot's ball
+/// included, which a fit that weighs the previous frame would hold back.
+/// Otherwise [`settle_ball`] runs on each frame in turn, the first continuing
+/// from `start_m` (the last played frame's distance, [`encoded_distance_m`]).
+/// Returns whether it settled.
 pub fn settle_plan(rows: &mut [[f32; FRAME_DIM]], start_m: f32) -> bool {
     let agreeing = rows.iter().filter(|v| agrees(v)).count();
-    if agreeing as f32 >= TRUSTED_SHARE * rows.len() as f32 {
+    if agreeing as f32 >= TRUSTED_SHARE * rows.len() as f32 && continuous(rows, start_m) {
         return false;
     }
     let mut previous = start_m;
@@ -241,6 +261,26 @@ mod tests {
         let before = rows.clone();
         assert!(!settle_plan(&mut rows, 0.3));
         assert_eq!(rows, before);
+    }
+
+    #[test]
+    fn a_plan_that_agrees_on_the_other_side_of_the_middle_is_settled() {
+        // A ball at 0.38 m whose stuck w_b (0.19) "agrees" with |b'| = 0.31 at
+        // 1.62 m: every frame agrees, but w_b alone would move the played ball
+        // (0.35 m out) to 1.62 m in one frame.
+        let mut rows: Vec<[f32; FRAME_DIM]> = (0..10)
+            .map(|_| {
+                let mut v = encode(&frame_with_ball_at(0.38), &GroundFrame::WORLD, true);
+                v[CONTROL_WEIGHT] = 0.19;
+                v
+            })
+            .collect();
+        assert!(rows.iter().all(agrees));
+        assert!(settle_plan(&mut rows, 0.35));
+        for row in &rows {
+            let got = encoded_distance_m(row);
+            assert!((got - 0.38).abs() < 0.05, "settled at {got} m");
+        }
     }
 
     #[test]

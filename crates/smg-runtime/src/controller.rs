@@ -64,6 +64,12 @@ pub struct ControllerOptions {
     /// controlled ball for the model to take it over, m (infinite: the model
     /// takes any ball). Default 0.75.
     pub acquire_radius_m: f32,
+    /// How far (horizontally) from the root the model's ball may be and stay
+    /// the model's, m; beyond it the simulator takes the ball on with its
+    /// played velocity. Near the 2 m control radius w_b and b' are both near 0,
+    /// so the ball's direction is noise: a "controlled" ball hopped round the
+    /// player at 50–110 m/s. Default 1.8 (w_b 0.1).
+    pub release_radius_m: f32,
     /// Keep every joint above the ground: when the model puts one below
     /// [`GROUND_TOLERANCE_M`], the whole body is lifted at once by the
     /// difference, and the lift eases back out over [`BLEND_TIME_S`]. Default on.
@@ -88,6 +94,7 @@ impl Default for ControllerOptions {
             ball_on_ground: true,
             shot: ShotOptions::default(),
             acquire_radius_m: 0.75,
+            release_radius_m: 1.8,
             ground_contact: true,
             steer: SteerOptions::default(),
             foot_lock: FootLockOptions::default(),
@@ -178,7 +185,17 @@ pub struct Counters {
     pub last_shot_mps: f32,
     /// Frames whose plan was turned towards new arrows ([`crate::steer`]).
     pub steered_frames: u64,
+    /// Frames where the played ball moved faster than [`BALL_JUMP_MPS`]
+    /// (no kick reaches it: the ball was moved, not played).
+    pub ball_jumps: u64,
+    /// The last such frame: index, speed, who drove the ball and from where.
+    pub last_ball_jump: Option<String>,
 }
+
+/// A played ball faster than this, m/s, was moved rather than kicked: the
+/// fastest strike is 32 m/s ([`ShotOptions::max_speed_mps`]) and a free ball
+/// only slows down.
+pub const BALL_JUMP_MPS: f32 = 45.0;
 
 /// One played frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -594,9 +611,11 @@ impl Controller {
                 // pull it back through the air.
                 let reachable = match f.ball {
                     BallEstimate::Controlled { position } => {
-                        self.ball_controlled
+                        (self.ball_controlled
                             || horizontal_distance(position, self.ball.state.position)
-                                <= self.options.acquire_radius_m
+                                <= self.options.acquire_radius_m)
+                            && horizontal_distance(position, f.pose.root)
+                                <= self.options.release_radius_m
                     }
                     BallEstimate::Free => false,
                 };
@@ -619,6 +638,7 @@ impl Controller {
 
         // The ball: the model's while it controls it, the simulator's otherwise.
         let prev_ball = self.ball.state.position;
+        let returns_before = self.counters.ball_returns;
         if model_ball {
             let mut p = blended.ball;
             if self.ball_controlled != model_ball {
@@ -699,6 +719,22 @@ impl Controller {
                 self.counters.ball_returns += 1;
                 self.replan_now = true;
             }
+        }
+        let jump_mps = self.ball.state.velocity.length();
+        if jump_mps > BALL_JUMP_MPS && returns_before == self.counters.ball_returns {
+            self.counters.ball_jumps += 1;
+            self.counters.last_ball_jump = Some(format!(
+                "frame {}: {jump_mps:.1} m/s, {} ball ({} before), {:.2} m from the root, skill {}, plan frame {}",
+                self.frame,
+                if model_ball { "model" } else { "simulator" },
+                if self.ball_controlled { "model" } else { "simulator" },
+                horizontal_distance(self.ball.state.position, pose.root),
+                skill.name(),
+                match &planned {
+                    Some(f) => format!("{:?} w_b {:.2}", f.ball, f.control_weight),
+                    None => "none".into(),
+                },
+            ));
         }
         self.ball_controlled = model_ball;
         let spin = self.ball.state.spin;

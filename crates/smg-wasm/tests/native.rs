@@ -439,3 +439,83 @@ fn foot_locking_can_be_switched_off_by_the_page() {
         .all(|(a, b)| pelvis(a) == pelvis(b)));
     assert!(locked.iter().zip(&free).any(|(a, b)| a.joints != b.joints));
 }
+
+/// Random arrows and skills every 0.3–3.6 s for 80 s, each pressed while the
+/// page shows a frame `queue` frames behind the generated ones (as in the
+/// page, so each press splices): no frame moves the ball faster than a kick.
+/// Before the model's ball was released at 1.8 m, this session's ball hopped
+/// round the player at up to 114 m/s (26 frames over 45 m/s), the page's
+/// "107 m/s after Space".
+#[test]
+fn a_long_random_session_never_moves_the_ball_faster_than_a_kick() {
+    let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+    let directions = [
+        "",
+        "up",
+        "up-right",
+        "right",
+        "down-right",
+        "down",
+        "down-left",
+        "left",
+        "up-left",
+    ];
+    let skills = [
+        "dribble",
+        "shoot",
+        "trick",
+        "stand",
+        "celebrate",
+        "move",
+        "dribble",
+        "dribble",
+    ];
+    let seed = 3;
+    let opts = SessionOptions {
+        seed,
+        steps: Some(2),
+        ..Default::default()
+    };
+    let mut s = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
+    s.set_input("up", "dribble").unwrap();
+    let mut rng = smg_core::rng::Rng::new(seed);
+    let queue = 24;
+    let (mut shown, mut generated, mut press_at) = (0u64, 0u64, 30u64);
+    let mut skill = "dribble";
+    let mut frames = std::collections::BTreeMap::new();
+    while shown < 2400 {
+        while generated < shown + queue {
+            for f in futures_lite::future::block_on(s.advance(5)).unwrap() {
+                generated = f.index + 1;
+                frames.insert(f.index, f);
+            }
+        }
+        shown += 1;
+        if shown == press_at {
+            let direction = directions[rng.below(directions.len())];
+            if rng.below(3) == 0 {
+                skill = skills[rng.below(skills.len())];
+            }
+            if let Some(first) = s.set_input_at(direction, skill, shown).unwrap() {
+                generated = first;
+            }
+            press_at = shown + 10 + rng.below(100) as u64;
+        }
+    }
+    let c = s.stats().counters;
+    assert!(s.stats().splices > 20, "the presses splice");
+    assert_eq!(
+        c.ball_jumps, 0,
+        "the ball was moved: {:?}",
+        c.last_ball_jump
+    );
+    let speed = |f: &FrameOut| {
+        let v = f.ball_velocity;
+        (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+    };
+    let fastest = frames.values().map(speed).fold(0.0f32, f32::max);
+    assert!(
+        fastest <= smg_runtime::controller::BALL_JUMP_MPS,
+        "fastest ball {fastest:.1} m/s"
+    );
+}
