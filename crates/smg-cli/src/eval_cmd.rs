@@ -45,6 +45,9 @@ pub struct EvalArgs {
     /// HFTE's position blend exponent for every diffusion row (default: the runtime's).
     #[arg(long)]
     pub hfte_position: Option<f32>,
+    /// HFTE's facing blend exponent for every diffusion row (default: the runtime's).
+    #[arg(long)]
+    pub hfte_direction: Option<f32>,
     /// Classifier-free skill guidance scale for every diffusion row (1: off,
     /// the default; needs a motion model trained with skill dropout).
     #[arg(long)]
@@ -67,13 +70,17 @@ pub struct EvalArgs {
     #[arg(long)]
     pub foot_lock: Option<bool>,
     /// Keep the model's ball on the ground in every diffusion row (default:
-    /// the runtime's, on; off shows the model's own ball height).
+    /// the runtime's, off: the model's own ball height).
     #[arg(long)]
     pub ball_on_ground: Option<bool>,
     /// Decode the planned ball from b' and w_b together (default: the
     /// runtime's, on; off divides b' by the predicted w_b alone).
     #[arg(long)]
     pub settle_ball: Option<bool>,
+    /// How far from the root the model's ball stays the model's, m, in every
+    /// diffusion row (default: the runtime's, 1.8; inf: never released).
+    #[arg(long)]
+    pub release_radius: Option<f32>,
 }
 
 /// Table 5's row without the shoot-strike rule.
@@ -145,6 +152,14 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         anyhow::ensure!(ok, "--hfte-position {position}: must be a positive number");
         base.hfte.position = position;
     }
+    if let Some(direction) = a.hfte_direction {
+        let ok = direction.is_finite() && direction > 0.0;
+        anyhow::ensure!(
+            ok,
+            "--hfte-direction {direction}: must be a positive number"
+        );
+        base.hfte.direction = direction;
+    }
     if let Some(scale) = a.skill_guidance {
         let ok = scale.is_finite() && (0.0..=10.0).contains(&scale);
         anyhow::ensure!(ok, "--skill-guidance {scale}: must be in [0, 10]");
@@ -171,6 +186,13 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     }
     rules.foot_lock.enabled = a.foot_lock.unwrap_or(rules.foot_lock.enabled);
     rules.ball_on_ground = a.ball_on_ground.unwrap_or(rules.ball_on_ground);
+    if let Some(r) = a.release_radius {
+        anyhow::ensure!(
+            r > 0.0,
+            "--release-radius {r}: must be a positive distance in m or inf"
+        );
+        rules.release_radius_m = r;
+    }
     let eval = |name: &str, m: Option<&Method>, n: usize| {
         evaluate(name, m, &clips, frames, n, &classifier, &reference, &device)
     };
@@ -257,8 +279,11 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     camdm_hfte.hfte.position = smg_runtime::hfte::CAMDM_POSITION_EXPONENT;
     camdm_facing.hfte.direction = smg_runtime::hfte::CAMDM_DIRECTION_EXPONENT;
     no_continuity.continuity = false;
-    let (mut no_ball, mut no_strike, mut no_lock, mut no_radius) = (rules, rules, rules, rules);
-    no_ball.ball_on_ground = false;
+    let (mut no_strike, mut no_lock, mut no_radius) = (rules, rules, rules);
+    let mut no_release = rules;
+    no_release.release_radius_m = f32::INFINITY;
+    let mut with_ground = rules;
+    with_ground.ball_on_ground = true;
     no_strike.shot.foot_speed_mps = f32::INFINITY;
     no_lock.foot_lock.enabled = false;
     no_radius.acquire_radius_m = f32::INFINITY;
@@ -278,7 +303,11 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             no_continuity,
             rules,
         ),
-        ("w/o the model's ball kept on the ground", base, no_ball),
+        (
+            "with the model's ball kept on the ground",
+            base,
+            with_ground,
+        ),
         (
             "w/o the ball settled from b' and w_b (b' / w_b alone)",
             divided_ball,
@@ -287,6 +316,11 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         (NO_STRIKE_RULE, base, no_strike),
         ("w/o foot locking", base, no_lock),
         ("w/o the ball acquisition radius", base, no_radius),
+        (
+            "w/o the ball's release radius (the model's ball until w_b = 0)",
+            base,
+            no_release,
+        ),
     ] {
         rule_rows.push(row_with(name, o, r)?);
     }

@@ -54,9 +54,12 @@ pub struct ControllerOptions {
     pub ball_return_s: f32,
     /// How far ahead of the pelvis a brought-back ball is placed, m. Default 0.35.
     pub ball_return_ahead_m: f32,
-    /// While the model controls the ball, keep it on the ground (the shipped
-    /// model's ball height is unreliable: 0.5–0.8 m for a rolling ball); its
-    /// horizontal position still comes from the model. Lifts come from strikes. Default on.
+    /// While the model controls the ball, keep it on the ground; its
+    /// horizontal position still comes from the model. Lifts then come from
+    /// strikes alone. It was needed while the planned ball was b' / w_b, which
+    /// floated at 0.5–0.8 m; the settled ball (`smg_core::ball_decode`) rolls
+    /// at the data's 0.11 m, and without the rule foot sliding and missed
+    /// contacts are lower (docs/results.md, Table 5). Default off.
     pub ball_on_ground: bool,
     /// The shoot-strike rule and the shot assist.
     pub shot: ShotOptions,
@@ -68,7 +71,8 @@ pub struct ControllerOptions {
     /// the model's, m; beyond it the simulator takes the ball on with its
     /// played velocity. Near the 2 m control radius w_b and b' are both near 0,
     /// so the ball's direction is noise: a "controlled" ball hopped round the
-    /// player at 50–110 m/s. Default 1.8 (w_b 0.1).
+    /// player at 50–110 m/s. Default 1.6 (w_b 0.2; the best of 1.5–1.8 on
+    /// `smg eval`, docs/results.md).
     pub release_radius_m: f32,
     /// Keep every joint above the ground: when the model puts one below
     /// [`GROUND_TOLERANCE_M`], the whole body is lifted at once by the
@@ -91,10 +95,10 @@ impl Default for ControllerOptions {
             record_seconds: 120.0,
             ball_return_s: 2.5,
             ball_return_ahead_m: 0.35,
-            ball_on_ground: true,
+            ball_on_ground: false,
             shot: ShotOptions::default(),
             acquire_radius_m: 0.75,
-            release_radius_m: 1.8,
+            release_radius_m: 1.6,
             ground_contact: true,
             steer: SteerOptions::default(),
             foot_lock: FootLockOptions::default(),

@@ -443,7 +443,7 @@ fn foot_locking_can_be_switched_off_by_the_page() {
 /// Random arrows and skills every 0.3–3.6 s for 80 s, each pressed while the
 /// page shows a frame `queue` frames behind the generated ones (as in the
 /// page, so each press splices): no frame moves the ball faster than a kick.
-/// Before the model's ball was released at 1.8 m, this session's ball hopped
+/// Before the model's ball was released at 1.6 m, this session's ball hopped
 /// round the player at up to 114 m/s (26 frames over 45 m/s), the page's
 /// "107 m/s after Space".
 #[test]
