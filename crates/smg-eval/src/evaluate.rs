@@ -137,37 +137,39 @@ pub fn evaluate(
                 .map(|s| rollout(m, clip, frames, 1000 + s as u64))
                 .collect(),
         };
-        let seq = &runs[0];
-        if seq.joints.len() < 3 {
-            continue;
-        }
-        ms.extend(seq.plan_ms.iter().copied());
-        let (r, cm) = foot_sliding(&seq.joints);
-        fs.push(r);
-        toe.push(cm);
-        acc.push(acceleration(&seq.joints) / 100.0);
         if runs.len() > 1 {
             let js: Vec<Vec<Joints>> = runs.iter().map(|r| r.joints.clone()).collect();
             div.push(diversity(&js));
         }
-        let roots: Vec<_> = seq.joints.iter().map(|j| j[0]).collect();
-        let cmds: Vec<_> = (0..roots.len())
-            .map(|t| velocity[(PAST_FRAMES + t).min(velocity.len() - 1)])
-            .collect();
-        if let Some(e) = trajectory_error(&roots, &cmds, 0.5, 3) {
-            te.push(e);
+        // Every seed's rollout counts in every metric (not only the first's).
+        for seq in &runs {
+            if seq.joints.len() < 3 {
+                continue;
+            }
+            ms.extend(seq.plan_ms.iter().copied());
+            let (r, cm) = foot_sliding(&seq.joints);
+            fs.push(r);
+            toe.push(cm);
+            acc.push(acceleration(&seq.joints) / 100.0);
+            let roots: Vec<_> = seq.joints.iter().map(|j| j[0]).collect();
+            let cmds: Vec<_> = (0..roots.len())
+                .map(|t| velocity[(PAST_FRAMES + t).min(velocity.len() - 1)])
+                .collect();
+            if let Some(e) = trajectory_error(&roots, &cmds, 0.5, 3) {
+                te.push(e);
+            }
+            let cy: Vec<_> = (0..seq.yaws.len())
+                .map(|t| yaws[(PAST_FRAMES + t).min(yaws.len() - 1)])
+                .collect();
+            if let Some(e) = orientation_error(&seq.yaws, &cy) {
+                oe.push(e);
+            }
+            if clip.skill.has_ball() {
+                missed.push(missed_contact_rate(&seq.joints, &seq.balls).0);
+                ball_heights_near(seq, &mut ball_heights);
+            }
+            window_features(classifier, seq, clip.skill, device, &mut feats, &mut labels);
         }
-        let cy: Vec<_> = (0..seq.yaws.len())
-            .map(|t| yaws[(PAST_FRAMES + t).min(yaws.len() - 1)])
-            .collect();
-        if let Some(e) = orientation_error(&seq.yaws, &cy) {
-            oe.push(e);
-        }
-        if clip.skill.has_ball() {
-            missed.push(missed_contact_rate(&seq.joints, &seq.balls).0);
-            ball_heights_near(seq, &mut ball_heights);
-        }
-        window_features(classifier, seq, clip.skill, device, &mut feats, &mut labels);
     }
     let mut fids = Vec::new();
     for (skill, f) in &feats {
