@@ -136,7 +136,10 @@ pub struct GuidanceOptions {
     pub schedule: GuidanceSchedule,
     /// Which gradient drives the step. Default [`GradientVariant::PredictedX0`] (the official code's).
     pub variant: GradientVariant,
-    /// DSG guidance rate w_r. Default 0.5.
+    /// DSG guidance rate w_r. Default 0.25: at 0.5 the guided steps bent the
+    /// path (trajectory error 5.5° against 3.8° unguided on `smg eval`); at
+    /// 0.25 guidance lowers foot sliding and missed contacts below the
+    /// unguided run's for 0.1° of trajectory (docs/results.md).
     pub rate: f32,
     /// Loss constants. Default the paper's ([`ContactLossParams::default`]).
     pub loss: ContactLossParams,
@@ -150,7 +153,7 @@ impl Default for GuidanceOptions {
         GuidanceOptions {
             schedule: GuidanceSchedule::END2,
             variant: GradientVariant::PredictedX0,
-            rate: 0.5,
+            rate: 0.25,
             loss: ContactLossParams::default(),
             last_step: LastStepRadius::Noise,
         }
