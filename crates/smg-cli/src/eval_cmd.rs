@@ -78,7 +78,7 @@ pub struct EvalArgs {
     #[arg(long)]
     pub settle_ball: Option<bool>,
     /// How far from the root the model's ball stays the model's, m, in every
-    /// diffusion row (default: the runtime's, 1.8; inf: never released).
+    /// diffusion row (default: the runtime's, 1.6; inf: never released).
     #[arg(long)]
     pub release_radius: Option<f32>,
 }
@@ -341,7 +341,7 @@ The teacher-forcing row is a diagnostic, not a method: the planner gets the clip
 ## Table 3: denoising steps\n\n{t3}\n16 steps: not run — it needs a model trained with T = 16 (`configs/mdm.json` with `\"steps\": 16`, ≈ 40 min of CPU training); the shipped model has T = 8 and fewer steps are respaced from it.\n\n\
 ## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n\
 ## Table 5: runtime rules, each switched off on its own\n\n\
-The controller keeps the model's ball on the ground, corrects the TGM's first sample towards the past, strikes the ball in the shoot skill when a fast foot meets it, and lets the model take the ball only within 0.75 m of it (docs/runtime.md). The ball-height column is the median height of the ball within 1 m of the pelvis.\n\n{t5}\n\
+The controller releases the model's ball beyond {release} m from the root, corrects the TGM's first sample towards the past, strikes the ball in the shoot skill when a fast foot meets it, and lets the model take the ball only within {acquire} m of it; it no longer keeps the model's ball on the ground, so that row switches the rule on (docs/runtime.md). The ball-height column is the median height of the ball within 1 m of the pelvis.\n\n{t5}\n\
 Without the strike rule a shot is the model's own; what the classifier calls each window then:\n\n{c5}\n",
         data = a.data.display(),
         n = clips.len(),
@@ -354,6 +354,8 @@ Without the strike rule a shot is the model's own; what the classifier calls eac
             .map(confusion_table)
             .unwrap_or_default(),
         t5 = table(&rule_rows),
+        release = rules.release_radius_m,
+        acquire = rules.acquire_radius_m,
     );
     println!("{md}");
     if let Some(out) = &a.out {
