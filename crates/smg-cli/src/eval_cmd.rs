@@ -81,6 +81,12 @@ pub struct EvalArgs {
     /// diffusion row (default: the runtime's, 1.6; inf: never released).
     #[arg(long)]
     pub release_radius: Option<f32>,
+    /// Instead of the tables: one line per rollout of our method (clip,
+    /// seed, what the classifier calls each window, the frame the ball first
+    /// flies faster than 8 m/s, beside the ground truth's), for these skills
+    /// (comma-separated names, e.g. `shoot,celebrate`).
+    #[arg(long, value_delimiter = ',')]
+    pub detail: Vec<String>,
 }
 
 /// Table 5's row without the shoot-strike rule.
@@ -212,6 +218,24 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     // The base planner serves our row and the teacher-forcing diagnostic.
     let base_planner = planner(base)?;
     let base_method = Method::Diffusion(&base_planner, rules);
+    if !a.detail.is_empty() {
+        let skills = a
+            .detail
+            .iter()
+            .map(|n| n.parse::<Skill>())
+            .collect::<Result<Vec<_>, _>>()
+            .context("--detail")?;
+        let picked: Vec<&Clip> = clips
+            .iter()
+            .copied()
+            .filter(|c| skills.contains(&c.skill))
+            .collect();
+        print!(
+            "{}",
+            detail_lines(&base_method, &picked, frames, seeds, &classifier, &device)
+        );
+        return Ok(());
+    }
     let ours = timed("SMGDiff (ours: TGM + MDM, end2 guidance)", &base_method);
     let mm = MotionMatcher::new(ds.clips_in(Split::Train).cloned().collect());
     eprintln!("  motion matching over {} frames", mm.len());
@@ -367,6 +391,83 @@ Without the strike rule a shot is the model's own; what the classifier calls eac
     Ok(())
 }
 
+/// First frame at which the ball moves faster than `speed_mps`.
+fn first_fast_ball(balls: &[Option<glam::Vec3>], speed_mps: f32) -> Option<usize> {
+    balls.windows(2).position(|w| match (w[0], w[1]) {
+        (Some(a), Some(b)) => (b - a).length() * smg_core::FPS > speed_mps,
+        _ => false,
+    })
+}
+
+/// `smg eval --detail`: per rollout, the classifier's call on each window
+/// and when the ball first flies, beside the ground truth's.
+fn detail_lines(
+    method: &Method,
+    clips: &[&Clip],
+    frames: usize,
+    seeds: usize,
+    classifier: &smg_eval::classifier::SkillClassifier,
+    device: &Device,
+) -> String {
+    const SHOT_MPS: f32 = 8.0;
+    let calls = |seq: &smg_eval::runner::Sequence, skill: Skill| -> String {
+        let (mut feats, mut labels) = (BTreeMap::new(), Vec::new());
+        window_features(classifier, seq, skill, device, &mut feats, &mut labels);
+        labels
+            .iter()
+            .map(|(_, l)| {
+                let best = l.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1));
+                best.and_then(|(k, _)| Skill::from_index(k))
+                    .map_or("?", Skill::name)
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let frame = |f: Option<usize>| f.map_or("never".to_string(), |f| f.to_string());
+    // Every 15th frame: the ball's horizontal distance from the root, and
+    // the closest foot joint's distance from the ball, m.
+    let reach = |seq: &smg_eval::runner::Sequence| -> String {
+        use smg_core::skeleton::joint;
+        let feet = [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT];
+        (0..seq.joints.len())
+            .step_by(15)
+            .filter_map(|t| {
+                let b = seq.balls.get(t).copied().flatten()?;
+                let j = &seq.joints[t];
+                let d = (b - j[0]) * glam::Vec3::new(1.0, 0.0, 1.0);
+                let foot = feet
+                    .iter()
+                    .map(|&f| (j[f] - b).length())
+                    .fold(f32::INFINITY, f32::min);
+                Some(format!("{:.2}/{:.2}", d.length(), foot))
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let mut out = String::new();
+    for clip in clips {
+        let gt = smg_eval::runner::ground_truth(clip, frames);
+        out += &format!(
+            "{} ({}): ground truth [{}], ball > {SHOT_MPS} m/s at frame {}; ball-root/foot-ball m every 15 frames: {}\n",
+            clip.name,
+            clip.skill.name(),
+            calls(&gt, clip.skill),
+            frame(first_fast_ball(&gt.balls, SHOT_MPS)),
+            reach(&gt)
+        );
+        for s in 0..seeds.max(1) {
+            let seq = smg_eval::runner::rollout(method, clip, frames, 1000 + s as u64);
+            out += &format!(
+                "  seed {s}: [{}], ball > {SHOT_MPS} m/s at frame {}; {}\n",
+                calls(&seq, clip.skill),
+                frame(first_fast_ball(&seq.balls, SHOT_MPS)),
+                reach(&seq)
+            );
+        }
+    }
+    out
+}
+
 fn steps_svg(rows: &[Row]) -> String {
     let (w, h, pad) = (520.0f32, 260.0f32, 46.0f32);
     let steps = [2.0f32, 4.0, 8.0];
@@ -427,4 +528,21 @@ pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> anyhow::Result
     std::fs::write(out.join("classifier.manifest.json"), manifest)?;
     eprintln!("classifier: held-out accuracy {:.1} % (chance {:.1} %) after {steps} steps in {:.0} s; wrote {}", acc * 100.0, 100.0 / 6.0, t0.elapsed().as_secs_f32(), out.join("classifier.safetensors").display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_fast_ball;
+    use glam::Vec3;
+
+    #[test]
+    fn the_first_fast_ball_is_the_frame_before_the_jump() {
+        let step = |m: f32| Some(Vec3::new(m, 0.11, 0.0));
+        // 0.1 m a frame (3 m/s at 30 fps), then 0.5 m (15 m/s), then free.
+        let balls = [step(0.0), step(0.1), step(0.2), step(0.7), None, step(2.0)];
+        assert_eq!(first_fast_ball(&balls, 8.0), Some(2));
+        assert_eq!(first_fast_ball(&balls, 20.0), None);
+        // A ball that is not there (a skill without one) never flies.
+        assert_eq!(first_fast_ball(&[None, None], 1.0), None);
+    }
 }

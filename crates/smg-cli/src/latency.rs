@@ -209,9 +209,12 @@ fn summarise(runs: &[Response]) -> String {
 /// (what each costs in quality: `smg eval`'s Table 5 rows).
 fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
     let base = PlannerOptions::default();
-    let camdm_exponent = HfteParams {
-        position: CAMDM_POSITION_EXPONENT,
-        ..base.hfte
+    let exponent = |position: f32| PlannerOptions {
+        hfte: HfteParams {
+            position,
+            ..base.hfte
+        },
+        ..base
     };
     vec![
         ("default", base),
@@ -224,17 +227,16 @@ fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
         ),
         (
             "CAMDM's position exponent 0.4",
-            PlannerOptions {
-                hfte: camdm_exponent,
-                ..base
-            },
+            exponent(CAMDM_POSITION_EXPONENT),
         ),
+        ("position exponent 3", exponent(3.0)),
+        ("position exponent 2", exponent(2.0)),
+        ("position exponent 1", exponent(1.0)),
         (
             "CAMDM's HFTE (both)",
             PlannerOptions {
                 anticipate: false,
-                hfte: camdm_exponent,
-                ..base
+                ..exponent(CAMDM_POSITION_EXPONENT)
             },
         ),
         (
