@@ -48,6 +48,16 @@ pub struct EvalArgs {
     /// HFTE's facing blend exponent for every diffusion row (default: the runtime's).
     #[arg(long)]
     pub hfte_direction: Option<f32>,
+    /// HFTE's position exponent for the committed skills (default: the runtime's, 0.4).
+    #[arg(long)]
+    pub committed_position: Option<f32>,
+    /// HFTE's facing exponent for the committed skills (default: the runtime's, 3.5).
+    #[arg(long)]
+    pub committed_direction: Option<f32>,
+    /// The skills that take the committed position exponent, comma-separated
+    /// (`none` for none; default: the runtime's, shoot and celebrate).
+    #[arg(long, value_delimiter = ',')]
+    pub committed_skills: Option<Vec<String>>,
     /// Classifier-free skill guidance scale for every diffusion row (1: off,
     /// the default; needs a motion model trained with skill dropout).
     #[arg(long)]
@@ -166,6 +176,29 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         );
         base.hfte.direction = direction;
     }
+    if let Some(position) = a.committed_position {
+        let ok = position.is_finite() && position > 0.0;
+        anyhow::ensure!(
+            ok,
+            "--committed-position {position}: must be a positive number"
+        );
+        base.hfte.committed_position = position;
+    }
+    if let Some(direction) = a.committed_direction {
+        let ok = direction.is_finite() && direction > 0.0;
+        anyhow::ensure!(
+            ok,
+            "--committed-direction {direction}: must be a positive number"
+        );
+        base.hfte.committed_direction = direction;
+    }
+    if let Some(names) = &a.committed_skills {
+        base.hfte.committed = [false; 6];
+        for name in names.iter().filter(|n| n.as_str() != "none") {
+            let skill: Skill = name.parse().context("--committed-skills")?;
+            base.hfte.committed[skill.index()] = true;
+        }
+    }
     if let Some(scale) = a.skill_guidance {
         let ok = scale.is_finite() && (0.0..=10.0).contains(&scale);
         anyhow::ensure!(ok, "--skill-guidance {scale}: must be in [0, 10]");
@@ -248,7 +281,9 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         &Method::TeacherForced(&base_planner),
     );
     // What the classifier calls each window, and Tables 1 and 2: in both reports.
-    let confusion = [&gt, &ours, &teacher].map(confusion_table).join("\n");
+    let confusion = [&gt, &ours, &wo_tgm, &wo_cgm, &teacher]
+        .map(confusion_table)
+        .join("\n");
     let t1 = table(&[gt, ours.clone(), mm_row]);
     let t2 = table(&[ours.clone(), wo_tgm, wo_cgm, teacher]);
     if a.main_only {
@@ -301,6 +336,8 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let mut divided_ball = base;
     divided_ball.settle_ball = false;
     camdm_hfte.hfte.position = smg_runtime::hfte::CAMDM_POSITION_EXPONENT;
+    let mut uncommitted = base;
+    uncommitted.hfte.committed = [false; 6];
     camdm_facing.hfte.direction = smg_runtime::hfte::CAMDM_DIRECTION_EXPONENT;
     no_continuity.continuity = false;
     let (mut no_strike, mut no_lock, mut no_radius) = (rules, rules, rules);
@@ -313,8 +350,13 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     no_radius.acquire_radius_m = f32::INFINITY;
     for (name, o, r) in [
         (
-            "CAMDM's HFTE position exponent (0.4: the TGM's path until late in the plan)",
+            "CAMDM's HFTE position exponent for every skill (0.4: the TGM's path until late in the plan)",
             camdm_hfte,
+            rules,
+        ),
+        (
+            "w/o committed skills (shoot and celebrate at the steering exponent too)",
+            uncommitted,
             rules,
         ),
         (

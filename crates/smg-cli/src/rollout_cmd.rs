@@ -57,6 +57,10 @@ pub struct RolloutArgs {
     /// Backend: flex (CPU).
     #[arg(long, default_value = "flex")]
     pub backend: String,
+    /// The shoot-strike rule's foot speed, m/s (`inf`: no strike rule, a shot
+    /// is the model's own; default: the runtime's).
+    #[arg(long)]
+    pub strike_foot_speed: Option<f32>,
     /// Foot locking (planted feet held by leg IK).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub foot_lock: bool,
@@ -127,6 +131,13 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     rules.foot_lock.enabled = a.foot_lock;
+    if let Some(speed) = a.strike_foot_speed {
+        anyhow::ensure!(
+            speed > 0.0,
+            "--strike-foot-speed {speed}: must be a positive speed in m/s or inf"
+        );
+        rules.shot.foot_speed_mps = speed;
+    }
     let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), rules);
     let frames = (a.seconds * smg_core::FPS).round() as usize;
     let mut played = Vec::with_capacity(frames);

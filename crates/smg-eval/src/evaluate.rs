@@ -20,6 +20,9 @@ pub struct Row {
     pub name: String,
     /// FID on classifier features, per skill, divided by the dimension, averaged over skills.
     pub fid: f64,
+    /// The per-skill FIDs behind [`Row::fid`], in [`Skill::ALL`] order (NaN
+    /// for a skill with too few windows or no reference).
+    pub fid_by_skill: [f64; Skill::COUNT],
     /// Foot sliding (toe displacement per contact frame / root displacement per frame).
     pub foot_sliding: f32,
     /// Toe slide, cm per contact frame.
@@ -172,9 +175,14 @@ pub fn evaluate(
         }
     }
     let mut fids = Vec::new();
+    let mut fid_by_skill = [f64::NAN; Skill::COUNT];
     for (skill, f) in &feats {
         if let (Some(g), Some(r)) = (Gaussian::fit(f), reference.get(skill)) {
-            fids.push(frechet_distance(&g, r));
+            let d = frechet_distance(&g, r);
+            fids.push(d);
+            if let Some(slot) = fid_by_skill.get_mut(*skill) {
+                *slot = d;
+            }
         }
     }
     let mut confusion = [[0u32; Skill::COUNT]; Skill::COUNT];
@@ -194,6 +202,7 @@ pub fn evaluate(
         } else {
             fids.iter().sum::<f64>() / fids.len() as f64
         },
+        fid_by_skill,
         foot_sliding: mean(&fs),
         toe_slide_cm: mean(&toe),
         acceleration: mean(&acc),
@@ -233,19 +242,26 @@ pub fn table(rows: &[Row]) -> String {
 }
 
 /// Markdown table of a row's skill confusion: windows per true skill
-/// (rows) and the skill the classifier gave them (columns).
+/// (rows) and the skill the classifier gave them (columns), with each true
+/// skill's FID (what [`Row::fid`] averages) in the last column.
 pub fn confusion_table(row: &Row) -> String {
     let names: Vec<&str> = Skill::ALL.iter().map(|s| s.name()).collect();
     let mut s = format!(
-        "| {} (true ↓, classified →) | {} |\n|---|",
+        "| {} (true ↓, classified →) | {} | FID of the skill |\n|---|",
         row.name,
         names.join(" | ")
     );
-    s += &"---|".repeat(names.len());
+    s += &"---|".repeat(names.len() + 1);
     s.push('\n');
     for (k, name) in names.iter().enumerate() {
         let cells: Vec<String> = row.confusion[k].iter().map(|n| n.to_string()).collect();
-        s += &format!("| {name} | {} |\n", cells.join(" | "));
+        let fid = row.fid_by_skill[k];
+        let fid = if fid.is_finite() {
+            format!("{fid:.3}")
+        } else {
+            "–".into()
+        };
+        s += &format!("| {name} | {} | {fid} |\n", cells.join(" | "));
     }
     s
 }

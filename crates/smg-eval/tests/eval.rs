@@ -98,6 +98,7 @@ fn motion_matching_is_deterministic_and_follows_the_request() {
         future_velocity: Vec::new(),
         seed: 0,
         first_frame: 0,
+        shot_in_flight: false,
     };
     let a = mm.plan(&req).expect("a match");
     let b = mm.plan(&req).expect("a match");

@@ -520,6 +520,7 @@ impl Controller {
             },
             seed,
             first_frame: self.frame,
+            shot_in_flight: self.shot_flight_s > 0.0,
         }
     }
 

@@ -9,7 +9,7 @@ use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use smg_core::rotation::wrap_angle;
 use smg_core::trajectory::TrajSample;
-use smg_core::FPS;
+use smg_core::{Skill, FPS};
 
 /// CAMDM's position blend exponent (its runtime's 0.4: the synthetic path
 /// takes over only near the plan's end).
@@ -40,6 +40,67 @@ pub struct HfteParams {
     /// Target speed below which the path is pulled to the idle point, m/s. Default 0.1.
     #[serde(alias = "idle_speed")]
     pub idle_speed_mps: f32,
+    /// Position exponent for the skills a player commits to rather than
+    /// steers ([`HfteParams::committed`]): their path is the trajectory
+    /// model's, skill-shaped (the run-up's slowing to the plant, a
+    /// celebration's path), until late in the plan. Default 0.4, CAMDM's:
+    /// with it the rolled-out shoot windows are called a shot 6 times of 12
+    /// against 2 at the steering exponent (docs/results.md, "Committed skills").
+    #[serde(default = "default_committed_position")]
+    pub committed_position: f32,
+    /// Facing exponent for the committed skills. Default 3.5, the same as
+    /// [`HfteParams::direction`].
+    #[serde(default = "default_committed_direction")]
+    pub committed_direction: f32,
+    /// Which skills take [`HfteParams::committed_position`], by
+    /// [`Skill::index`]. Default: shoot and celebrate.
+    #[serde(default = "default_committed")]
+    pub committed: [bool; 6],
+}
+
+// The committed flags' length is a literal: a named constant there trips
+// rustc 1.95's MIR checks in closures of other crates (an internal error).
+const _: () = assert!(Skill::COUNT == 6);
+
+fn default_committed_position() -> f32 {
+    CAMDM_POSITION_EXPONENT
+}
+
+fn default_committed_direction() -> f32 {
+    3.5
+}
+
+fn default_committed() -> [bool; 6] {
+    let mut c = [false; 6];
+    for s in [Skill::Shoot, Skill::Celebrate] {
+        c[s.index()] = true;
+    }
+    c
+}
+
+impl HfteParams {
+    /// The parameters a plan of `skill` blends with: the committed skills'
+    /// exponents for those, [`HfteParams::position`] and
+    /// [`HfteParams::direction`] for the rest.
+    pub fn for_skill(&self, skill: Skill) -> HfteParams {
+        self.for_request(skill, false)
+    }
+
+    /// [`HfteParams::for_skill`], where a shot struck and still in flight
+    /// (`shot_in_flight`) ends the shoot skill's commitment: the player has
+    /// kicked and steers again.
+    pub fn for_request(&self, skill: Skill, shot_in_flight: bool) -> HfteParams {
+        let flagged = self.committed.get(skill.index()).copied().unwrap_or(false);
+        let committed = flagged && !(skill == Skill::Shoot && shot_in_flight);
+        match committed {
+            true => HfteParams {
+                position: self.committed_position,
+                direction: self.committed_direction,
+                ..*self
+            },
+            false => *self,
+        }
+    }
 }
 
 impl Default for HfteParams {
@@ -49,6 +110,9 @@ impl Default for HfteParams {
             direction: 3.5,
             idle: 1.6,
             idle_speed_mps: 0.1,
+            committed_position: default_committed_position(),
+            committed_direction: default_committed_direction(),
+            committed: default_committed(),
         }
     }
 }
@@ -200,6 +264,37 @@ mod tests {
                 yaw: i as f32 * 0.01,
             })
             .collect()
+    }
+
+    #[test]
+    fn committed_skills_keep_the_trajectory_models_path_longer() {
+        let p = curve();
+        let v = Vec2::new(3.0, 0.0);
+        let params = HfteParams::default();
+        let steer = params.for_skill(Skill::Dribble);
+        let shot = params.for_skill(Skill::Shoot);
+        assert_eq!(steer.position, params.position);
+        assert_eq!(shot.position, params.committed_position);
+        assert_eq!(shot.direction, params.committed_direction);
+        // A third of the way in, the shot's path is still nearer the prediction.
+        let (a, b) = (blend(&p, &[v], &steer), blend(&p, &[v], &shot));
+        let off = |s: &[TrajSample]| (s[15].position - p[15].position).length();
+        assert!(off(&b) < 0.5 * off(&a), "{} vs {}", off(&b), off(&a));
+        // No skill committed: every skill steers.
+        let none = HfteParams {
+            committed: [false; 6],
+            ..params
+        };
+        assert_eq!(none.for_skill(Skill::Shoot).position, params.position);
+        // Once the shot is away, the shoot skill steers again; a celebration does not.
+        assert_eq!(
+            params.for_request(Skill::Shoot, true).position,
+            params.position
+        );
+        assert_eq!(
+            params.for_request(Skill::Celebrate, true).position,
+            params.committed_position
+        );
     }
 
     #[test]

@@ -132,6 +132,9 @@ pub struct PlanRequest {
     pub seed: u64,
     /// Index of the frame the plan starts at (the one after the last past frame).
     pub first_frame: u64,
+    /// A shot has been struck and is still in flight: the shoot skill's
+    /// action is done, so its path steers again ([`HfteParams::for_request`]).
+    pub shot_in_flight: bool,
 }
 
 impl PlanRequest {
@@ -154,6 +157,7 @@ impl PlanRequest {
             future_velocity: Vec::new(),
             seed,
             first_frame: 0,
+            shot_in_flight: false,
         })
     }
 }
@@ -419,7 +423,7 @@ impl Planner {
             .collect();
         timings.tgm_ms = ms(t1);
         let t2 = Instant::now();
-        let hfte = &self.options.hfte;
+        let hfte = &self.options.hfte.for_request(req.skill, req.shot_in_flight);
         let trajectory = match (self.options.use_tgm, self.options.continuity) {
             (false, _) => straight_line(&velocities, FUTURE_FRAMES),
             (true, false) => blend(&predicted, &velocities, hfte),
