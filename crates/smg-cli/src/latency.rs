@@ -229,6 +229,8 @@ fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
             "CAMDM's position exponent 0.4",
             exponent(CAMDM_POSITION_EXPONENT),
         ),
+        ("position exponent 8", exponent(8.0)),
+        ("position exponent 6", exponent(6.0)),
         ("position exponent 3", exponent(3.0)),
         ("position exponent 2", exponent(2.0)),
         ("position exponent 1", exponent(1.0)),
