@@ -97,6 +97,10 @@ pub struct EvalArgs {
     /// (comma-separated names, e.g. `shoot,celebrate`).
     #[arg(long, value_delimiter = ',')]
     pub detail: Vec<String>,
+    /// Weights folder with a T = 16 motion model (and the TGM it pairs
+    /// with) for Table 3's 16-step row; without it the row is not run.
+    #[arg(long)]
+    pub t16_weights: Option<PathBuf>,
 }
 
 /// Table 5's row without the shoot-strike rule.
@@ -317,6 +321,21 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         steps_rows.push(row(&name, o)?);
     }
     steps_rows.push(renamed("8 steps (the trained schedule)"));
+    let t16_note = match &a.t16_weights {
+        Some(dir) => {
+            let p16 = crate::rollout_cmd::load_planner(dir, &device, base)?;
+            anyhow::ensure!(
+                p16.trained_steps() == 16,
+                "--t16-weights {}: its motion model has T = {}, not 16",
+                dir.display(),
+                p16.trained_steps()
+            );
+            let name = format!("16 steps (a T = 16 model, {})", dir.display());
+            steps_rows.push(timed(&name, &Method::Diffusion(&p16, rules)));
+            format!("The 16-step row is the motion model in `{}` (its manifest says how it was made).", dir.display())
+        }
+        None => "16 steps: not run — it needs a model trained with T = 16 (`configs/mdm_t16.json`; `--t16-weights DIR`); the shipped model has T = 8 and fewer steps are respaced from it.".into(),
+    };
     let mut sched_rows = Vec::new();
     for s in ["start1", "end1", "start2", "end2", "start1+end1"] {
         let mut o = base;
@@ -404,7 +423,7 @@ Foot sliding is CAMDM's ratio (toe slide per contact frame / root motion per fra
 ## Table 2: ablations\n\n{t2}\n\
 The teacher-forcing row is a diagnostic, not a method: the planner gets the clip's own last ten frames at every replan and its plan plays 15 frames, so it separates what the model gets wrong from what the autoregressive rollout adds (its acceleration and trajectory error count the jumps back to the data at each replan).\n\n\
 ### What the classifier calls each window\n\n{confusion}\n\
-## Table 3: denoising steps\n\n{t3}\n16 steps: not run — it needs a model trained with T = 16 (`configs/mdm.json` with `\"steps\": 16`, ≈ 40 min of CPU training); the shipped model has T = 8 and fewer steps are respaced from it.\n\n\
+## Table 3: denoising steps\n\n{t3}\n{t16_note}\n\n\
 ## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n\
 ## Table 5: runtime rules, each switched off on its own\n\n\
 The controller releases the model's ball beyond {release} m from the root, corrects the TGM's first sample towards the past, strikes the ball in the shoot skill when a fast foot meets it, and lets the model take the ball only within {acquire} m of it; it no longer keeps the model's ball on the ground, so that row switches the rule on (docs/runtime.md). The ball-height column is the median height of the ball within 1 m of the pelvis.\n\n{t5}\n\
@@ -512,25 +531,30 @@ fn detail_lines(
 
 fn steps_svg(rows: &[Row]) -> String {
     let (w, h, pad) = (520.0f32, 260.0f32, 46.0f32);
-    let steps = [2.0f32, 4.0, 8.0];
+    // 2, 4 and 8 steps, and 16 when Table 3 has a T = 16 row.
+    let steps: Vec<f32> = [2.0f32, 4.0, 8.0, 16.0]
+        .into_iter()
+        .take(rows.len().max(2))
+        .collect();
+    let span = steps.last().map_or(2.0, |m| m.log2() - 1.0).max(1.0);
     let fid: Vec<f32> = rows.iter().map(|r| r.fid as f32).collect();
     let ms: Vec<f32> = rows
         .iter()
         .map(|r| r.ms_per_replan.unwrap_or(0.0) as f32)
         .collect();
     let series = [("FID", "#2a5bd7", fid), ("ms / replan", "#e07b00", ms)];
-    let x_of = |x: f32| pad + (x.log2() - 1.0) / 2.0 * (w - 2.0 * pad);
+    let x_of = |x: f32| pad + (x.log2() - 1.0) / span * (w - 2.0 * pad);
     let mut s = format!("<svg xmlns='http://www.w3.org/2000/svg' width='{w}' height='{h}' font-family='sans-serif' font-size='12'><rect width='100%' height='100%' fill='white'/><text x='{pad}' y='18'>metric vs denoising steps (each curve scaled to its maximum)</text>");
     for (k, (name, colour, v)) in series.iter().enumerate() {
         let max = v.iter().copied().fold(1e-6f32, f32::max);
         let pts: Vec<String> = v
             .iter()
-            .zip(steps)
-            .map(|(y, x)| format!("{:.1},{:.1}", x_of(x), h - pad - y / max * (h - 2.0 * pad)))
+            .zip(&steps)
+            .map(|(y, &x)| format!("{:.1},{:.1}", x_of(x), h - pad - y / max * (h - 2.0 * pad)))
             .collect();
         s += &format!("<polyline fill='none' stroke='{colour}' stroke-width='2' points='{}'/><text x='{}' y='{}' fill='{colour}'>{name} (max {max:.2})</text>", pts.join(" "), w - 190.0, 40.0 + k as f32 * 16.0);
     }
-    for x in steps {
+    for &x in &steps {
         let (text_x, text_y) = (x_of(x) - 4.0, h - pad + 18.0);
         s += &format!("<text x='{text_x:.1}' y='{text_y}'>{x}</text>");
     }
