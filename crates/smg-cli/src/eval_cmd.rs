@@ -97,8 +97,9 @@ pub struct EvalArgs {
     /// (comma-separated names, e.g. `shoot,celebrate`).
     #[arg(long, value_delimiter = ',')]
     pub detail: Vec<String>,
-    /// Weights folder with a T = 16 motion model (and the TGM it pairs
-    /// with) for Table 3's 16-step row; without it the row is not run.
+    /// Folder with a T = 16 motion model (`mdm.safetensors` and its
+    /// manifest; the TGM from it too if it has one, else from `--weights`)
+    /// for Table 3's 16-step row, e.g. `weights/t16`; without it the row is not run.
     #[arg(long)]
     pub t16_weights: Option<PathBuf>,
 }
@@ -323,15 +324,15 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     steps_rows.push(renamed("8 steps (the trained schedule)"));
     let t16_note = match &a.t16_weights {
         Some(dir) => {
-            let p16 = crate::rollout_cmd::load_planner(dir, &device, base)?;
+            let p16 = load_t16_planner(dir, &a.weights, &device, base)?;
             anyhow::ensure!(
                 p16.trained_steps() == 16,
                 "--t16-weights {}: its motion model has T = {}, not 16",
                 dir.display(),
                 p16.trained_steps()
             );
-            let name = format!("16 steps (a T = 16 model, {})", dir.display());
-            steps_rows.push(timed(&name, &Method::Diffusion(&p16, rules)));
+            let name = "16 steps (a T = 16 motion model, --t16-weights)";
+            steps_rows.push(timed(name, &Method::Diffusion(&p16, rules)));
             format!("The 16-step row is the motion model in `{}` (its manifest says how it was made).", dir.display())
         }
         None => "16 steps: not run — it needs a model trained with T = 16 (`configs/mdm_t16.json`; `--t16-weights DIR`); the shipped model has T = 8 and fewer steps are respaced from it.".into(),
@@ -450,6 +451,39 @@ Without the strike rule a shot is the model's own; what the classifier calls eac
         std::fs::write(&svg_path, svg).with_context(|| svg_path.display().to_string())?;
     }
     Ok(())
+}
+
+/// The planner of Table 3's 16-step row: the motion model in `dir`, the
+/// trajectory model from `dir` if it has one, else from `weights`.
+fn load_t16_planner(
+    dir: &Path,
+    weights: &Path,
+    device: &Device,
+    options: PlannerOptions,
+) -> anyhow::Result<smg_runtime::Planner> {
+    let tgm_dir = match dir.join("tgm.safetensors").exists() {
+        true => dir,
+        false => weights,
+    };
+    let read = |d: &Path, name: &str| {
+        std::fs::read(d.join(name)).with_context(|| d.join(name).display().to_string())
+    };
+    let (tgm, mdm) = (
+        read(tgm_dir, "tgm.safetensors")?,
+        read(dir, "mdm.safetensors")?,
+    );
+    let sha = (
+        crate::rollout_cmd::manifest_sha(tgm_dir, "tgm"),
+        crate::rollout_cmd::manifest_sha(dir, "mdm"),
+    );
+    let planner = smg_runtime::Planner::from_bytes(
+        &tgm,
+        &mdm,
+        (sha.0.as_deref(), sha.1.as_deref()),
+        device,
+        options,
+    )?;
+    Ok(planner)
 }
 
 /// First frame at which the ball moves faster than `speed_mps`.
