@@ -121,6 +121,43 @@ fn pick_clips(ds: &Dataset, n: usize, frames: usize) -> Vec<&Clip> {
         .collect()
 }
 
+/// Reference statistics: classifier features of training windows per skill
+/// (every second training clip, every eighth with `quick`), and how many windows.
+fn reference_stats(
+    ds: &Dataset,
+    classifier: &smg_eval::classifier::SkillClassifier,
+    device: &Device,
+    quick: bool,
+) -> (Reference, usize) {
+    let mut feats = BTreeMap::new();
+    let mut labels = Vec::new();
+    for (c, clip) in ds.clips.iter().enumerate() {
+        if ds.split[c] != Split::Train || clip.len() < 60 || c % if quick { 8 } else { 2 } != 0 {
+            continue;
+        }
+        window_features(
+            classifier,
+            &smg_eval::runner::ground_truth(clip, clip.len() - PAST_FRAMES),
+            clip.skill,
+            device,
+            &mut feats,
+            &mut labels,
+        );
+    }
+    let reference = feats
+        .iter()
+        .filter_map(|(k, f)| Gaussian::fit(f).map(|g| (*k, g)))
+        .collect();
+    (reference, labels.len())
+}
+
+/// A positive, finite HFTE exponent from `flag`.
+fn exponent(flag: &str, value: f32) -> anyhow::Result<f32> {
+    let ok = value.is_finite() && value > 0.0;
+    anyhow::ensure!(ok, "{flag} {value}: must be a positive number");
+    Ok(value)
+}
+
 /// Runs the evaluation and writes the Markdown.
 pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let t0 = Instant::now();
@@ -140,62 +177,19 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         let needed = PAST_FRAMES + frames;
         anyhow::bail!("the held-out split has no clip of {needed} frames");
     }
-    // Reference statistics: classifier features of training windows per skill.
-    let mut feats = BTreeMap::new();
-    let mut labels = Vec::new();
-    for (c, clip) in ds.clips.iter().enumerate() {
-        if ds.split[c] != Split::Train || clip.len() < 60 || c % if a.quick { 8 } else { 2 } != 0 {
-            continue;
-        }
-        window_features(
-            &classifier,
-            &smg_eval::runner::ground_truth(clip, clip.len() - PAST_FRAMES),
-            clip.skill,
-            &device,
-            &mut feats,
-            &mut labels,
-        );
-    }
-    let reference: Reference = feats
-        .iter()
-        .filter_map(|(k, f)| Gaussian::fit(f).map(|g| (*k, g)))
-        .collect();
-    eprintln!(
-        "reference: {} training windows; {} held-out clips × {seconds} s × {seeds} seeds",
-        labels.len(),
-        clips.len()
-    );
-
     let planner = |o: PlannerOptions| crate::rollout_cmd::load_planner(&a.weights, &device, o);
     let mut base = PlannerOptions::default();
-    if let Some(position) = a.hfte_position {
-        let ok = position.is_finite() && position > 0.0;
-        anyhow::ensure!(ok, "--hfte-position {position}: must be a positive number");
-        base.hfte.position = position;
+    if let Some(p) = a.hfte_position {
+        base.hfte.position = exponent("--hfte-position", p)?;
     }
-    if let Some(direction) = a.hfte_direction {
-        let ok = direction.is_finite() && direction > 0.0;
-        anyhow::ensure!(
-            ok,
-            "--hfte-direction {direction}: must be a positive number"
-        );
-        base.hfte.direction = direction;
+    if let Some(d) = a.hfte_direction {
+        base.hfte.direction = exponent("--hfte-direction", d)?;
     }
-    if let Some(position) = a.committed_position {
-        let ok = position.is_finite() && position > 0.0;
-        anyhow::ensure!(
-            ok,
-            "--committed-position {position}: must be a positive number"
-        );
-        base.hfte.committed_position = position;
+    if let Some(p) = a.committed_position {
+        base.hfte.committed_position = exponent("--committed-position", p)?;
     }
-    if let Some(direction) = a.committed_direction {
-        let ok = direction.is_finite() && direction > 0.0;
-        anyhow::ensure!(
-            ok,
-            "--committed-direction {direction}: must be a positive number"
-        );
-        base.hfte.committed_direction = direction;
+    if let Some(d) = a.committed_direction {
+        base.hfte.committed_direction = exponent("--committed-direction", d)?;
     }
     if let Some(names) = &a.committed_skills {
         base.hfte.committed = [false; 6];
@@ -223,10 +217,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     without_tgm.use_tgm = false;
     let mut rules = ControllerOptions::default();
     if let Some(speed) = a.strike_foot_speed {
-        if speed.is_nan() || speed <= 0.0 {
-            anyhow::bail!("--strike-foot-speed {speed}: must be a positive speed in m/s or inf");
-        }
-        rules.shot.foot_speed_mps = speed;
+        rules.shot.foot_speed_mps = crate::rollout_cmd::strike_foot_speed(speed)?;
     }
     rules.foot_lock.enabled = a.foot_lock.unwrap_or(rules.foot_lock.enabled);
     rules.ball_on_ground = a.ball_on_ground.unwrap_or(rules.ball_on_ground);
@@ -237,22 +228,6 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         );
         rules.release_radius_m = r;
     }
-    let eval = |name: &str, m: Option<&Method>, n: usize| {
-        evaluate(name, m, &clips, frames, n, &classifier, &reference, &device)
-    };
-    // One evaluated row of a method, timed on stderr.
-    let timed = |name: &str, method: &Method| -> Row {
-        let t = Instant::now();
-        let r = eval(name, Some(method), seeds);
-        eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
-        r
-    };
-    let row_with =
-        |name: &str, o: PlannerOptions, rules: ControllerOptions| -> anyhow::Result<Row> {
-            Ok(timed(name, &Method::Diffusion(&planner(o)?, rules)))
-        };
-    let row = |name: &str, o: PlannerOptions| row_with(name, o, rules);
-    let gt = eval("ground truth (held-out)", None, 1);
     // The base planner serves our row and the teacher-forcing diagnostic.
     let base_planner = planner(base)?;
     let base_method = Method::Diffusion(&base_planner, rules);
@@ -274,6 +249,27 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         );
         return Ok(());
     }
+    let (reference, reference_windows) = reference_stats(&ds, &classifier, &device, a.quick);
+    eprintln!(
+        "reference: {reference_windows} training windows; {} held-out clips × {seconds} s × {seeds} seeds",
+        clips.len()
+    );
+    let eval = |name: &str, m: Option<&Method>, n: usize| {
+        evaluate(name, m, &clips, frames, n, &classifier, &reference, &device)
+    };
+    // One evaluated row of a method, timed on stderr.
+    let timed = |name: &str, method: &Method| -> Row {
+        let t = Instant::now();
+        let r = eval(name, Some(method), seeds);
+        eprintln!("  {name}: {:.0} s", t.elapsed().as_secs_f32());
+        r
+    };
+    let row_with =
+        |name: &str, o: PlannerOptions, rules: ControllerOptions| -> anyhow::Result<Row> {
+            Ok(timed(name, &Method::Diffusion(&planner(o)?, rules)))
+        };
+    let row = |name: &str, o: PlannerOptions| row_with(name, o, rules);
+    let gt = eval("ground truth (held-out)", None, 1);
     let ours = timed("SMGDiff (ours: TGM + MDM, end2 guidance)", &base_method);
     let mm = MotionMatcher::new(ds.clips_in(Split::Train).cloned().collect());
     eprintln!("  motion matching over {} frames", mm.len());
@@ -324,7 +320,12 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     steps_rows.push(renamed("8 steps (the trained schedule)"));
     let t16_note = match &a.t16_weights {
         Some(dir) => {
-            let p16 = load_t16_planner(dir, &a.weights, &device, base)?;
+            // The TGM from the folder if it has one, else the shipped one.
+            let tgm_dir = match dir.join("tgm.safetensors").exists() {
+                true => dir,
+                false => &a.weights,
+            };
+            let p16 = crate::rollout_cmd::load_planner_from(tgm_dir, dir, &device, base)?;
             anyhow::ensure!(
                 p16.trained_steps() == 16,
                 "--t16-weights {}: its motion model has T = {}, not 16",
@@ -453,39 +454,6 @@ Without the strike rule a shot is the model's own; what the classifier calls eac
     Ok(())
 }
 
-/// The planner of Table 3's 16-step row: the motion model in `dir`, the
-/// trajectory model from `dir` if it has one, else from `weights`.
-fn load_t16_planner(
-    dir: &Path,
-    weights: &Path,
-    device: &Device,
-    options: PlannerOptions,
-) -> anyhow::Result<smg_runtime::Planner> {
-    let tgm_dir = match dir.join("tgm.safetensors").exists() {
-        true => dir,
-        false => weights,
-    };
-    let read = |d: &Path, name: &str| {
-        std::fs::read(d.join(name)).with_context(|| d.join(name).display().to_string())
-    };
-    let (tgm, mdm) = (
-        read(tgm_dir, "tgm.safetensors")?,
-        read(dir, "mdm.safetensors")?,
-    );
-    let sha = (
-        crate::rollout_cmd::manifest_sha(tgm_dir, "tgm"),
-        crate::rollout_cmd::manifest_sha(dir, "mdm"),
-    );
-    let planner = smg_runtime::Planner::from_bytes(
-        &tgm,
-        &mdm,
-        (sha.0.as_deref(), sha.1.as_deref()),
-        device,
-        options,
-    )?;
-    Ok(planner)
-}
-
 /// First frame at which the ball moves faster than `speed_mps`.
 fn first_fast_ball(balls: &[Option<glam::Vec3>], speed_mps: f32) -> Option<usize> {
     balls.windows(2).position(|w| match (w[0], w[1]) {
@@ -511,8 +479,8 @@ fn detail_lines(
         labels
             .iter()
             .map(|(_, l)| {
-                let best = l.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1));
-                best.and_then(|(k, _)| Skill::from_index(k))
+                smg_eval::evaluate::classified(l)
+                    .and_then(Skill::from_index)
                     .map_or("?", Skill::name)
             })
             .collect::<Vec<_>>()

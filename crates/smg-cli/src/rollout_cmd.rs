@@ -79,13 +79,35 @@ pub fn load_planner(
     device: &burn::tensor::Device,
     options: PlannerOptions,
 ) -> anyhow::Result<Planner> {
-    let read = |name: &str| {
-        std::fs::read(weights.join(name)).with_context(|| weights.join(name).display().to_string())
+    load_planner_from(weights, weights, device, options)
+}
+
+/// [`load_planner`] with the trajectory model (and its manifest) from
+/// `tgm_dir` and the motion model from `mdm_dir`.
+pub fn load_planner_from(
+    tgm_dir: &Path,
+    mdm_dir: &Path,
+    device: &burn::tensor::Device,
+    options: PlannerOptions,
+) -> anyhow::Result<Planner> {
+    let read = |dir: &Path, name: &str| {
+        std::fs::read(dir.join(name)).with_context(|| dir.join(name).display().to_string())
     };
-    let (tgm, mdm) = (read("tgm.safetensors")?, read("mdm.safetensors")?);
-    let (ts, ms) = (manifest_sha(weights, "tgm"), manifest_sha(weights, "mdm"));
+    let tgm = read(tgm_dir, "tgm.safetensors")?;
+    let mdm = read(mdm_dir, "mdm.safetensors")?;
+    let (ts, ms) = (manifest_sha(tgm_dir, "tgm"), manifest_sha(mdm_dir, "mdm"));
     let sha = (ts.as_deref(), ms.as_deref());
     Ok(Planner::from_bytes(&tgm, &mdm, sha, device, options)?)
+}
+
+/// The shoot-strike rule's foot speed from `--strike-foot-speed`: positive,
+/// m/s, or infinite (no strike rule).
+pub fn strike_foot_speed(speed: f32) -> anyhow::Result<f32> {
+    anyhow::ensure!(
+        speed > 0.0,
+        "--strike-foot-speed {speed}: must be a positive speed in m/s or inf"
+    );
+    Ok(speed)
 }
 
 /// Parses an input script, naming the file in any error.
@@ -132,11 +154,7 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
     };
     rules.foot_lock.enabled = a.foot_lock;
     if let Some(speed) = a.strike_foot_speed {
-        anyhow::ensure!(
-            speed > 0.0,
-            "--strike-foot-speed {speed}: must be a positive speed in m/s or inf"
-        );
-        rules.shot.foot_speed_mps = speed;
+        rules.shot.foot_speed_mps = strike_foot_speed(speed)?;
     }
     let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), rules);
     let frames = (a.seconds * smg_core::FPS).round() as usize;

@@ -114,6 +114,12 @@ fn mean(v: &[f32]) -> f32 {
     }
 }
 
+/// The skill index a window's logits call it (the largest), if any.
+pub fn classified(logits: &[f32]) -> Option<usize> {
+    let best = logits.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1));
+    best.map(|(k, _)| k)
+}
+
 /// Evaluates one method (or the ground truth with `method == None`).
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
@@ -187,8 +193,7 @@ pub fn evaluate(
     }
     let mut confusion = [[0u32; Skill::COUNT]; Skill::COUNT];
     for (s, l) in &labels {
-        let guess = l.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1));
-        if let (Some(row), Some((g, _))) = (confusion.get_mut(*s), guess) {
+        if let (Some(row), Some(g)) = (confusion.get_mut(*s), classified(l)) {
             row[g] += 1;
         }
     }

@@ -81,14 +81,9 @@ fn default_committed() -> [bool; 6] {
 impl HfteParams {
     /// The parameters a plan of `skill` blends with: the committed skills'
     /// exponents for those, [`HfteParams::position`] and
-    /// [`HfteParams::direction`] for the rest.
-    pub fn for_skill(&self, skill: Skill) -> HfteParams {
-        self.for_request(skill, false)
-    }
-
-    /// [`HfteParams::for_skill`], where a shot struck and still in flight
-    /// (`shot_in_flight`) ends the shoot skill's commitment: the player has
-    /// kicked and steers again.
+    /// [`HfteParams::direction`] for the rest; a shot struck and still in
+    /// flight (`shot_in_flight`) ends the shoot skill's commitment (the player
+    /// has kicked and steers again).
     pub fn for_request(&self, skill: Skill, shot_in_flight: bool) -> HfteParams {
         let flagged = self.committed.get(skill.index()).copied().unwrap_or(false);
         let committed = flagged && !(skill == Skill::Shoot && shot_in_flight);
@@ -271,8 +266,8 @@ mod tests {
         let p = curve();
         let v = Vec2::new(3.0, 0.0);
         let params = HfteParams::default();
-        let steer = params.for_skill(Skill::Dribble);
-        let shot = params.for_skill(Skill::Shoot);
+        let steer = params.for_request(Skill::Dribble, false);
+        let shot = params.for_request(Skill::Shoot, false);
         assert_eq!(steer.position, params.position);
         assert_eq!(shot.position, params.committed_position);
         assert_eq!(shot.direction, params.committed_direction);
@@ -285,7 +280,10 @@ mod tests {
             committed: [false; 6],
             ..params
         };
-        assert_eq!(none.for_skill(Skill::Shoot).position, params.position);
+        assert_eq!(
+            none.for_request(Skill::Shoot, false).position,
+            params.position
+        );
         // Once the shot is away, the shoot skill steers again; a celebration does not.
         assert_eq!(
             params.for_request(Skill::Shoot, true).position,
