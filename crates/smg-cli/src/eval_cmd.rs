@@ -58,6 +58,10 @@ pub struct EvalArgs {
     /// (`none` for none; default: the runtime's, shoot and celebrate).
     #[arg(long, value_delimiter = ',')]
     pub committed_skills: Option<Vec<String>>,
+    /// Scale of the trajectory model's starting noise for every diffusion row
+    /// (default: the runtime's, 1).
+    #[arg(long)]
+    pub tgm_noise_scale: Option<f32>,
     /// Classifier-free skill guidance scale for every diffusion row (1: off,
     /// the default; needs a motion model trained with skill dropout).
     #[arg(long)]
@@ -190,6 +194,12 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     }
     if let Some(d) = a.committed_direction {
         base.hfte.committed_direction = exponent("--committed-direction", d)?;
+    }
+    if let Some(s) = a.tgm_noise_scale {
+        if !(s.is_finite() && s >= 0.0) {
+            anyhow::bail!("--tgm-noise-scale must be a finite number ≥ 0, got {s}");
+        }
+        base.tgm_noise_scale = s;
     }
     if let Some(names) = &a.committed_skills {
         base.hfte.committed = [false; 6];

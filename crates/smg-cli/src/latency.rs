@@ -20,7 +20,7 @@ use smg_data::dataset::Split;
 use smg_eval::mm::MotionMatcher;
 use smg_eval::runner::Method;
 use smg_runtime::hfte::{HfteParams, CAMDM_POSITION_EXPONENT};
-use smg_runtime::input::{ControlInput, Direction8};
+use smg_runtime::input::{ControlInput, Direction8, Smoothing};
 use smg_runtime::{ControllerOptions, Planner, PlannerOptions, StartMotion};
 use std::path::Path;
 
@@ -94,6 +94,13 @@ const MOVEMENT_EVENTS: [Event; 5] = [
 /// the watched frames).
 type Response = (Option<usize>, Option<usize>);
 
+/// What one scenario measured: its response, and the toe slide over the
+/// watched frames (cm per contact frame, [`smg_eval::metrics::foot_sliding`]).
+struct Outcome {
+    response: Response,
+    toe_slide_cm: f32,
+}
+
 fn angle_between(a: Vec2, b: Vec2) -> f32 {
     let (a, b) = (a.normalize_or_zero(), b.normalize_or_zero());
     a.perp_dot(b).atan2(a.dot(b)).abs().to_degrees()
@@ -101,7 +108,7 @@ fn angle_between(a: Vec2, b: Vec2) -> f32 {
 
 /// Plays one scenario; `requested` measures the controller's smoothed
 /// request instead of the generated root.
-fn scenario(method: &Method, event: Event, seed: u64, requested: bool) -> Response {
+fn scenario(method: &Method, event: Event, seed: u64, requested: bool) -> Outcome {
     let mut c = method.controller(&StartMotion::standing(), seed);
     c.set_replan_on_change(true);
     let before = ControlInput {
@@ -113,6 +120,7 @@ fn scenario(method: &Method, event: Event, seed: u64, requested: bool) -> Respon
     let mut full = None;
     let mut old_heading = Direction8::Up.vector();
     let mut plan_after_change_at: Option<u64> = None;
+    let mut watched: Vec<smg_eval::metrics::Joints> = Vec::new();
     for frame in 0..LEAD_IN_FRAMES + WATCH_FRAMES {
         let after = frame >= LEAD_IN_FRAMES;
         c.set_input(if after { event.input_after() } else { before });
@@ -142,6 +150,12 @@ fn scenario(method: &Method, event: Event, seed: u64, requested: bool) -> Respon
         if !after {
             continue;
         }
+        let shift = glam::Vec3::new(played.origin.x as f32, 0.0, played.origin.y as f32);
+        let mut joints = [glam::Vec3::ZERO; smg_core::JOINT_COUNT];
+        for (out, j) in joints.iter_mut().zip(&played.joints) {
+            *out = *j + shift;
+        }
+        watched.push(joints);
         match event {
             Event::Turn(d) => {
                 if heading.length() > 0.3 {
@@ -180,7 +194,10 @@ fn scenario(method: &Method, event: Event, seed: u64, requested: bool) -> Respon
             }
         }
     }
-    (first, full)
+    Outcome {
+        response: (first, full),
+        toe_slide_cm: smg_eval::metrics::foot_sliding(&watched).1,
+    }
 }
 
 fn median(mut v: Vec<usize>) -> Option<usize> {
@@ -209,15 +226,28 @@ fn summarise(runs: &[Response]) -> String {
 /// (what each costs in quality: `smg eval`'s Table 5 rows).
 fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
     let base = PlannerOptions::default();
+    // Every plan at one exponent, the plans that answer the arrows too.
     let exponent = |position: f32| PlannerOptions {
         hfte: HfteParams {
             position,
+            input_change_position: 0.0,
+            ..base.hfte
+        },
+        ..base
+    };
+    let answer = |position: f32| PlannerOptions {
+        hfte: HfteParams {
+            input_change_position: position,
             ..base.hfte
         },
         ..base
     };
     vec![
         ("default", base),
+        ("answering plans at the steering exponent", answer(0.0)),
+        ("answering plans at 8", answer(8.0)),
+        ("answering plans at 16", answer(16.0)),
+        ("answering plans at 32", answer(32.0)),
         (
             "w/o anticipation (one target velocity)",
             PlannerOptions {
@@ -230,9 +260,6 @@ fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
             exponent(CAMDM_POSITION_EXPONENT),
         ),
         ("position exponent 8", exponent(8.0)),
-        ("position exponent 6", exponent(6.0)),
-        ("position exponent 3", exponent(3.0)),
-        ("position exponent 2", exponent(2.0)),
         ("position exponent 1", exponent(1.0)),
         (
             "CAMDM's HFTE (both)",
@@ -258,29 +285,59 @@ fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
     ]
 }
 
+/// Variants of the controller that the `--variants` table compares, each
+/// with the default planner.
+fn controller_variants() -> Vec<(&'static str, ControllerOptions)> {
+    let turning = |deg_per_s: f32| ControllerOptions {
+        smoothing: Smoothing {
+            max_turn_deg_per_s: deg_per_s,
+            ..Smoothing::default()
+        },
+        ..ControllerOptions::default()
+    };
+    vec![
+        ("smoothing turns at 200°/s", turning(200.0)),
+        ("smoothing turns at 270°/s", turning(270.0)),
+    ]
+}
+
 /// The `--variants` table: the diffusion planner's responses under each
 /// runtime variant, turns and the stop only.
 fn run_variants(planner: &mut Planner, seeds: usize) -> anyhow::Result<()> {
     let events = MOVEMENT_EVENTS;
-    let variants = planner_variants();
+    let variants: Vec<(&str, PlannerOptions, ControllerOptions)> = planner_variants()
+        .into_iter()
+        .map(|(name, p)| (name, p, ControllerOptions::default()))
+        .chain(
+            controller_variants()
+                .into_iter()
+                .map(|(name, c)| (name, PlannerOptions::default(), c)),
+        )
+        .collect();
     print!("| event |");
-    for (name, _) in &variants {
+    for (name, _, _) in &variants {
         print!(" {name} |");
     }
     println!();
     println!("|---|{}", "---|".repeat(variants.len()));
     let mut rows: Vec<Vec<String>> = events.iter().map(|e| vec![e.name()]).collect();
-    for (_, options) in &variants {
+    let mut slide_row = vec!["toe slide after the change, cm per contact frame".to_string()];
+    for (_, options, controller) in &variants {
         planner.set_options(*options)?;
+        let mut slides = Vec::new();
         for (event, row) in events.iter().zip(rows.iter_mut()) {
-            let method = Method::Diffusion(&*planner, ControllerOptions::default());
-            let runs: Vec<Response> = (0..seeds.max(1))
+            let method = Method::Diffusion(&*planner, *controller);
+            let outcomes: Vec<Outcome> = (0..seeds.max(1))
                 .map(|s| scenario(&method, *event, s as u64 + 1, false))
                 .collect();
+            slides.extend(outcomes.iter().map(|o| o.toe_slide_cm));
+            let runs: Vec<Response> = outcomes.iter().map(|o| o.response).collect();
             row.push(summarise(&runs));
         }
+        let mean = slides.iter().sum::<f32>() / slides.len().max(1) as f32;
+        slide_row.push(format!("{mean:.2}"));
     }
-    for row in rows {
+    for row in rows.into_iter().chain([slide_row]) {
         println!("| {} |", row.join(" | "));
     }
     Ok(())
@@ -311,7 +368,7 @@ pub fn run(weights: &Path, data: &Path, seeds: usize, variants: bool) -> anyhow:
     for event in events {
         let per = |g: &Method, requested: bool| -> Vec<Response> {
             (0..seeds.max(1))
-                .map(|s| scenario(g, event, s as u64 + 1, requested))
+                .map(|s| scenario(g, event, s as u64 + 1, requested).response)
                 .collect()
         };
         let diffusion = per(

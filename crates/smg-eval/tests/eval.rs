@@ -99,6 +99,7 @@ fn motion_matching_is_deterministic_and_follows_the_request() {
         seed: 0,
         first_frame: 0,
         shot_in_flight: false,
+        arrows_changed: false,
     };
     let a = mm.plan(&req).expect("a match");
     let b = mm.plan(&req).expect("a match");

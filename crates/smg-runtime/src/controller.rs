@@ -10,7 +10,7 @@
 
 use crate::foot_lock::{FootLock, FootLockOptions};
 use crate::inertialize::{BlendState, Decay3, Inertializer, BLEND_TIME_S};
-use crate::input::{ControlInput, InputState};
+use crate::input::{ControlInput, InputState, Smoothing};
 use crate::plan::{Plan, PlanRejection, PlannedFrame};
 use crate::planner::{PlanRequest, Planner, PlannerError};
 use crate::start::StartMotion;
@@ -83,6 +83,8 @@ pub struct ControllerOptions {
     pub steer: SteerOptions,
     /// Holding planted feet in place ([`crate::foot_lock`]). Default on.
     pub foot_lock: FootLockOptions,
+    /// How the arrows become the target velocity ([`Smoothing::default`]).
+    pub smoothing: Smoothing,
 }
 
 impl Default for ControllerOptions {
@@ -102,6 +104,7 @@ impl Default for ControllerOptions {
             ground_contact: true,
             steer: SteerOptions::default(),
             foot_lock: FootLockOptions::default(),
+            smoothing: Smoothing::default(),
         }
     }
 }
@@ -341,10 +344,12 @@ impl Controller {
                 rotation: last.ball_rotation,
             },
         );
+        let mut input = InputState::default();
+        input.smoothing = options.smoothing;
         Controller {
             options,
             skeleton,
-            input: InputState::default(),
+            input,
             control: ControlInput::default(),
             history,
             joints,
@@ -521,6 +526,7 @@ impl Controller {
             seed,
             first_frame: self.frame,
             shot_in_flight: self.shot_flight_s > 0.0,
+            arrows_changed: self.steer_since.is_some() && self.velocity_override.is_none(),
         }
     }
 
@@ -1008,6 +1014,7 @@ impl Controller {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::input::Direction8;
 
     fn controller() -> Controller {
         Controller::new(
@@ -1117,6 +1124,71 @@ mod tests {
             held_request, free_request,
             "the next plan sees the model's own motion either way"
         );
+    }
+
+    /// A plan of 45 frames walking along +Z from the last played pose.
+    fn walking_plan(c: &Controller) -> Plan {
+        let start = c.history.back().expect("a past").pose.clone();
+        let frames = (1..=FUTURE_FRAMES)
+            .map(|i| {
+                let mut pose = start.clone();
+                pose.root.z += i as f32 * DT;
+                PlannedFrame {
+                    pose,
+                    ball: BallEstimate::Free,
+                    ball_velocity: Vec3::ZERO,
+                    ball_rotation: Quat::IDENTITY,
+                    control_weight: 0.0,
+                }
+            })
+            .collect();
+        Plan {
+            first_frame: c.next_frame(),
+            frames,
+            trajectory: Vec::new(),
+            timings: Default::default(),
+        }
+    }
+
+    #[test]
+    fn the_first_plan_after_the_arrows_change_says_it_answers_them() {
+        let mut c = controller();
+        let up = ControlInput {
+            direction: Some(Direction8::Up),
+            skill: Skill::Dribble,
+        };
+        c.set_input(up);
+        assert!(c.preview_request().arrows_changed, "the first press");
+        let plan = walking_plan(&c);
+        c.accept(plan).expect("a plausible plan");
+        for _ in 0..5 {
+            c.advance();
+        }
+        assert!(!c.preview_request().arrows_changed, "the same arrow held");
+        // A new skill with the same arrow is not a change of the arrows.
+        c.set_input(ControlInput {
+            skill: Skill::Trick,
+            ..up
+        });
+        assert!(!c.preview_request().arrows_changed);
+        c.set_input(ControlInput {
+            direction: Some(Direction8::Right),
+            skill: Skill::Trick,
+        });
+        c.advance();
+        assert!(c.plan_request().arrows_changed, "a turn");
+        // Until a plan made after the change is taken, the request still answers it.
+        assert!(c.preview_request().arrows_changed);
+        let plan = walking_plan(&c);
+        c.accept(plan).expect("a plausible plan");
+        assert!(!c.preview_request().arrows_changed, "answered");
+        // The evaluation drives the velocity directly: never an arrows change.
+        c.set_input(ControlInput {
+            direction: None,
+            skill: Skill::Trick,
+        });
+        c.set_velocity_override(Some(Vec2::new(1.0, 0.0)));
+        assert!(!c.preview_request().arrows_changed);
     }
 
     #[test]

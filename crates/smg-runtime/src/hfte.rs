@@ -56,6 +56,14 @@ pub struct HfteParams {
     /// [`Skill::index`]. Default: shoot and celebrate.
     #[serde(default = "default_committed")]
     pub committed: [bool; 6],
+    /// Position exponent for the first plan made after the arrows change
+    /// (a turn or a stop) of a steering skill: it answers the new input, so
+    /// the path leaves the trajectory model's continuation of the past sooner
+    /// than at [`HfteParams::position`]; the plans after it blend at the
+    /// steering exponent again. Default 12 (factor 0.24 at the plan's first
+    /// frame after the start, 0.75 at its fifth): docs/runtime.md, "Answering a change of arrows".
+    #[serde(default = "default_input_change_position")]
+    pub input_change_position: f32,
 }
 
 // The committed flags' length is a literal: a named constant there trips
@@ -68,6 +76,10 @@ fn default_committed_position() -> f32 {
 
 fn default_committed_direction() -> f32 {
     3.5
+}
+
+fn default_input_change_position() -> f32 {
+    12.0
 }
 
 fn default_committed() -> [bool; 6] {
@@ -83,17 +95,29 @@ impl HfteParams {
     /// exponents for those, [`HfteParams::position`] and
     /// [`HfteParams::direction`] for the rest; a shot struck and still in
     /// flight (`shot_in_flight`) ends the shoot skill's commitment (the player
-    /// has kicked and steers again).
-    pub fn for_request(&self, skill: Skill, shot_in_flight: bool) -> HfteParams {
+    /// has kicked and steers again). A steering skill's plan that answers a
+    /// change of the arrows (`arrows_changed`) takes
+    /// [`HfteParams::input_change_position`] (the larger of it and the
+    /// steering exponent).
+    pub fn for_request(
+        &self,
+        skill: Skill,
+        shot_in_flight: bool,
+        arrows_changed: bool,
+    ) -> HfteParams {
         let flagged = self.committed.get(skill.index()).copied().unwrap_or(false);
         let committed = flagged && !(skill == Skill::Shoot && shot_in_flight);
-        match committed {
-            true => HfteParams {
+        match (committed, arrows_changed) {
+            (true, _) => HfteParams {
                 position: self.committed_position,
                 direction: self.committed_direction,
                 ..*self
             },
-            false => *self,
+            (false, true) => HfteParams {
+                position: self.position.max(self.input_change_position),
+                ..*self
+            },
+            (false, false) => *self,
         }
     }
 }
@@ -108,6 +132,7 @@ impl Default for HfteParams {
             committed_position: default_committed_position(),
             committed_direction: default_committed_direction(),
             committed: default_committed(),
+            input_change_position: default_input_change_position(),
         }
     }
 }
@@ -266,8 +291,8 @@ mod tests {
         let p = curve();
         let v = Vec2::new(3.0, 0.0);
         let params = HfteParams::default();
-        let steer = params.for_request(Skill::Dribble, false);
-        let shot = params.for_request(Skill::Shoot, false);
+        let steer = params.for_request(Skill::Dribble, false, false);
+        let shot = params.for_request(Skill::Shoot, false, false);
         assert_eq!(steer.position, params.position);
         assert_eq!(shot.position, params.committed_position);
         assert_eq!(shot.direction, params.committed_direction);
@@ -281,17 +306,50 @@ mod tests {
             ..params
         };
         assert_eq!(
-            none.for_request(Skill::Shoot, false).position,
+            none.for_request(Skill::Shoot, false, false).position,
             params.position
         );
         // Once the shot is away, the shoot skill steers again; a celebration does not.
         assert_eq!(
-            params.for_request(Skill::Shoot, true).position,
+            params.for_request(Skill::Shoot, true, false).position,
             params.position
         );
         assert_eq!(
-            params.for_request(Skill::Celebrate, true).position,
+            params.for_request(Skill::Celebrate, true, false).position,
             params.committed_position
+        );
+    }
+
+    #[test]
+    fn a_plan_that_answers_the_arrows_leaves_the_prediction_sooner() {
+        let params = HfteParams::default();
+        let answering = params.for_request(Skill::Dribble, false, true);
+        assert_eq!(answering.position, params.input_change_position);
+        assert!(answering.position > params.position);
+        // Committed skills keep their commitment when the arrows change.
+        let shot = params.for_request(Skill::Shoot, false, true);
+        assert_eq!(shot.position, params.committed_position);
+        // Never below the steering exponent.
+        let low = HfteParams {
+            input_change_position: 1.0,
+            ..params
+        };
+        assert_eq!(
+            low.for_request(Skill::Move, false, true).position,
+            params.position
+        );
+        // Five frames in, the answering plan is nearer the target path.
+        let p = curve();
+        let v = Vec2::new(3.0, 0.0);
+        let synthetic = synthetic_path(&[v], p.len());
+        let off = |s: &[TrajSample]| (s[5].position - synthetic[5]).length();
+        let steady = blend(&p, &[v], &params.for_request(Skill::Dribble, false, false));
+        let answer = blend(&p, &[v], &answering);
+        assert!(
+            off(&answer) < 0.5 * off(&steady),
+            "{} vs {}",
+            off(&answer),
+            off(&steady)
         );
     }
 

@@ -134,7 +134,10 @@ pub struct Smoothing {
     pub gain: f32,
     /// Minimum speed change per frame, as a fraction of the command speed or 1 m/s (0.017).
     pub decay: f32,
-    /// Largest turn of the velocity direction, degrees per second (145).
+    /// Largest turn of the velocity direction, degrees per second (270: a
+    /// 90° cut in a third of a second; CAMDM's runtime turned at 145, which
+    /// put 1–2 frames on every turn's response: docs/runtime.md,
+    /// "Answering a change of arrows").
     pub max_turn_deg_per_s: f32,
 }
 
@@ -143,7 +146,7 @@ impl Default for Smoothing {
         Smoothing {
             gain: 0.112,
             decay: 0.017,
-            max_turn_deg_per_s: 145.0,
+            max_turn_deg_per_s: 270.0,
         }
     }
 }
@@ -329,7 +332,10 @@ mod tests {
             s.update(&left, 1.0 / 30.0);
             let v = s.velocity();
             if v.length() > 0.1 && prev.length() > 0.1 {
-                assert!(prev.angle_to(v).abs().to_degrees() <= 145.0 / 30.0 + 1e-3);
+                assert!(
+                    prev.angle_to(v).abs().to_degrees()
+                        <= Smoothing::default().max_turn_deg_per_s / 30.0 + 1e-3
+                );
             }
             prev = v;
         }
@@ -374,7 +380,8 @@ mod tests {
         let turned = before.angle_to(preview[44]).to_degrees().abs();
         assert!(turned > 80.0, "turned {turned}°");
         let first = before.angle_to(preview[0]).to_degrees().abs();
-        assert!(first < 6.0, "first frame turned {first}°");
+        let per_frame = Smoothing::default().max_turn_deg_per_s / 30.0;
+        assert!(first <= per_frame + 1e-3, "first frame turned {first}°");
     }
 
     #[test]

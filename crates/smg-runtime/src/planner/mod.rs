@@ -62,6 +62,11 @@ pub struct PlannerOptions {
     /// division, which puts the shipped model's ball up to 2 m from the feet). Default true.
     #[serde(default = "default_true")]
     pub settle_ball: bool,
+    /// Scale of the trajectory model's starting noise (its one step from
+    /// x_T): 1 samples the model's distribution of paths, lower values draw
+    /// paths nearer its mean. Default 1.
+    #[serde(default = "default_one")]
+    pub tgm_noise_scale: f32,
 }
 
 /// Classifier-free guidance on the skill: at training timesteps ≥ `min_timestep`,
@@ -96,6 +101,10 @@ fn default_true() -> bool {
     true
 }
 
+fn default_one() -> f32 {
+    1.0
+}
+
 impl Default for PlannerOptions {
     fn default() -> Self {
         PlannerOptions {
@@ -109,6 +118,7 @@ impl Default for PlannerOptions {
             packed_cpu: true,
             skill_guidance: SkillGuidance::default(),
             settle_ball: true,
+            tgm_noise_scale: 1.0,
         }
     }
 }
@@ -135,6 +145,11 @@ pub struct PlanRequest {
     /// A shot has been struck and is still in flight: the shoot skill's
     /// action is done, so its path steers again ([`HfteParams::for_request`]).
     pub shot_in_flight: bool,
+    /// The arrows changed since the plan in play was made, and this plan is
+    /// the first to answer them: a steering skill's path then leaves the
+    /// trajectory model's continuation sooner
+    /// ([`HfteParams::input_change_position`]).
+    pub arrows_changed: bool,
 }
 
 impl PlanRequest {
@@ -158,6 +173,7 @@ impl PlanRequest {
             seed,
             first_frame: 0,
             shot_in_flight: false,
+            arrows_changed: false,
         })
     }
 }
@@ -391,7 +407,11 @@ impl Planner {
         let mut rng = Rng::new(req.seed);
         let steps = self.sampling.len();
         let mut normals = |n: usize| (0..n).map(|_| rng.normal()).collect::<Vec<f32>>();
-        let traj_noise = normals(FUTURE_FRAMES * TRAJ_DIM);
+        let traj_scale = self.options.tgm_noise_scale;
+        let traj_noise: Vec<f32> = normals(FUTURE_FRAMES * TRAJ_DIM)
+            .into_iter()
+            .map(|z| z * traj_scale)
+            .collect();
         let motion_noise = normals((steps + 1) * FUTURE_FRAMES * NET_FRAME_DIM);
         let skill_host = one_hot(&[req.skill.index()], Skill::COUNT);
         let skill = || self.upload(skill_host.clone(), [1, Skill::COUNT]);
@@ -423,7 +443,11 @@ impl Planner {
             .collect();
         timings.tgm_ms = ms(t1);
         let t2 = Instant::now();
-        let hfte = &self.options.hfte.for_request(req.skill, req.shot_in_flight);
+        let hfte =
+            &self
+                .options
+                .hfte
+                .for_request(req.skill, req.shot_in_flight, req.arrows_changed);
         let trajectory = match (self.options.use_tgm, self.options.continuity) {
             (false, _) => straight_line(&velocities, FUTURE_FRAMES),
             (true, false) => blend(&predicted, &velocities, hfte),
