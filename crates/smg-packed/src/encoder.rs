@@ -251,7 +251,18 @@ impl Encoder {
             out
         };
         #[cfg(feature = "parallel")]
-        let heads: Vec<Vec<f32>> = {
+        let heads: Vec<Vec<f32>> = if crate::team::active() {
+            let slots: Vec<std::sync::OnceLock<Vec<f32>>> = (0..self.heads)
+                .map(|_| std::sync::OnceLock::new())
+                .collect();
+            crate::team::share(self.heads, &|h| {
+                let _ = slots[h].set(head(h));
+            });
+            slots
+                .into_iter()
+                .map(|s| s.into_inner().unwrap_or_default())
+                .collect()
+        } else {
             use rayon::prelude::*;
             (0..self.heads).into_par_iter().map(head).collect()
         };
@@ -261,6 +272,78 @@ impl Encoder {
             for (row, src) in ctx.chunks_exact_mut(d).zip(out.chunks_exact(dk)) {
                 row[h * dk..(h + 1) * dk].copy_from_slice(src);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lin(d_in: usize, d_out: usize, seed: &mut u32) -> LinearWeights {
+        let mut next = || {
+            *seed ^= *seed << 13;
+            *seed ^= *seed >> 17;
+            *seed ^= *seed << 5;
+            (*seed as f32 / u32::MAX as f32 - 0.5) * 0.1
+        };
+        LinearWeights {
+            d_in,
+            d_out,
+            weight: (0..d_in * d_out).map(|_| next()).collect(),
+            bias: Some((0..d_out).map(|_| next()).collect()),
+        }
+    }
+
+    /// The motion model's shape (57 tokens, d 256, d_ff 1024, 4 heads), 2 layers.
+    fn encoder(kernel: Kernel) -> Encoder {
+        let (d, f) = (256, 1024);
+        let mut seed = 11u32;
+        let norm = NormWeights {
+            gamma: vec![1.0; d],
+            beta: vec![0.0; d],
+        };
+        let layers = (0..2)
+            .map(|_| EncoderLayerWeights {
+                query: lin(d, d, &mut seed),
+                key: lin(d, d, &mut seed),
+                value: lin(d, d, &mut seed),
+                output: lin(d, d, &mut seed),
+                ff_inner: lin(d, f, &mut seed),
+                ff_outer: lin(f, d, &mut seed),
+                norm_1: norm.clone(),
+                norm_2: norm.clone(),
+            })
+            .collect();
+        let w = EncoderWeights {
+            d_model: d,
+            d_ff: f,
+            heads: 4,
+            eps: 1e-5,
+            layers,
+        };
+        Encoder::new(kernel, &w).expect("shapes")
+    }
+
+    #[test]
+    fn a_forward_pass_is_the_same_bit_for_bit_on_a_team_and_alone() {
+        let kernel = Kernel::detect();
+        let enc = encoder(kernel);
+        let input: Vec<f32> = (0..57 * 256)
+            .map(|i| ((i * 37 % 101) as f32 - 50.0) * 0.01)
+            .collect();
+        let mut alone = input.clone();
+        enc.forward_here(&mut alone);
+        // A team of this thread and nobody: every chunk is claimed here.
+        let mut solo_team = input.clone();
+        let team = crate::team::Team::new();
+        crate::team::with(&team, || enc.forward_here(&mut solo_team));
+        assert_eq!(alone, solo_team);
+        // The pool's team (two threads where the pool has them), many times.
+        for _ in 0..20 {
+            let mut pooled = input.clone();
+            enc.forward(&mut pooled);
+            assert_eq!(alone, pooled);
         }
     }
 }

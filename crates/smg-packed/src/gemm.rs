@@ -152,6 +152,9 @@ pub fn matmul(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], 
         "A is too short for {m} rows"
     );
     check_output(m, b, c, ldc);
+    if b.macs(m) >= PARALLEL_MACS && crate::team::active() {
+        return matmul_shared(a, lda, m, b, c, ldc);
+    }
     #[cfg(feature = "parallel")]
     if b.macs(m) >= PARALLEL_MACS && rayon::current_num_threads() > 1 {
         if let Some(split) = row_split(m, b.kernel) {
@@ -164,6 +167,27 @@ pub fn matmul(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], 
         }
     }
     matmul_rows(a, lda, m, b, c, ldc);
+}
+
+/// Chunks of a product that the threads of a [`crate::team::Team`] claim.
+const SHARED_CHUNKS: usize = 8;
+
+/// [`matmul`] as chunks of whole row blocks shared with this thread's team
+/// ([`crate::team::share`]); the shapes were checked by the caller.
+fn matmul_shared(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], ldc: usize) {
+    let unit = b.kernel.block_rows(0);
+    let per = m.div_ceil(unit).div_ceil(SHARED_CHUNKS).max(1) * unit;
+    let out = crate::team::RowsPtr(c.as_mut_ptr());
+    crate::team::share(m.div_ceil(per), &|i| {
+        let first = i * per;
+        let rows = per.min(m - first);
+        let a_rows = &a[first * lda..first * lda + (rows - 1) * lda + b.k];
+        // SAFETY: chunk i alone writes rows first..first + rows of C, which
+        // `check_output` found inside `c`.
+        let c_rows =
+            unsafe { std::slice::from_raw_parts_mut(out.at(first * ldc), (rows - 1) * ldc + b.n) };
+        matmul_rows(a_rows, lda, rows, b, c_rows, ldc);
+    });
 }
 
 /// `C[m × n] = Aᵀ · B` where `at` holds A's transpose, `k × m` row-major at

@@ -21,6 +21,7 @@ pub mod gemm;
 pub mod kernels;
 pub mod models;
 pub mod ops;
+pub mod team;
 pub mod train;
 
 pub use encoder::{Encoder, EncoderLayerWeights, EncoderWeights, LinearWeights, NormWeights};
@@ -42,14 +43,21 @@ pub fn threads() -> usize {
 }
 
 /// Runs `work` on a thread of the rayon pool (feature `parallel`, a pool of
-/// more than one thread, called from outside it), so that the row splits
-/// inside it are local forks that the other pool thread steals, not one
-/// injection into the pool and one wake-up of the caller per product. Where
-/// the caller already is a pool thread, or there is no pool, it runs here.
+/// more than one thread, called from outside it) with a [`team::Team`]: one
+/// other pool thread is woken once and spins for the products `work` shares
+/// ([`team::share`]), instead of one wake-up per product. Where the caller
+/// already is a pool thread, or there is no pool, it runs here alone.
 pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
     #[cfg(feature = "parallel")]
     if rayon::current_thread_index().is_none() && rayon::current_num_threads() > 1 {
-        return rayon::scope(|_| work());
+        let team = team::Team::new();
+        let team = &team;
+        return rayon::scope(|s| {
+            s.spawn(move |_| team.help());
+            let out = team::with(team, work);
+            team.finish();
+            out
+        });
     }
     work()
 }
