@@ -35,6 +35,11 @@ pub struct Row {
     pub trajectory_error: f32,
     /// Orientation error, degrees.
     pub orientation_error: f32,
+    /// The trajectory error of each skill's clips, degrees, in [`Skill::ALL`]
+    /// order (NaN where none counted).
+    pub trajectory_by_skill: [f32; Skill::COUNT],
+    /// The orientation error of each skill's clips, degrees (as above).
+    pub orientation_by_skill: [f32; Skill::COUNT],
     /// Skill accuracy of the classifier on the generated windows.
     pub skill_accuracy: f32,
     /// Windows per (true skill, classified skill), in [`Skill::ALL`] order.
@@ -138,6 +143,8 @@ pub fn evaluate(
     let mut labels = Vec::new();
     let mut ms = Vec::new();
     let mut ball_heights = Vec::new();
+    let mut te_skill: [Vec<f32>; Skill::COUNT] = Default::default();
+    let mut oe_skill: [Vec<f32>; Skill::COUNT] = Default::default();
     for clip in clips {
         let (velocity, yaws) = controls(clip);
         let runs: Vec<Sequence> = match method {
@@ -166,12 +173,14 @@ pub fn evaluate(
                 .collect();
             if let Some(e) = trajectory_error(&roots, &cmds, 0.5, 3) {
                 te.push(e);
+                te_skill[clip.skill.index()].push(e);
             }
             let cy: Vec<_> = (0..seq.yaws.len())
                 .map(|t| yaws[(PAST_FRAMES + t).min(yaws.len() - 1)])
                 .collect();
             if let Some(e) = orientation_error(&seq.yaws, &cy) {
                 oe.push(e);
+                oe_skill[clip.skill.index()].push(e);
             }
             if clip.skill.has_ball() {
                 missed.push(missed_contact_rate(&seq.joints, &seq.balls).0);
@@ -214,6 +223,8 @@ pub fn evaluate(
         diversity: (!div.is_empty()).then(|| mean(&div)),
         trajectory_error: mean(&te),
         orientation_error: mean(&oe),
+        trajectory_by_skill: te_skill.map(|v| mean_or_nan(&v)),
+        orientation_by_skill: oe_skill.map(|v| mean_or_nan(&v)),
         skill_accuracy: right as f32 / labels.len().max(1) as f32,
         confusion,
         missed_contacts: mean(&missed),
@@ -246,17 +257,27 @@ pub fn table(rows: &[Row]) -> String {
     s
 }
 
+/// The mean, NaN for none.
+fn mean_or_nan(v: &[f32]) -> f32 {
+    if v.is_empty() {
+        f32::NAN
+    } else {
+        v.iter().sum::<f32>() / v.len() as f32
+    }
+}
+
 /// Markdown table of a row's skill confusion: windows per true skill
 /// (rows) and the skill the classifier gave them (columns), with each true
-/// skill's FID (what [`Row::fid`] averages) in the last column.
+/// skill's FID (what [`Row::fid`] averages) and its clips' trajectory and
+/// orientation errors in the last columns.
 pub fn confusion_table(row: &Row) -> String {
     let names: Vec<&str> = Skill::ALL.iter().map(|s| s.name()).collect();
     let mut s = format!(
-        "| {} (true ↓, classified →) | {} | FID of the skill |\n|---|",
+        "| {} (true ↓, classified →) | {} | FID of the skill | traj. err. ° | orient. err. ° |\n|---|",
         row.name,
         names.join(" | ")
     );
-    s += &"---|".repeat(names.len() + 1);
+    s += &"---|".repeat(names.len() + 3);
     s.push('\n');
     for (k, name) in names.iter().enumerate() {
         let cells: Vec<String> = row.confusion[k].iter().map(|n| n.to_string()).collect();
@@ -266,7 +287,19 @@ pub fn confusion_table(row: &Row) -> String {
         } else {
             "–".into()
         };
-        s += &format!("| {name} | {} | {fid} |\n", cells.join(" | "));
+        let degrees = |v: f32| {
+            if v.is_finite() {
+                format!("{v:.1}")
+            } else {
+                "–".into()
+            }
+        };
+        s += &format!(
+            "| {name} | {} | {fid} | {} | {} |\n",
+            cells.join(" | "),
+            degrees(row.trajectory_by_skill[k]),
+            degrees(row.orientation_by_skill[k])
+        );
     }
     s
 }
