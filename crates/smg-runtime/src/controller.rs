@@ -1070,25 +1070,7 @@ mod tests {
         let toe =
             forward_kinematics(&c.skeleton, &start).positions[smg_core::skeleton::joint::L_FOOT];
         start.root.y += c.skeleton.foot_height() + 0.005 - toe.y;
-        let frames = (1..=FUTURE_FRAMES)
-            .map(|i| {
-                let mut pose = start.clone();
-                pose.root.z += i as f32 * DT;
-                PlannedFrame {
-                    pose,
-                    ball: BallEstimate::Free,
-                    ball_velocity: Vec3::ZERO,
-                    ball_rotation: Quat::IDENTITY,
-                    control_weight: 0.0,
-                }
-            })
-            .collect();
-        let plan = Plan {
-            first_frame: c.next_frame(),
-            frames,
-            trajectory: Vec::new(),
-            timings: Default::default(),
-        };
+        let plan = walking_plan_from(&c, &start);
         c.accept(plan).expect("a plausible plan");
         let toes = (0..20)
             .map(|_| c.advance().joints[smg_core::skeleton::joint::L_FOOT])
@@ -1129,6 +1111,11 @@ mod tests {
     /// A plan of 45 frames walking along +Z from the last played pose.
     fn walking_plan(c: &Controller) -> Plan {
         let start = c.history.back().expect("a past").pose.clone();
+        walking_plan_from(c, &start)
+    }
+
+    /// A plan of 45 frames walking along +Z from `start`, from the next frame on.
+    fn walking_plan_from(c: &Controller, start: &smg_core::fk::Pose) -> Plan {
         let frames = (1..=FUTURE_FRAMES)
             .map(|i| {
                 let mut pose = start.clone();
