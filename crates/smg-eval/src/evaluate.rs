@@ -262,7 +262,7 @@ fn mean_or_nan(v: &[f32]) -> f32 {
     if v.is_empty() {
         f32::NAN
     } else {
-        v.iter().sum::<f32>() / v.len() as f32
+        mean(v)
     }
 }
 

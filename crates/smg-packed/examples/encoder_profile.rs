@@ -2,56 +2,16 @@
 //! d_ff = 1024, 4 layers, 4 heads) with random weights, per kernel:
 //! `cargo run --release -p smg-packed --example encoder_profile [reps]`.
 
-use smg_packed::{
-    Encoder, EncoderLayerWeights, EncoderWeights, Kernel, LinearWeights, NormWeights,
-};
+use smg_packed::{Encoder, EncoderWeights, Kernel};
 use std::time::Instant;
-
-fn lin(d_in: usize, d_out: usize, seed: &mut u32) -> LinearWeights {
-    let mut next = || {
-        *seed ^= *seed << 13;
-        *seed ^= *seed >> 17;
-        *seed ^= *seed << 5;
-        (*seed as f32 / u32::MAX as f32 - 0.5) * 0.1
-    };
-    LinearWeights {
-        d_in,
-        d_out,
-        weight: (0..d_in * d_out).map(|_| next()).collect(),
-        bias: Some((0..d_out).map(|_| next()).collect()),
-    }
-}
 
 fn main() {
     let reps: usize = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(200);
-    let (d, f, tokens) = (256, 1024, 102);
-    let mut seed = 7u32;
-    let norm = NormWeights {
-        gamma: vec![1.0; d],
-        beta: vec![0.0; d],
-    };
-    let layers = (0..4)
-        .map(|_| EncoderLayerWeights {
-            query: lin(d, d, &mut seed),
-            key: lin(d, d, &mut seed),
-            value: lin(d, d, &mut seed),
-            output: lin(d, d, &mut seed),
-            ff_inner: lin(d, f, &mut seed),
-            ff_outer: lin(f, d, &mut seed),
-            norm_1: norm.clone(),
-            norm_2: norm.clone(),
-        })
-        .collect();
-    let w = EncoderWeights {
-        d_model: d,
-        d_ff: f,
-        heads: 4,
-        eps: 1e-5,
-        layers,
-    };
+    let (d, tokens) = (256, 102);
+    let w = EncoderWeights::random(4, d, 1024, 4, 7);
     let only = std::env::var("KERNEL").ok();
     for kernel in Kernel::available() {
         if only.as_deref().is_some_and(|k| k != kernel.name()) {

@@ -105,6 +105,53 @@ pub struct EncoderWeights {
     pub layers: Vec<EncoderLayerWeights>,
 }
 
+impl EncoderWeights {
+    /// Weights of the given shape for benchmarks and tests: every weight and
+    /// bias drawn uniformly from ±0.05 by a xorshift generator started at
+    /// `seed` (not 0), norms at scale 1 and shift 0, epsilon 1e-5.
+    pub fn random(layers: usize, d_model: usize, d_ff: usize, heads: usize, seed: u32) -> Self {
+        let mut state = seed.max(1);
+        let mut lin = |d_in: usize, d_out: usize| {
+            let mut next = || {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                (state as f32 / u32::MAX as f32 - 0.5) * 0.1
+            };
+            LinearWeights {
+                d_in,
+                d_out,
+                weight: (0..d_in * d_out).map(|_| next()).collect(),
+                bias: Some((0..d_out).map(|_| next()).collect()),
+            }
+        };
+        let norm = NormWeights {
+            gamma: vec![1.0; d_model],
+            beta: vec![0.0; d_model],
+        };
+        let (d, f) = (d_model, d_ff);
+        let layers = (0..layers)
+            .map(|_| EncoderLayerWeights {
+                query: lin(d, d),
+                key: lin(d, d),
+                value: lin(d, d),
+                output: lin(d, d),
+                ff_inner: lin(d, f),
+                ff_outer: lin(f, d),
+                norm_1: norm.clone(),
+                norm_2: norm.clone(),
+            })
+            .collect();
+        EncoderWeights {
+            d_model,
+            d_ff,
+            heads,
+            eps: 1e-5,
+            layers,
+        }
+    }
+}
+
 struct Layer {
     qkv: PackedMatrix,
     output: PackedMatrix,
@@ -199,10 +246,10 @@ impl Encoder {
         self.layers.len() * (per_layer + 2 * tokens * tokens * self.d)
     }
 
-    /// Runs every layer over `x` (`tokens × d_model`, row-major) in place, on
-    /// a thread of the pool where there is one ([`crate::on_pool`]).
+    /// Runs every layer over `x` (`tokens × d_model`, row-major) in place,
+    /// with a helper thread where there is a pool ([`crate::team::pass`]).
     pub fn forward(&self, x: &mut [f32]) {
-        crate::on_pool(|| self.forward_here(x));
+        crate::team::pass(|| self.forward_here(x));
     }
 
     /// [`Encoder::forward`] on the calling thread.
@@ -280,55 +327,11 @@ impl Encoder {
 mod tests {
     use super::*;
 
-    fn lin(d_in: usize, d_out: usize, seed: &mut u32) -> LinearWeights {
-        let mut next = || {
-            *seed ^= *seed << 13;
-            *seed ^= *seed >> 17;
-            *seed ^= *seed << 5;
-            (*seed as f32 / u32::MAX as f32 - 0.5) * 0.1
-        };
-        LinearWeights {
-            d_in,
-            d_out,
-            weight: (0..d_in * d_out).map(|_| next()).collect(),
-            bias: Some((0..d_out).map(|_| next()).collect()),
-        }
-    }
-
-    /// The motion model's shape (57 tokens, d 256, d_ff 1024, 4 heads), 2 layers.
-    fn encoder(kernel: Kernel) -> Encoder {
-        let (d, f) = (256, 1024);
-        let mut seed = 11u32;
-        let norm = NormWeights {
-            gamma: vec![1.0; d],
-            beta: vec![0.0; d],
-        };
-        let layers = (0..2)
-            .map(|_| EncoderLayerWeights {
-                query: lin(d, d, &mut seed),
-                key: lin(d, d, &mut seed),
-                value: lin(d, d, &mut seed),
-                output: lin(d, d, &mut seed),
-                ff_inner: lin(d, f, &mut seed),
-                ff_outer: lin(f, d, &mut seed),
-                norm_1: norm.clone(),
-                norm_2: norm.clone(),
-            })
-            .collect();
-        let w = EncoderWeights {
-            d_model: d,
-            d_ff: f,
-            heads: 4,
-            eps: 1e-5,
-            layers,
-        };
-        Encoder::new(kernel, &w).expect("shapes")
-    }
-
     #[test]
     fn a_forward_pass_is_the_same_bit_for_bit_on_a_team_and_alone() {
-        let kernel = Kernel::detect();
-        let enc = encoder(kernel);
+        // The motion model's shape (57 tokens, d 256, d_ff 1024, 4 heads), 2 layers.
+        let w = EncoderWeights::random(2, 256, 1024, 4, 11);
+        let enc = Encoder::new(Kernel::detect(), &w).expect("shapes");
         let input: Vec<f32> = (0..57 * 256)
             .map(|i| ((i * 37 % 101) as f32 - 50.0) * 0.01)
             .collect();

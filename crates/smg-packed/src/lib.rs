@@ -42,27 +42,6 @@ pub fn threads() -> usize {
     }
 }
 
-/// Runs `work` here with a [`team::Team`] (feature `parallel`, a pool of
-/// more than one thread, called from outside it): one pool thread is woken
-/// once and spins for the products `work` shares ([`team::share`]), instead
-/// of one wake-up per product, and `work` itself stays on the calling thread
-/// (`rayon::in_place_scope`: no hand-over to the pool and back). Where the
-/// caller already is a pool thread, or there is no pool, it runs here alone.
-pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
-    #[cfg(feature = "parallel")]
-    if rayon::current_thread_index().is_none() && rayon::current_num_threads() > 1 {
-        let team = team::Team::new();
-        let team = &team;
-        return rayon::in_place_scope(|s| {
-            s.spawn(move |_| team.help());
-            let out = team::with(team, work);
-            team.finish();
-            out
-        });
-    }
-    work()
-}
-
 /// Errors of the engine.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PackedError {

@@ -164,6 +164,28 @@ pub fn with<R>(team: &Team, work: impl FnOnce() -> R) -> R {
     work()
 }
 
+/// Runs `work` (one forward pass) here with a [`Team`] (feature `parallel`,
+/// a pool of more than one thread, called from outside it): one pool thread
+/// is woken once and spins for the products `work` shares ([`share`]),
+/// instead of one wake-up per product, and `work` itself stays on the calling
+/// thread (`rayon::in_place_scope`: no hand-over to the pool and back). Where
+/// the caller already is a pool thread, or there is no pool, it runs here
+/// alone.
+pub fn pass<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    #[cfg(feature = "parallel")]
+    if rayon::current_thread_index().is_none() && rayon::current_num_threads() > 1 {
+        let team = Team::new();
+        let team = &team;
+        return rayon::in_place_scope(|s| {
+            s.spawn(move |_| team.help());
+            let out = with(team, work);
+            team.finish();
+            out
+        });
+    }
+    work()
+}
+
 /// Whether this thread runs a pass with a team.
 pub fn active() -> bool {
     CURRENT.with(|c| !c.get().is_null())

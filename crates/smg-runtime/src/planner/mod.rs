@@ -407,11 +407,10 @@ impl Planner {
         let mut rng = Rng::new(req.seed);
         let steps = self.sampling.len();
         let mut normals = |n: usize| (0..n).map(|_| rng.normal()).collect::<Vec<f32>>();
-        let traj_scale = self.options.tgm_noise_scale;
-        let traj_noise: Vec<f32> = normals(FUTURE_FRAMES * TRAJ_DIM)
-            .into_iter()
-            .map(|z| z * traj_scale)
-            .collect();
+        let mut traj_noise = normals(FUTURE_FRAMES * TRAJ_DIM);
+        traj_noise
+            .iter_mut()
+            .for_each(|z| *z *= self.options.tgm_noise_scale);
         let motion_noise = normals((steps + 1) * FUTURE_FRAMES * NET_FRAME_DIM);
         let skill_host = one_hot(&[req.skill.index()], Skill::COUNT);
         let skill = || self.upload(skill_host.clone(), [1, Skill::COUNT]);
