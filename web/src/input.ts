@@ -8,13 +8,15 @@
 import { SKILLS, type Skill } from './protocol';
 import { worldDirection } from './camera';
 import type { HeldArrows } from './touch';
+import { ShootTimer } from './shoot-timer';
 
 const ARROWS = ['ArrowUp', 'ArrowDown', 'ArrowLeft', 'ArrowRight'];
+
 
 export class Controls {
   private held = new Set<string>();
   skill: Skill;
-  private shootUntil = 0;
+  private shot = new ShootTimer();
   private baseSkill: Skill;
   /** The camera heading taken when the first arrow went down (undefined: none held). */
   private latched?: number;
@@ -38,10 +40,14 @@ export class Controls {
     return false;
   }
 
-  setSkill(s: Skill) { this.skill = s; this.baseSkill = s; this.shootUntil = 0; this.onChange(); }
+  setSkill(s: Skill) { this.skill = s; this.baseSkill = s; this.shot.cancel(); this.onChange(); }
 
-  /** The shoot key: shoot for 2.5 s, then back to the selected skill. */
-  shoot() { this.skill = 'shoot'; this.shootUntil = performance.now() + 2500; this.onChange(); }
+  /** The shoot key: the shoot skill until the shot is struck and played out
+   *  (shoot-timer.ts), then back to the selected skill. */
+  shoot() { this.skill = 'shoot'; this.shot.press(performance.now()); this.onChange(); }
+
+  /** The controller's running count of shots struck (each stats update). */
+  noteShots(shots: number) { this.shot.noteShots(shots, performance.now()); }
 
   releaseAll() { this.held.clear(); this.onChange(); }
 
@@ -56,7 +62,7 @@ export class Controls {
   }
 
   tick() {
-    if (this.shootUntil && performance.now() > this.shootUntil) { this.shootUntil = 0; this.skill = this.baseSkill; this.onChange(); }
+    if (this.shot.expired(performance.now())) { this.skill = this.baseSkill; this.onChange(); }
     const pads = navigator.getGamepads ? navigator.getGamepads() : [];
     for (const p of pads) {
       if (!p) continue;
@@ -67,7 +73,7 @@ export class Controls {
       if (y > 0.4) this.held.add('padDown');
       if (x < -0.4) this.held.add('padLeft');
       if (x > 0.4) this.held.add('padRight');
-      if (p.buttons[0]?.pressed && !this.shootUntil) this.shoot();
+      if (p.buttons[0]?.pressed && !this.shot.active) this.shoot();
       if (was !== this.direction()) this.onChange();
       break;
     }

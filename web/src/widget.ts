@@ -303,6 +303,7 @@ export class SmgPlayground extends HTMLElement {
         this.wasmBytes = m.wasmBytes;
         this.enqueue(this.contract ? unpackFrames(m.packed, this.contract) : []);
         this.stats = m.stats;
+        this.controls?.noteShots(m.stats.counters.shots);
         if (!this.firstFrameMs) {
           this.firstFrameMs = performance.now() - this.startedAt;
           this.firstBatchMs = m.workerMs;

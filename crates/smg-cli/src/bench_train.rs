@@ -86,6 +86,7 @@ pub fn run(
             grad_clip: 1.0,
             event_lead_frames: None,
             onset_oversample: None,
+            goal: Default::default(),
         },
         loss: MdmLossWeights::official(),
     };

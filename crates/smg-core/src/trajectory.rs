@@ -2,6 +2,7 @@
 //! canonicalisation relative to a reference ground frame.
 
 use crate::rotation::{mat_from_6d, mat_to_6d, wrap_angle, yaw_of};
+use crate::{FPS, FUTURE_FRAMES};
 use glam::{Mat3, Quat, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -147,6 +148,50 @@ impl TrajSample {
     }
 }
 
+/// Frames over which a command's velocity is read off a path: the evaluation
+/// commands each frame with the root's displacement over the next 15 frames
+/// (half a second), and a trajectory model trained on command goals
+/// ([`command_goal`]) is given the same reading of its window.
+pub const COMMAND_LOOKAHEAD_FRAMES: usize = 15;
+
+/// How far ahead target point G lies: the plan's length, 1.5 s.
+pub const GOAL_HORIZON_S: f32 = FUTURE_FRAMES as f32 / FPS;
+
+/// The facing a target velocity (m/s, in a ground frame) asks for: its
+/// direction when moving faster than 0.3 m/s, else `current`.
+pub fn target_yaw(velocity: Vec2, current: f32) -> f32 {
+    if velocity.length() > 0.3 {
+        velocity.x.atan2(velocity.y)
+    } else {
+        current
+    }
+}
+
+/// Target point G for a command velocity (m/s) in the plan's ground frame,
+/// as the paper builds it from the arrows: the position the command reaches
+/// in [`GOAL_HORIZON_S`], facing the command's direction (the current facing,
+/// yaw 0, when the command stands still).
+pub fn command_goal(command_mps: Vec2) -> TrajSample {
+    TrajSample {
+        position: command_mps * GOAL_HORIZON_S,
+        yaw: target_yaw(command_mps, 0.0),
+    }
+}
+
+/// The command velocity (m/s) a path expresses at `origin`: its displacement
+/// over the next [`COMMAND_LOOKAHEAD_FRAMES`] samples (the last one if the
+/// path ends sooner), per second.
+pub fn command_velocity_at(path: &[TrajSample], origin: usize) -> Vec2 {
+    let Some(from) = path.get(origin) else {
+        return Vec2::ZERO;
+    };
+    let ahead = (origin + COMMAND_LOOKAHEAD_FRAMES).min(path.len() - 1);
+    if ahead == origin {
+        return Vec2::ZERO;
+    }
+    (path[ahead].position - from.position) * FPS / (ahead - origin) as f32
+}
+
 /// Expresses a world trajectory relative to `reference` (canonicalisation).
 pub fn canonicalize(traj: &[TrajSample], reference: &GroundFrame) -> Vec<TrajSample> {
     traj.iter()
@@ -164,6 +209,36 @@ pub fn decanonicalize(traj: &[TrajSample], reference: &GroundFrame) -> Vec<TrajS
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn command_goal_reaches_the_horizon_facing_the_command() {
+        let g = command_goal(Vec2::new(0.0, 2.0));
+        assert!((g.position - Vec2::new(0.0, 3.0)).length() < 1e-6);
+        assert!(g.yaw.abs() < 1e-6);
+        let side = command_goal(Vec2::new(1.0, 0.0));
+        assert!((side.yaw - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
+        // Standing still keeps the current facing and asks for no travel.
+        let still = command_goal(Vec2::new(0.1, 0.0));
+        assert_eq!(still.yaw, 0.0);
+        assert!((still.position - Vec2::new(0.15, 0.0)).length() < 1e-6);
+    }
+
+    #[test]
+    fn command_velocity_reads_half_a_second_ahead() {
+        let path: Vec<TrajSample> = (0..40)
+            .map(|i| TrajSample {
+                position: Vec2::new(0.0, 0.05 * i as f32),
+                yaw: 0.0,
+            })
+            .collect();
+        // 0.05 m a frame is 1.5 m/s.
+        let v = command_velocity_at(&path, 9);
+        assert!((v - Vec2::new(0.0, 1.5)).length() < 1e-5);
+        // Near the end it reads what is left; at the end, nothing.
+        assert!((command_velocity_at(&path, 35) - Vec2::new(0.0, 1.5)).length() < 1e-5);
+        assert_eq!(command_velocity_at(&path, 39), Vec2::ZERO);
+        assert_eq!(command_velocity_at(&path, 40), Vec2::ZERO);
+    }
 
     #[test]
     fn encode_decode_round_trip() {

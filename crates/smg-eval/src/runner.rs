@@ -79,8 +79,8 @@ pub struct Sequence {
     pub plan_ms: Vec<f64>,
 }
 
-/// Look-ahead of the target velocity, frames.
-pub const LOOKAHEAD: usize = 15;
+/// Look-ahead of the target velocity, frames (the command's reading of a path).
+pub const LOOKAHEAD: usize = smg_core::trajectory::COMMAND_LOOKAHEAD_FRAMES;
 
 /// Per-frame target velocity (world x, z) and facing of a clip.
 pub fn controls(clip: &Clip) -> (Vec<Vec2>, Vec<f32>) {

@@ -1,8 +1,8 @@
 //! Training batches: windows of the dataset, normalised, on the host.
 
 use smg_core::frame::{FRAME_DIM, NET_FRAME_DIM};
-use smg_core::trajectory::TRAJ_DIM;
-use smg_core::{NormStats, Rng, FUTURE_FRAMES, PAST_FRAMES};
+use smg_core::trajectory::{command_goal, command_velocity_at, TrajSample, TRAJ_DIM};
+use smg_core::{NormStats, Rng, Skill, FUTURE_FRAMES, PAST_FRAMES};
 use smg_data::dataset::{Dataset, Split};
 use smg_data::events::{event_onset, keeps_window, starts_event};
 use smg_data::windows::{window, window_starts};
@@ -101,6 +101,51 @@ fn default_onset_lead_frames() -> usize {
     8
 }
 
+/// What target point G a training window gives the trajectory model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalPoint {
+    /// The window's last future sample, position and facing (the official code).
+    #[default]
+    Endpoint,
+    /// The goal the runtime builds from a command ([`command_goal`]), with the
+    /// command read off the window's future as the evaluation reads it
+    /// ([`command_velocity_at`]: the displacement over the next half second):
+    /// training and play then give the model the same kind of G.
+    Command,
+    /// [`GoalPoint::Command`] for the skills the arrows steer, the endpoint
+    /// for shoot and celebrate: the skills whose path the runtime takes from
+    /// the model rather than from the arrows (`smg_runtime::hfte::HfteParams::committed`),
+    /// so that the model keeps drawing their own path (the run-up slowing to
+    /// the plant, the celebration's run) instead of the command's line.
+    CommandWhileSteering,
+}
+
+impl GoalPoint {
+    /// The kind of G a window of `skill` (by [`Skill::index`]) is given.
+    pub fn for_skill(self, skill: usize) -> GoalPoint {
+        let shaped = [Skill::Shoot.index(), Skill::Celebrate.index()].contains(&skill);
+        match self {
+            GoalPoint::CommandWhileSteering if shaped => GoalPoint::Endpoint,
+            GoalPoint::CommandWhileSteering => GoalPoint::Command,
+            other => other,
+        }
+    }
+}
+
+/// G of a window's trajectory (`[past + future][8]`, relative to its last past frame).
+fn window_goal(trajectory: &[[f32; TRAJ_DIM]], skill: usize, goal: GoalPoint) -> [f32; TRAJ_DIM] {
+    match goal.for_skill(skill) {
+        GoalPoint::Endpoint | GoalPoint::CommandWhileSteering => {
+            trajectory[PAST_FRAMES + FUTURE_FRAMES - 1]
+        }
+        GoalPoint::Command => {
+            let path: Vec<TrajSample> = trajectory.iter().map(TrajSample::decode).collect();
+            command_goal(command_velocity_at(&path, PAST_FRAMES - 1)).encode()
+        }
+    }
+}
+
 /// A normalised batch in row-major host memory.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HostBatch {
@@ -112,7 +157,7 @@ pub struct HostBatch {
     pub past_traj: Vec<f32>,
     /// Future trajectory `[b, 45, 8]`.
     pub future_traj: Vec<f32>,
-    /// Target point G `[b, 8]` (the last future sample, as in the official code).
+    /// Target point G `[b, 8]` ([`GoalPoint`]; by default the last future sample, as in the official code).
     pub goal: Vec<f32>,
     /// Past motion `[b, 10, 168]`.
     pub past_motion: Vec<f32>,
@@ -124,8 +169,18 @@ pub struct HostBatch {
     pub windows: Vec<(usize, usize)>,
 }
 
-/// Builds a batch of the given windows, normalised with the dataset's statistics.
+/// Builds a batch of the given windows, normalised with the dataset's
+/// statistics, G the official code's ([`GoalPoint::Endpoint`]).
 pub fn make_batch(ds: &Dataset, windows: &[(usize, usize)]) -> HostBatch {
+    make_batch_with_goal(ds, windows, GoalPoint::Endpoint)
+}
+
+/// [`make_batch`] with the given kind of target point G.
+pub fn make_batch_with_goal(
+    ds: &Dataset,
+    windows: &[(usize, usize)],
+    goal: GoalPoint,
+) -> HostBatch {
     let motion = &ds.norm.motion;
     let traj = &ds.norm.trajectory;
     let mut b = HostBatch {
@@ -158,7 +213,7 @@ pub fn make_batch(ds: &Dataset, windows: &[(usize, usize)]) -> HostBatch {
             }
         }
         norm(
-            &w.trajectory[PAST_FRAMES + FUTURE_FRAMES - 1],
+            &window_goal(&w.trajectory, w.skill, goal),
             traj,
             &mut b.goal,
         );
@@ -182,7 +237,6 @@ pub fn make_batch(ds: &Dataset, windows: &[(usize, usize)]) -> HostBatch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use smg_core::Skill;
     use smg_data::synth::{generate_clip, ClipSpec};
 
     fn shot_dribble_celebration() -> Dataset {
@@ -256,5 +310,60 @@ mod tests {
             count(&near, 2) < count(&all, 2),
             "the celebration's lead-in goes"
         );
+    }
+
+    #[test]
+    fn command_goal_is_the_half_second_velocity_carried_to_the_horizon() {
+        let ds = shot_dribble_celebration();
+        let windows = [(1, 0), (1, 37), (0, 20)];
+        let endpoint = make_batch(&ds, &windows);
+        let command = make_batch_with_goal(&ds, &windows, GoalPoint::Command);
+        assert_eq!(endpoint.future_traj, command.future_traj, "only G differs");
+        let traj = &ds.norm.trajectory;
+        let raw = |v: &[f32]| -> Vec<f32> {
+            v.iter()
+                .enumerate()
+                .map(|(k, x)| x * traj.std[k] + traj.mean[k])
+                .collect()
+        };
+        for (k, &(clip, start)) in windows.iter().enumerate() {
+            let w = window(&ds.clips[clip], start).expect("a window");
+            let g = raw(&command.goal[k * TRAJ_DIM..(k + 1) * TRAJ_DIM]);
+            let end = raw(&endpoint.goal[k * TRAJ_DIM..(k + 1) * TRAJ_DIM]);
+            let p15 = w.trajectory[PAST_FRAMES - 1 + 15];
+            // G lies three half-seconds along the first half second's displacement.
+            assert!((g[0] - 3.0 * p15[0]).abs() < 1e-4 && (g[1] - 3.0 * p15[1]).abs() < 1e-4);
+            let last = w.trajectory[PAST_FRAMES + FUTURE_FRAMES - 1];
+            assert!(end.iter().zip(&last).all(|(a, b)| (a - b).abs() < 1e-4));
+            let decoded = TrajSample::decode(&g.clone().try_into().expect("8 numbers"));
+            let speed = (p15[0].hypot(p15[1])) * 2.0;
+            if speed > 0.3 {
+                let travel = p15[0].atan2(p15[1]);
+                let off = smg_core::rotation::wrap_angle(decoded.yaw - travel).abs();
+                assert!(off < 1e-3, "G faces the command's direction");
+            }
+        }
+    }
+
+    #[test]
+    fn while_steering_the_shot_and_the_celebration_keep_their_endpoint() {
+        let ds = shot_dribble_celebration();
+        let windows = [(0, 20), (1, 20), (2, 20)];
+        let endpoint = make_batch(&ds, &windows);
+        let command = make_batch_with_goal(&ds, &windows, GoalPoint::Command);
+        let mixed = make_batch_with_goal(&ds, &windows, GoalPoint::CommandWhileSteering);
+        let g = |b: &HostBatch, k: usize| b.goal[k * TRAJ_DIM..(k + 1) * TRAJ_DIM].to_vec();
+        assert_eq!(g(&mixed, 0), g(&endpoint, 0), "the shot keeps its endpoint");
+        assert_eq!(
+            g(&mixed, 1),
+            g(&command, 1),
+            "the dribble takes the command"
+        );
+        assert_eq!(
+            g(&mixed, 2),
+            g(&endpoint, 2),
+            "the celebration keeps its endpoint"
+        );
+        assert_ne!(g(&command, 0), g(&endpoint, 0));
     }
 }

@@ -9,7 +9,7 @@
 //! files as [`crate::train`]; `tests/packed_training.rs` pins the gradients
 //! to burn autodiff.
 
-use crate::batch::{make_batch, HostBatch, WindowIndex};
+use crate::batch::{make_batch_with_goal, HostBatch, WindowIndex};
 use crate::losses::{mdm_loss, norm_tensors, tgm_loss};
 use crate::own_past::{with_own_past, OwnPast};
 use crate::tokens::{one_hot, sinusoid, tensor3};
@@ -459,7 +459,7 @@ impl PackedLoop<'_> {
         } else {
             test_idx.spread(o.eval_windows)
         };
-        let eval_batch = make_batch(self.ds, &eval_windows);
+        let eval_batch = make_batch_with_goal(self.ds, &eval_windows, o.goal);
         let start = Instant::now();
         let wall0 = progress.wall_s;
         let mut last_log = Instant::now();
@@ -469,7 +469,7 @@ impl PackedLoop<'_> {
             let step = progress.step;
             let mut rng = Rng::derive(o.seed, step as u64 + 1);
             let windows = train_idx.sample(&mut rng, o.batch_size);
-            let batch = make_batch(self.ds, &windows);
+            let batch = make_batch_with_goal(self.ds, &windows, o.goal);
             let log_now = (step + 1).is_multiple_of(10) || step + 1 == o.steps;
             let out = step_fn(
                 net,

@@ -2,7 +2,7 @@
 //! weights that are saved and used, a fixed held-out set evaluated every
 //! epoch, checkpoints and resume.
 
-use crate::batch::{make_batch, HostBatch, WindowIndex};
+use crate::batch::{make_batch_with_goal, HostBatch, WindowIndex};
 use crate::losses::{mdm_loss, norm_tensors, tgm_loss, MdmLossWeights};
 use crate::tokens::{one_hot, tensor2, tensor3};
 use crate::weights::{
@@ -57,6 +57,10 @@ pub struct OptimSchedule {
     /// every window once. The held-out windows are never repeated.
     #[serde(default)]
     pub onset_oversample: Option<crate::batch::OnsetOversample>,
+    /// The target point G the trajectory model is given (the motion model
+    /// has none). Default the official code's, the window's last sample.
+    #[serde(default)]
+    pub goal: crate::batch::GoalPoint,
 }
 
 /// Training configuration of the trajectory model.
@@ -413,7 +417,7 @@ macro_rules! training_loop {
         } else {
             test_idx.spread(o.eval_windows)
         };
-        let eval_batch = make_batch($ds, &eval_windows);
+        let eval_batch = make_batch_with_goal($ds, &eval_windows, o.goal);
         let mut optim = AdamWConfig::new()
             .with_weight_decay(o.weight_decay)
             .with_grad_clipping(Some(GradientClippingConfig::Norm(o.grad_clip)))
@@ -427,7 +431,7 @@ macro_rules! training_loop {
             let step = $progress.step;
             let mut rng = Rng::derive(o.seed, step as u64 + 1);
             let windows = train_idx.sample(&mut rng, o.batch_size);
-            let batch = make_batch($ds, &windows);
+            let batch = make_batch_with_goal($ds, &windows, o.goal);
             let (loss, terms) = $loss(&$model, &batch, &mut rng, &ad, true);
             let lr = lr_at(o, step);
             let log_now = (step + 1) % 10 == 0 || step + 1 == o.steps;

@@ -185,15 +185,7 @@ pub fn continue_from_past(predicted: &[TrajSample], prev: TrajSample) -> Vec<Tra
         .collect()
 }
 
-/// The facing a target velocity asks for: its direction when moving, else
-/// the current one.
-pub fn target_yaw(velocity: Vec2, current: f32) -> f32 {
-    if velocity.length() > 0.3 {
-        velocity.x.atan2(velocity.y)
-    } else {
-        current
-    }
-}
+pub use smg_core::trajectory::target_yaw;
 
 /// Blends `predicted` (the model's future, frames 1..=n) with the synthetic
 /// path p_syn[i] = p_syn[i−1] + v[i]/30 from the origin: for future index

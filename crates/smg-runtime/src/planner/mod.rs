@@ -9,7 +9,7 @@ mod denoisers;
 use crate::guidance::device::LossTensors;
 use crate::guidance::host::HostLoss;
 use crate::guidance::{GradientVariant, GuidanceOptions};
-use crate::hfte::{blend, continue_from_past, straight_line, target_yaw, HfteParams};
+use crate::hfte::{blend, continue_from_past, straight_line, HfteParams};
 use crate::plan::{Plan, PlanTimings, PlannedFrame};
 use crate::sampler::{denoise, NoPause, Pause, SamplingError, SamplingSchedule};
 use burn::tensor::{Device, Tensor, TensorData};
@@ -18,7 +18,7 @@ use glam::{Vec2, Vec3, Vec3Swizzles};
 use serde::{Deserialize, Serialize};
 use smg_core::ball_decode::{encoded_distance_m, settle_plan};
 use smg_core::frame::{decode, encode, BallEstimate, FRAME_DIM, NET_FRAME_DIM};
-use smg_core::trajectory::{TrajSample, TRAJ_DIM};
+use smg_core::trajectory::{command_goal, TrajSample, TRAJ_DIM};
 use smg_core::{
     FrameState, GroundFrame, NormStats, Rng, Skeleton, Skill, FPS, FUTURE_FRAMES, PAST_FRAMES,
 };
@@ -29,7 +29,7 @@ use smg_packed::{Kernel, PackedMdm, PackedTgm};
 use web_time::Instant;
 
 /// Horizon of the target point G: G = position + velocity × 1.5 s (45 frames).
-pub const GOAL_HORIZON_S: f32 = FUTURE_FRAMES as f32 / FPS;
+pub use smg_core::trajectory::GOAL_HORIZON_S;
 
 /// Options of a planner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -398,11 +398,7 @@ impl Planner {
             self.motion_norm.normalize(&mut m);
             past_motion.extend_from_slice(&m[..NET_FRAME_DIM]);
         }
-        let mut goal = TrajSample {
-            position: command * GOAL_HORIZON_S,
-            yaw: target_yaw(command, 0.0),
-        }
-        .encode();
+        let mut goal = command_goal(command).encode();
         self.traj_norm.normalize(&mut goal);
         let mut rng = Rng::new(req.seed);
         let steps = self.sampling.len();
