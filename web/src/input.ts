@@ -12,7 +12,6 @@ import { ShootTimer } from './shoot-timer';
 
 const ARROWS = ['ArrowUp', 'ArrowDown', 'ArrowLeft', 'ArrowRight'];
 
-
 export class Controls {
   private held = new Set<string>();
   skill: Skill;

@@ -1,7 +1,9 @@
 //! Training batches: windows of the dataset, normalised, on the host.
 
 use smg_core::frame::{FRAME_DIM, NET_FRAME_DIM};
-use smg_core::trajectory::{command_goal, command_velocity_at, TrajSample, TRAJ_DIM};
+use smg_core::trajectory::{
+    command_goal, command_velocity_at, TrajSample, COMMAND_LOOKAHEAD_FRAMES, TRAJ_DIM,
+};
 use smg_core::{NormStats, Rng, Skill, FUTURE_FRAMES, PAST_FRAMES};
 use smg_data::dataset::{Dataset, Split};
 use smg_data::events::{event_onset, keeps_window, starts_event};
@@ -122,28 +124,31 @@ pub enum GoalPoint {
 }
 
 impl GoalPoint {
-    /// The kind of G a window of `skill` (by [`Skill::index`]) is given.
-    pub fn for_skill(self, skill: usize) -> GoalPoint {
+    /// Whether a window of `skill` (by [`Skill::index`]) is given the
+    /// command's G (else its endpoint).
+    pub fn uses_command(self, skill: usize) -> bool {
         let shaped = [Skill::Shoot.index(), Skill::Celebrate.index()].contains(&skill);
         match self {
-            GoalPoint::CommandWhileSteering if shaped => GoalPoint::Endpoint,
-            GoalPoint::CommandWhileSteering => GoalPoint::Command,
-            other => other,
+            GoalPoint::Endpoint => false,
+            GoalPoint::Command => true,
+            GoalPoint::CommandWhileSteering => !shaped,
         }
     }
 }
 
 /// G of a window's trajectory (`[past + future][8]`, relative to its last past frame).
 fn window_goal(trajectory: &[[f32; TRAJ_DIM]], skill: usize, goal: GoalPoint) -> [f32; TRAJ_DIM] {
-    match goal.for_skill(skill) {
-        GoalPoint::Endpoint | GoalPoint::CommandWhileSteering => {
-            trajectory[PAST_FRAMES + FUTURE_FRAMES - 1]
-        }
-        GoalPoint::Command => {
-            let path: Vec<TrajSample> = trajectory.iter().map(TrajSample::decode).collect();
-            command_goal(command_velocity_at(&path, PAST_FRAMES - 1)).encode()
-        }
+    if !goal.uses_command(skill) {
+        return trajectory[PAST_FRAMES + FUTURE_FRAMES - 1];
     }
+    // Only the samples the command's reading looks at, from the last past frame on.
+    let origin = PAST_FRAMES - 1;
+    let end = (origin + COMMAND_LOOKAHEAD_FRAMES + 1).min(trajectory.len());
+    let path: Vec<TrajSample> = trajectory[origin..end]
+        .iter()
+        .map(TrajSample::decode)
+        .collect();
+    command_goal(command_velocity_at(&path, 0)).encode()
 }
 
 /// A normalised batch in row-major host memory.
@@ -239,6 +244,11 @@ mod tests {
     use super::*;
     use smg_data::synth::{generate_clip, ClipSpec};
 
+    /// Window `k`'s normalised G in a batch.
+    fn goal_of(b: &HostBatch, k: usize) -> &[f32] {
+        &b.goal[k * TRAJ_DIM..(k + 1) * TRAJ_DIM]
+    }
+
     fn shot_dribble_celebration() -> Dataset {
         let clips: Vec<_> = [Skill::Shoot, Skill::Dribble, Skill::Celebrate]
             .into_iter()
@@ -328,8 +338,8 @@ mod tests {
         };
         for (k, &(clip, start)) in windows.iter().enumerate() {
             let w = window(&ds.clips[clip], start).expect("a window");
-            let g = raw(&command.goal[k * TRAJ_DIM..(k + 1) * TRAJ_DIM]);
-            let end = raw(&endpoint.goal[k * TRAJ_DIM..(k + 1) * TRAJ_DIM]);
+            let g = raw(goal_of(&command, k));
+            let end = raw(goal_of(&endpoint, k));
             let p15 = w.trajectory[PAST_FRAMES - 1 + 15];
             // G lies three half-seconds along the first half second's displacement.
             assert!((g[0] - 3.0 * p15[0]).abs() < 1e-4 && (g[1] - 3.0 * p15[1]).abs() < 1e-4);
@@ -352,18 +362,21 @@ mod tests {
         let endpoint = make_batch(&ds, &windows);
         let command = make_batch_with_goal(&ds, &windows, GoalPoint::Command);
         let mixed = make_batch_with_goal(&ds, &windows, GoalPoint::CommandWhileSteering);
-        let g = |b: &HostBatch, k: usize| b.goal[k * TRAJ_DIM..(k + 1) * TRAJ_DIM].to_vec();
-        assert_eq!(g(&mixed, 0), g(&endpoint, 0), "the shot keeps its endpoint");
         assert_eq!(
-            g(&mixed, 1),
-            g(&command, 1),
+            goal_of(&mixed, 0),
+            goal_of(&endpoint, 0),
+            "the shot keeps its endpoint"
+        );
+        assert_eq!(
+            goal_of(&mixed, 1),
+            goal_of(&command, 1),
             "the dribble takes the command"
         );
         assert_eq!(
-            g(&mixed, 2),
-            g(&endpoint, 2),
+            goal_of(&mixed, 2),
+            goal_of(&endpoint, 2),
             "the celebration keeps its endpoint"
         );
-        assert_ne!(g(&command, 0), g(&endpoint, 0));
+        assert_ne!(goal_of(&command, 0), goal_of(&endpoint, 0));
     }
 }
