@@ -10,10 +10,20 @@ use smg_eval::evaluate::{confusion_table, evaluate, table, window_features, Refe
 use smg_eval::frechet::Gaussian;
 use smg_eval::mm::MotionMatcher;
 use smg_eval::runner::Method;
+use smg_runtime::hfte::CommittedSteering;
 use smg_runtime::{ControllerOptions, GuidanceSchedule, PlannerOptions};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// `--committed-steering`'s values ([`CommittedSteering`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CommittedSteeringArg {
+    /// The trajectory model's path.
+    Model,
+    /// The arrows' heading at the trajectory model's pace.
+    InputHeading,
+}
 
 /// Options of `smg eval`.
 #[derive(clap::Args)]
@@ -58,6 +68,11 @@ pub struct EvalArgs {
     /// (`none` for none; default: the runtime's, shoot and celebrate).
     #[arg(long, value_delimiter = ',')]
     pub committed_skills: Option<Vec<String>>,
+    /// How the arrows steer a committed skill's plan: `model` (they barely
+    /// do) or `input-heading` (their heading at the trajectory model's pace;
+    /// default: the runtime's).
+    #[arg(long, value_enum)]
+    pub committed_steering: Option<CommittedSteeringArg>,
     /// Scale of the trajectory model's starting noise for every diffusion row
     /// (default: the runtime's, 1).
     #[arg(long)]
@@ -191,6 +206,12 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     }
     if let Some(p) = a.committed_position {
         base.hfte.committed_position = exponent("--committed-position", p)?;
+    }
+    if let Some(steering) = a.committed_steering {
+        base.hfte.committed_steering = match steering {
+            CommittedSteeringArg::Model => CommittedSteering::Model,
+            CommittedSteeringArg::InputHeading => CommittedSteering::InputHeadingModelPace,
+        };
     }
     if let Some(d) = a.committed_direction {
         base.hfte.committed_direction = exponent("--committed-direction", d)?;

@@ -64,6 +64,32 @@ pub struct HfteParams {
     /// frame after the start, 0.75 at its fifth): docs/runtime.md, "Answering a change of arrows".
     #[serde(default = "default_input_change_position")]
     pub input_change_position: f32,
+    /// How the arrows steer a committed skill's plan. Default
+    /// [`CommittedSteering::Model`]: they do not.
+    #[serde(default)]
+    pub committed_steering: CommittedSteering,
+    /// Set by [`HfteParams::for_request`] on a committed plan under
+    /// [`CommittedSteering::InputHeadingModelPace`]: [`blend`]'s synthetic
+    /// path keeps the trajectory model's pace. Not configuration.
+    #[serde(skip)]
+    pub model_pace: bool,
+}
+
+/// How a committed skill's plan (a shot's run-up, a celebration) answers the arrows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CommittedSteering {
+    /// The trajectory model's path, blended with the target velocity at
+    /// [`HfteParams::committed_position`]: the arrows barely steer it.
+    #[default]
+    Model,
+    /// The arrows give the heading and the trajectory model the pace: the
+    /// synthetic path runs along the target velocity's direction at the
+    /// model's own speed each frame (its slowing into the plant kept), and
+    /// is blended at [`HfteParams::committed_position`]. Where the target
+    /// velocity is under [`HfteParams::idle_speed_mps`] the model's own
+    /// heading is kept.
+    InputHeadingModelPace,
 }
 
 // The committed flags' length is a literal: a named constant there trips
@@ -111,6 +137,7 @@ impl HfteParams {
             (true, _) => HfteParams {
                 position: self.committed_position,
                 direction: self.committed_direction,
+                model_pace: self.committed_steering == CommittedSteering::InputHeadingModelPace,
                 ..*self
             },
             (false, true) => HfteParams {
@@ -133,6 +160,8 @@ impl Default for HfteParams {
             committed_direction: default_committed_direction(),
             committed: default_committed(),
             input_change_position: default_input_change_position(),
+            committed_steering: CommittedSteering::default(),
+            model_pace: false,
         }
     }
 }
@@ -205,7 +234,11 @@ pub fn blend(
     params: &HfteParams,
 ) -> Vec<TrajSample> {
     let n = predicted.len();
-    let synthetic = synthetic_path(velocities, n);
+    let synthetic = if params.model_pace {
+        paced_path(predicted, velocities, params.idle_speed_mps)
+    } else {
+        synthetic_path(velocities, n)
+    };
     let last_v = velocity_at(velocities, n.saturating_sub(1));
     let idle_point = synthetic.last().copied().unwrap_or(Vec2::ZERO);
     let idle = last_v.length() < params.idle_speed_mps;
@@ -242,6 +275,30 @@ fn synthetic_path(velocities: &[Vec2], frames: usize) -> Vec<Vec2> {
     (0..frames)
         .map(|i| {
             at += velocity_at(velocities, i) / FPS;
+            at
+        })
+        .collect()
+}
+
+/// The synthetic path of [`CommittedSteering::InputHeadingModelPace`]: from
+/// the origin, each step as long as the model's own step between its samples
+/// (the first from the origin) and along the target velocity's direction, or
+/// along the model's step where the target is slower than `idle_speed_mps`.
+fn paced_path(predicted: &[TrajSample], velocities: &[Vec2], idle_speed_mps: f32) -> Vec<Vec2> {
+    let mut at = Vec2::ZERO;
+    let mut before = Vec2::ZERO;
+    predicted
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let step = p.position - before;
+            before = p.position;
+            let v = velocity_at(velocities, i);
+            at += if v.length() < idle_speed_mps || !step.is_finite() {
+                step
+            } else {
+                v.normalize() * step.length()
+            };
             at
         })
         .collect()
@@ -310,6 +367,42 @@ mod tests {
             params.for_request(Skill::Celebrate, true, false).position,
             params.committed_position
         );
+    }
+
+    #[test]
+    fn input_heading_steers_a_committed_plan_at_the_models_pace() {
+        // A run-up along +Z that slows to a plant.
+        let slowing: Vec<TrajSample> = (0..45)
+            .scan(0.0f32, |z, i| {
+                *z += 0.1 * (1.0 - i as f32 / 45.0);
+                Some(TrajSample {
+                    position: Vec2::new(0.0, *z),
+                    yaw: 0.0,
+                })
+            })
+            .collect();
+        let right = Vec2::new(3.0, 0.0);
+        let params = HfteParams {
+            committed_steering: CommittedSteering::InputHeadingModelPace,
+            committed_position: 4.0,
+            ..HfteParams::default()
+        };
+        let shot = params.for_request(Skill::Shoot, false, false);
+        assert!(shot.model_pace);
+        // Steering skills and a shot in flight keep the input's pace.
+        assert!(!params.for_request(Skill::Dribble, false, false).model_pace);
+        assert!(!params.for_request(Skill::Shoot, true, false).model_pace);
+        let path = blend(&slowing, &[right], &shot);
+        // Late in the plan the path heads where the arrows point...
+        let late = path[44].position - path[38].position;
+        assert!(late.x > 20.0 * late.y.abs(), "{late}");
+        // ...at the model's pace (its last 6 steps cover 0.1 m; the input's 0.6 m).
+        let model = slowing[44].position - slowing[38].position;
+        let pace = late.length() / model.length();
+        assert!((pace - 1.0).abs() < 0.05, "{pace}");
+        // With no arrows held the model's own heading is kept.
+        let still = blend(&slowing, &[Vec2::ZERO], &shot);
+        assert!(still[44].position.x.abs() < 1e-4, "{}", still[44].position);
     }
 
     #[test]
