@@ -65,14 +65,11 @@ pub struct HfteParams {
     #[serde(default = "default_input_change_position")]
     pub input_change_position: f32,
     /// How the arrows steer a committed skill's plan. Default
-    /// [`CommittedSteering::Model`]: they do not.
+    /// [`CommittedSteering::Model`]: they do not. [`blend`] applies it to
+    /// whatever plan it is given; [`HfteParams::for_request`] keeps it for
+    /// the committed plans only.
     #[serde(default)]
     pub committed_steering: CommittedSteering,
-    /// Set by [`HfteParams::for_request`] on a committed plan under
-    /// [`CommittedSteering::InputHeadingModelPace`]: [`blend`]'s synthetic
-    /// path keeps the trajectory model's pace. Not configuration.
-    #[serde(skip)]
-    pub model_pace: bool,
 }
 
 /// How a committed skill's plan (a shot's run-up, a celebration) answers the arrows.
@@ -124,7 +121,8 @@ impl HfteParams {
     /// has kicked and steers again). A steering skill's plan that answers a
     /// change of the arrows (`arrows_changed`) takes
     /// [`HfteParams::input_change_position`] (the larger of it and the
-    /// steering exponent).
+    /// steering exponent). Only a committed plan keeps
+    /// [`HfteParams::committed_steering`]; the others take the input's path.
     pub fn for_request(
         &self,
         skill: Skill,
@@ -137,14 +135,17 @@ impl HfteParams {
             (true, _) => HfteParams {
                 position: self.committed_position,
                 direction: self.committed_direction,
-                model_pace: self.committed_steering == CommittedSteering::InputHeadingModelPace,
                 ..*self
             },
             (false, true) => HfteParams {
                 position: self.position.max(self.input_change_position),
+                committed_steering: CommittedSteering::Model,
                 ..*self
             },
-            (false, false) => *self,
+            (false, false) => HfteParams {
+                committed_steering: CommittedSteering::Model,
+                ..*self
+            },
         }
     }
 }
@@ -161,7 +162,6 @@ impl Default for HfteParams {
             committed: default_committed(),
             input_change_position: default_input_change_position(),
             committed_steering: CommittedSteering::default(),
-            model_pace: false,
         }
     }
 }
@@ -234,7 +234,7 @@ pub fn blend(
     params: &HfteParams,
 ) -> Vec<TrajSample> {
     let n = predicted.len();
-    let synthetic = if params.model_pace {
+    let synthetic = if params.committed_steering == CommittedSteering::InputHeadingModelPace {
         paced_path(predicted, velocities, params.idle_speed_mps)
     } else {
         synthetic_path(velocities, n)
@@ -388,10 +388,16 @@ mod tests {
             ..HfteParams::default()
         };
         let shot = params.for_request(Skill::Shoot, false, false);
-        assert!(shot.model_pace);
+        let model_pace =
+            |p: HfteParams| p.committed_steering == CommittedSteering::InputHeadingModelPace;
+        assert!(model_pace(shot));
         // Steering skills and a shot in flight keep the input's pace.
-        assert!(!params.for_request(Skill::Dribble, false, false).model_pace);
-        assert!(!params.for_request(Skill::Shoot, true, false).model_pace);
+        assert!(!model_pace(params.for_request(
+            Skill::Dribble,
+            false,
+            false
+        )));
+        assert!(!model_pace(params.for_request(Skill::Shoot, true, false)));
         let path = blend(&slowing, &[right], &shot);
         // Late in the plan the path heads where the arrows point...
         let late = path[44].position - path[38].position;
