@@ -4,6 +4,7 @@
 use anyhow::Context;
 use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
+use smg_data::lead_in::{split_training_lead_ins, LeadInSplit};
 use smg_model::losses::MdmLossWeights;
 use smg_model::packed_train::{train_mdm_packed, train_tgm_packed};
 use smg_model::train::{
@@ -24,6 +25,19 @@ struct ConfigFile<M> {
     optim: OptimSchedule,
     paper_schedule: Option<OptimSchedule>,
     loss: Option<MdmLossWeights>,
+    /// How the training clips are prepared before windows are drawn.
+    #[serde(default)]
+    data: DataPrep,
+}
+
+/// The config file's `data` section: what `smg train` does to the training
+/// clips before it draws windows from them.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize)]
+struct DataPrep {
+    /// Cut the event clips that start from a dribble into a dribble and the
+    /// event from its onset (`smg_data::lead_in`); `None` keeps them whole.
+    #[serde(default)]
+    lead_ins: Option<LeadInSplit>,
 }
 
 /// The networks `smg train` trains.
@@ -213,6 +227,7 @@ struct Manifest<'a, M: Serialize> {
     config: &'a M,
     schedule: &'a OptimSchedule,
     loss: Option<&'a MdmLossWeights>,
+    data_prep: DataPrep,
     data: String,
     data_source: String,
     data_frames: usize,
@@ -250,6 +265,17 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("configs/{}.json", kind.name())));
     let text = std::fs::read_to_string(&config).with_context(|| config.display().to_string())?;
+    let prep: DataPrep = serde_json::from_str::<ConfigFile<serde_json::Value>>(&text)
+        .with_context(|| config.display().to_string())?
+        .data;
+    if let Some(lead_ins) = prep.lead_ins {
+        let (split, report) = split_training_lead_ins(ds, lead_ins);
+        ds = split;
+        eprintln!(
+            "lead-ins: {} training clips cut before their event, {} of them into a dribble clip ({} frames; {} frames between)",
+            report.split_clips, report.dribble_clips, report.dribble_frames, report.gap_frames
+        );
+    }
     let ckpt = a.checkpoints.join(kind.name());
     let trainer = cpu_trainer(a)?;
     let backend_label = match trainer {
@@ -376,6 +402,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         config: &config_json,
         schedule: &schedule_used,
         loss: loss_used.as_ref(),
+        data_prep: prep,
         data: a.data.display().to_string(),
         data_source: ds.source.clone(),
         data_frames: ds.frames(),

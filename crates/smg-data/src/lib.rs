@@ -5,6 +5,7 @@ pub mod dataset;
 pub mod events;
 pub mod font;
 pub mod import;
+pub mod lead_in;
 pub mod preview;
 pub mod quality;
 pub mod stats;
