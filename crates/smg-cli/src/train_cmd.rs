@@ -425,3 +425,64 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     eprintln!("wrote {file} ({mb:.1} MB, sha256 {sha}) in {seconds:.0} s");
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn configs() -> Vec<(String, String)> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .expect("the configs folder")
+            .map(|e| e.expect("a config file").path())
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        files.sort();
+        files
+            .into_iter()
+            .map(|p| {
+                let name = p
+                    .file_name()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .into_owned();
+                (
+                    name,
+                    std::fs::read_to_string(&p).expect("a readable config"),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_committed_config_parses_for_its_network() {
+        let all = configs();
+        assert!(all.len() >= 4, "{} configs", all.len());
+        for (name, text) in &all {
+            let parsed = if name.starts_with("tgm") {
+                serde_json::from_str::<ConfigFile<TgmConfig>>(text).map(|c| c.data)
+            } else {
+                serde_json::from_str::<ConfigFile<MdmConfig>>(text).map(|c| c.data)
+            };
+            if let Err(e) = parsed {
+                panic!("{name}: {e}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_data_section_asks_for_the_lead_in_cut_and_defaults_to_none() {
+        let all = configs();
+        let prep = |file: &str| {
+            let (_, text) = all.iter().find(|(n, _)| n == file).expect("the config");
+            serde_json::from_str::<ConfigFile<serde_json::Value>>(text)
+                .expect("a valid config")
+                .data
+        };
+        assert_eq!(
+            prep("mdm_run25.json").lead_ins,
+            Some(LeadInSplit { lead_frames: 8 })
+        );
+        assert_eq!(prep("mdm_run24.json").lead_ins, None);
+    }
+}
