@@ -82,18 +82,11 @@ pub fn starts_event(start: usize, onset: Option<usize>, lead_frames: usize) -> b
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synth::{generate_clip, ClipSpec};
+    use crate::synth::six_second_clip;
     use smg_core::FPS;
 
     fn clip(skill: Skill, index: usize) -> Clip {
-        let spec = ClipSpec {
-            index,
-            player: index as u32 % 5,
-            skill,
-            trick: None,
-            seconds: 6.0,
-        };
-        generate_clip(&spec, 7)
+        six_second_clip(skill, index, 7)
     }
 
     #[test]

@@ -172,18 +172,11 @@ pub fn split_training_lead_ins(ds: Dataset, split: LeadInSplit) -> (Dataset, Lea
 mod tests {
     use super::*;
     use crate::events::starts_event;
-    use crate::synth::{generate_clip, ClipSpec};
+    use crate::synth::six_second_clip;
     use crate::windows::{window, window_starts};
 
     fn clip(skill: Skill, index: usize) -> Clip {
-        let spec = ClipSpec {
-            index,
-            player: index as u32 % 5,
-            skill,
-            trick: None,
-            seconds: 6.0,
-        };
-        generate_clip(&spec, 11)
+        six_second_clip(skill, index, 11)
     }
 
     #[test]

@@ -164,3 +164,16 @@ pub fn generate(cfg: &SynthConfig, progress: &(dyn Fn(usize) + Sync)) -> Vec<Cli
         })
         .collect()
 }
+
+/// A six-second clip of `skill` by one of five players, for tests.
+#[cfg(test)]
+pub(crate) fn six_second_clip(skill: Skill, index: usize, seed: u64) -> Clip {
+    let spec = ClipSpec {
+        index,
+        player: index as u32 % 5,
+        skill,
+        trick: None,
+        seconds: 6.0,
+    };
+    generate_clip(&spec, seed)
+}
