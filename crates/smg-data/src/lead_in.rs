@@ -76,6 +76,8 @@ pub struct SplitClip {
     /// Frames from `lead_frames + PAST_FRAMES` before the onset to the end,
     /// with the clip's own label.
     pub event: Clip,
+    /// The frame of the whole clip that `event` starts at.
+    pub event_start: usize,
 }
 
 /// Splits an event clip whose onset ([`event_onset`]) follows a dribble at
@@ -104,6 +106,7 @@ pub fn split_dribbled_lead_in(clip: &Clip, split: LeadInSplit) -> Option<SplitCl
         dribble: (dribble_stop >= WINDOW)
             .then(|| piece(&clip.frames[..dribble_stop], Skill::Dribble, "lead-in")),
         event: piece(&clip.frames[event_start..], clip.skill, "event"),
+        event_start,
     })
 }
 
@@ -143,8 +146,7 @@ pub fn split_training_lead_ins(ds: Dataset, split: LeadInSplit) -> (Dataset, Lea
                 report.split_clips += 1;
                 let dribble_len = pieces.dribble.as_ref().map_or(0, Clip::len);
                 report.dribble_frames += dribble_len;
-                let event_start = clip.len() - pieces.event.len();
-                report.gap_frames += (event_start + PAST_FRAMES).saturating_sub(dribble_len);
+                report.gap_frames += (pieces.event_start + PAST_FRAMES).saturating_sub(dribble_len);
                 if let Some(dribble) = pieces.dribble {
                     report.dribble_clips += 1;
                     out_clips.push(dribble);
@@ -203,7 +205,7 @@ mod tests {
                 assert_eq!(dribble.frames[..], c.frames[..dribble.len()]);
                 // The event piece's first window begins its future at the
                 // onset's reach: it is an onset window of the whole clip.
-                let event_start = c.len() - pieces.event.len();
+                let event_start = pieces.event_start;
                 assert!(starts_event(event_start, Some(onset), lead.lead_frames));
                 assert_eq!(pieces.event.frames[0], c.frames[event_start]);
             }

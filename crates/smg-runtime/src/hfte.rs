@@ -131,21 +131,22 @@ impl HfteParams {
     ) -> HfteParams {
         let flagged = self.committed.get(skill.index()).copied().unwrap_or(false);
         let committed = flagged && !(skill == Skill::Shoot && shot_in_flight);
-        match (committed, arrows_changed) {
-            (true, _) => HfteParams {
+        if committed {
+            return HfteParams {
                 position: self.committed_position,
                 direction: self.committed_direction,
                 ..*self
-            },
-            (false, true) => HfteParams {
-                position: self.position.max(self.input_change_position),
-                committed_steering: CommittedSteering::Model,
-                ..*self
-            },
-            (false, false) => HfteParams {
-                committed_steering: CommittedSteering::Model,
-                ..*self
-            },
+            };
+        }
+        let position = if arrows_changed {
+            self.position.max(self.input_change_position)
+        } else {
+            self.position
+        };
+        HfteParams {
+            position,
+            committed_steering: CommittedSteering::Model,
+            ..*self
         }
     }
 }
