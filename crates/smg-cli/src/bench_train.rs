@@ -57,6 +57,7 @@ fn network_step(
     let d_out: Vec<f32> = out.iter().map(|v| 2.0 * v / out.len() as f32).collect();
     let mut g = net.backward(&tape, &d_out)?;
     opt.step(1e-4, net.params_mut(), g.params_mut());
+    g.recycle();
     Ok(())
 }
 
@@ -134,6 +135,7 @@ pub fn run(
                     }?;
                     let mut g = g.context("no gradients")?;
                     opt.step(1e-4, net.params_mut(), g.params_mut());
+                    g.recycle();
                     Ok(())
                 })?;
                 let gflops = 3.0 * 2.0 * net.forward_macs(batch) as f64 / s / 1e9;

@@ -485,6 +485,7 @@ impl PackedLoop<'_> {
             let lr = lr_at(o, step);
             let mut grads = out.grads.ok_or(TrainError::Diverged(step + 1))?;
             opt.step(lr, net.params_mut(), grads.params_mut());
+            grads.recycle();
             progress.step += 1;
             acc += out.loss as f64;
             acc_n += 1;

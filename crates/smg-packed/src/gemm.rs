@@ -7,6 +7,43 @@
 //! inside a panel, blocks of `MR` rows of A.
 
 use crate::kernels::{block, Kernel};
+use std::cell::RefCell;
+
+thread_local! {
+    /// The packed rows of A of this thread's last product, kept so the next
+    /// product of the same size reuses the memory instead of zeroing fresh.
+    static PACKED_A: RefCell<Vec<f32>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Runs `f` with this thread's A-packing buffer (a fresh one if it is in use).
+fn with_packed_a<R>(f: impl FnOnce(&mut Vec<f32>) -> R) -> R {
+    PACKED_A.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut buffer) => f(&mut buffer),
+        Err(_) => f(&mut Vec::new()),
+    })
+}
+
+/// Sets `v`'s length to `len`, keeping what it holds (zeros where it grows):
+/// for a buffer that is then written in full.
+fn set_len_keeping(v: &mut Vec<f32>, len: usize) {
+    if v.len() >= len {
+        v.truncate(len);
+    } else {
+        v.resize(len, 0.0);
+    }
+}
+
+/// Copies `cols` values, with a fixed-length copy for a whole panel row
+/// (a call to `memcpy` per 16 values cost more than the copy).
+#[inline(always)]
+fn copy_panel_row(dst: &mut [f32], src: &[f32], cols: usize) {
+    match cols {
+        16 => dst[..16].copy_from_slice(&src[..16]),
+        32 => dst[..32].copy_from_slice(&src[..32]),
+        8 => dst[..8].copy_from_slice(&src[..8]),
+        _ => dst[..cols].copy_from_slice(&src[..cols]),
+    }
+}
 
 /// The right-hand side of a product, packed for one kernel.
 #[derive(Clone, Debug)]
@@ -73,7 +110,7 @@ impl PackedMatrix {
         for (p, panel) in self.panels.chunks_exact_mut(k * nr).enumerate() {
             let (col, cols) = (p * nr, (n - p * nr).min(nr));
             for (row, dst) in panel.chunks_exact_mut(nr).enumerate() {
-                dst[..cols].copy_from_slice(&src[row * ld + col..row * ld + col + cols]);
+                copy_panel_row(dst, &src[row * ld + col..], cols);
             }
         }
     }
@@ -94,14 +131,22 @@ impl PackedMatrix {
         }
     }
 
-    /// Zeroed buffers for a `k × n` matrix.
+    /// Buffers for a `k × n` matrix whose columns past `n` (the last
+    /// panel's padding) are zero and the rest is left for the packing to
+    /// write (every `pack_*` writes every column below `n` of every row).
     fn reset(&mut self, k: usize, n: usize) {
         let nr = self.kernel.nr();
         let panels = n.div_ceil(nr);
         self.k = k;
         self.n = n;
-        self.panels.clear();
-        self.panels.resize(panels * k * nr, 0.0);
+        set_len_keeping(&mut self.panels, panels * k * nr);
+        let cols = n - (panels.max(1) - 1) * nr;
+        if panels > 0 && cols < nr {
+            let last = &mut self.panels[(panels - 1) * k * nr..];
+            for row in last.chunks_exact_mut(nr) {
+                row[cols..].fill(0.0);
+            }
+        }
         self.bias.clear();
         self.bias.resize(panels * nr, 0.0);
     }
@@ -215,10 +260,11 @@ pub fn matmul_transposed(
     );
     check_output(m, b, c, ldc);
     let rows = |first: usize, count: usize, c: &mut [f32]| {
-        let mut packed = Vec::with_capacity(count.div_ceil(b.kernel.mr()) * b.kernel.mr() * b.k);
-        pack_columns_into(&mut packed, at, ldat, first, count, b.k, b.kernel);
-        // SAFETY: the shapes were checked above; `c` is this thread's own rows.
-        unsafe { matmul_panels(&packed, count, b, c.as_mut_ptr(), ldc) }
+        with_packed_a(|packed| {
+            pack_columns_into(packed, at, ldat, first, count, b.k, b.kernel);
+            // SAFETY: the shapes were checked above; `c` is this thread's own rows.
+            unsafe { matmul_panels(packed, count, b, c.as_mut_ptr(), ldc) }
+        })
     };
     #[cfg(feature = "parallel")]
     if b.macs(m) >= PARALLEL_MACS && rayon::current_num_threads() > 1 {
@@ -236,20 +282,32 @@ crate::ops::multiversion! {
     /// read from A's transpose `at` (`k × ·` at stride `ldat`): each block's
     /// k-th line is a contiguous run of `at`'s row k.
     pub fn pack_columns_into(out: &mut Vec<f32>, at: &[f32], ldat: usize, first: usize, m: usize, k: usize, kernel: Kernel) {
-    let mut row = 0;
+    set_len_keeping(out, packed_len(m, k, kernel));
+    let (mut row, mut start) = (0, 0);
     while row < m {
         let w = kernel.block_rows(m - row);
         let take = w.min(m - row);
-        let start = out.len();
-        out.resize(start + w * k, 0.0);
         let block = &mut out[start..start + w * k];
         for (kk, line) in block.chunks_exact_mut(w).enumerate() {
             let from = kk * ldat + first + row;
-            line[..take].copy_from_slice(&at[from..from + take]);
+            copy_panel_row(line, &at[from..], take);
+            line[take..].fill(0.0);
         }
         row += w;
+        start += w * k;
     }
 }
+}
+
+/// Values of A packed in blocks for `m` rows of `k` ([`pack_rows_into`]).
+fn packed_len(m: usize, k: usize, kernel: Kernel) -> usize {
+    let (mut row, mut len) = (0, 0);
+    while row < m {
+        let w = kernel.block_rows(m - row);
+        len += w * k;
+        row += w;
+    }
+    len
 }
 
 /// Panics unless C holds `m` rows of `b.n` at stride `ldc` and `b`'s kernel runs here.
@@ -277,29 +335,25 @@ fn row_split(m: usize, kernel: Kernel) -> Option<usize> {
 
 /// The whole product for `m` rows on the current thread.
 fn matmul_rows(a: &[f32], lda: usize, m: usize, b: &PackedMatrix, c: &mut [f32], ldc: usize) {
-    let packed_a = pack_rows(a, lda, m, b.k, b.kernel);
-    // SAFETY: the shapes were checked by `matmul`; `c` is this thread's own rows.
-    unsafe { matmul_panels(&packed_a, m, b, c.as_mut_ptr(), ldc) }
-}
-
-/// A's rows in blocks ([`Kernel::block_rows`] wide), each block k-major
-/// (`block[kk · w + r]`), the last block zero-padded.
-fn pack_rows(a: &[f32], lda: usize, m: usize, k: usize, kernel: Kernel) -> Vec<f32> {
-    let mut out = Vec::with_capacity(m.div_ceil(kernel.mr()) * kernel.mr() * k);
-    pack_rows_into(&mut out, a, lda, m, k, kernel);
-    out
+    with_packed_a(|packed_a| {
+        pack_rows_into(packed_a, a, lda, m, b.k, b.kernel);
+        // SAFETY: the shapes were checked by `matmul`; `c` is this thread's own rows.
+        unsafe { matmul_panels(packed_a, m, b, c.as_mut_ptr(), ldc) }
+    })
 }
 
 crate::ops::multiversion! {
-    /// [`pack_rows`] into a buffer.
+    /// A's rows into `out` (its length set to fit) in blocks
+    /// ([`Kernel::block_rows`] wide), each block k-major (`block[kk · w + r]`),
+    /// the last block zero-padded.
     pub fn pack_rows_into(out: &mut Vec<f32>, a: &[f32], lda: usize, m: usize, k: usize, kernel: Kernel) {
-    let mut row = 0;
+    set_len_keeping(out, packed_len(m, k, kernel));
+    let (mut row, mut start) = (0, 0);
     while row < m {
         let w = kernel.block_rows(m - row);
-        let start = out.len();
-        out.resize(start + w * k, 0.0);
         let block = &mut out[start..start + w * k];
-        for r in 0..w.min(m - row) {
+        let take = w.min(m - row);
+        for r in 0..take {
             let src = &a[(row + r) * lda..(row + r) * lda + k];
             // SAFETY: block holds w × k values and kk < k, r < w.
             let dst = block.as_mut_ptr();
@@ -307,7 +361,13 @@ crate::ops::multiversion! {
                 unsafe { *dst.add(kk * w + r) = *v };
             }
         }
+        if take < w {
+            for line in block.chunks_exact_mut(w) {
+                line[take..].fill(0.0);
+            }
+        }
         row += w;
+        start += w * k;
     }
 }
 }

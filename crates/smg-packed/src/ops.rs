@@ -1,11 +1,13 @@
 //! Element-wise and row-wise operations of the encoder, written so the
 //! compiler vectorises them (no branches in the inner loops, reductions in
-//! 16 fixed lanes). Each public operation is compiled twice on x86-64, for
-//! AVX-512 and for the baseline, and picks one at run time; both do the
-//! same arithmetic in the same order, so the results are identical.
+//! 16 fixed lanes). Each public operation is compiled three times on
+//! x86-64, for AVX-512, for AVX2 and for the baseline (SSE2), and picks one
+//! at run time; all do the same arithmetic in the same order (Rust never
+//! fuses a multiply and an add on its own), so the results are identical.
 
 /// Defines `fn name(args)` that runs an AVX-512 build of its body where the
-/// CPU has it (x86-64), else the baseline build.
+/// CPU has it (x86-64), else an AVX2 build where it has that, else the
+/// baseline build.
 macro_rules! multiversion {
     ($(#[$meta:meta])* pub fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
         $(#[$meta])*
@@ -21,6 +23,14 @@ macro_rules! multiversion {
                 if std::arch::is_x86_feature_detected!("avx512f") {
                     // SAFETY: the CPU has AVX-512F.
                     return unsafe { wide($($arg),*) };
+                }
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2($($arg: $ty),*) {
+                    body($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU has AVX2.
+                    return unsafe { avx2($($arg),*) };
                 }
             }
             body($($arg),*)

@@ -4,6 +4,7 @@
 //! the attention output, after the GELU and after the feed-forward).
 
 use super::products::transpose;
+use super::scratch;
 use crate::gemm::{matmul, PackedMatrix};
 use crate::kernels::Kernel;
 use crate::ops::{erf, exp, multiversion};
@@ -41,7 +42,7 @@ impl MaskRng {
                 (r >> 48) as u16,
             ]);
         }
-        let mut out = vec![0.0f32; n];
+        let mut out = scratch::take(n);
         keep_from_draws(&mut out, &draws, threshold as u16, keep);
         out
     }
@@ -68,6 +69,29 @@ pub fn apply_keep(x: &mut [f32], keep: &[f32]) {
 }
 }
 
+multiversion! {
+/// `out = x · keep` (a copy when `keep` is empty): a dropout branch's
+/// gradient without a separate copy.
+pub fn kept_copy(x: &[f32], keep: &[f32], out: &mut [f32]) {
+    if keep.is_empty() {
+        out.copy_from_slice(x);
+        return;
+    }
+    for ((o, v), k) in out.iter_mut().zip(x).zip(keep) {
+        *o = v * k;
+    }
+}
+}
+
+multiversion! {
+/// `x += y` (a residual connection, or gradients of two paths summed).
+pub fn add_assign(x: &mut [f32], y: &[f32]) {
+    for (a, b) in x.iter_mut().zip(y) {
+        *a += b;
+    }
+}
+}
+
 /// What a layer norm keeps for its backward pass.
 #[derive(Clone, Debug, Default)]
 pub struct NormTape {
@@ -86,8 +110,8 @@ pub fn layer_norm_forward(
     eps: f32,
 ) -> NormTape {
     let mut tape = NormTape {
-        normalized: vec![0.0; x.len()],
-        inv_std: vec![0.0; x.len() / d],
+        normalized: scratch::take(x.len()),
+        inv_std: scratch::take(x.len() / d),
     };
     layer_norm_rows(
         x,
@@ -148,8 +172,8 @@ pub fn layer_norm_backward(
 /// GELU (erf form) of `pre` and its derivative `Φ(x) + x·φ(x)` (kept for
 /// the backward pass instead of the input).
 pub fn gelu_forward(pre: &[f32]) -> (Vec<f32>, Vec<f32>) {
-    let mut act = vec![0.0f32; pre.len()];
-    let mut grad = vec![0.0f32; pre.len()];
+    let mut act = scratch::take(pre.len());
+    let mut grad = scratch::take(pre.len());
     gelu_with_derivative(pre, &mut act, &mut grad);
     (act, grad)
 }
@@ -221,6 +245,35 @@ pub struct AttentionTape {
     pub keep: Vec<f32>,
 }
 
+multiversion! {
+/// Softmax of `scale ·` each `t`-wide row of `p`, in place.
+pub fn softmax_rows(p: &mut [f32], t: usize, scale: f32) {
+    for row in p.chunks_exact_mut(t) {
+        let max = row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let mut sum = 0.0;
+        for v in row.iter_mut() {
+            *v = exp((*v - max) * scale);
+            sum += *v;
+        }
+        let inv = 1.0 / sum;
+        row.iter_mut().for_each(|v| *v *= inv);
+    }
+}
+}
+
+multiversion! {
+/// The softmax's backward on each `t`-wide row: `dp` (the gradient of the
+/// probabilities `p`) becomes `scale · p ⊙ (dp − Σ dp ⊙ p)`, the logits'.
+pub fn softmax_backward_rows(dp: &mut [f32], p: &[f32], t: usize, scale: f32) {
+    for (g_row, p_row) in dp.chunks_exact_mut(t).zip(p.chunks_exact(t)) {
+        let dot: f32 = g_row.iter().zip(p_row).map(|(a, b)| a * b).sum();
+        for (g, pv) in g_row.iter_mut().zip(p_row) {
+            *g = pv * (*g - dot) * scale;
+        }
+    }
+}
+}
+
 /// Scaled dot-product attention of every window and head: `ctx` (`rows × d`)
 /// from `qkv` (`rows × 3d`), with dropout factors `keep` on the probabilities.
 pub fn attention_forward(
@@ -232,7 +285,7 @@ pub fn attention_forward(
     let (t, d, dk) = (s.tokens, s.d, s.dk());
     let scale = 1.0 / (dk as f32).sqrt();
     let kernel = Kernel::detect();
-    let mut probs = vec![0.0f32; s.windows * s.heads * s.probs_per_head()];
+    let mut probs = scratch::take(s.windows * s.heads * s.probs_per_head());
     let mut keys = PackedMatrix::empty(kernel);
     let mut values = PackedMatrix::empty(kernel);
     let mut dropped = vec![0.0f32; t * t];
@@ -243,22 +296,11 @@ pub fn attention_forward(
             let p = &mut probs[at..at + t * t];
             keys.pack_transposed_of(&base[d + h * dk..], 3 * d, dk, t);
             matmul(&base[h * dk..], 3 * d, t, &keys, p, t);
-            for row in p.chunks_exact_mut(t) {
-                let max = row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-                let mut sum = 0.0;
-                for v in row.iter_mut() {
-                    *v = exp((*v - max) * scale);
-                    sum += *v;
-                }
-                let inv = 1.0 / sum;
-                row.iter_mut().for_each(|v| *v *= inv);
-            }
+            softmax_rows(p, t, scale);
             let used: &[f32] = if keep.is_empty() {
                 p
             } else {
-                for ((o, v), k) in dropped.iter_mut().zip(p.iter()).zip(&keep[at..at + t * t]) {
-                    *o = v * k;
-                }
+                kept_copy(p, &keep[at..at + t * t], &mut dropped);
                 &dropped
             };
             values.pack_rows_of(&base[2 * d + h * dk..], 3 * d, t, dk);
@@ -294,14 +336,7 @@ pub fn attention_backward(
             } else {
                 Some(&tape.keep[at..at + t * t])
             };
-            match keep {
-                Some(k) => {
-                    for ((u, v), f) in used.iter_mut().zip(p).zip(k) {
-                        *u = v * f;
-                    }
-                }
-                None => used.copy_from_slice(p),
-            }
+            kept_copy(p, keep.unwrap_or_default(), &mut used);
             // dP' = dctx · Vᵀ
             packed.pack_transposed_of(&base[2 * d + h * dk..], 3 * d, dk, t);
             matmul(&g_ctx[h * dk..], d, t, &packed, &mut dp, t);
@@ -311,16 +346,9 @@ pub fn attention_backward(
             matmul(&used_t, t, t, &packed, &mut out[2 * d + h * dk..], 3 * d);
             // dS = P ⊙ (dP − Σ dP ⊙ P), scaled for the logits q·kᵀ.
             if let Some(k) = keep {
-                for (g, f) in dp.iter_mut().zip(k) {
-                    *g *= f;
-                }
+                apply_keep(&mut dp, k);
             }
-            for (g_row, p_row) in dp.chunks_exact_mut(t).zip(p.chunks_exact(t)) {
-                let dot: f32 = g_row.iter().zip(p_row).map(|(a, b)| a * b).sum();
-                for (g, pv) in g_row.iter_mut().zip(p_row) {
-                    *g = pv * (*g - dot) * scale;
-                }
-            }
+            softmax_backward_rows(&mut dp, p, t, scale);
             // dQ = dS · K, dK = dSᵀ · Q
             packed.pack_rows_of(&base[d + h * dk..], 3 * d, t, dk);
             matmul(&dp, t, t, &packed, &mut out[h * dk..], 3 * d);

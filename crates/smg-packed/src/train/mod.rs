@@ -13,6 +13,7 @@ pub mod layers;
 pub mod network;
 pub mod optim;
 pub mod products;
+pub mod scratch;
 
 pub use network::{Dense, Embed, Group, Layer, Tape, TokenNet};
 pub use optim::{ema_update, AdamW, AdamWSettings};

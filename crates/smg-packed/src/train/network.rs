@@ -9,12 +9,13 @@
 //! result does not depend on the thread count.
 
 use super::layers::{
-    apply_keep, attention_backward, attention_forward, gelu_backward, gelu_forward,
-    layer_norm_backward, layer_norm_forward, silu_backward, silu_forward, AttentionShape,
-    AttentionTape, MaskRng, NormTape,
+    add_assign, apply_keep, attention_backward, attention_forward, gelu_backward, gelu_forward,
+    kept_copy, layer_norm_backward, layer_norm_forward, silu_backward, silu_forward,
+    AttentionShape, AttentionTape, MaskRng, NormTape,
 };
 use super::optim::{AdamW, AdamWSettings};
 use super::products::{add_column_sums, nn, nt, tn, Precision};
+use super::scratch;
 use crate::PackedError;
 
 /// A dense layer's parameters (burn's layout: `weight[d_in × d_out]`).
@@ -35,9 +36,13 @@ impl Dense {
         Dense {
             d_in: self.d_in,
             d_out: self.d_out,
-            weight: vec![0.0; self.weight.len()],
-            bias: vec![0.0; self.bias.len()],
+            weight: scratch::take_zeroed(self.weight.len()),
+            bias: scratch::take_zeroed(self.bias.len()),
         }
+    }
+
+    fn recycle(self) {
+        scratch::give_all([self.weight, self.bias]);
     }
 
     fn check(&self, name: &str) -> Result<(), PackedError> {
@@ -55,7 +60,7 @@ impl Dense {
 
     /// `y = x·W + b` for `rows` rows.
     fn forward(&self, p: Precision, x: &[f32], rows: usize) -> Vec<f32> {
-        let mut y = vec![0.0f32; rows * self.d_out];
+        let mut y = scratch::take(rows * self.d_out);
         nn(p, x, rows, self.d_in, &self.weight, self.d_out, &mut y);
         for row in y.chunks_exact_mut(self.d_out) {
             for (v, b) in row.iter_mut().zip(&self.bias) {
@@ -78,7 +83,7 @@ impl Dense {
         tn(p, x, rows, self.d_in, dy, self.d_out, &mut grad.weight);
         add_column_sums(dy, self.d_out, &mut grad.bias);
         want_dx.then(|| {
-            let mut dx = vec![0.0f32; rows * self.d_in];
+            let mut dx = scratch::take(rows * self.d_in);
             nt(p, dy, rows, self.d_out, &self.weight, self.d_in, &mut dx);
             dx
         })
@@ -260,13 +265,64 @@ impl TokenNet {
         self.out.check("out")
     }
 
-    /// The same network with every parameter zero (a gradient accumulator).
+    /// The same network with every parameter zero (a gradient accumulator),
+    /// its tensors from the training step's recycled buffers.
     pub fn zeros_like(&self) -> TokenNet {
-        let mut z = self.clone();
-        for t in z.params_mut() {
-            t.iter_mut().for_each(|v| *v = 0.0);
+        let zeros = |v: &Vec<f32>| scratch::take_zeroed(v.len());
+        TokenNet {
+            groups: self
+                .groups
+                .iter()
+                .map(|g| Group {
+                    tokens: g.tokens,
+                    embed: match &g.embed {
+                        Embed::Linear(l) => Embed::Linear(l.zeros_like()),
+                        Embed::Mlp(a, b) => Embed::Mlp(a.zeros_like(), b.zeros_like()),
+                    },
+                })
+                .collect(),
+            positions: self.positions.clone(),
+            layers: self
+                .layers
+                .iter()
+                .map(|l| Layer {
+                    query: l.query.zeros_like(),
+                    key: l.key.zeros_like(),
+                    value: l.value.zeros_like(),
+                    output: l.output.zeros_like(),
+                    ff_inner: l.ff_inner.zeros_like(),
+                    ff_outer: l.ff_outer.zeros_like(),
+                    norm_1_gamma: zeros(&l.norm_1_gamma),
+                    norm_1_beta: zeros(&l.norm_1_beta),
+                    norm_2_gamma: zeros(&l.norm_2_gamma),
+                    norm_2_beta: zeros(&l.norm_2_beta),
+                })
+                .collect(),
+            out: self.out.zeros_like(),
+            ..*self
         }
-        z
+    }
+
+    /// Gives every tensor's buffer to the training step's pool, for the
+    /// next step's gradients and activations (call it on gradients once the
+    /// optimizer has used them; dropping them instead is also correct).
+    pub fn recycle(self) {
+        for g in self.groups {
+            match g.embed {
+                Embed::Linear(l) => l.recycle(),
+                Embed::Mlp(a, b) => {
+                    a.recycle();
+                    b.recycle();
+                }
+            }
+        }
+        for l in self.layers {
+            for x in [l.query, l.key, l.value, l.output, l.ff_inner, l.ff_outer] {
+                x.recycle();
+            }
+            scratch::give_all([l.norm_1_gamma, l.norm_1_beta, l.norm_2_gamma, l.norm_2_beta]);
+        }
+        self.out.recycle();
     }
 
     /// Every trained tensor, in a fixed order (positions excluded).
@@ -362,8 +418,9 @@ impl TokenNet {
         self.layers
             .iter()
             .map(|l| {
-                let mut weight = vec![0.0f32; d * 3 * d];
-                let mut bias = vec![0.0f32; 3 * d];
+                // The three parts cover every row and column.
+                let mut weight = scratch::take(d * 3 * d);
+                let mut bias = scratch::take(3 * d);
                 for (part, lin) in [&l.query, &l.key, &l.value].into_iter().enumerate() {
                     for row in 0..d {
                         weight[row * 3 * d + part * d..row * 3 * d + (part + 1) * d]
@@ -415,7 +472,9 @@ impl TokenNet {
                 .iter()
                 .enumerate()
                 .map(|(g, x)| {
-                    x[start * self.input_len(g)..(start + n) * self.input_len(g)].to_vec()
+                    scratch::take_copy(
+                        &x[start * self.input_len(g)..(start + n) * self.input_len(g)],
+                    )
                 })
                 .collect();
             self.forward_chunk(
@@ -447,7 +506,8 @@ impl TokenNet {
         let mut out = Vec::with_capacity(windows * self.output_len());
         let mut tapes = Vec::new();
         for (o, t) in chunks {
-            out.extend(o);
+            out.extend_from_slice(&o);
+            scratch::give(o);
             tapes.push(t);
         }
         Ok((
@@ -471,7 +531,8 @@ impl TokenNet {
     ) -> (Vec<f32>, ChunkTape) {
         let (d, s) = (self.d_model(), self.tokens());
         let rows = n * s;
-        let mut x = vec![0.0f32; rows * d];
+        // Every token of every window is some group's, so x is written in full.
+        let mut x = scratch::take(rows * d);
         let mut mlp = Vec::new();
         let mut offset = 0;
         for (g, group) in self.groups.iter().enumerate() {
@@ -493,12 +554,11 @@ impl TokenNet {
                     );
                 }
             }
+            scratch::give(e);
             offset += group.tokens;
         }
         for row in x.chunks_exact_mut(s * d) {
-            for (v, q) in row.iter_mut().zip(&self.positions) {
-                *v += q;
-            }
+            add_assign(row, &self.positions[..s * d]);
         }
         let mut rng = MaskRng::new(seed);
         let drop = if train { self.dropout } else { 0.0 };
@@ -517,29 +577,28 @@ impl TokenNet {
         };
         let mut layers = Vec::with_capacity(self.layers.len());
         for (l, qkv_w) in self.layers.iter().zip(fused) {
-            let x0 = x.clone();
+            // The layer's input goes to the tape as it is; each residual sum
+            // is made in its branch's output buffer, so nothing is copied.
+            let x0 = x;
             let qkv = qkv_w.forward(p, &x0, rows);
-            let mut ctx = vec![0.0f32; rows * d];
+            let mut ctx = scratch::take(rows * d);
             let attention = attention_forward(shape, &qkv, keep(n * self.heads * s * s), &mut ctx);
-            let mut a = l.output.forward(p, &ctx, rows);
+            let mut x1 = l.output.forward(p, &ctx, rows);
             let keep_attention_out = keep(rows * d);
-            apply_keep(&mut a, &keep_attention_out);
-            for (v, r) in x.iter_mut().zip(&a) {
-                *v += r;
-            }
-            let norm_1 = layer_norm_forward(&mut x, d, &l.norm_1_gamma, &l.norm_1_beta, self.eps);
-            let x1 = x.clone();
+            apply_keep(&mut x1, &keep_attention_out);
+            add_assign(&mut x1, &x0);
+            let norm_1 = layer_norm_forward(&mut x1, d, &l.norm_1_gamma, &l.norm_1_beta, self.eps);
             let pre = l.ff_inner.forward(p, &x1, rows);
             let (mut act, gelu_grad) = gelu_forward(&pre);
+            scratch::give(pre);
             let keep_act = keep(act.len());
             apply_keep(&mut act, &keep_act);
             let mut f = l.ff_outer.forward(p, &act, rows);
             let keep_ff_out = keep(rows * d);
             apply_keep(&mut f, &keep_ff_out);
-            for (v, r) in x.iter_mut().zip(&f) {
-                *v += r;
-            }
-            let norm_2 = layer_norm_forward(&mut x, d, &l.norm_2_gamma, &l.norm_2_beta, self.eps);
+            add_assign(&mut f, &x1);
+            let norm_2 = layer_norm_forward(&mut f, d, &l.norm_2_gamma, &l.norm_2_beta, self.eps);
+            x = f;
             layers.push(LayerTape {
                 x0,
                 qkv,
@@ -555,10 +614,12 @@ impl TokenNet {
                 norm_2,
             });
         }
-        let mut top = Vec::with_capacity(n * self.out_tokens * d);
+        let mut top = scratch::take(n * self.out_tokens * d);
         for w in 0..n {
-            top.extend_from_slice(&x[(w * s + s - self.out_tokens) * d..(w + 1) * s * d]);
+            top[w * self.out_tokens * d..(w + 1) * self.out_tokens * d]
+                .copy_from_slice(&x[(w * s + s - self.out_tokens) * d..(w + 1) * s * d]);
         }
+        scratch::give(x);
         // The head stays in f32: its output is the prediction the loss compares
         // with a close target, where bf16 rounding would dominate the gradient.
         let y = self.out.forward(Precision::F32, &top, n * self.out_tokens);
@@ -616,10 +677,9 @@ impl TokenNet {
         let mut total = grads.remove(0);
         for g in grads {
             for (a, b) in total.params_mut().into_iter().zip(g.params()) {
-                for (x, y) in a.iter_mut().zip(b) {
-                    *x += y;
-                }
+                add_assign(a, b);
             }
+            g.recycle();
         }
         Ok(total)
     }
@@ -645,12 +705,13 @@ impl TokenNet {
                 true,
             )
             .unwrap_or_default();
-        let mut dx = vec![0.0f32; rows * d];
+        let mut dx = scratch::take_zeroed(rows * d);
         for w in 0..n {
             let dst = (w * s + s - self.out_tokens) * d;
             dx[dst..dst + self.out_tokens * d]
                 .copy_from_slice(&d_top[w * self.out_tokens * d..(w + 1) * self.out_tokens * d]);
         }
+        scratch::give(d_top);
         let shape = AttentionShape {
             windows: n,
             tokens: s,
@@ -668,21 +729,22 @@ impl TokenNet {
                 &mut gl.norm_2_beta,
             );
             // dx is now d(x1 + f'); the feed-forward branch:
-            let mut df = dx.clone();
-            apply_keep(&mut df, &t.keep_ff_out);
+            let mut df = scratch::take(dx.len());
+            kept_copy(&dx, &t.keep_ff_out, &mut df);
             let mut d_act = l
                 .ff_outer
                 .backward(p, &t.act, &df, rows, &mut gl.ff_outer, true)
                 .unwrap_or_default();
+            scratch::give(df);
             apply_keep(&mut d_act, &t.keep_act);
             gelu_backward(&mut d_act, &t.gelu_grad);
             let d_x1 = l
                 .ff_inner
                 .backward(p, &t.x1, &d_act, rows, &mut gl.ff_inner, true)
                 .unwrap_or_default();
-            for (a, b) in dx.iter_mut().zip(&d_x1) {
-                *a += b;
-            }
+            scratch::give(d_act);
+            add_assign(&mut dx, &d_x1);
+            scratch::give(d_x1);
             layer_norm_backward(
                 &mut dx,
                 d,
@@ -692,18 +754,21 @@ impl TokenNet {
                 &mut gl.norm_1_beta,
             );
             // dx is now d(x0 + a'); the attention branch:
-            let mut da = dx.clone();
-            apply_keep(&mut da, &t.keep_attention_out);
+            let mut da = scratch::take(dx.len());
+            kept_copy(&dx, &t.keep_attention_out, &mut da);
             let d_ctx = l
                 .output
                 .backward(p, &t.ctx, &da, rows, &mut gl.output, true)
                 .unwrap_or_default();
-            let mut dqkv = vec![0.0f32; rows * 3 * d];
+            scratch::give(da);
+            let mut dqkv = scratch::take(rows * 3 * d);
             attention_backward(shape, &t.qkv, &t.attention, &d_ctx, &mut dqkv);
+            scratch::give(d_ctx);
             let mut g_fused = fused[i].zeros_like();
             let d_x0 = fused[i]
                 .backward(p, &t.x0, &dqkv, rows, &mut g_fused, true)
                 .unwrap_or_default();
+            scratch::give(dqkv);
             for row in 0..d {
                 for (part, target) in [&mut gl.query, &mut gl.key, &mut gl.value]
                     .into_iter()
@@ -722,14 +787,15 @@ impl TokenNet {
                     .bias
                     .copy_from_slice(&g_fused.bias[part * d..(part + 1) * d]);
             }
-            for (a, b) in dx.iter_mut().zip(&d_x0) {
-                *a += b;
-            }
+            g_fused.recycle();
+            add_assign(&mut dx, &d_x0);
+            scratch::give(d_x0);
         }
         let mut offset = 0;
         for (gi, group) in self.groups.iter().enumerate() {
             let r = n * group.tokens;
-            let mut de = vec![0.0f32; r * d];
+            // Every row of the group's tokens is copied in.
+            let mut de = scratch::take(r * d);
             for w in 0..n {
                 for j in 0..group.tokens {
                     let src = (w * s + offset + j) * d;
@@ -745,12 +811,50 @@ impl TokenNet {
                     let mut d_act = b.backward(p, act, &de, r, gb, true).unwrap_or_default();
                     silu_backward(&mut d_act, pre);
                     a.backward(p, &c.inputs[gi], &d_act, r, ga, false);
+                    scratch::give(d_act);
                 }
                 _ => {}
             }
+            scratch::give(de);
             offset += group.tokens;
         }
+        scratch::give(dx);
         g
+    }
+}
+
+impl Drop for Tape {
+    /// Gives the activations to the training step's pool for the next pass.
+    fn drop(&mut self) {
+        for c in self.chunks.drain(..) {
+            scratch::give_all(c.inputs);
+            for (pre, act) in c.mlp.into_iter().flatten() {
+                scratch::give_all([pre, act]);
+            }
+            for l in c.layers {
+                scratch::give_all([
+                    l.x0,
+                    l.qkv,
+                    l.attention.probs,
+                    l.attention.keep,
+                    l.ctx,
+                    l.keep_attention_out,
+                    l.norm_1.normalized,
+                    l.norm_1.inv_std,
+                    l.x1,
+                    l.gelu_grad,
+                    l.act,
+                    l.keep_act,
+                    l.keep_ff_out,
+                    l.norm_2.normalized,
+                    l.norm_2.inv_std,
+                ]);
+            }
+            scratch::give(c.top);
+        }
+        for f in self.fused.drain(..) {
+            f.recycle();
+        }
     }
 }
 
@@ -761,5 +865,103 @@ fn split(windows: usize) -> Vec<(usize, usize)> {
         vec![(0, a), (a, windows - a)]
     } else {
         vec![(0, windows)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn values(n: usize, seed: u64) -> Vec<f32> {
+        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        (0..n)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                (state >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+            })
+            .collect()
+    }
+
+    fn dense(d_in: usize, d_out: usize, seed: u64) -> Dense {
+        Dense {
+            d_in,
+            d_out,
+            weight: values(d_in * d_out, seed),
+            bias: values(d_out, seed + 1),
+        }
+    }
+
+    /// A small network of both embedding kinds whose buffers are large
+    /// enough to go through the pool.
+    fn network() -> TokenNet {
+        let d = 32;
+        let layer = |seed: u64| Layer {
+            query: dense(d, d, seed),
+            key: dense(d, d, seed + 2),
+            value: dense(d, d, seed + 4),
+            output: dense(d, d, seed + 6),
+            ff_inner: dense(d, 64, seed + 8),
+            ff_outer: dense(64, d, seed + 10),
+            norm_1_gamma: vec![1.0; d],
+            norm_1_beta: vec![0.0; d],
+            norm_2_gamma: vec![1.1; d],
+            norm_2_beta: vec![0.1; d],
+        };
+        TokenNet {
+            groups: vec![
+                Group {
+                    tokens: 1,
+                    embed: Embed::Mlp(dense(1, d, 20), dense(d, d, 22)),
+                },
+                Group {
+                    tokens: 5,
+                    embed: Embed::Linear(dense(7, d, 24)),
+                },
+            ],
+            positions: values(6 * d, 26),
+            layers: vec![layer(30), layer(50)],
+            out: dense(d, 7, 70),
+            out_tokens: 5,
+            heads: 4,
+            eps: 1e-5,
+            dropout: 0.1,
+        }
+    }
+
+    fn gradients(net: &TokenNet) -> (Vec<f32>, TokenNet) {
+        let windows = 12;
+        let inputs = [values(windows, 80), values(windows * 35, 81)];
+        let refs: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
+        let (out, tape) = net
+            .forward(Precision::F32, &refs, windows, true, 9)
+            .expect("shapes");
+        let d_out: Vec<f32> = out.iter().map(|v| 2.0 * v).collect();
+        let g = net.backward(&tape, &d_out).expect("shapes");
+        (out, g)
+    }
+
+    #[test]
+    fn recycled_buffers_never_leak_into_a_step() {
+        let net = network();
+        net.check().expect("a valid network");
+        let (out_a, grad_a) = gradients(&net);
+        // Fill the pool with NaN buffers of every size the step uses; a
+        // value read before it is written would then poison the result.
+        let lengths: Vec<usize> = (0..400).map(|i| 1024 + i * 97).collect();
+        for len in lengths {
+            scratch::give(vec![f32::NAN; len]);
+        }
+        let (out_b, grad_b) = gradients(&net);
+        assert!(out_a.iter().all(|v| v.is_finite()));
+        assert_eq!(out_a, out_b);
+        assert_eq!(grad_a.params(), grad_b.params());
+        assert!(grad_b
+            .params()
+            .iter()
+            .all(|t| t.iter().all(|v| v.is_finite())));
+        grad_a.recycle();
+        grad_b.recycle();
     }
 }

@@ -5,6 +5,21 @@
 use crate::amx::{self, PackedBf16};
 use crate::gemm::{matmul, matmul_transposed, PackedMatrix};
 use crate::kernels::Kernel;
+use std::cell::RefCell;
+
+thread_local! {
+    /// This thread's packed right-hand side, reused by the next product.
+    static PACKED_B: RefCell<Option<PackedMatrix>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` with this thread's packing buffer for B (a fresh one while it
+/// is in use, as when a thread waiting inside a product steals another).
+fn with_packed_b<R>(f: impl FnOnce(&mut PackedMatrix) -> R) -> R {
+    PACKED_B.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut slot) => f(slot.get_or_insert_with(|| PackedMatrix::empty(Kernel::detect()))),
+        Err(_) => f(&mut PackedMatrix::empty(Kernel::detect())),
+    })
+}
 
 /// The arithmetic of the products.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,9 +60,10 @@ pub fn nn(p: Precision, a: &[f32], m: usize, k: usize, b: &[f32], n: usize, c: &
             return;
         }
     }
-    let mut packed = PackedMatrix::empty(Kernel::detect());
-    packed.pack_rows_of(b, n, k, n);
-    matmul(a, k, m, &packed, c, n);
+    with_packed_b(|packed| {
+        packed.pack_rows_of(b, n, k, n);
+        matmul(a, k, m, packed, c, n);
+    });
 }
 
 /// `c[m × n] = a[m × k] · bᵀ` with `b` stored row-major as `n × k`.
@@ -61,9 +77,10 @@ pub fn nt(p: Precision, a: &[f32], m: usize, k: usize, b: &[f32], n: usize, c: &
             return;
         }
     }
-    let mut packed = PackedMatrix::empty(Kernel::detect());
-    packed.pack_transposed_of(b, k, k, n);
-    matmul(a, k, m, &packed, c, n);
+    with_packed_b(|packed| {
+        packed.pack_transposed_of(b, k, k, n);
+        matmul(a, k, m, packed, c, n);
+    });
 }
 
 /// `c[m × n] = aᵀ · b` with `a` stored row-major as `k × m` and `b` as
@@ -78,9 +95,10 @@ pub fn tn(p: Precision, a: &[f32], k: usize, m: usize, b: &[f32], n: usize, c: &
             return;
         }
     }
-    let mut packed = PackedMatrix::empty(Kernel::detect());
-    packed.pack_rows_of(b, n, k, n);
-    matmul_transposed(a, m, m, &packed, c, n);
+    with_packed_b(|packed| {
+        packed.pack_rows_of(b, n, k, n);
+        matmul_transposed(a, m, m, packed, c, n);
+    });
 }
 
 /// The transpose of a row-major `rows × cols` matrix.
