@@ -481,7 +481,14 @@ mod tests {
         };
         assert_eq!(
             prep("mdm_run25.json").lead_ins,
-            Some(LeadInSplit { lead_frames: 8 })
+            Some(LeadInSplit::default())
+        );
+        assert_eq!(
+            prep("mdm_run27.json").lead_ins,
+            Some(LeadInSplit {
+                shots: false,
+                ..LeadInSplit::default()
+            })
         );
         assert_eq!(prep("mdm_run24.json").lead_ins, None);
     }

@@ -31,16 +31,42 @@ pub struct LeadInSplit {
     /// `lead_frames` in training).
     #[serde(default = "default_lead_frames")]
     pub lead_frames: usize,
+    /// Whether shot clips are cut. Left whole, a shot's windows include its
+    /// run-up under the shot's label, so the model learns the run-up as part
+    /// of the shot (cut, it learns to strike within a wind-up of the key,
+    /// from wherever the ball is).
+    #[serde(default = "cut_by_default")]
+    pub shots: bool,
+    /// Whether celebration clips are cut.
+    #[serde(default = "cut_by_default")]
+    pub celebrations: bool,
 }
 
 fn default_lead_frames() -> usize {
     8
 }
 
+fn cut_by_default() -> bool {
+    true
+}
+
 impl Default for LeadInSplit {
     fn default() -> Self {
         LeadInSplit {
             lead_frames: default_lead_frames(),
+            shots: cut_by_default(),
+            celebrations: cut_by_default(),
+        }
+    }
+}
+
+impl LeadInSplit {
+    /// Whether clips of `skill` are cut.
+    pub fn cuts(&self, skill: Skill) -> bool {
+        match skill {
+            Skill::Shoot => self.shots,
+            Skill::Celebrate => self.celebrations,
+            _ => false,
         }
     }
 }
@@ -81,9 +107,13 @@ pub struct SplitClip {
 }
 
 /// Splits an event clip whose onset ([`event_onset`]) follows a dribble at
-/// least a window's past long; `None` for other clips (no onset, no dribble,
-/// or an event piece shorter than a window), which stay as they are.
+/// least a window's past long; `None` for other clips (a skill `split` does
+/// not cut, no onset, no dribble, or an event piece shorter than a window),
+/// which stay as they are.
 pub fn split_dribbled_lead_in(clip: &Clip, split: LeadInSplit) -> Option<SplitClip> {
+    if !split.cuts(clip.skill) {
+        return None;
+    }
     let onset = event_onset(clip)?;
     let event_start = onset.checked_sub(split.lead_frames + PAST_FRAMES)?;
     let dribble_stop = dribble_end(clip, onset)?.min(onset - split.lead_frames);
@@ -218,6 +248,28 @@ mod tests {
                 "{skill:?}: {with_dribble} of 20 with a dribble clip"
             );
         }
+    }
+
+    #[test]
+    fn a_skill_left_out_of_the_cut_keeps_its_clips_whole() {
+        let celebrations_only = LeadInSplit {
+            shots: false,
+            ..LeadInSplit::default()
+        };
+        let split_count = |skill: Skill, lead: LeadInSplit| {
+            (0..10)
+                .filter(|&i| split_dribbled_lead_in(&clip(skill, i), lead).is_some())
+                .count()
+        };
+        assert!(split_count(Skill::Shoot, LeadInSplit::default()) > 0);
+        assert_eq!(split_count(Skill::Shoot, celebrations_only), 0);
+        assert_eq!(
+            split_count(Skill::Celebrate, celebrations_only),
+            split_count(Skill::Celebrate, LeadInSplit::default())
+        );
+        let parsed: LeadInSplit =
+            serde_json::from_str(r#"{"shots": false}"#).expect("a valid data section");
+        assert_eq!(parsed, celebrations_only);
     }
 
     #[test]
