@@ -90,13 +90,15 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--smg", default="target/release/smg")
     ap.add_argument("--data", default="data/synth.safetensors")
+    ap.add_argument("--no-bf16", action="store_true",
+                    help="skip bf16 autocast (minutes per row on a CPU without bf16 hardware, where it runs at ~1 sample/s)")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     torch.manual_seed(0)
     print(f"PyTorch {torch.__version__}, {a.threads} threads\n")
     print("| network | step | precision | batch | samples/s |")
     print("|---|---|---|---|---|")
-    for bf16 in (False, True):
+    for bf16 in (False,) if a.no_bf16 else (False, True):
         for batch in (32, 64):
             for name, make in (("MDM", mdm), ("TGM", tgm)):
                 rate = samples_per_s(make().train(), batch, bf16, a.reps)

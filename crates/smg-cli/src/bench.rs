@@ -258,5 +258,56 @@ pub fn gemm(reps: usize) -> anyhow::Result<()> {
         let f32_cells = f32_cells.join(", ");
         println!("| {m} × {k} × {n} | {amx_cell} | {f32_cells} |");
     }
+    training_products(reps, &values);
     Ok(())
+}
+
+/// GFLOP/s of a dense layer's three training products on one half batch
+/// (1632 rows, what each of the CPU trainer's two threads runs), on this
+/// thread alone: `Y = X·W`, `dX = dY·Wᵀ` and `dW = Xᵀ·dY`, packing included.
+fn training_products(reps: usize, values: &dyn Fn(usize, usize) -> Vec<f32>) {
+    use smg_packed::train::products::{nn, nt, tn};
+    use smg_packed::train::Precision;
+    let rows = 1632;
+    println!(
+        "\n| d_in × d_out, {rows} rows, one thread | Y = X·W GFLOP/s | dX = dY·Wᵀ | dW = Xᵀ·dY |"
+    );
+    println!("|---|---|---|---|");
+    for (d_in, d_out) in [(256, 768), (256, 1024), (1024, 256), (256, 256)] {
+        let x = values(rows * d_in, 7919);
+        let w = values(d_in * d_out, 104_729);
+        let dy = values(rows * d_out, 15_485_863);
+        let (mut y, mut dx, mut dw) = (
+            vec![0f32; rows * d_out],
+            vec![0f32; rows * d_in],
+            vec![0f32; d_in * d_out],
+        );
+        let flop = 2.0 * (rows * d_in * d_out) as f64;
+        let time = |f: &mut dyn FnMut()| {
+            let mut t = Vec::new();
+            for i in 0..reps + 2 {
+                let t0 = Instant::now();
+                f();
+                if i >= 2 {
+                    t.push(t0.elapsed().as_secs_f64());
+                }
+            }
+            flop / median(t).0 / 1e9
+        };
+        let p = Precision::F32;
+        // One thread, as inside the trainer's half batch (no nested split).
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build();
+        let Ok(pool) = pool else {
+            println!("| {d_in} × {d_out} | (no thread pool) | | |");
+            continue;
+        };
+        let (g_nn, g_nt, g_tn) = pool.install(|| {
+            (
+                time(&mut || nn(p, &x, rows, d_in, &w, d_out, &mut y)),
+                time(&mut || nt(p, &dy, rows, d_out, &w, d_in, &mut dx)),
+                time(&mut || tn(p, &x, rows, d_in, &dy, d_out, &mut dw)),
+            )
+        });
+        println!("| {d_in} × {d_out} | {g_nn:.0} | {g_nt:.0} | {g_tn:.0} |");
+    }
 }

@@ -33,15 +33,30 @@ fn set_len_keeping(v: &mut Vec<f32>, len: usize) {
     }
 }
 
-/// Copies `cols` values, with a fixed-length copy for a whole panel row
-/// (a call to `memcpy` per 16 values cost more than the copy).
+/// Copies `cols` values, with a fixed-length copy for a whole panel row or
+/// block line (a call to `memcpy` per 6 or 16 values cost more than the copy).
 #[inline(always)]
 fn copy_panel_row(dst: &mut [f32], src: &[f32], cols: usize) {
     match cols {
         16 => dst[..16].copy_from_slice(&src[..16]),
         32 => dst[..32].copy_from_slice(&src[..32]),
         8 => dst[..8].copy_from_slice(&src[..8]),
+        6 => dst[..6].copy_from_slice(&src[..6]),
+        12 => dst[..12].copy_from_slice(&src[..12]),
+        4 => dst[..4].copy_from_slice(&src[..4]),
         _ => dst[..cols].copy_from_slice(&src[..cols]),
+    }
+}
+
+/// One full block of `W` rows of A (at stride `lda`) into `block`
+/// k-major: line `kk` holds the rows' `kk`-th values, written in order.
+#[inline(always)]
+fn pack_full_block<const W: usize>(block: &mut [f32], a: &[f32], lda: usize, k: usize) {
+    let rows: [&[f32]; W] = std::array::from_fn(|r| &a[r * lda..r * lda + k]);
+    for (kk, line) in block.chunks_exact_mut(W).enumerate().take(k) {
+        for (slot, row) in line.iter_mut().zip(rows) {
+            *slot = row[kk];
+        }
     }
 }
 
@@ -353,23 +368,27 @@ crate::ops::multiversion! {
         let w = kernel.block_rows(m - row);
         let block = &mut out[start..start + w * k];
         let take = w.min(m - row);
-        for r in 0..take {
-            let src = &a[(row + r) * lda..(row + r) * lda + k];
-            // SAFETY: block holds w × k values and kk < k, r < w.
-            let dst = block.as_mut_ptr();
-            for (kk, v) in src.iter().enumerate() {
-                unsafe { *dst.add(kk * w + r) = *v };
-            }
-        }
-        if take < w {
-            for line in block.chunks_exact_mut(w) {
-                line[take..].fill(0.0);
-            }
+        let first = &a[row * lda..];
+        match (take, w) {
+            (6, 6) => pack_full_block::<6>(block, first, lda, k),
+            (12, 12) => pack_full_block::<12>(block, first, lda, k),
+            (4, 4) => pack_full_block::<4>(block, first, lda, k),
+            _ => pack_partial_block(block, first, lda, k, w, take),
         }
         row += w;
         start += w * k;
     }
 }
+}
+
+/// A block of `take ≤ w` rows (the last one, or a width without a fixed
+/// copy), zero-padded to `w`.
+fn pack_partial_block(block: &mut [f32], a: &[f32], lda: usize, k: usize, w: usize, take: usize) {
+    for (kk, line) in block.chunks_exact_mut(w).enumerate().take(k) {
+        for (r, slot) in line.iter_mut().enumerate() {
+            *slot = if r < take { a[r * lda + kk] } else { 0.0 };
+        }
+    }
 }
 
 /// The product over every panel for `m` rows of packed A.
