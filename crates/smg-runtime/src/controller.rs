@@ -1050,6 +1050,28 @@ mod tests {
         assert!(horizontal_distance(c.ball.state.position, feet) < 1.0);
     }
 
+    #[test]
+    fn a_foot_under_the_strike_speed_does_not_strike_the_ball_and_one_over_it_does() {
+        use smg_core::skeleton::joint;
+        // A foot `speed_mps` fast along +Z, its new position at the ball.
+        let strike_with = |speed_mps: f32| {
+            let mut c = controller();
+            let pose = c.history.back().expect("a start frame").pose.clone();
+            let mut joints = c.joints;
+            let ball = c.ball.state.position;
+            joints[joint::R_FOOT] = ball + Vec3::new(0.0, 0.0, -0.1);
+            c.joints[joint::R_FOOT] = joints[joint::R_FOOT] - Vec3::Z * speed_mps * DT;
+            c.try_strike(&joints, &pose);
+            (c.counters.shots, c.ball.state.velocity.length())
+        };
+        let shot = ShotOptions::default();
+        assert_eq!(strike_with(shot.foot_speed_mps * 0.8).0, 0, "too slow a foot");
+        let (shots, ball_mps) = strike_with(5.0);
+        assert_eq!(shots, 1, "a fast foot strikes");
+        let want = (shot.speed_per_foot_speed * 5.0).clamp(shot.min_speed_mps, shot.max_speed_mps);
+        assert!((ball_mps - want).abs() < 0.5, "{ball_mps} m/s, {want} wanted");
+    }
+
     /// Plays 20 frames of a plan that glides the start pose forward at
     /// 1 m/s (every foot slides), with or without foot locking; gives the
     /// played left toes and the next plan's request.
