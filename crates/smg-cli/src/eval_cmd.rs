@@ -85,6 +85,10 @@ pub struct EvalArgs {
     /// (`inf` switches the rule off, so a shot is the model's own; default: the runtime's).
     #[arg(long)]
     pub strike_foot_speed: Option<f32>,
+    /// Measure the shoot-strike rule's foot speed against the pelvis
+    /// (default: the runtime's, against the ground).
+    #[arg(long)]
+    pub strike_relative: Option<bool>,
     /// The contact guidance's DSG rate w_r for every guided row, in (0, 1]
     /// (default: the runtime's).
     #[arg(long)]
@@ -250,6 +254,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     if let Some(speed) = a.strike_foot_speed {
         rules.shot.foot_speed_mps = crate::rollout_cmd::strike_foot_speed(speed)?;
     }
+    rules.shot.relative_to_pelvis = a.strike_relative.unwrap_or(rules.shot.relative_to_pelvis);
     rules.foot_lock.enabled = a.foot_lock.unwrap_or(rules.foot_lock.enabled);
     rules.ball_on_ground = a.ball_on_ground.unwrap_or(rules.ball_on_ground);
     if let Some(r) = a.release_radius {

@@ -61,6 +61,10 @@ pub struct RolloutArgs {
     /// is the model's own; default: the runtime's).
     #[arg(long)]
     pub strike_foot_speed: Option<f32>,
+    /// Measure the shoot-strike rule's foot speed against the pelvis
+    /// (default: the runtime's, against the ground).
+    #[arg(long)]
+    pub strike_relative: Option<bool>,
     /// Foot locking (planted feet held by leg IK).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub foot_lock: bool,
@@ -156,6 +160,7 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
     if let Some(speed) = a.strike_foot_speed {
         rules.shot.foot_speed_mps = strike_foot_speed(speed)?;
     }
+    rules.shot.relative_to_pelvis = a.strike_relative.unwrap_or(rules.shot.relative_to_pelvis);
     let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), rules);
     let frames = (a.seconds * smg_core::FPS).round() as usize;
     let mut played = Vec::with_capacity(frames);

@@ -119,6 +119,10 @@ pub struct ShotOptions {
     /// A foot faster than this within `reach_m` of the ball strikes it, m/s
     /// (infinite: no strike rule, a shot leaves at the model's ball speed). Default 2.5.
     pub foot_speed_mps: f32,
+    /// Whether the foot's speed is measured against the pelvis's (a running
+    /// stride's swing foot moves at about the body's speed relative to the
+    /// pelvis, a kick's far faster) rather than against the ground. Default off.
+    pub relative_to_pelvis: bool,
     /// Strike reach, foot joint to ball centre, m. Default 0.3.
     pub reach_m: f32,
     /// Launch speed per m/s of foot speed. Default 6.
@@ -146,6 +150,7 @@ impl Default for ShotOptions {
     fn default() -> Self {
         ShotOptions {
             foot_speed_mps: 2.5,
+            relative_to_pelvis: false,
             reach_m: 0.3,
             speed_per_foot_speed: 6.0,
             min_speed_mps: 15.0,
@@ -874,10 +879,15 @@ impl Controller {
     fn try_strike(&mut self, joints: &[Vec3; JOINT_COUNT], pose: &smg_core::Pose) {
         use smg_core::skeleton::joint;
         let ball = self.ball.state.position;
+        let pelvis_v = (joints[joint::PELVIS] - self.joints[joint::PELVIS]) / DT;
         let mut best: Option<(f32, Vec3)> = None;
         for j in [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT] {
             let v = (joints[j] - self.joints[j]) / DT;
-            let speed = v.length();
+            let speed = if self.options.shot.relative_to_pelvis {
+                (v - pelvis_v).length()
+            } else {
+                v.length()
+            };
             if (joints[j] - ball).length() < self.options.shot.reach_m
                 && speed > self.options.shot.foot_speed_mps
                 && best.is_none_or(|(s, _)| speed > s)
@@ -1065,11 +1075,18 @@ mod tests {
             (c.counters.shots, c.ball.state.velocity.length())
         };
         let shot = ShotOptions::default();
-        assert_eq!(strike_with(shot.foot_speed_mps * 0.8).0, 0, "too slow a foot");
+        assert_eq!(
+            strike_with(shot.foot_speed_mps * 0.8).0,
+            0,
+            "too slow a foot"
+        );
         let (shots, ball_mps) = strike_with(5.0);
         assert_eq!(shots, 1, "a fast foot strikes");
         let want = (shot.speed_per_foot_speed * 5.0).clamp(shot.min_speed_mps, shot.max_speed_mps);
-        assert!((ball_mps - want).abs() < 0.5, "{ball_mps} m/s, {want} wanted");
+        assert!(
+            (ball_mps - want).abs() < 0.5,
+            "{ball_mps} m/s, {want} wanted"
+        );
     }
 
     /// Plays 20 frames of a plan that glides the start pose forward at
