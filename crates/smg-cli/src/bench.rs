@@ -205,6 +205,20 @@ pub fn replan(
     Ok(())
 }
 
+/// GFLOP/s of `flop` floating-point operations done by `f`: the median of
+/// `reps` calls after two warm-up calls.
+fn gflops(flop: f64, reps: usize, f: &mut dyn FnMut()) -> f64 {
+    let mut t = Vec::new();
+    for i in 0..reps + 2 {
+        let t0 = Instant::now();
+        f();
+        if i >= 2 {
+            t.push(t0.elapsed().as_secs_f64());
+        }
+    }
+    flop / median(t).0 / 1e9
+}
+
 /// `smg bench gemm`: GFLOP/s of one MDM training step's matrix products (3264 rows:
 /// batch 32 × 102 tokens), AMX bf16 tiles beside the packed f32 kernels.
 pub fn gemm(reps: usize) -> anyhow::Result<()> {
@@ -227,17 +241,7 @@ pub fn gemm(reps: usize) -> anyhow::Result<()> {
         let (a, b) = (values(m * k, 7919), values(k * n, 104_729));
         let mut c = vec![0f32; m * n];
         let flop = 2.0 * (m * k * n) as f64;
-        let time = |f: &mut dyn FnMut()| {
-            let mut t = Vec::new();
-            for i in 0..reps + 2 {
-                let t0 = Instant::now();
-                f();
-                if i >= 2 {
-                    t.push(t0.elapsed().as_secs_f64());
-                }
-            }
-            flop / median(t).0 / 1e9
-        };
+        let time = |f: &mut dyn FnMut()| gflops(flop, reps, f);
         let amx_cell = if amx::available() {
             let packed = PackedBf16::from_rows(&b, k, n);
             let mut ok = true;
@@ -283,17 +287,7 @@ fn training_products(reps: usize, values: &dyn Fn(usize, usize) -> Vec<f32>) {
             vec![0f32; d_in * d_out],
         );
         let flop = 2.0 * (rows * d_in * d_out) as f64;
-        let time = |f: &mut dyn FnMut()| {
-            let mut t = Vec::new();
-            for i in 0..reps + 2 {
-                let t0 = Instant::now();
-                f();
-                if i >= 2 {
-                    t.push(t0.elapsed().as_secs_f64());
-                }
-            }
-            flop / median(t).0 / 1e9
-        };
+        let time = |f: &mut dyn FnMut()| gflops(flop, reps, f);
         let p = Precision::F32;
         // One thread, as inside the trainer's half batch (no nested split).
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build();
