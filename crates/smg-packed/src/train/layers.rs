@@ -83,15 +83,6 @@ pub fn kept_copy(x: &[f32], keep: &[f32], out: &mut [f32]) {
 }
 }
 
-multiversion! {
-/// `x += y` (a residual connection, or gradients of two paths summed).
-pub fn add_assign(x: &mut [f32], y: &[f32]) {
-    for (a, b) in x.iter_mut().zip(y) {
-        *a += b;
-    }
-}
-}
-
 /// What a layer norm keeps for its backward pass.
 #[derive(Clone, Debug, Default)]
 pub struct NormTape {

@@ -9,13 +9,14 @@
 //! result does not depend on the thread count.
 
 use super::layers::{
-    add_assign, apply_keep, attention_backward, attention_forward, gelu_backward, gelu_forward,
-    kept_copy, layer_norm_backward, layer_norm_forward, silu_backward, silu_forward,
-    AttentionShape, AttentionTape, MaskRng, NormTape,
+    apply_keep, attention_backward, attention_forward, gelu_backward, gelu_forward, kept_copy,
+    layer_norm_backward, layer_norm_forward, silu_backward, silu_forward, AttentionShape,
+    AttentionTape, MaskRng, NormTape,
 };
 use super::optim::{AdamW, AdamWSettings};
 use super::products::{add_column_sums, nn, nt, tn, Precision};
 use super::scratch;
+use crate::ops::add_assign;
 use crate::PackedError;
 
 /// A dense layer's parameters (burn's layout: `weight[d_in × d_out]`).
