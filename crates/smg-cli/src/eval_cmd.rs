@@ -89,6 +89,10 @@ pub struct EvalArgs {
     /// (default: the runtime's, against the ground).
     #[arg(long)]
     pub strike_relative: Option<bool>,
+    /// Seconds of the shoot skill after which a stride's foot speed strikes
+    /// too (`inf`: only a kick's; default: the runtime's).
+    #[arg(long)]
+    pub strike_late_after: Option<f32>,
     /// The contact guidance's DSG rate w_r for every guided row, in (0, 1]
     /// (default: the runtime's).
     #[arg(long)]
@@ -255,6 +259,9 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         rules.shot.foot_speed_mps = crate::rollout_cmd::strike_foot_speed(speed)?;
     }
     rules.shot.relative_to_pelvis = a.strike_relative.unwrap_or(rules.shot.relative_to_pelvis);
+    if let Some(s) = a.strike_late_after {
+        rules.shot.late_after_s = crate::rollout_cmd::strike_late_after(s)?;
+    }
     rules.foot_lock.enabled = a.foot_lock.unwrap_or(rules.foot_lock.enabled);
     rules.ball_on_ground = a.ball_on_ground.unwrap_or(rules.ball_on_ground);
     if let Some(r) = a.release_radius {

@@ -65,6 +65,10 @@ pub struct RolloutArgs {
     /// (default: the runtime's, against the ground).
     #[arg(long)]
     pub strike_relative: Option<bool>,
+    /// Seconds of the shoot skill after which a stride's foot speed strikes
+    /// too (`inf`: only a kick's; default: the runtime's).
+    #[arg(long)]
+    pub strike_late_after: Option<f32>,
     /// Foot locking (planted feet held by leg IK).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub foot_lock: bool,
@@ -114,6 +118,16 @@ pub fn strike_foot_speed(speed: f32) -> anyhow::Result<f32> {
     Ok(speed)
 }
 
+/// The shoot-strike rule's late phase from `--strike-late-after`: seconds,
+/// not negative, or infinite (a kick's speed only).
+pub fn strike_late_after(seconds: f32) -> anyhow::Result<f32> {
+    anyhow::ensure!(
+        seconds >= 0.0,
+        "--strike-late-after {seconds}: must be seconds (0 or more) or inf"
+    );
+    Ok(seconds)
+}
+
 /// Parses an input script, naming the file in any error.
 pub fn parse_script(text: &str, file: &std::path::Path) -> anyhow::Result<InputScript> {
     InputScript::from_json(text).with_context(|| file.display().to_string())
@@ -161,6 +175,9 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
         rules.shot.foot_speed_mps = strike_foot_speed(speed)?;
     }
     rules.shot.relative_to_pelvis = a.strike_relative.unwrap_or(rules.shot.relative_to_pelvis);
+    if let Some(s) = a.strike_late_after {
+        rules.shot.late_after_s = crate::rollout_cmd::strike_late_after(s)?;
+    }
     let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), rules);
     let frames = (a.seconds * smg_core::FPS).round() as usize;
     let mut played = Vec::with_capacity(frames);

@@ -109,5 +109,5 @@ fn motion_matching_is_deterministic_and_follows_the_request() {
         (a.frames[0].pose.root - last).length() < 0.5,
         "the match starts at the played root"
     );
-    assert!(a.validate(last).is_ok());
+    assert!(a.validate(0, last).is_ok());
 }

@@ -85,7 +85,7 @@ fn main() {
                 (traj_end - Vec2::new(p1.x, p1.z)).length(),
                 max_step,
                 end.y,
-                plan.validate(p0).err()
+                plan.validate(0, p0).err()
             );
         }
     }

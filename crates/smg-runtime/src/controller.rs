@@ -109,16 +109,30 @@ impl Default for ControllerOptions {
     }
 }
 
-/// The shoot-strike rule (in the shoot skill, a fast foot that meets the
-/// ball hands it to the simulator at shot speed) and the shot assist (as
+/// The shoot-strike rule (in the shoot skill, a foot that meets the ball at
+/// a kick's speed hands it to the simulator at shot speed; once the shot has
+/// been held as long as the data's run-ups, a stride's speed will do) and the shot assist (as
 /// football games have: a shot aimed near a goal in range goes inside its
 /// posts). Each field's default is given in its doc comment.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ShotOptions {
     /// A foot faster than this within `reach_m` of the ball strikes it, m/s
-    /// (infinite: no strike rule, a shot leaves at the model's ball speed). Default 2.5.
+    /// (infinite: no strike rule at all, a shot leaves at the model's ball speed).
+    /// Default 8: a kick's swing. A dribbling stride's swing foot, which
+    /// passes a ball kept at the feet, moves at up to about twice the body's
+    /// speed (4–7 m/s at 2–3.5 m/s), so a lower threshold launches the ball
+    /// on the first stride after the key (docs/results.md, "The shoot-strike rule").
     pub foot_speed_mps: f32,
+    /// After the shoot skill has been held this long, s, a foot faster than
+    /// `late_foot_speed_mps` strikes too (infinite: never). Default 2: the
+    /// training data's run-ups last 1.5–2.4 s, and a model still dribbling
+    /// after 2 s has most often missed its kick (from its own dribble the
+    /// v3 models seldom kick at all), so the next touch shoots. Earlier cuts
+    /// off the models' own kicks (docs/results.md, "The shoot-strike rule").
+    pub late_after_s: f32,
+    /// The strike's foot speed after `late_after_s`, m/s. Default 2.5.
+    pub late_foot_speed_mps: f32,
     /// Whether the foot's speed is measured against the pelvis's (a running
     /// stride's swing foot moves at about the body's speed relative to the
     /// pelvis, a kick's far faster) rather than against the ground. Default off.
@@ -149,7 +163,9 @@ pub struct ShotOptions {
 impl Default for ShotOptions {
     fn default() -> Self {
         ShotOptions {
-            foot_speed_mps: 2.5,
+            foot_speed_mps: 8.0,
+            late_after_s: 2.0,
+            late_foot_speed_mps: 2.5,
             relative_to_pelvis: false,
             reach_m: 0.3,
             speed_per_foot_speed: 6.0,
@@ -163,6 +179,10 @@ impl Default for ShotOptions {
         }
     }
 }
+
+/// Recentres remembered for plans still being made (one comes at most every
+/// few seconds, a plan in well under one).
+const KEPT_RECENTRES: usize = 4;
 
 /// How far below the ground a joint centre may go before the body is lifted, m.
 pub const GROUND_TOLERANCE_M: f32 = 0.02;
@@ -271,12 +291,18 @@ pub struct Controller {
     ball_controlled: bool,
     ball_free_s: f32,
     origin: DVec2,
+    /// The last few recentres: the first frame played in the new
+    /// coordinates and the shift, so a plan asked for before one (and
+    /// arriving after it) is moved with the rest.
+    recentres: VecDeque<(u64, Vec3)>,
     frame: u64,
     counters: Counters,
     velocity_override: Option<Vec2>,
     replan_on_change: bool,
     replan_now: bool,
     shot_flight_s: f32,
+    /// How long the shoot skill has been held, s (0 in any other skill).
+    shoot_held_s: f32,
     retry_at: u64,
     /// The frame the arrows last changed at, while the plan in play is older.
     steer_since: Option<u64>,
@@ -369,12 +395,14 @@ impl Controller {
             ground_lift: 0.0,
             foot_lock: FootLock::default(),
             origin: DVec2::ZERO,
+            recentres: VecDeque::new(),
             frame: 0,
             counters: Counters::default(),
             velocity_override: None,
             replan_on_change: false,
             replan_now: false,
             shot_flight_s: 0.0,
+            shoot_held_s: 0.0,
             retry_at: 0,
             steer_since: None,
             steered_rad: 0.0,
@@ -538,19 +566,21 @@ impl Controller {
     /// Takes a finished plan. A plan with NaN/Inf or exploding values, or one
     /// that no longer reaches the next frame, is discarded (counted) and the
     /// current plan plays on.
-    pub fn accept(&mut self, plan: Plan) -> Result<(), PlanRejection> {
+    pub fn accept(&mut self, mut plan: Plan) -> Result<(), PlanRejection> {
+        for &(from_frame, shift) in &self.recentres {
+            if plan.first_frame < from_frame {
+                shift_plan(&mut plan, shift);
+            }
+        }
         let last = self
             .history
             .back()
             .map(|f| f.pose.root)
             .unwrap_or(Vec3::ZERO);
-        let check = plan.validate(last).and_then(|_| {
-            if self.frame >= plan.first_frame + plan.frames.len() as u64 {
-                Err(PlanRejection::TooShort(0))
-            } else {
-                Ok(())
-            }
-        });
+        // The frame of the plan that plays now: a plan that took a while
+        // to make starts that many frames in.
+        let i = self.frame.saturating_sub(plan.first_frame) as usize;
+        let check = plan.validate(i, last);
         if let Err(e) = check {
             // Try again in a few frames rather than on every frame.
             self.retry_at = self.frame + RETRY_FRAMES;
@@ -558,7 +588,6 @@ impl Controller {
             self.counters.last_rejection = Some(e.to_string());
             return Err(e);
         }
-        let i = (self.frame - plan.first_frame) as usize;
         let played = self.history.back().cloned();
         if let Some(played) = played {
             let source_prev = blend_state(&played.pose, played.ball_position);
@@ -620,6 +649,11 @@ impl Controller {
         let last = self.history.back().cloned();
         self.shot_flight_s = (self.shot_flight_s - DT).max(0.0);
         let in_flight = self.shot_flight_s > 0.0;
+        self.shoot_held_s = if skill == Skill::Shoot {
+            self.shoot_held_s + DT
+        } else {
+            0.0
+        };
         let (target, model_ball, model_ball_velocity) = match &planned {
             Some(f) => {
                 // The model takes the ball only where the ball is: a plan that
@@ -871,8 +905,19 @@ impl Controller {
         }
     }
 
+    /// The foot speed that strikes the ball now, m/s: a kick's, or a
+    /// stride's once the shot has been held past [`ShotOptions::late_after_s`].
+    fn strike_threshold_mps(&self) -> f32 {
+        let shot = &self.options.shot;
+        if shot.foot_speed_mps.is_finite() && self.shoot_held_s >= shot.late_after_s {
+            shot.foot_speed_mps.min(shot.late_foot_speed_mps)
+        } else {
+            shot.foot_speed_mps
+        }
+    }
+
     /// A strike: the fastest foot joint within reach of the ball, moving faster
-    /// than the threshold, launches it at 6 × its speed (15–32 m/s) towards
+    /// than the threshold ([`Controller::strike_threshold_mps`]), launches it at 6 × its speed (15–32 m/s) towards
     /// the held arrow (or the facing), a fifth of the way to the foot's
     /// horizontal direction, 10° up, with backspin; the simulator flies it for 3 s before the model may
     /// take the ball again.
@@ -880,6 +925,7 @@ impl Controller {
         use smg_core::skeleton::joint;
         let ball = self.ball.state.position;
         let pelvis_v = (joints[joint::PELVIS] - self.joints[joint::PELVIS]) / DT;
+        let threshold_mps = self.strike_threshold_mps();
         let mut best: Option<(f32, Vec3)> = None;
         for j in [joint::L_ANKLE, joint::R_ANKLE, joint::L_FOOT, joint::R_FOOT] {
             let v = (joints[j] - self.joints[j]) / DT;
@@ -889,7 +935,7 @@ impl Controller {
                 v.length()
             };
             if (joints[j] - ball).length() < self.options.shot.reach_m
-                && speed > self.options.shot.foot_speed_mps
+                && speed > threshold_mps
                 && best.is_none_or(|(s, _)| speed > s)
             {
                 best = Some((speed, v));
@@ -1007,6 +1053,10 @@ impl Controller {
             shift_plan(&mut p.plan, shift);
         }
         self.origin += DVec2::new(shift.x as f64, shift.z as f64);
+        self.recentres.push_back((self.frame, shift));
+        while self.recentres.len() > KEPT_RECENTRES {
+            self.recentres.pop_front();
+        }
         self.counters.recentred += 1;
     }
 
@@ -1060,32 +1110,58 @@ mod tests {
         assert!(horizontal_distance(c.ball.state.position, feet) < 1.0);
     }
 
+    /// A foot `speed_mps` fast along +Z, its new position at the ball, after
+    /// the shoot skill has been held `held_s`: the shots struck and the ball's speed.
+    fn strike_with(speed_mps: f32, held_s: f32) -> (u64, f32) {
+        use smg_core::skeleton::joint;
+        let mut c = controller();
+        c.shoot_held_s = held_s;
+        let pose = c.history.back().expect("a start frame").pose.clone();
+        let mut joints = c.joints;
+        let ball = c.ball.state.position;
+        joints[joint::R_FOOT] = ball + Vec3::new(0.0, 0.0, -0.1);
+        c.joints[joint::R_FOOT] = joints[joint::R_FOOT] - Vec3::Z * speed_mps * DT;
+        c.try_strike(&joints, &pose);
+        (c.counters.shots, c.ball.state.velocity.length())
+    }
+
     #[test]
     fn a_foot_under_the_strike_speed_does_not_strike_the_ball_and_one_over_it_does() {
-        use smg_core::skeleton::joint;
-        // A foot `speed_mps` fast along +Z, its new position at the ball.
-        let strike_with = |speed_mps: f32| {
-            let mut c = controller();
-            let pose = c.history.back().expect("a start frame").pose.clone();
-            let mut joints = c.joints;
-            let ball = c.ball.state.position;
-            joints[joint::R_FOOT] = ball + Vec3::new(0.0, 0.0, -0.1);
-            c.joints[joint::R_FOOT] = joints[joint::R_FOOT] - Vec3::Z * speed_mps * DT;
-            c.try_strike(&joints, &pose);
-            (c.counters.shots, c.ball.state.velocity.length())
-        };
         let shot = ShotOptions::default();
         assert_eq!(
-            strike_with(shot.foot_speed_mps * 0.8).0,
+            strike_with(shot.foot_speed_mps * 0.8, 0.0).0,
             0,
             "too slow a foot"
         );
-        let (shots, ball_mps) = strike_with(5.0);
-        assert_eq!(shots, 1, "a fast foot strikes");
-        let want = (shot.speed_per_foot_speed * 5.0).clamp(shot.min_speed_mps, shot.max_speed_mps);
+        let (shots, ball_mps) = strike_with(10.0, 0.0);
+        assert_eq!(shots, 1, "a kick's foot strikes");
+        let want = (shot.speed_per_foot_speed * 10.0).clamp(shot.min_speed_mps, shot.max_speed_mps);
         assert!(
             (ball_mps - want).abs() < 0.5,
             "{ball_mps} m/s, {want} wanted"
+        );
+    }
+
+    #[test]
+    fn a_strides_foot_strikes_only_once_the_shot_has_been_held_past_its_run_up() {
+        let shot = ShotOptions::default();
+        let stride_mps = (shot.late_foot_speed_mps + shot.foot_speed_mps) / 2.0;
+        let early = shot.late_after_s * 0.5;
+        let late = shot.late_after_s + 0.1;
+        assert_eq!(
+            strike_with(stride_mps, early).0,
+            0,
+            "a stride in the run-up"
+        );
+        assert_eq!(
+            strike_with(stride_mps, late).0,
+            1,
+            "a stride after the run-up"
+        );
+        assert_eq!(
+            strike_with(shot.late_foot_speed_mps * 0.8, late).0,
+            0,
+            "a foot slower than a stride"
         );
     }
 
@@ -1174,6 +1250,39 @@ mod tests {
             trajectory: Vec::new(),
             timings: Default::default(),
         }
+    }
+
+    #[test]
+    fn a_plan_asked_for_before_a_recentre_and_taken_after_it_plays_on_where_the_player_is() {
+        let mut c = Controller::new(
+            &StartMotion::standing(),
+            Skeleton::reference(),
+            ControllerOptions {
+                recentre_radius_m: 0.6,
+                ..Default::default()
+            },
+        );
+        let start = c.history.back().expect("a past").pose.clone();
+        let first = walking_plan_from(&c, &start);
+        c.accept(first).expect("a plausible plan");
+        for _ in 0..12 {
+            c.advance();
+        }
+        // Asked for now, in today's coordinates; it arrives 10 frames later,
+        // after the root has passed 0.6 m and play has been recentred by 1 m.
+        let now = c.history.back().expect("a past").pose.clone();
+        let late = walking_plan_from(&c, &now);
+        for _ in 0..10 {
+            c.advance();
+        }
+        assert_eq!(c.counters.recentred, 1, "recentred while the plan was made");
+        let before = c.history.back().expect("a past").pose.root;
+        c.accept(late).expect("the late plan is taken");
+        let after = c.advance().state.pose.root;
+        assert!(
+            horizontal_distance(after, before) < 0.1,
+            "the player jumped from {before} to {after}"
+        );
     }
 
     #[test]

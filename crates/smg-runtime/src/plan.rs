@@ -85,15 +85,22 @@ pub const MAX_NORMALISED: f32 = 1.0e3;
 
 impl Plan {
     /// Checks the plan against NaN/Inf and exploding values: a root that
-    /// jumps more than 0.5 m between planned frames (15 m/s) or starts more
-    /// than [`MAX_START_OFFSET_M`] from the played root (smaller offsets are
-    /// what inertialization hides), a pelvis below the ground or above 2.5 m,
-    /// or a root more than 30 m from where the plan starts.
-    pub fn validate(&self, start_root: Vec3) -> Result<(), PlanRejection> {
-        if self.frames.len() < 2 {
-            return Err(PlanRejection::TooShort(self.frames.len()));
+    /// jumps more than 0.5 m between planned frames (15 m/s), a frame
+    /// `start` (the one that is played next) more than [`MAX_START_OFFSET_M`]
+    /// from the played root `start_root` (smaller offsets are what
+    /// inertialization hides), a pelvis below the ground or above 2.5 m,
+    /// or a root more than 30 m from the played root.
+    ///
+    /// A plan that arrives `start` frames after it was asked for is compared
+    /// with the played root at its frame `start`, not its first: the player
+    /// has moved on meanwhile (1.6 m in 9 frames at 5.5 m/s).
+    pub fn validate(&self, start: usize, start_root: Vec3) -> Result<(), PlanRejection> {
+        if self.frames.len() < 2 || start >= self.frames.len() {
+            return Err(PlanRejection::TooShort(
+                self.frames.len().saturating_sub(start),
+            ));
         }
-        let mut prev = start_root;
+        let mut prev = self.frames[0].pose.root;
         for (i, f) in self.frames.iter().enumerate() {
             let finite = f.pose.root.is_finite()
                 && f.pose.rotations.iter().all(|q| q.is_finite())
@@ -107,11 +114,10 @@ impl Plan {
             if !finite {
                 return Err(PlanRejection::NonFinite(i));
             }
-            let step = (f.pose.root - prev).length();
-            let limit = if i == 0 {
-                MAX_START_OFFSET_M
+            let (step, limit) = if i == start {
+                ((f.pose.root - start_root).length(), MAX_START_OFFSET_M)
             } else {
-                MAX_ROOT_STEP_M
+                ((f.pose.root - prev).length(), MAX_ROOT_STEP_M)
             };
             if step > limit {
                 return Err(PlanRejection::Exploding {
@@ -140,5 +146,51 @@ impl Plan {
             prev = f.pose.root;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A plan of 45 frames running along +Z at `speed_mps` from the origin.
+    fn running_plan(speed_mps: f32) -> Plan {
+        let frames = (0..45)
+            .map(|i| PlannedFrame {
+                pose: Pose::rest(Vec3::new(0.0, 0.95, i as f32 * speed_mps / 30.0)),
+                ball: BallEstimate::Free,
+                ball_velocity: Vec3::ZERO,
+                ball_rotation: Quat::IDENTITY,
+                control_weight: 0.0,
+            })
+            .collect();
+        Plan {
+            first_frame: 0,
+            frames,
+            trajectory: Vec::new(),
+            timings: PlanTimings::default(),
+        }
+    }
+
+    #[test]
+    fn a_late_plan_is_checked_from_the_frame_it_starts_playing_at() {
+        let plan = running_plan(6.0);
+        let ninth = plan.frames[9].pose.root;
+        assert_eq!(
+            plan.validate(9, ninth),
+            Ok(()),
+            "where the player is by then"
+        );
+        assert!(
+            matches!(
+                plan.validate(0, ninth),
+                Err(PlanRejection::Exploding { frame: 0, .. })
+            ),
+            "1.8 m from where the player is"
+        );
+        assert!(matches!(
+            plan.validate(45, ninth),
+            Err(PlanRejection::TooShort(_))
+        ));
     }
 }

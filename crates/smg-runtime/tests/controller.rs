@@ -352,7 +352,7 @@ fn encoded_plan(p: &Planner, req: &PlanRequest, norm: &smg_core::NormStats) -> V
 fn the_loss_tensor_matches_its_host_twin_and_has_a_gradient() {
     let dev = Device::flex();
     let p = planner(unguided());
-    let (norm, _) = loss_of_the_shipped_model();
+    let (norm, host) = loss_of_the_shipped_model();
     let k = LossTensors::new(
         &norm.mean,
         &norm.std,
@@ -362,13 +362,15 @@ fn the_loss_tensor_matches_its_host_twin_and_has_a_gradient() {
     let req = &touch_windows(1)[0];
     // Re-encode the plan in its reference frame and evaluate both forms of the loss.
     let rows = encoded_plan(&p, req, &norm);
-    let x = Tensor::<3>::from_data(TensorData::new(rows, [1, 45, NET_FRAME_DIM]), &dev);
+    let x = Tensor::<3>::from_data(TensorData::new(rows.clone(), [1, 45, NET_FRAME_DIM]), &dev);
     let device_loss = contact_loss(x.clone(), &k, &ContactLossParams::default())
         .into_data()
         .convert::<f32>()
         .try_to_vec::<f32>()
         .unwrap()[0];
-    let host_loss = plan_contact_loss(&p, req);
+    let host_loss = host
+        .loss_and_gradient(&rows, &ContactLossParams::default())
+        .0;
     assert!(
         (device_loss - host_loss).abs() < 0.05 * host_loss.max(1.0),
         "device {device_loss:.3} vs host {host_loss:.3}"
@@ -628,7 +630,10 @@ fn skill_guidance_changes_the_plan_the_same_way_on_both_engines() {
 #[test]
 fn after_a_shot_the_model_does_not_pull_the_ball_back_through_the_air() {
     // The page's sequence: dribble forward, shoot, back to dribbling.
-    let p = planner(fast());
+    // The page's planner (all steps, contact guidance): with two unguided
+    // steps a v3 motion model keeps its ball 0.35–0.45 m from the feet, out
+    // of the strike's reach, which the page never plays.
+    let p = planner(PlannerOptions::default());
     let input = |i: usize| ControlInput {
         direction: Some(Direction8::Up),
         skill: if (40..115).contains(&i) {
@@ -782,23 +787,31 @@ fn a_full_speed_dribble_keeps_the_models_ball_at_the_feet() {
 
 #[test]
 fn a_ball_brought_back_to_a_running_player_is_taken_at_once() {
-    // ↑ all along; a shot at 1.2 s; the ball comes back 2.5 s after it left.
+    // ↑ all along; the shoot key at 1.2 s, held 2.5 s as the page holds it;
+    // the ball comes back 2.5 s after it left.
     // It is played to the feet rolling with the player and a plan is asked for
     // at once, so the model takes it within a second, and without a jump.
     // (At full speed it may lose it again a second later: the shipped
     // model's b' runs past 1 m there, docs/runtime.md.)
-    // Plans arrive 9 frames (0.3 s) after they are asked for, as in the page.
+    // Plans arrive 9 frames (0.3 s) after they are asked for, as in the page,
+    // and none is discarded for it: each is checked from the frame it
+    // starts playing at, where the player is by then.
     let p = planner(PlannerOptions::default());
     let (frames, c) = run_with_latency(&p, 0, 240, 9, |i| ControlInput {
         direction: Some(Direction8::Up),
-        skill: if (36..60).contains(&i) {
+        skill: if (36..111).contains(&i) {
             Skill::Shoot
         } else {
             Skill::Dribble
         },
     });
-    assert!(c.counters().ball_returns >= 1, "the ball came back");
-    let back = (60..240)
+    let n = c.counters();
+    assert!(
+        n.shots >= 1 && n.ball_returns >= 1,
+        "a shot, and the ball came back: {n:?}"
+    );
+    assert_eq!(n.rejected, 0, "plans discarded: {n:?}");
+    let back = (111..240)
         .find(|&i| {
             let (r, b) = (frames[i].world_root(), frames[i].world_ball());
             Vec2::new((b.x - r.x) as f32, (b.z - r.z) as f32).length() < 0.6
