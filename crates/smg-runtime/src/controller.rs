@@ -121,15 +121,17 @@ pub struct ShotOptions {
     /// (infinite: no strike rule at all, a shot leaves at the model's ball speed).
     /// Default 8: a kick's swing. A dribbling stride's swing foot, which
     /// passes a ball kept at the feet, moves at up to about twice the body's
-    /// speed (4–7 m/s at 2–3.5 m/s), so a lower threshold launches the ball
-    /// on the first stride after the key (docs/results.md, "The shoot-strike rule").
+    /// speed (4–7 m/s at 2–3.5 m/s); such a foot strikes only after
+    /// `late_after_s`.
     pub foot_speed_mps: f32,
     /// After the shoot skill has been held this long, s, a foot faster than
-    /// `late_foot_speed_mps` strikes too (infinite: never). Default 2: the
-    /// training data's run-ups last 1.5–2.4 s, and a model still dribbling
-    /// after 2 s has most often missed its kick (from its own dribble the
-    /// v3 models seldom kick at all), so the next touch shoots. Earlier cuts
-    /// off the models' own kicks (docs/results.md, "The shoot-strike rule").
+    /// `late_foot_speed_mps` strikes too (infinite: never). Default 0, so a
+    /// stride's speed strikes from the first frame, as the shipped (v2) motion
+    /// model needs: it keeps its ball ahead and reaches it seldom (with 2 s
+    /// the page's touch check saw no strike in 5 s of Shoot at a jog). The v3
+    /// motion models, which dribble the ball at their feet, need 2 (the data's
+    /// run-ups last 1.5–2.4 s; earlier, a stride fires the ball on the first
+    /// step after the key): docs/results.md, "The shoot-strike rule in two phases".
     pub late_after_s: f32,
     /// The strike's foot speed after `late_after_s`, m/s. Default 2.5.
     pub late_foot_speed_mps: f32,
@@ -164,7 +166,7 @@ impl Default for ShotOptions {
     fn default() -> Self {
         ShotOptions {
             foot_speed_mps: 8.0,
-            late_after_s: 2.0,
+            late_after_s: 0.0,
             late_foot_speed_mps: 2.5,
             relative_to_pelvis: false,
             reach_m: 0.3,
@@ -1111,10 +1113,18 @@ mod tests {
     }
 
     /// A foot `speed_mps` fast along +Z, its new position at the ball, after
-    /// the shoot skill has been held `held_s`: the shots struck and the ball's speed.
-    fn strike_with(speed_mps: f32, held_s: f32) -> (u64, f32) {
+    /// the shoot skill has been held `held_s`, under the rule `shot`: the
+    /// shots struck and the ball's speed.
+    fn strike_with(shot: ShotOptions, speed_mps: f32, held_s: f32) -> (u64, f32) {
         use smg_core::skeleton::joint;
-        let mut c = controller();
+        let mut c = Controller::new(
+            &StartMotion::standing(),
+            Skeleton::reference(),
+            ControllerOptions {
+                shot,
+                ..Default::default()
+            },
+        );
         c.shoot_held_s = held_s;
         let pose = c.history.back().expect("a start frame").pose.clone();
         let mut joints = c.joints;
@@ -1127,42 +1137,55 @@ mod tests {
 
     #[test]
     fn a_foot_under_the_strike_speed_does_not_strike_the_ball_and_one_over_it_does() {
-        let shot = ShotOptions::default();
+        let kick_only = ShotOptions {
+            late_after_s: f32::INFINITY,
+            ..Default::default()
+        };
         assert_eq!(
-            strike_with(shot.foot_speed_mps * 0.8, 0.0).0,
+            strike_with(kick_only, kick_only.foot_speed_mps * 0.8, 10.0).0,
             0,
             "too slow a foot"
         );
-        let (shots, ball_mps) = strike_with(10.0, 0.0);
+        let (shots, ball_mps) = strike_with(kick_only, 10.0, 0.0);
         assert_eq!(shots, 1, "a kick's foot strikes");
-        let want = (shot.speed_per_foot_speed * 10.0).clamp(shot.min_speed_mps, shot.max_speed_mps);
+        let want = (kick_only.speed_per_foot_speed * 10.0)
+            .clamp(kick_only.min_speed_mps, kick_only.max_speed_mps);
         assert!(
             (ball_mps - want).abs() < 0.5,
             "{ball_mps} m/s, {want} wanted"
         );
+        let off = ShotOptions {
+            foot_speed_mps: f32::INFINITY,
+            ..Default::default()
+        };
+        assert_eq!(strike_with(off, 50.0, 10.0).0, 0, "no rule, no strike");
     }
 
     #[test]
     fn a_strides_foot_strikes_only_once_the_shot_has_been_held_past_its_run_up() {
-        let shot = ShotOptions::default();
-        let stride_mps = (shot.late_foot_speed_mps + shot.foot_speed_mps) / 2.0;
-        let early = shot.late_after_s * 0.5;
-        let late = shot.late_after_s + 0.1;
+        // The two-phase rule the v3 motion models need (docs/results.md).
+        let two_phase = ShotOptions {
+            late_after_s: 2.0,
+            ..Default::default()
+        };
+        let stride_mps = (two_phase.late_foot_speed_mps + two_phase.foot_speed_mps) / 2.0;
         assert_eq!(
-            strike_with(stride_mps, early).0,
+            strike_with(two_phase, stride_mps, 1.0).0,
             0,
             "a stride in the run-up"
         );
         assert_eq!(
-            strike_with(stride_mps, late).0,
+            strike_with(two_phase, stride_mps, 2.1).0,
             1,
             "a stride after the run-up"
         );
         assert_eq!(
-            strike_with(shot.late_foot_speed_mps * 0.8, late).0,
+            strike_with(two_phase, two_phase.late_foot_speed_mps * 0.8, 2.1).0,
             0,
             "a foot slower than a stride"
         );
+        // The default (the shipped v2 model's): a stride strikes from the start.
+        assert_eq!(strike_with(ShotOptions::default(), stride_mps, 0.0).0, 1);
     }
 
     /// Plays 20 frames of a plan that glides the start pose forward at

@@ -8,7 +8,7 @@ use smg_core::fk::forward_kinematics;
 use smg_core::frame::{BallEstimate, NET_FRAME_DIM};
 use smg_core::{Rng, Skill, FPS};
 use smg_runtime::guidance::device::{contact_loss, LossTensors};
-use smg_runtime::guidance::host::{planned_contact_loss, HostLoss};
+use smg_runtime::guidance::host::HostLoss;
 use smg_runtime::guidance::ContactLossParams;
 use smg_runtime::input::{ControlInput, Direction8};
 use smg_runtime::{
@@ -251,11 +251,6 @@ fn touch_windows(n: usize) -> Vec<PlanRequest> {
     }
     out.truncate(n);
     out
-}
-
-fn plan_contact_loss(p: &Planner, req: &PlanRequest) -> f32 {
-    let plan = p.plan_blocking(req).unwrap();
-    planned_contact_loss(&plan.frames, p.skeleton(), &ContactLossParams::default())
 }
 
 #[test]
