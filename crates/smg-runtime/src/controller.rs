@@ -1252,27 +1252,9 @@ mod tests {
         walking_plan_from(c, &start)
     }
 
-    /// A plan of 45 frames walking along +Z from `start`, from the next frame on.
+    /// A plan of 45 frames walking along +Z at 1 m/s from `start`, from the next frame on.
     fn walking_plan_from(c: &Controller, start: &smg_core::fk::Pose) -> Plan {
-        let frames = (1..=FUTURE_FRAMES)
-            .map(|i| {
-                let mut pose = start.clone();
-                pose.root.z += i as f32 * DT;
-                PlannedFrame {
-                    pose,
-                    ball: BallEstimate::Free,
-                    ball_velocity: Vec3::ZERO,
-                    ball_rotation: Quat::IDENTITY,
-                    control_weight: 0.0,
-                }
-            })
-            .collect();
-        Plan {
-            first_frame: c.next_frame(),
-            frames,
-            trajectory: Vec::new(),
-            timings: Default::default(),
-        }
+        crate::plan::gliding_plan(c.next_frame(), start, Vec3::Z * DT, 1)
     }
 
     #[test]

@@ -149,32 +149,44 @@ impl Plan {
     }
 }
 
+/// A plan for tests: `start` moved by `step_m` a frame (no joint moves),
+/// its 45 frames `first_step`, `first_step + 1`, … steps from `start`, the
+/// ball free.
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A plan of 45 frames running along +Z at `speed_mps` from the origin.
-    fn running_plan(speed_mps: f32) -> Plan {
-        let frames = (0..45)
-            .map(|i| PlannedFrame {
-                pose: Pose::rest(Vec3::new(0.0, 0.95, i as f32 * speed_mps / 30.0)),
+pub(crate) fn gliding_plan(
+    first_frame: u64,
+    start: &Pose,
+    step_m: Vec3,
+    first_step: usize,
+) -> Plan {
+    let frames = (first_step..first_step + smg_core::FUTURE_FRAMES)
+        .map(|i| {
+            let mut pose = start.clone();
+            pose.root += step_m * i as f32;
+            PlannedFrame {
+                pose,
                 ball: BallEstimate::Free,
                 ball_velocity: Vec3::ZERO,
                 ball_rotation: Quat::IDENTITY,
                 control_weight: 0.0,
-            })
-            .collect();
-        Plan {
-            first_frame: 0,
-            frames,
-            trajectory: Vec::new(),
-            timings: PlanTimings::default(),
-        }
+            }
+        })
+        .collect();
+    Plan {
+        first_frame,
+        frames,
+        trajectory: Vec::new(),
+        timings: PlanTimings::default(),
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
 
     #[test]
     fn a_late_plan_is_checked_from_the_frame_it_starts_playing_at() {
-        let plan = running_plan(6.0);
+        let plan = gliding_plan(0, &Pose::rest(Vec3::new(0.0, 0.95, 0.0)), Vec3::Z * 0.2, 0);
         let ninth = plan.frames[9].pose.root;
         assert_eq!(
             plan.validate(9, ninth),
