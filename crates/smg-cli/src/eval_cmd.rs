@@ -10,6 +10,7 @@ use smg_eval::evaluate::{confusion_table, evaluate, table, window_features, Refe
 use smg_eval::frechet::Gaussian;
 use smg_eval::mm::MotionMatcher;
 use smg_eval::runner::Method;
+use smg_eval::session;
 use smg_runtime::hfte::CommittedSteering;
 use smg_runtime::{ControllerOptions, GuidanceSchedule, PlannerOptions};
 use std::collections::BTreeMap;
@@ -330,9 +331,38 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         .join("\n");
     let t1 = table(&[gt, ours.clone(), mm_row]);
     let t2 = table(&[ours.clone(), wo_tgm, wo_cgm, teacher]);
+    // The page's kind of session: the standing start, the six-skill script, the model's own past.
+    let (session_s, session_seeds): (f32, Vec<u64>) = match a.quick {
+        true => (8.0, vec![0]),
+        false => (40.0, (0..seeds as u64).collect()),
+    };
+    let script = smg_runtime::script::InputScript::from_json(session::SKILL_CHANGES_SCRIPT)
+        .map_err(anyhow::Error::msg)?;
+    let t = Instant::now();
+    let sessions = session::session_table(&[
+        (
+            "SMGDiff (ours)".to_string(),
+            session::measure_sessions(&base_planner, rules, &script, session_s, &session_seeds)?,
+        ),
+        (
+            "w/o TGM (straight-line trajectory)".to_string(),
+            session::measure_sessions(
+                &planner(without_tgm)?,
+                rules,
+                &script,
+                session_s,
+                &session_seeds,
+            )?,
+        ),
+    ]);
+    eprintln!("  page sessions: {:.0} s", t.elapsed().as_secs_f32());
+    let sessions = format!(
+        "The page's six-skill script (`tests/fixtures/rollout/skill_changes.json`: a skill every 4 s, an arrow held) from the standing start, {session_s} s × {n} seeds, each on the model's own past; the ball columns are over the frames where the ball is the model's. The data's ball height is Table 1's ground-truth column.\n\n{sessions}",
+        n = session_seeds.len(),
+    );
     if a.main_only {
         let md = format!(
-            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, contact guidance rate {gr}, last-step radius {lr:?}, strike foot speed {sf} m/s; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
+            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, contact guidance rate {gr}, last-step radius {lr:?}, strike foot speed {sf} m/s; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## The page's sessions\n\n{sessions}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
             data = a.data.display(),
             c = clips.len(),
             sec = seconds,
@@ -468,6 +498,7 @@ Foot sliding is CAMDM's ratio (toe slide per contact frame / root motion per fra
 ## Table 2: ablations\n\n{t2}\n\
 The teacher-forcing row is a diagnostic, not a method: the planner gets the clip's own last ten frames at every replan and its plan plays 15 frames, so it separates what the model gets wrong from what the autoregressive rollout adds (its acceleration and trajectory error count the jumps back to the data at each replan).\n\n\
 ### What the classifier calls each window\n\n{confusion}\n\
+### The page's sessions\n\n{sessions}\n\
 ## Table 3: denoising steps\n\n{t3}\n{t16_note}\n\n\
 ## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n\
 ## Table 5: runtime rules, each switched off on its own\n\n\

@@ -2,7 +2,8 @@
 //! * [`metrics`] and [`frechet`]: the metric definitions;
 //! * [`classifier`], [`classifier_file`], [`train_classifier`]: the skill classifier behind FID and skill accuracy;
 //! * [`mm`]: the motion-matching baseline;
-//! * [`runner`] and [`evaluate`]: replaying held-out controls through a method and scoring it.
+//! * [`runner`] and [`evaluate`]: replaying held-out controls through a method and scoring it;
+//! * [`session`]: the page's kind of session (the standing start, a timed script, tens of seconds).
 
 pub mod classifier;
 pub mod classifier_file;
@@ -11,4 +12,5 @@ pub mod frechet;
 pub mod metrics;
 pub mod mm;
 pub mod runner;
+pub mod session;
 pub mod train_classifier;
