@@ -362,7 +362,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     );
     if a.main_only {
         let md = format!(
-            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, contact guidance rate {gr}, last-step radius {lr:?}, strike foot speed {sf} m/s; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## The page's sessions\n\n{sessions}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
+            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, contact guidance rate {gr}, last-step radius {lr:?}, strike foot speed {sf} m/s, a stride's after {late} s of shoot; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## The page's sessions\n\n{sessions}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
             data = a.data.display(),
             c = clips.len(),
             sec = seconds,
@@ -371,6 +371,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             gr = base.guidance.rate,
             lr = base.guidance.last_step,
             sf = rules.shot.foot_speed_mps,
+            late = rules.shot.late_after_s,
             secs = t0.elapsed().as_secs_f32(),
         );
         println!("{md}");
