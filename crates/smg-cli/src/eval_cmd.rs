@@ -82,18 +82,9 @@ pub struct EvalArgs {
     /// the default; needs a motion model trained with skill dropout).
     #[arg(long)]
     pub skill_guidance: Option<f32>,
-    /// The shoot-strike rule's foot speed for every diffusion row, m/s
-    /// (`inf` switches the rule off, so a shot is the model's own; default: the runtime's).
-    #[arg(long)]
-    pub strike_foot_speed: Option<f32>,
-    /// Measure the shoot-strike rule's foot speed against the pelvis
-    /// (default: the runtime's, against the ground).
-    #[arg(long)]
-    pub strike_relative: Option<bool>,
-    /// Seconds of the shoot skill after which a stride's foot speed strikes
-    /// too (`inf`: only a kick's; default: the runtime's).
-    #[arg(long)]
-    pub strike_late_after: Option<f32>,
+    /// The shoot-strike rule for every diffusion row.
+    #[command(flatten)]
+    pub strike: crate::rollout_cmd::StrikeArgs,
     /// The contact guidance's DSG rate w_r for every guided row, in (0, 1]
     /// (default: the runtime's).
     #[arg(long)]
@@ -256,13 +247,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     without_cgm.guidance.schedule = GuidanceSchedule::NONE;
     without_tgm.use_tgm = false;
     let mut rules = ControllerOptions::default();
-    if let Some(speed) = a.strike_foot_speed {
-        rules.shot.foot_speed_mps = crate::rollout_cmd::strike_foot_speed(speed)?;
-    }
-    rules.shot.relative_to_pelvis = a.strike_relative.unwrap_or(rules.shot.relative_to_pelvis);
-    if let Some(s) = a.strike_late_after {
-        rules.shot.late_after_s = crate::rollout_cmd::strike_late_after(s)?;
-    }
+    a.strike.apply(&mut rules.shot)?;
     rules.foot_lock.enabled = a.foot_lock.unwrap_or(rules.foot_lock.enabled);
     rules.ball_on_ground = a.ball_on_ground.unwrap_or(rules.ball_on_ground);
     if let Some(r) = a.release_radius {
@@ -319,7 +304,12 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     eprintln!("  motion matching over {} frames", mm.len());
     let matching = Method::MotionMatching(&mm);
     let mm_row = timed("motion matching (Holden-style)", &matching);
-    let wo_tgm = row("w/o TGM (straight-line trajectory)", without_tgm)?;
+    // The straight-line planner serves its Table 2 row and its page sessions.
+    let wo_tgm_planner = planner(without_tgm)?;
+    let wo_tgm = timed(
+        "w/o TGM (straight-line trajectory)",
+        &Method::Diffusion(&wo_tgm_planner, rules),
+    );
     let wo_cgm = row("w/o CGM (no contact guidance)", without_cgm)?;
     let teacher = timed(
         "diagnostic: ground-truth past at every replan (teacher forcing)",
@@ -346,13 +336,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         ),
         (
             "w/o TGM (straight-line trajectory)".to_string(),
-            session::measure_sessions(
-                &planner(without_tgm)?,
-                rules,
-                &script,
-                session_s,
-                &session_seeds,
-            )?,
+            session::measure_sessions(&wo_tgm_planner, rules, &script, session_s, &session_seeds)?,
         ),
     ]);
     eprintln!("  page sessions: {:.0} s", t.elapsed().as_secs_f32());

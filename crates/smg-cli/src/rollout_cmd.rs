@@ -6,7 +6,7 @@ use smg_runtime::bvh::write_bvh;
 use smg_runtime::script::InputScript;
 use smg_runtime::{
     Controller, ControllerOptions, GradientVariant, GuidanceSchedule, Planner, PlannerOptions,
-    StartMotion,
+    ShotOptions, StartMotion,
 };
 use std::path::{Path, PathBuf};
 
@@ -57,18 +57,9 @@ pub struct RolloutArgs {
     /// Backend: flex (CPU).
     #[arg(long, default_value = "flex")]
     pub backend: String,
-    /// The shoot-strike rule's foot speed, m/s (`inf`: no strike rule, a shot
-    /// is the model's own; default: the runtime's).
-    #[arg(long)]
-    pub strike_foot_speed: Option<f32>,
-    /// Measure the shoot-strike rule's foot speed against the pelvis
-    /// (default: the runtime's, against the ground).
-    #[arg(long)]
-    pub strike_relative: Option<bool>,
-    /// Seconds of the shoot skill after which a stride's foot speed strikes
-    /// too (`inf`: only a kick's; default: the runtime's).
-    #[arg(long)]
-    pub strike_late_after: Option<f32>,
+    /// The shoot-strike rule.
+    #[command(flatten)]
+    pub strike: StrikeArgs,
     /// Foot locking (planted feet held by leg IK).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub foot_lock: bool,
@@ -108,24 +99,45 @@ pub fn load_planner_from(
     Ok(Planner::from_bytes(&tgm, &mdm, sha, device, options)?)
 }
 
-/// The shoot-strike rule's foot speed from `--strike-foot-speed`: positive,
-/// m/s, or infinite (no strike rule).
-pub fn strike_foot_speed(speed: f32) -> anyhow::Result<f32> {
-    anyhow::ensure!(
-        speed > 0.0,
-        "--strike-foot-speed {speed}: must be a positive speed in m/s or inf"
-    );
-    Ok(speed)
+/// The shoot-strike rule's flags, shared by `smg rollout` and `smg eval`;
+/// each one left out keeps the runtime's default.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct StrikeArgs {
+    /// The shoot-strike rule's foot speed, m/s (`inf`: no strike rule, a shot
+    /// is the model's own; default: the runtime's).
+    #[arg(long)]
+    pub strike_foot_speed: Option<f32>,
+    /// Measure the shoot-strike rule's foot speed against the pelvis
+    /// (default: the runtime's, against the ground).
+    #[arg(long)]
+    pub strike_relative: Option<bool>,
+    /// Seconds of the shoot skill after which a stride's foot speed strikes
+    /// too (`inf`: only a kick's; default: the runtime's).
+    #[arg(long)]
+    pub strike_late_after: Option<f32>,
 }
 
-/// The shoot-strike rule's late phase from `--strike-late-after`: seconds,
-/// not negative, or infinite (a kick's speed only).
-pub fn strike_late_after(seconds: f32) -> anyhow::Result<f32> {
-    anyhow::ensure!(
-        seconds >= 0.0,
-        "--strike-late-after {seconds}: must be seconds (0 or more) or inf"
-    );
-    Ok(seconds)
+impl StrikeArgs {
+    /// Sets the given flags on `shot`, refusing a foot speed that is not
+    /// positive and a delay that is negative (or NaN).
+    pub fn apply(&self, shot: &mut ShotOptions) -> anyhow::Result<()> {
+        if let Some(speed) = self.strike_foot_speed {
+            anyhow::ensure!(
+                speed > 0.0,
+                "--strike-foot-speed {speed}: must be a positive speed in m/s or inf"
+            );
+            shot.foot_speed_mps = speed;
+        }
+        if let Some(seconds) = self.strike_late_after {
+            anyhow::ensure!(
+                seconds >= 0.0,
+                "--strike-late-after {seconds}: must be seconds (0 or more) or inf"
+            );
+            shot.late_after_s = seconds;
+        }
+        shot.relative_to_pelvis = self.strike_relative.unwrap_or(shot.relative_to_pelvis);
+        Ok(())
+    }
 }
 
 /// Parses an input script, naming the file in any error.
@@ -171,13 +183,7 @@ pub fn run(a: &RolloutArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     rules.foot_lock.enabled = a.foot_lock;
-    if let Some(speed) = a.strike_foot_speed {
-        rules.shot.foot_speed_mps = strike_foot_speed(speed)?;
-    }
-    rules.shot.relative_to_pelvis = a.strike_relative.unwrap_or(rules.shot.relative_to_pelvis);
-    if let Some(s) = a.strike_late_after {
-        rules.shot.late_after_s = crate::rollout_cmd::strike_late_after(s)?;
-    }
+    a.strike.apply(&mut rules.shot)?;
     let mut ctl = Controller::new(&StartMotion::standing(), planner.skeleton().clone(), rules);
     let frames = (a.seconds * smg_core::FPS).round() as usize;
     let mut played = Vec::with_capacity(frames);

@@ -15,7 +15,8 @@ pub type Joints = [Vec3; JOINT_COUNT];
 /// Toe height under which a toe counts as in contact (CAMDM: 5 cm).
 pub const TOE_CONTACT_HEIGHT: f32 = 0.05;
 
-fn ground(v: Vec3) -> Vec2 {
+/// The horizontal (x, z) part of a position.
+pub(crate) fn ground(v: Vec3) -> Vec2 {
     Vec2::new(v.x, v.z)
 }
 

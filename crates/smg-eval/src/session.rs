@@ -5,8 +5,9 @@
 //! (height, and distance from the root, per skill), the foot sliding of what
 //! is played, and what the controller counted.
 
-use crate::metrics::{foot_sliding, Joints};
+use crate::metrics::{foot_sliding, ground, Joints};
 use glam::Vec3;
+use smg_core::skeleton::joint;
 use smg_core::{Skill, FPS, JOINT_COUNT};
 use smg_runtime::script::InputScript;
 use smg_runtime::{Controller, ControllerOptions, Planner, PlannerError, StartMotion};
@@ -23,7 +24,7 @@ struct SessionFrame {
     /// The model's ball (not the simulator's).
     ball_controlled: bool,
     ball_m: Vec3,
-    root_m: Vec3,
+    /// World joint positions (the pelvis is the root).
     joints: Joints,
 }
 
@@ -61,10 +62,6 @@ fn median_and(values: &mut [f32], q: f32) -> (f32, f32) {
     (at(0.5), at(q))
 }
 
-fn horizontal_m(a: Vec3, b: Vec3) -> f32 {
-    glam::Vec2::new(a.x - b.x, a.z - b.z).length()
-}
-
 /// Plays `script` for `seconds` from the standing start with `seed`, each
 /// plan made at once (as `Controller::step_blocking`), in world coordinates.
 fn play(
@@ -97,7 +94,6 @@ fn play(
             skill: f.skill,
             ball_controlled: f.ball_controlled,
             ball_m: f.state.ball_position + origin,
-            root_m: f.state.pose.root + origin,
             joints,
         });
     }
@@ -125,7 +121,10 @@ pub fn measure_sessions(
         let joints: Vec<Joints> = frames.iter().map(|f| f.joints).collect();
         sliding += foot_sliding(&joints).0;
         for f in frames.iter().filter(|f| f.ball_controlled) {
-            let (h, d) = (f.ball_m.y, horizontal_m(f.ball_m, f.root_m));
+            let (h, d) = (
+                f.ball_m.y,
+                (ground(f.ball_m) - ground(f.joints[joint::PELVIS])).length(),
+            );
             heights.push(h);
             dists.push(d);
             if f.skill == Skill::Dribble {
