@@ -12,7 +12,7 @@ use smg_eval::mm::MotionMatcher;
 use smg_eval::runner::Method;
 use smg_eval::session;
 use smg_runtime::hfte::CommittedSteering;
-use smg_runtime::{ControllerOptions, GuidanceSchedule, PlannerOptions};
+use smg_runtime::{ControllerOptions, FootLockOptions, GuidanceSchedule, PlannerOptions};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -82,6 +82,11 @@ pub struct EvalArgs {
     /// the default; needs a motion model trained with skill dropout).
     #[arg(long)]
     pub skill_guidance: Option<f32>,
+    /// The least training timestep skill guidance applies at, for every
+    /// diffusion row (default: the runtime's, 2; larger leaves more of the
+    /// last, detail-setting steps to the conditioned model alone).
+    #[arg(long)]
+    pub skill_guidance_from: Option<usize>,
     /// The shoot-strike rule for every diffusion row.
     #[command(flatten)]
     pub strike: crate::rollout_cmd::StrikeArgs,
@@ -98,6 +103,11 @@ pub struct EvalArgs {
     /// (default: the runtime's, on; motion matching always locks).
     #[arg(long)]
     pub foot_lock: Option<bool>,
+    /// Foot locking's thresholds for every diffusion row, as JSON fields of
+    /// `smg_runtime::FootLockOptions` (e.g. `{"plant_speed_mps": 2.0}`; the
+    /// fields left out keep their defaults).
+    #[arg(long)]
+    pub foot_lock_options: Option<String>,
     /// Keep the model's ball on the ground in every diffusion row (default:
     /// the runtime's, off: the model's own ball height).
     #[arg(long)]
@@ -234,6 +244,9 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         anyhow::ensure!(ok, "--skill-guidance {scale}: must be in [0, 10]");
         base.skill_guidance.scale = scale;
     }
+    if let Some(from) = a.skill_guidance_from {
+        base.skill_guidance.min_timestep = from;
+    }
     if let Some(rate) = a.guidance_rate {
         let ok = rate.is_finite() && rate > 0.0 && rate <= 1.0;
         anyhow::ensure!(ok, "--guidance-rate {rate}: must be in (0, 1]");
@@ -248,6 +261,9 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     without_tgm.use_tgm = false;
     let mut rules = ControllerOptions::default();
     a.strike.apply(&mut rules.shot)?;
+    if let Some(json) = &a.foot_lock_options {
+        rules.foot_lock = foot_lock_options(json)?;
+    }
     rules.foot_lock.enabled = a.foot_lock.unwrap_or(rules.foot_lock.enabled);
     rules.ball_on_ground = a.ball_on_ground.unwrap_or(rules.ball_on_ground);
     if let Some(r) = a.release_radius {
@@ -346,12 +362,13 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     );
     if a.main_only {
         let md = format!(
-            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg}, contact guidance rate {gr}, last-step radius {lr:?}, strike foot speed {sf} m/s, a stride's after {late} s of shoot; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## The page's sessions\n\n{sessions}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
+            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg} at timesteps ≥ {sgf}, contact guidance rate {gr}, last-step radius {lr:?}, strike foot speed {sf} m/s, a stride's after {late} s of shoot; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## The page's sessions\n\n{sessions}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
             data = a.data.display(),
             c = clips.len(),
             sec = seconds,
             hp = base.hfte.position,
             sg = base.skill_guidance.scale,
+            sgf = base.skill_guidance.min_timestep,
             gr = base.guidance.rate,
             lr = base.guidance.last_step,
             sf = rules.shot.foot_speed_mps,
@@ -671,5 +688,46 @@ mod tests {
         assert_eq!(first_fast_ball(&balls, 20.0), None);
         // A ball that is not there (a skill without one) never flies.
         assert_eq!(first_fast_ball(&[None, None], 1.0), None);
+    }
+}
+
+/// Foot-lock thresholds from JSON fields of [`FootLockOptions`]; an unknown
+/// field is an error rather than a silently kept default.
+fn foot_lock_options(json: &str) -> anyhow::Result<FootLockOptions> {
+    let given: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(json).context("--foot-lock-options: not a JSON object")?;
+    let known = serde_json::to_value(FootLockOptions::default())?;
+    for key in given.keys() {
+        anyhow::ensure!(
+            known.get(key).is_some(),
+            "--foot-lock-options: unknown field {key:?} (known: {})",
+            known
+                .as_object()
+                .map(|o| o.keys().cloned().collect::<Vec<_>>().join(", "))
+                .unwrap_or_default()
+        );
+    }
+    serde_json::from_value(serde_json::Value::Object(given)).context("--foot-lock-options")
+}
+
+#[cfg(test)]
+mod foot_lock_options_tests {
+    use super::foot_lock_options;
+
+    #[test]
+    fn given_fields_change_and_the_rest_keep_their_defaults() {
+        let o = foot_lock_options(r#"{"plant_speed_mps": 2.0}"#).unwrap();
+        assert_eq!(o.plant_speed_mps, 2.0);
+        let d = smg_runtime::FootLockOptions::default();
+        assert_eq!(o.max_stretch_m, d.max_stretch_m);
+        assert!(o.enabled);
+    }
+
+    #[test]
+    fn an_unknown_field_or_bad_json_is_an_error() {
+        let e = foot_lock_options(r#"{"plant_speed": 2.0}"#).unwrap_err();
+        assert!(e.to_string().contains("unknown field"), "{e}");
+        assert!(foot_lock_options("2.0").is_err());
+        assert!(foot_lock_options(r#"{"plant_speed_mps": "fast"}"#).is_err());
     }
 }

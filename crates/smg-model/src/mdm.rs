@@ -104,6 +104,14 @@ impl Mdm {
         }
     }
 
+    /// Stacks prepared conditions along the batch (each `[1, …]` or larger), so
+    /// one [`Mdm::step`] of x_t repeated as often predicts under each of them.
+    pub fn stack_prepared(parts: &[&MdmPrepared]) -> MdmPrepared {
+        MdmPrepared {
+            tokens: Tensor::cat(parts.iter().map(|p| p.tokens.clone()).collect(), 0),
+        }
+    }
+
     /// Predicts x̂_0, `[b, 45, 168]`, from x_t, the timestep features and the
     /// prepared conditions.
     pub fn step(&self, x_t: Tensor<3>, time: Tensor<2>, prepared: &MdmPrepared) -> Tensor<3> {

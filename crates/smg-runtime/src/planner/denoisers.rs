@@ -40,7 +40,10 @@ pub(super) struct BurnNetwork<'a> {
     pub params: ContactLossParams,
     /// The replan's condition tokens, embedded once ([`Mdm::prepare`]).
     pub prepared: smg_model::MdmPrepared,
-    /// Skill guidance, when it is on.
+    /// Skill guidance, when it is on: its `unconditioned` holds both
+    /// conditions stacked, `[conditioned, unconditioned]`
+    /// ([`Mdm::stack_prepared`]), so a guided step is one network pass of
+    /// batch 2 (on a GPU about the time of batch 1) rather than two.
     pub skill_contrast: Option<SkillContrast<smg_model::MdmPrepared>>,
     /// All of the replan's noise, `[steps + 1, 45, 168]` (`None` beside the packed engine).
     pub noise: Option<Tensor<3>>,
@@ -49,13 +52,19 @@ pub(super) struct BurnNetwork<'a> {
 impl BurnNetwork<'_> {
     fn predict_x0(&self, x_t: &Tensor<3>, t: usize) -> Tensor<3> {
         let time = || self.time[t].clone();
-        let x0 = self.mdm.step(x_t.clone(), time(), &self.prepared);
         match &self.skill_contrast {
             Some(c) if t >= c.guidance.min_timestep => {
-                let u = self.mdm.step(x_t.clone(), time(), &c.unconditioned);
+                let both = self.mdm.step(
+                    Tensor::cat(vec![x_t.clone(), x_t.clone()], 0),
+                    Tensor::cat(vec![time(), time()], 0),
+                    &c.unconditioned,
+                );
+                let [_, frames, dims] = both.dims();
+                let x0 = both.clone().slice([0..1, 0..frames, 0..dims]);
+                let u = both.slice([1..2, 0..frames, 0..dims]);
                 u.clone() + (x0 - u) * c.guidance.scale
             }
-            _ => x0,
+            _ => self.mdm.step(x_t.clone(), time(), &self.prepared),
         }
     }
 }

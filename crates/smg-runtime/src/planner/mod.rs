@@ -471,17 +471,24 @@ impl Planner {
                 past: self.upload(past_motion.clone(), [1, PAST_FRAMES, NET_FRAME_DIM]),
             })
         };
-        let network = |noise| BurnNetwork {
-            mdm: &self.mdm,
-            time: &self.time,
-            loss: &self.loss,
-            params: guidance.loss,
-            prepared: burn_prepared(skill()),
-            skill_contrast: contrast.is_on().then(|| SkillContrast {
-                unconditioned: burn_prepared(Tensor::zeros([1, Skill::COUNT], &self.device)),
-                guidance: contrast,
-            }),
-            noise,
+        let network = |noise| {
+            let prepared = burn_prepared(skill());
+            let skill_contrast = contrast.is_on().then(|| {
+                let unconditioned = burn_prepared(Tensor::zeros([1, Skill::COUNT], &self.device));
+                SkillContrast {
+                    unconditioned: Mdm::stack_prepared(&[&prepared, &unconditioned]),
+                    guidance: contrast,
+                }
+            });
+            BurnNetwork {
+                mdm: &self.mdm,
+                time: &self.time,
+                loss: &self.loss,
+                params: guidance.loss,
+                prepared,
+                skill_contrast,
+                noise,
+            }
         };
         let raw = match &self.packed {
             Some(p) => {
