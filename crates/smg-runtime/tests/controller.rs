@@ -552,6 +552,32 @@ fn largest_joint_difference(skeleton: &smg_core::Skeleton, a: &Plan, b: &Plan) -
 }
 
 #[test]
+fn skill_guidance_is_off_for_a_motion_model_trained_without_skill_dropout() {
+    use smg_model::weights::load;
+    use smg_model::{MdmConfig, TgmConfig};
+    let device = Device::flex();
+    let (tgm, tgm_meta) = load::<TgmConfig>(&weights("tgm.safetensors"), None, &device).unwrap();
+    let (mdm, mut mdm_meta) =
+        load::<MdmConfig>(&weights("mdm.safetensors"), None, &device).unwrap();
+    assert!(
+        mdm_meta.config.skill_dropout > 0.0,
+        "the committed model has skill dropout"
+    );
+    mdm_meta.config.skill_dropout = 0.0;
+    let asked = SkillGuidance {
+        scale: 2.5,
+        ..SkillGuidance::default()
+    };
+    let options = PlannerOptions {
+        skill_guidance: asked,
+        ..Default::default()
+    };
+    let p = Planner::new(tgm, tgm_meta, mdm, mdm_meta, &device, options).unwrap();
+    assert!(!p.options().skill_guidance.is_on());
+    assert!(planner(options).options().skill_guidance.is_on());
+}
+
+#[test]
 fn skill_guidance_changes_the_plan_the_same_way_on_both_engines() {
     let guided = SkillGuidance {
         scale: 2.5,

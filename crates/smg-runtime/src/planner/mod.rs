@@ -71,7 +71,9 @@ pub struct PlannerOptions {
 
 /// Classifier-free guidance on the skill: at training timesteps ≥ `min_timestep`,
 /// x̂₀ = x̂₀(no skill) + `scale` · (x̂₀(skill) − x̂₀(no skill)), one more network
-/// pass a step. Needs a model trained with `skill_dropout`; `scale` 1 is off.
+/// pass a step. Needs a model trained with `skill_dropout`: the planner turns
+/// it off for one trained without (its [`Planner::options`] then say scale 1);
+/// `scale` 1 is off.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SkillGuidance {
@@ -267,6 +269,12 @@ impl Planner {
         if tgm_meta.traj_norm != mdm_meta.traj_norm {
             return Err(PlannerError::MismatchedWeights);
         }
+        let mut options = options;
+        if mdm_meta.config.skill_dropout <= 0.0 {
+            // Never trained without its skill: its "no skill" prediction is
+            // untrained, so there is nothing to guide away from.
+            options.skill_guidance.scale = 1.0;
+        }
         let trained = Schedule::cosine(mdm_meta.config.steps).map_err(|_| SamplingError::Zero)?;
         let sampling =
             SamplingSchedule::respaced(&trained, options.steps.unwrap_or(trained.steps))?;
@@ -304,7 +312,8 @@ impl Planner {
         })
     }
 
-    /// The options in use.
+    /// The options in use (skill guidance off for a motion model trained
+    /// without skill dropout, whatever was asked).
     pub fn options(&self) -> &PlannerOptions {
         &self.options
     }
