@@ -78,12 +78,12 @@ pub struct EvalArgs {
     /// (default: the runtime's, 1).
     #[arg(long)]
     pub tgm_noise_scale: Option<f32>,
-    /// Classifier-free skill guidance scale for every diffusion row (1: off,
-    /// the default; needs a motion model trained with skill dropout).
+    /// Classifier-free skill guidance scale for every diffusion row (1: off;
+    /// default: the runtime's, 2.5, for a motion model trained with skill dropout).
     #[arg(long)]
     pub skill_guidance: Option<f32>,
     /// The least training timestep skill guidance applies at, for every
-    /// diffusion row (default: the runtime's, 2; larger leaves more of the
+    /// diffusion row (default: the runtime's, 4; larger leaves more of the
     /// last, detail-setting steps to the conditioned model alone).
     #[arg(long)]
     pub skill_guidance_from: Option<usize>,

@@ -125,13 +125,12 @@ pub struct ShotOptions {
     /// `late_after_s`.
     pub foot_speed_mps: f32,
     /// After the shoot skill has been held this long, s, a foot faster than
-    /// `late_foot_speed_mps` strikes too (infinite: never). Default 0, so a
-    /// stride's speed strikes from the first frame, as the shipped (v2) motion
-    /// model needs: it keeps its ball ahead and reaches it seldom (with 2 s
-    /// the page's touch check saw no strike in 5 s of Shoot at a jog). The v3
-    /// motion models, which dribble the ball at their feet, need 2 (the data's
+    /// `late_foot_speed_mps` strikes too (infinite: never). Default 2: the
+    /// shipped (v3) motion model dribbles its ball at its feet, and the data's
     /// run-ups last 1.5–2.4 s; earlier, a stride fires the ball on the first
-    /// step after the key): docs/results.md, "The shoot-strike rule in two phases".
+    /// step after the key (docs/results.md, "The shoot-strike rule in two
+    /// phases"). 0 strikes at a stride's speed from the first frame, as the
+    /// previous (v2) model needed: it kept its ball ahead and reached it seldom.
     pub late_after_s: f32,
     /// The strike's foot speed after `late_after_s`, m/s. Default 2.5.
     pub late_foot_speed_mps: f32,
@@ -166,7 +165,7 @@ impl Default for ShotOptions {
     fn default() -> Self {
         ShotOptions {
             foot_speed_mps: 8.0,
-            late_after_s: 0.0,
+            late_after_s: 2.0,
             late_foot_speed_mps: 2.5,
             relative_to_pelvis: false,
             reach_m: 0.3,
@@ -1163,11 +1162,9 @@ mod tests {
 
     #[test]
     fn a_strides_foot_strikes_only_once_the_shot_has_been_held_past_its_run_up() {
-        // The two-phase rule the v3 motion models need (docs/results.md).
-        let two_phase = ShotOptions {
-            late_after_s: 2.0,
-            ..Default::default()
-        };
+        // The two-phase rule the v3 motion models need (docs/results.md); the default.
+        let two_phase = ShotOptions::default();
+        assert_eq!(two_phase.late_after_s, 2.0);
         let stride_mps = (two_phase.late_foot_speed_mps + two_phase.foot_speed_mps) / 2.0;
         assert_eq!(
             strike_with(two_phase, stride_mps, 1.0).0,
@@ -1184,8 +1181,12 @@ mod tests {
             0,
             "a foot slower than a stride"
         );
-        // The default (the shipped v2 model's): a stride strikes from the start.
-        assert_eq!(strike_with(ShotOptions::default(), stride_mps, 0.0).0, 1);
+        // With no run-up (the previous v2 model's rule) a stride strikes from the start.
+        let one_phase = ShotOptions {
+            late_after_s: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(strike_with(one_phase, stride_mps, 0.0).0, 1);
     }
 
     /// Plays 20 frames of a plan that glides the start pose forward at

@@ -3,7 +3,8 @@
 //! leg reaches it by two-bone IK ([`smg_core::ik`]); on letting go, the offset
 //! fades out instead of snapping. Games put this after their animation
 //! (Holden's motion-matching demo does); here it runs on the played frames,
-//! after inertialization, so it also cleans the past the next plan sees.
+//! after inertialization, on what is played: the next plan's past keeps the
+//! model's own pose ([`crate::Controller`]).
 //!
 //! Only the horizontal position is held: heights stay the model's, so a foot
 //! lifts when the motion lifts it.
@@ -26,8 +27,10 @@ pub struct FootLockOptions {
     /// ([`Skeleton::foot_height`], the T-pose's; a flat-footed stance is about 3.5 cm above
     /// it) may plant, m. Default 0.035.
     pub plant_clearance_m: f32,
-    /// ... when it moves slower than this horizontally, m/s. Default 1.5
-    /// (the data labels contact under 0.3 m/s; the model's planted feet drift faster).
+    /// ... when it moves slower than this horizontally, m/s. Default 2.5
+    /// (the data labels contact under 0.3 m/s; the model's planted feet drift
+    /// faster, and at 1.5 a third more of their slide went unheld:
+    /// docs/results.md, "Skill guidance and the foot lock's plant speed").
     pub plant_speed_mps: f32,
     /// A planted toe lets go when the motion lifts it this far above its
     /// standing height, m. Default 0.055.
@@ -44,7 +47,7 @@ impl Default for FootLockOptions {
         FootLockOptions {
             enabled: true,
             plant_clearance_m: 0.035,
-            plant_speed_mps: 1.5,
+            plant_speed_mps: 2.5,
             lift_clearance_m: 0.055,
             max_stretch_m: 0.2,
             release_s: 0.15,

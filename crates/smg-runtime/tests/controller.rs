@@ -595,6 +595,10 @@ fn skill_guidance_changes_the_plan_the_same_way_on_both_engines() {
     };
     let plain = planner(PlannerOptions {
         guidance: no_contact_guidance,
+        skill_guidance: SkillGuidance {
+            scale: 1.0,
+            ..SkillGuidance::default()
+        },
         ..Default::default()
     });
     let packed = planner(PlannerOptions {

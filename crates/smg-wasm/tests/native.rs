@@ -206,9 +206,10 @@ fn adaptive_steps_respect_pinned_steps_and_stay_within_the_schedule() {
     assert!(st.replan_every >= 15, "replan interval {}", st.replan_every);
     assert!(
         st.counters.accepted as usize >= 75 / st.replan_every,
-        "{} plans in 75 frames at one per {} frames",
+        "{} plans in 75 frames at one per {} frames ({:?})",
         st.counters.accepted,
-        st.replan_every
+        st.replan_every,
+        st.counters
     );
 }
 
