@@ -27,9 +27,9 @@ pub struct FootLockOptions {
     /// ([`Skeleton::foot_height`], the T-pose's; a flat-footed stance is about 3.5 cm above
     /// it) may plant, m. Default 0.035.
     pub plant_clearance_m: f32,
-    /// ... when it moves slower than this horizontally, m/s. Default 2.5
+    /// ... when it moves slower than this horizontally, m/s. Default 3
     /// (the data labels contact under 0.3 m/s; the model's planted feet drift
-    /// faster, and at 1.5 a third more of their slide went unheld:
+    /// faster: at 1.5 the shipped model slid 0.365 on `smg eval`, at 3 0.276;
     /// docs/results.md, "Skill guidance and the foot lock's plant speed").
     pub plant_speed_mps: f32,
     /// A planted toe lets go when the motion lifts it this far above its
@@ -47,7 +47,7 @@ impl Default for FootLockOptions {
         FootLockOptions {
             enabled: true,
             plant_clearance_m: 0.035,
-            plant_speed_mps: 2.5,
+            plant_speed_mps: 3.0,
             lift_clearance_m: 0.055,
             max_stretch_m: 0.2,
             release_s: 0.15,
@@ -233,7 +233,7 @@ mod tests {
         let s = Skeleton::reference();
         let mut lock = FootLock::default();
         let o = FootLockOptions::default();
-        for mut pose in glide(3.0, 10) {
+        for mut pose in glide(o.plant_speed_mps * 1.5, 10) {
             let before = forward_kinematics(&s, &pose);
             let g = lock.apply(&o, &s, &mut pose, DT);
             assert_eq!(g.positions, before.positions);
