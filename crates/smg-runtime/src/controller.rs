@@ -125,12 +125,13 @@ pub struct ShotOptions {
     /// `late_after_s`.
     pub foot_speed_mps: f32,
     /// After the shoot skill has been held this long, s, a foot faster than
-    /// `late_foot_speed_mps` strikes too (infinite: never). Default 2: the
-    /// shipped (v3) motion model dribbles its ball at its feet, and the data's
-    /// run-ups last 1.5–2.4 s; earlier, a stride fires the ball on the first
-    /// step after the key (docs/results.md, "The shoot-strike rule in two
-    /// phases"). 0 strikes at a stride's speed from the first frame, as the
-    /// previous (v2) model needed: it kept its ball ahead and reached it seldom.
+    /// `late_foot_speed_mps` strikes too (infinite: never). Default 0, so a
+    /// stride's speed strikes from the first frame, as the shipped (v2) motion
+    /// model needs: it keeps its ball ahead and reaches it seldom. The v3
+    /// candidate dribbles its ball at its feet, so with no wait a stride fires
+    /// the ball on the first step after the key; it is judged at 1–2 s
+    /// (docs/results.md, "The shoot-strike rule in two phases", "Skill
+    /// guidance and the foot lock's plant speed").
     pub late_after_s: f32,
     /// The strike's foot speed after `late_after_s`, m/s. Default 2.5.
     pub late_foot_speed_mps: f32,
@@ -165,7 +166,7 @@ impl Default for ShotOptions {
     fn default() -> Self {
         ShotOptions {
             foot_speed_mps: 8.0,
-            late_after_s: 2.0,
+            late_after_s: 0.0,
             late_foot_speed_mps: 2.5,
             relative_to_pelvis: false,
             reach_m: 0.3,
@@ -1162,22 +1163,25 @@ mod tests {
 
     #[test]
     fn a_strides_foot_strikes_only_once_the_shot_has_been_held_past_its_run_up() {
-        // The two-phase rule the v3 motion models need (docs/results.md); the default.
-        let two_phase = ShotOptions::default();
-        assert_eq!(two_phase.late_after_s, 2.0);
+        // The two-phase rule the v3 motion models need (docs/results.md).
+        let two_phase = ShotOptions {
+            late_after_s: 1.0,
+            ..Default::default()
+        };
         let stride_mps = (two_phase.late_foot_speed_mps + two_phase.foot_speed_mps) / 2.0;
+        let (early_s, late_s) = (two_phase.late_after_s * 0.5, two_phase.late_after_s + 0.1);
         assert_eq!(
-            strike_with(two_phase, stride_mps, 1.0).0,
+            strike_with(two_phase, stride_mps, early_s).0,
             0,
             "a stride in the run-up"
         );
         assert_eq!(
-            strike_with(two_phase, stride_mps, 2.1).0,
+            strike_with(two_phase, stride_mps, late_s).0,
             1,
             "a stride after the run-up"
         );
         assert_eq!(
-            strike_with(two_phase, two_phase.late_foot_speed_mps * 0.8, 2.1).0,
+            strike_with(two_phase, two_phase.late_foot_speed_mps * 0.8, late_s).0,
             0,
             "a foot slower than a stride"
         );
