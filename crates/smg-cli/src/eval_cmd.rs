@@ -674,23 +674,6 @@ pub fn train_classifier(data: &Path, out: &Path, steps: usize) -> anyhow::Result
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::first_fast_ball;
-    use glam::Vec3;
-
-    #[test]
-    fn the_first_fast_ball_is_the_frame_before_the_jump() {
-        let step = |m: f32| Some(Vec3::new(m, 0.11, 0.0));
-        // 0.1 m a frame (3 m/s at 30 fps), then 0.5 m (15 m/s), then free.
-        let balls = [step(0.0), step(0.1), step(0.2), step(0.7), None, step(2.0)];
-        assert_eq!(first_fast_ball(&balls, 8.0), Some(2));
-        assert_eq!(first_fast_ball(&balls, 20.0), None);
-        // A ball that is not there (a skill without one) never flies.
-        assert_eq!(first_fast_ball(&[None, None], 1.0), None);
-    }
-}
-
 /// Foot-lock thresholds from JSON fields of [`FootLockOptions`]; an unknown
 /// field is an error rather than a silently kept default.
 fn foot_lock_options(json: &str) -> anyhow::Result<FootLockOptions> {
@@ -711,11 +694,23 @@ fn foot_lock_options(json: &str) -> anyhow::Result<FootLockOptions> {
 }
 
 #[cfg(test)]
-mod foot_lock_options_tests {
-    use super::foot_lock_options;
+mod tests {
+    use super::{first_fast_ball, foot_lock_options};
+    use glam::Vec3;
 
     #[test]
-    fn given_fields_change_and_the_rest_keep_their_defaults() {
+    fn the_first_fast_ball_is_the_frame_before_the_jump() {
+        let step = |m: f32| Some(Vec3::new(m, 0.11, 0.0));
+        // 0.1 m a frame (3 m/s at 30 fps), then 0.5 m (15 m/s), then free.
+        let balls = [step(0.0), step(0.1), step(0.2), step(0.7), None, step(2.0)];
+        assert_eq!(first_fast_ball(&balls, 8.0), Some(2));
+        assert_eq!(first_fast_ball(&balls, 20.0), None);
+        // A ball that is not there (a skill without one) never flies.
+        assert_eq!(first_fast_ball(&[None, None], 1.0), None);
+    }
+
+    #[test]
+    fn foot_lock_options_given_change_and_the_rest_keep_their_defaults() {
         let o = foot_lock_options(r#"{"plant_speed_mps": 2.0}"#).unwrap();
         assert_eq!(o.plant_speed_mps, 2.0);
         let d = smg_runtime::FootLockOptions::default();
@@ -724,7 +719,7 @@ mod foot_lock_options_tests {
     }
 
     #[test]
-    fn an_unknown_field_or_bad_json_is_an_error() {
+    fn foot_lock_options_with_an_unknown_field_or_bad_json_are_an_error() {
         let e = foot_lock_options(r#"{"plant_speed": 2.0}"#).unwrap_err();
         assert!(e.to_string().contains("unknown field"), "{e}");
         assert!(foot_lock_options("2.0").is_err());

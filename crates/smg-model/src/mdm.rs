@@ -39,6 +39,16 @@ pub struct MdmPrepared {
     tokens: Tensor<3>,
 }
 
+impl MdmPrepared {
+    /// Stacks prepared conditions along the batch (each `[1, …]` or larger), so
+    /// one [`Mdm::step`] of x_t repeated as often predicts under each of them.
+    pub fn stack(parts: &[&MdmPrepared]) -> MdmPrepared {
+        MdmPrepared {
+            tokens: Tensor::cat(parts.iter().map(|p| p.tokens.clone()).collect(), 0),
+        }
+    }
+}
+
 /// Conditions of the motion model (normalised), fixed over the denoising steps.
 #[derive(Clone, Debug)]
 pub struct MdmCondition {
@@ -101,14 +111,6 @@ impl Mdm {
         );
         MdmPrepared {
             tokens: tokens + self.positions(Self::CONDITION_TOKENS),
-        }
-    }
-
-    /// Stacks prepared conditions along the batch (each `[1, …]` or larger), so
-    /// one [`Mdm::step`] of x_t repeated as often predicts under each of them.
-    pub fn stack_prepared(parts: &[&MdmPrepared]) -> MdmPrepared {
-        MdmPrepared {
-            tokens: Tensor::cat(parts.iter().map(|p| p.tokens.clone()).collect(), 0),
         }
     }
 

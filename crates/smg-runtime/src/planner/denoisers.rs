@@ -9,7 +9,7 @@ use crate::sampler::{Denoiser, Step};
 use burn::tensor::{Tensor, TensorData};
 use smg_core::frame::NET_FRAME_DIM;
 use smg_core::FUTURE_FRAMES;
-use smg_model::Mdm;
+use smg_model::{Mdm, MdmPrepared};
 use smg_packed::PackedMdm;
 
 /// Host f32 values of data read from the device.
@@ -28,6 +28,16 @@ pub(super) struct SkillContrast<P> {
     pub guidance: crate::planner::SkillGuidance,
 }
 
+/// Skill guidance on burn's device: both conditions stacked along the batch,
+/// `[conditioned, unconditioned]` ([`MdmPrepared::stack`]), so a guided step is
+/// one network pass of batch 2 (on a GPU about the time of batch 1) rather than two.
+pub(super) struct StackedContrast {
+    /// The conditioned and the unconditioned tokens, `[2, …]`.
+    pub both: MdmPrepared,
+    /// Scale and the steps it applies to.
+    pub guidance: crate::planner::SkillGuidance,
+}
+
 /// The sampler on burn's device with one replan's condition (gradients by autodiff).
 pub(super) struct BurnNetwork<'a> {
     /// The motion model.
@@ -39,12 +49,9 @@ pub(super) struct BurnNetwork<'a> {
     /// The loss's constants.
     pub params: ContactLossParams,
     /// The replan's condition tokens, embedded once ([`Mdm::prepare`]).
-    pub prepared: smg_model::MdmPrepared,
-    /// Skill guidance, when it is on: its `unconditioned` holds both
-    /// conditions stacked, `[conditioned, unconditioned]`
-    /// ([`Mdm::stack_prepared`]), so a guided step is one network pass of
-    /// batch 2 (on a GPU about the time of batch 1) rather than two.
-    pub skill_contrast: Option<SkillContrast<smg_model::MdmPrepared>>,
+    pub prepared: MdmPrepared,
+    /// Skill guidance, when it is on.
+    pub skill_contrast: Option<StackedContrast>,
     /// All of the replan's noise, `[steps + 1, 45, 168]` (`None` beside the packed engine).
     pub noise: Option<Tensor<3>>,
 }
@@ -57,7 +64,7 @@ impl BurnNetwork<'_> {
                 let both = self.mdm.step(
                     Tensor::cat(vec![x_t.clone(), x_t.clone()], 0),
                     Tensor::cat(vec![time(), time()], 0),
-                    &c.unconditioned,
+                    &c.both,
                 );
                 let [_, frames, dims] = both.dims();
                 let x0 = both.clone().slice([0..1, 0..frames, 0..dims]);

@@ -13,7 +13,7 @@ use crate::hfte::{blend, continue_from_past, straight_line, HfteParams};
 use crate::plan::{Plan, PlanTimings, PlannedFrame};
 use crate::sampler::{denoise, NoPause, Pause, SamplingError, SamplingSchedule};
 use burn::tensor::{Device, Tensor, TensorData};
-use denoisers::{host_values, BurnNetwork, PackedDenoiser, SkillContrast};
+use denoisers::{host_values, BurnNetwork, PackedDenoiser, SkillContrast, StackedContrast};
 use glam::{Vec2, Vec3, Vec3Swizzles};
 use serde::{Deserialize, Serialize};
 use smg_core::ball_decode::{encoded_distance_m, settle_plan};
@@ -24,7 +24,7 @@ use smg_core::{
 };
 use smg_model::tokens::{one_hot, sinusoid};
 use smg_model::weights::{load, WeightsError, WeightsMeta};
-use smg_model::{Mdm, MdmCondition, MdmConfig, Schedule, Tgm, TgmConfig, TgmInput};
+use smg_model::{Mdm, MdmCondition, MdmConfig, MdmPrepared, Schedule, Tgm, TgmConfig, TgmInput};
 use smg_packed::{Kernel, PackedMdm, PackedTgm};
 use web_time::Instant;
 
@@ -490,8 +490,8 @@ impl Planner {
             let prepared = burn_prepared(skill());
             let skill_contrast = contrast.is_on().then(|| {
                 let unconditioned = burn_prepared(Tensor::zeros([1, Skill::COUNT], &self.device));
-                SkillContrast {
-                    unconditioned: Mdm::stack_prepared(&[&prepared, &unconditioned]),
+                StackedContrast {
+                    both: MdmPrepared::stack(&[&prepared, &unconditioned]),
                     guidance: contrast,
                 }
             });
