@@ -170,7 +170,28 @@ async function main() {
   check('a lost WebGL context is restored and the scene draws again', whileLost.webgl?.lost && !restored.webgl?.lost && restored.webgl?.restores === 1 && restored.draws > whileLost.draws && restored.frames > ctxBefore.frames && restoredBytes > 10000 && !restored.errors.length,
     `lost ${whileLost.webgl?.lost} → ${restored.webgl?.lost}; draws ${whileLost.draws} while lost → ${restored.draws} 2.5 s after the restore; frames kept playing (${ctxBefore.frames} → ${restored.frames}); picture after the restore ${(restoredBytes / 1024).toFixed(0)} KiB (${shots}/after-context-loss.png)`);
 
-  // 2. The shoot key.
+  // 2. The shoot key, pressed as the arrow is let go at a run: the dribbled
+  // ball runs ahead of the feet there, and the player walks to it and strikes
+  // (the shot's approach, crates/smg-runtime ShotOptions::approach_speed_mps).
+  await page.keyboard.down('ArrowUp');
+  await page.waitForTimeout(2500);
+  const stopBefore = await state(page);
+  await page.keyboard.up('ArrowUp');
+  await page.keyboard.press('Space');
+  const stopAt = Date.now();
+  const shotsBeforeStop = stopBefore.stats?.counters.shots ?? 0;
+  let stopShotMs = NaN;
+  while (Date.now() - stopAt < 6000) {
+    await page.waitForTimeout(50);
+    if (((await state(page)).stats?.counters.shots ?? 0) > shotsBeforeStop) { stopShotMs = Date.now() - stopAt; break; }
+  }
+  const ballAhead = stopBefore.root && stopBefore.ball ? Math.hypot(stopBefore.ball[0] - stopBefore.root[0], stopBefore.ball[1] - stopBefore.root[1]) : NaN;
+  check('letting go of the arrow at a run and pressing Space at once still shoots', Number.isFinite(stopShotMs),
+    `ball ${ballAhead.toFixed(2)} m from the root at the press (controlled ${stopBefore.ballControlled}); shot struck ${Number.isFinite(stopShotMs) ? `${stopShotMs} ms after the press` : 'never within 6 s'}`);
+  // The ball back at the player's feet before the next shot.
+  for (let i = 0; i < 120 && !(await state(page)).ballControlled; i++) await page.waitForTimeout(100);
+
+  // 2'. The shoot key with the arrow held.
   await page.keyboard.down('ArrowUp');
   await page.waitForTimeout(1200);
   const spaceAt = Date.now();
@@ -383,8 +404,17 @@ async function main() {
     const r = document.querySelector('smg-playground').shadowRoot.querySelector(sel).getBoundingClientRect();
     return { x: r.left + r.width / 2, y: r.top + r.height / 2, w: r.width, h: r.height };
   }, selector);
-  // CDP lists every active touch point in each event: `held` are points kept down (the stick).
-  const tap = async (selector, held = []) => { const r = await rectOf(selector); await touch('touchStart', [...held, [r.x, r.y]]); await phone.waitForTimeout(60); await touch('touchEnd', held); };
+  // CDP lists every active touch point in each event: `held` are points kept
+  // down (the stick). A point left out of the list is lifted; a touchEnd lifts
+  // every point, so a tap beside a held stick ends with a touchMove that lists
+  // only the held points (a touchEnd there let go of the stick too: the shot
+  // this check meant to fire at a sprint was fired standing).
+  const tap = async (selector, held = []) => {
+    const r = await rectOf(selector);
+    await touch('touchStart', [...held, [r.x, r.y]]);
+    await phone.waitForTimeout(60);
+    await (held.length ? touch('touchMove', held) : touch('touchEnd', []));
+  };
   const phoneState = () => state(phone);
   const shownBefore = (await phoneState()).touch?.shown;
   await tap('.view');
@@ -401,11 +431,16 @@ async function main() {
   await phone.waitForTimeout(2800);
   const stickMoved = await phoneState();
   // The Shoot button, with the stick still held.
+  const shotsBefore = stickMoved.stats?.counters.shots ?? 0;
   await tap('.shootbtn', [[stick.x + 2, stick.y - 60]]);
+  const afterShootTap = await phoneState();
   let touchFastest = 0;
+  let touchShots = 0;
   for (let i = 0; i < 60; i++) {
     await phone.waitForTimeout(100);
-    touchFastest = Math.max(touchFastest, (await phoneState()).ballSpeed);
+    const st = await phoneState();
+    touchFastest = Math.max(touchFastest, st.ballSpeed);
+    touchShots = Math.max(touchShots, (st.stats?.counters.shots ?? 0) - shotsBefore);
   }
   await touch('touchEnd', []);
   await phone.waitForTimeout(300);
@@ -416,8 +451,8 @@ async function main() {
   await phone.screenshot({ path: join(shots, 'touch.png') });
   const dz = stickMoved.root[1] - stickStart.root[1];
   check('touch: the first touch shows the stick and buttons; the stick moves the player, Shoot shoots, a skill button selects its skill',
-    shownAfter && stickHeld.touch.direction !== '' && dz <= -2 && touchFastest > 10 && stickReleased.touch.direction === '' && trickState.touch.skill === 'trick' && phoneErrors.length === 0 && !trickState.errors.length,
-    `shown before/after the first touch ${shownBefore}/${shownAfter}; stick held up: direction "${stickHeld.touch.direction}", moved ${dz.toFixed(2)} m in z (${(stickMoved.root[0] - stickStart.root[0]).toFixed(2)} m in x) in 3 s; fastest ball after Shoot ${touchFastest.toFixed(1)} m/s; released: "${stickReleased.touch.direction}"; skill after the trick button ${trickState.touch.skill}; ${trickState.touch.stickMoves} stick moves, ${trickState.touch.presses} presses; ${shots}/touch.png; page errors ${JSON.stringify(phoneErrors.slice(0, 2))}`);
+    shownAfter && stickHeld.touch.direction !== '' && dz <= -2 && afterShootTap.touch.direction === stickHeld.touch.direction && touchShots >= 1 && touchFastest > 10 && stickReleased.touch.direction === '' && trickState.touch.skill === 'trick' && phoneErrors.length === 0 && !trickState.errors.length,
+    `shown before/after the first touch ${shownBefore}/${shownAfter}; stick held up: direction "${stickHeld.touch.direction}", moved ${dz.toFixed(2)} m in z (${(stickMoved.root[0] - stickStart.root[0]).toFixed(2)} m in x) in 3 s; stick after the Shoot tap "${afterShootTap.touch.direction}"; shots struck ${touchShots}, fastest ball after Shoot ${touchFastest.toFixed(1)} m/s; released: "${stickReleased.touch.direction}"; skill after the trick button ${trickState.touch.skill}; ${trickState.touch.stickMoves} stick moves, ${trickState.touch.presses} presses; ${shots}/touch.png; page errors ${JSON.stringify(phoneErrors.slice(0, 2))}`);
   await phone.close();
 
   // 6. Bad parameters: a clear message or a documented fallback, never a hang.

@@ -1,7 +1,7 @@
 // <smg-playground>: the playground as a custom element (shadow DOM).
 // Attributes: skill, autoplay, height, controls (on/off), backend
 // (auto/cpu/webgpu), weights (base URL), seed, steps, skill-guidance (the
-// classifier-free skill guidance scale, 1 = off), view (body/skeleton),
+// classifier-free skill guidance scale, 1 = off, default 2.5), view (body/skeleton),
 // camera (close/wide), global-keys, touch (auto/on/off: the virtual stick
 // and buttons; auto shows them on touch screens and at the first touch).
 import { PlayScene } from './scene';

@@ -78,8 +78,8 @@ pub struct EvalArgs {
     /// (default: the runtime's, 1).
     #[arg(long)]
     pub tgm_noise_scale: Option<f32>,
-    /// Classifier-free skill guidance scale for every diffusion row (1: off,
-    /// the default; needs a motion model trained with skill dropout).
+    /// Classifier-free skill guidance scale for every diffusion row (1: off;
+    /// default: the runtime's, 2.5, for a motion model trained with skill dropout).
     #[arg(long)]
     pub skill_guidance: Option<f32>,
     /// The least training timestep skill guidance applies at, for every

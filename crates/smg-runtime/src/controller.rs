@@ -126,12 +126,13 @@ pub struct ShotOptions {
     pub foot_speed_mps: f32,
     /// After the shoot skill has been held this long, s, a foot faster than
     /// `late_foot_speed_mps` strikes too (infinite: never). Default 0, so a
-    /// stride's speed strikes from the first frame, as the shipped (v2) motion
-    /// model needs: it keeps its ball ahead and reaches it seldom. The v3
-    /// candidate dribbles its ball at its feet, so with no wait a stride fires
-    /// the ball on the first step after the key; it is judged at 1–2 s
-    /// (docs/results.md, "The shoot-strike rule in two phases", "Skill
-    /// guidance and the foot lock's plant speed").
+    /// stride's speed strikes from the first frame: the shipped (v3) motion
+    /// model dribbles its ball at its feet, so the ball leaves on the first
+    /// step after the key. A wait of 1–2 s gave the model's own run-up time;
+    /// with skill guidance it no longer moves `smg eval` (skill accuracy 64 %
+    /// at 0 s and at 1 s, 65 % at 2 s) and it slows the key (docs/results.md,
+    /// "The shoot-strike rule in two phases", "Skill guidance and the foot
+    /// lock's plant speed").
     pub late_after_s: f32,
     /// The strike's foot speed after `late_after_s`, m/s. Default 2.5.
     pub late_foot_speed_mps: f32,
@@ -160,6 +161,18 @@ pub struct ShotOptions {
     pub assist_range_m: f32,
     /// Assist: the widest angle between the aim and the goal's centre, degrees. Default 25.
     pub assist_angle_deg: f32,
+    /// The shot's approach: while the shoot skill waits for its strike with
+    /// no arrow held and the ball it dribbled is farther from the root than
+    /// `approach_from_m`, the plans walk the player to it at this speed, m/s
+    /// (0: off; the plans stop where the arrows were let go). Default 2: a
+    /// player let go of the arrows at a sprint with the ball 0.8 m ahead and
+    /// pressed Shoot; the plans stopped him short of it and no foot reached it
+    /// (a native replay of the page's splice: 4 of 10 such shots were lost
+    /// with 2 denoising steps).
+    pub approach_speed_mps: f32,
+    /// The approach starts beyond this horizontal distance, root to ball, m.
+    /// Default 0.5 (a ball at the feet is shot from where the player stands).
+    pub approach_from_m: f32,
 }
 
 impl Default for ShotOptions {
@@ -178,6 +191,8 @@ impl Default for ShotOptions {
             assist: true,
             assist_range_m: 35.0,
             assist_angle_deg: 25.0,
+            approach_speed_mps: 2.0,
+            approach_from_m: 0.5,
         }
     }
 }
@@ -547,12 +562,15 @@ impl Controller {
     pub fn preview_request(&self) -> PlanRequest {
         let seed = self.options.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)
             ^ (self.counters.requested + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let velocity_override = self
+            .velocity_override
+            .or_else(|| self.shot_approach_velocity());
         PlanRequest {
             skill: self.control.skill,
             past: self.history.iter().cloned().collect(),
-            target_velocity: self.velocity_override.unwrap_or(self.input.velocity()),
-            command_velocity: self.velocity_override.unwrap_or(self.input.command()),
-            future_velocity: match self.velocity_override {
+            target_velocity: velocity_override.unwrap_or(self.input.velocity()),
+            command_velocity: velocity_override.unwrap_or(self.input.command()),
+            future_velocity: match velocity_override {
                 Some(_) => Vec::new(),
                 None => self
                     .input
@@ -561,8 +579,29 @@ impl Controller {
             seed,
             first_frame: self.frame,
             shot_in_flight: self.shot_flight_s > 0.0,
-            arrows_changed: self.steer_since.is_some() && self.velocity_override.is_none(),
+            arrows_changed: self.steer_since.is_some() && velocity_override.is_none(),
         }
+    }
+
+    /// The shot's approach ([`ShotOptions::approach_speed_mps`]): towards the
+    /// ball, m/s, while the shoot skill waits for its strike with no arrow
+    /// held and the dribbled ball is out of the feet's reach; `None` otherwise.
+    fn shot_approach_velocity(&self) -> Option<Vec2> {
+        let shot = &self.options.shot;
+        let waiting = self.control.skill == Skill::Shoot
+            && self.control.direction.is_none()
+            && self.shot_flight_s <= 0.0
+            && self.ball_controlled;
+        let speed_mps = shot.approach_speed_mps;
+        if !waiting || !speed_mps.is_finite() || speed_mps <= 0.0 {
+            return None;
+        }
+        let root = self.joints[smg_core::skeleton::joint::PELVIS];
+        let ball = self.ball.state.position;
+        let to_ball = Vec2::new(ball.x - root.x, ball.z - root.z);
+        let distance_m = to_ball.length();
+        (distance_m > shot.approach_from_m && distance_m <= self.options.release_radius_m)
+            .then(|| to_ball / distance_m * speed_mps)
     }
 
     /// Takes a finished plan. A plan with NaN/Inf or exploding values, or one
@@ -1110,6 +1149,68 @@ mod tests {
         assert_eq!(c.counters.ball_returns, 1, "a new ball at the feet");
         let feet = c.history.back().unwrap().pose.root;
         assert!(horizontal_distance(c.ball.state.position, feet) < 1.0);
+    }
+
+    #[test]
+    fn a_shot_pressed_with_no_arrow_walks_the_player_to_a_ball_out_of_reach() {
+        use smg_core::skeleton::joint;
+        let mut c = Controller::new(
+            &StartMotion::standing(),
+            Skeleton::reference(),
+            ControllerOptions::default(),
+        );
+        let shot = ControlInput {
+            direction: None,
+            skill: Skill::Shoot,
+        };
+        c.set_input(shot);
+        c.ball_controlled = true;
+        let root = c.joints[joint::PELVIS];
+        let ball_at = |c: &mut Controller, dx: f32| {
+            c.ball.state.position = Vec3::new(root.x + dx, c.ball.state.position.y, root.z);
+        };
+        let approach = |c: &Controller| {
+            let r = c.preview_request();
+            (
+                r.target_velocity,
+                r.command_velocity,
+                r.future_velocity.is_empty(),
+            )
+        };
+        let speed = ShotOptions::default().approach_speed_mps;
+        ball_at(&mut c, 0.8);
+        let (target, command, no_preview) = approach(&c);
+        assert!(
+            (target - Vec2::new(speed, 0.0)).length() < 1e-4 && target == command && no_preview,
+            "a ball 0.8 m ahead: towards it at {speed} m/s, got {target} / {command}"
+        );
+        ball_at(&mut c, 0.3);
+        assert_eq!(
+            approach(&c).0,
+            Vec2::ZERO,
+            "a ball at the feet: shot from the stand"
+        );
+        ball_at(&mut c, 0.8);
+        c.set_input(ControlInput {
+            direction: Some(Direction8::Up),
+            ..shot
+        });
+        assert_ne!(
+            approach(&c).0,
+            Vec2::new(speed, 0.0),
+            "an arrow held: the arrow's command"
+        );
+        c.set_input(ControlInput {
+            skill: Skill::Dribble,
+            ..shot
+        });
+        assert_eq!(approach(&c).0, Vec2::ZERO, "another skill: no approach");
+        c.set_input(shot);
+        c.shot_flight_s = 1.0;
+        assert_eq!(approach(&c).0, Vec2::ZERO, "struck: no approach");
+        c.shot_flight_s = 0.0;
+        c.options.shot.approach_speed_mps = 0.0;
+        assert_eq!(approach(&c).0, Vec2::ZERO, "switched off");
     }
 
     /// A foot `speed_mps` fast along +Z, its new position at the ball, after

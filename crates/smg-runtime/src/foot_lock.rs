@@ -27,11 +27,11 @@ pub struct FootLockOptions {
     /// ([`Skeleton::foot_height`], the T-pose's; a flat-footed stance is about 3.5 cm above
     /// it) may plant, m. Default 0.035.
     pub plant_clearance_m: f32,
-    /// ... when it moves slower than this horizontally, m/s. Default 1.5
+    /// ... when it moves slower than this horizontally, m/s. Default 3
     /// (the data labels contact under 0.3 m/s; the model's planted feet drift
-    /// faster). The v3 candidate with skill guidance wants 3 (foot sliding
-    /// 0.276 against 0.365 at 1.5; docs/results.md, "Skill guidance and the
-    /// foot lock's plant speed").
+    /// faster: at 1.5 the shipped (v3) model with skill guidance slid 0.365 on
+    /// `smg eval`, at 3 0.276; docs/results.md, "Skill guidance and the foot
+    /// lock's plant speed").
     pub plant_speed_mps: f32,
     /// A planted toe lets go when the motion lifts it this far above its
     /// standing height, m. Default 0.055.
@@ -48,7 +48,7 @@ impl Default for FootLockOptions {
         FootLockOptions {
             enabled: true,
             plant_clearance_m: 0.035,
-            plant_speed_mps: 1.5,
+            plant_speed_mps: 3.0,
             lift_clearance_m: 0.055,
             max_stretch_m: 0.2,
             release_s: 0.15,

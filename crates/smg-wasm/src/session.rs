@@ -43,7 +43,7 @@ pub struct SessionOptions {
     /// Use the trajectory model (default); false: straight-line trajectories (the ablation).
     pub use_tgm: bool,
     /// Classifier-free guidance scale on the skill (`smg_runtime::SkillGuidance`;
-    /// 1 is off, the default; 0–8), for a motion model trained with skill dropout.
+    /// 0–8; 1 is off; default the runtime's, 2.5), for a motion model trained with skill dropout.
     pub skill_guidance: Option<f32>,
     /// Hold planted feet in place by leg IK (`smg_runtime::foot_lock`); default on.
     pub foot_lock: bool,

@@ -520,3 +520,38 @@ fn a_long_random_session_never_moves_the_ball_faster_than_a_kick() {
         "fastest ball {fastest:.1} m/s"
     );
 }
+
+/// Letting go of the arrows at a sprint and pressing Shoot, as the page does
+/// it: the frames after the message are spliced and the new plan starts a
+/// replan's margin later. The dribbled ball runs up to 0.8 m ahead of the
+/// root there; the shot's approach (`ShotOptions::approach_speed_mps`) walks
+/// the player to it, so the shot leaves whatever the stride's phase at the
+/// press (without it, 2 of these 5 presses struck nothing).
+#[test]
+fn a_shot_pressed_after_letting_go_of_the_arrows_at_a_sprint_leaves() {
+    let (t, m) = (weights("tgm.safetensors"), weights("mdm.safetensors"));
+    let opts = SessionOptions {
+        seed: 4,
+        steps: Some(2),
+        ..Default::default()
+    };
+    let mut missed = Vec::new();
+    for shown in [84u64, 88, 92, 96, 100] {
+        let mut s = Session::new(&t, &m, &opts, &Device::flex(), "cpu").unwrap();
+        s.set_input("up", "dribble").unwrap();
+        futures_lite::future::block_on(s.advance(shown as usize + 30)).unwrap();
+        let first = shown + MESSAGE_FRAMES;
+        s.set_input_from("", "shoot", first, first + 12).unwrap();
+        let mut played = 0;
+        while played < 150 && s.stats().counters.shots == 0 {
+            played += futures_lite::future::block_on(s.advance(10)).unwrap().len();
+        }
+        if s.stats().counters.shots == 0 {
+            missed.push(shown);
+        }
+    }
+    assert!(
+        missed.is_empty(),
+        "no shot within 5 s of a press at frames {missed:?}"
+    );
+}

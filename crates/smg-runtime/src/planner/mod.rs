@@ -54,7 +54,8 @@ pub struct PlannerOptions {
     /// weights, 2.5–3× faster, guidance on the host). Ignored elsewhere. Default true.
     #[serde(default = "default_true")]
     pub packed_cpu: bool,
-    /// Classifier-free guidance on the skill ([`SkillGuidance`]; off by default).
+    /// Classifier-free guidance on the skill ([`SkillGuidance`]; on by default, for a motion
+    /// model trained with skill dropout).
     #[serde(default)]
     pub skill_guidance: SkillGuidance,
     /// Decode the planned ball from b' and w_b together, continuing the played
@@ -77,11 +78,11 @@ pub struct PlannerOptions {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SkillGuidance {
-    /// Guidance scale (1: the plain conditional model). Default 1: the shipped
-    /// (v2) motion model loses with it (FID 1.007 against 0.543 at 2.5); the v3
-    /// candidate gains (skill accuracy 65 % against 60 %, FID 0.585 against
-    /// 0.847 on 36 held-out clips; docs/results.md, "Skill guidance and the foot
-    /// lock's plant speed").
+    /// Guidance scale (1: the plain conditional model). Default 2.5: with the
+    /// shipped (v3) motion model, skill accuracy 65 % against 60 % and FID 0.585
+    /// against 0.847 on 36 held-out clips (docs/results.md, "Skill guidance
+    /// and the foot lock's plant speed"); the previous (v2) model lost with it
+    /// (FID 1.007 against 0.543).
     pub scale: f32,
     /// The least training timestep it applies at (the noisiest steps decide
     /// the motion; the last ones, left to the conditioned model, its detail).
@@ -92,7 +93,7 @@ pub struct SkillGuidance {
 impl Default for SkillGuidance {
     fn default() -> Self {
         SkillGuidance {
-            scale: 1.0,
+            scale: 2.5,
             min_timestep: 4,
         }
     }
