@@ -116,6 +116,10 @@ pub struct EvalArgs {
     /// runtime's, on; off divides b' by the predicted w_b alone).
     #[arg(long)]
     pub settle_ball: Option<bool>,
+    /// Correct the trajectory model's first sample so its path continues the
+    /// played past, in every diffusion row (default: the runtime's, on).
+    #[arg(long)]
+    pub continuity: Option<bool>,
     /// How far from the root the model's ball stays the model's, m, in every
     /// diffusion row (default: the runtime's, 1.6; inf: never released).
     #[arg(long)]
@@ -256,6 +260,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         base.guidance.last_step = last;
     }
     base.settle_ball = a.settle_ball.unwrap_or(base.settle_ball);
+    base.continuity = a.continuity.unwrap_or(base.continuity);
     let (mut without_cgm, mut without_tgm) = (base, base);
     without_cgm.guidance.schedule = GuidanceSchedule::NONE;
     without_tgm.use_tgm = false;
@@ -362,7 +367,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     );
     if a.main_only {
         let md = format!(
-            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg} at timesteps ≥ {sgf}, contact guidance rate {gr}, last-step radius {lr:?}, strike foot speed {sf} m/s, a stride's after {late} s of shoot; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## The page's sessions\n\n{sessions}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
+            "# Evaluation (Tables 1 and 2 only)\n\nMade by `smg eval --data {data} --main-only --clips {c} --seconds {sec} --seeds {seeds}` (HFTE position exponent {hp}, skill guidance {sg} at timesteps ≥ {sgf}, contact guidance rate {gr}, last-step radius {lr:?}, strike foot speed {sf} m/s, a stride's after {late} s of shoot, continuity correction {cont}; {secs:.0} s).\n\n## Table 1\n\n{t1}\n## Table 2\n\n{t2}\n## The page's sessions\n\n{sessions}\n## Skills: what the classifier calls each window\n\n{confusion}\n",
             data = a.data.display(),
             c = clips.len(),
             sec = seconds,
@@ -373,6 +378,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             lr = base.guidance.last_step,
             sf = rules.shot.foot_speed_mps,
             late = rules.shot.late_after_s,
+            cont = if base.continuity { "on" } else { "off" },
             secs = t0.elapsed().as_secs_f32(),
         );
         println!("{md}");
@@ -428,14 +434,14 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     }
     // Table 5: the runtime rules that exist because the model was weak, each switched off.
     let mut rule_rows = vec![renamed("all runtime rules (shipped)")];
-    let (mut camdm_hfte, mut camdm_facing, mut no_continuity) = (base, base, base);
+    let (mut camdm_hfte, mut camdm_facing, mut other_continuity) = (base, base, base);
     let mut divided_ball = base;
     divided_ball.settle_ball = false;
     camdm_hfte.hfte.position = smg_runtime::hfte::CAMDM_POSITION_EXPONENT;
     let mut uncommitted = base;
     uncommitted.hfte.committed = [false; 6];
     camdm_facing.hfte.direction = smg_runtime::hfte::CAMDM_DIRECTION_EXPONENT;
-    no_continuity.continuity = false;
+    other_continuity.continuity = !base.continuity;
     let (mut no_strike, mut no_lock, mut no_radius) = (rules, rules, rules);
     let mut no_release = rules;
     no_release.release_radius_m = f32::INFINITY;
@@ -461,8 +467,12 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
             rules,
         ),
         (
-            "w/o continuity correction of the TGM's first sample",
-            no_continuity,
+            if base.continuity {
+                "w/o continuity correction of the TGM's first sample"
+            } else {
+                "with the continuity correction of the TGM's first sample (off by default)"
+            },
+            other_continuity,
             rules,
         ),
         (
@@ -504,7 +514,7 @@ The teacher-forcing row is a diagnostic, not a method: the planner gets the clip
 ## Table 3: denoising steps\n\n{t3}\n{t16_note}\n\n\
 ## Table 4: contact-guidance schedules (8 steps)\n\n{t4}\n\
 ## Table 5: runtime rules, each switched off on its own\n\n\
-The controller releases the model's ball beyond {release} m from the root, corrects the TGM's first sample towards the past, strikes the ball in the shoot skill when a fast foot meets it, and lets the model take the ball only within {acquire} m of it; it no longer keeps the model's ball on the ground, so that row switches the rule on (docs/runtime.md). The ball-height column is the median height of the ball within 1 m of the pelvis.\n\n{t5}\n\
+The controller releases the model's ball beyond {release} m from the root, strikes the ball in the shoot skill when a fast foot meets it, and lets the model take the ball only within {acquire} m of it; it no longer keeps the model's ball on the ground nor corrects the TGM's first sample towards the past by default, so those rows switch the rule on (docs/runtime.md). The ball-height column is the median height of the ball within 1 m of the pelvis.\n\n{t5}\n\
 Without the strike rule a shot is the model's own; what the classifier calls each window then:\n\n{c5}\n",
         data = a.data.display(),
         n = clips.len(),

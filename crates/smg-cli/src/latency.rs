@@ -269,9 +269,13 @@ fn planner_variants() -> Vec<(&'static str, PlannerOptions)> {
             },
         ),
         (
-            "w/o continuity correction",
+            if base.continuity {
+                "w/o continuity correction"
+            } else {
+                "with the continuity correction"
+            },
             PlannerOptions {
-                continuity: false,
+                continuity: !base.continuity,
                 ..base
             },
         ),

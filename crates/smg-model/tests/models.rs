@@ -5,7 +5,7 @@ use burn::tensor::{Device, Tensor};
 use smg_core::Rng;
 use smg_data::dataset::{Dataset, Split};
 use smg_data::synth::{generate, SynthConfig};
-use smg_model::batch::{make_batch, WindowIndex};
+use smg_model::batch::{make_batch, make_batch_with_goal, GoalPoint, WindowIndex};
 use smg_model::tokens::{one_hot, tensor2, tensor3};
 use smg_model::train::*;
 use smg_model::weights::*;
@@ -381,7 +381,15 @@ fn committed_tgm_beats_random_weights_on_held_out_windows() {
     )
     .unwrap();
     let windows = WindowIndex::new(&ds, Split::Test, 15).spread(48);
-    let b = make_batch(&ds, &windows);
+    // The kind of target point G the committed TGM was trained with (its
+    // manifest's schedule; the official code's endpoint when it says none).
+    let manifest: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(path.with_file_name("tgm.manifest.json")).expect("the TGM's manifest"),
+    )
+    .expect("the TGM's manifest is JSON");
+    let goal: GoalPoint =
+        serde_json::from_value(manifest["schedule"]["goal"].clone()).unwrap_or(GoalPoint::Endpoint);
+    let b = make_batch_with_goal(&ds, &windows, goal);
     let renorm = |v: &[f32]| -> Vec<f32> {
         v.iter()
             .enumerate()
@@ -421,7 +429,10 @@ fn committed_tgm_beats_random_weights_on_held_out_windows() {
     dev.seed(4);
     let e_random = error(&meta.config.init(&dev));
     eprintln!("TGM future position error: trained {e_trained:.3} m, random {e_random:.3} m");
-    // Measured with the shipped weights: trained 0.20 m, random 1.6–2.2 m.
+    // Measured with the shipped weights: trained 0.20 m, random 1.6–2.2 m
+    // (the v2 TGM, endpoint G); the v3 TGM with its command G for the steering
+    // skills 0.13 m, random 1.61 m (given endpoint G, which it was not trained
+    // on for those skills, 0.41 m against 1.29 m).
     assert!(
         e_trained < 0.3 * e_random,
         "trained {e_trained} vs random {e_random}"

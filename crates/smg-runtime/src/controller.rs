@@ -128,11 +128,11 @@ pub struct ShotOptions {
     /// `late_foot_speed_mps` strikes too (infinite: never). Default 0, so a
     /// stride's speed strikes from the first frame: the shipped (v3) motion
     /// model dribbles its ball at its feet, so the ball leaves on the first
-    /// step after the key. A wait of 1–2 s gave the model's own run-up time;
-    /// with skill guidance it no longer moves `smg eval` (skill accuracy 64 %
-    /// at 0 s and at 1 s, 65 % at 2 s) and it slows the key (docs/results.md,
-    /// "The shoot-strike rule in two phases", "Skill guidance and the foot
-    /// lock's plant speed").
+    /// step after the key (0.1 s on the page). A wait of 2 s gives the model's
+    /// own run-up and kick time, which the evaluation's shoot windows reward
+    /// (skill accuracy on 36 clips 69 % against 59 % at 0 s and 1 s), but the
+    /// page's shot then leaves 2 s after the key (docs/results.md, "The
+    /// continuity correction re-judged, and the strike's wait on 36 clips").
     pub late_after_s: f32,
     /// The strike's foot speed after `late_after_s`, m/s. Default 2.5.
     pub late_foot_speed_mps: f32,

@@ -201,11 +201,17 @@ fn adaptive_steps_respect_pinned_steps_and_stay_within_the_schedule() {
         "steps {} are not a respacing of 8",
         st.steps
     );
-    // The interval may grow on a loaded machine (adaptive replan), so the
-    // number of plans is bounded by the interval actually used.
-    assert!(st.replan_every >= 15, "replan interval {}", st.replan_every);
+    // The interval may grow on a loaded machine (adaptive replan, up to 40
+    // frames) and shrink again, so the interval in force at the end does not
+    // bound the plans made before it; the widest one does (75 frames at one
+    // plan per 40 at most: 2 plans).
     assert!(
-        st.counters.accepted as usize >= 75 / st.replan_every,
+        (15..=40).contains(&st.replan_every),
+        "replan interval {}",
+        st.replan_every
+    );
+    assert!(
+        st.counters.accepted as usize >= 75usize.div_ceil(40),
         "{} plans in 75 frames at one per {} frames ({:?})",
         st.counters.accepted,
         st.replan_every,

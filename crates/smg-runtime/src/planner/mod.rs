@@ -42,7 +42,12 @@ pub struct PlannerOptions {
     pub use_tgm: bool,
     /// HFTE blending. Default [`HfteParams::default`].
     pub hfte: HfteParams,
-    /// Correct the predicted path so it continues the past ([`continue_from_past`]). Default true.
+    /// Correct the predicted path so it continues the past ([`continue_from_past`]).
+    /// Default false: it was written for a briefly trained TGM whose first sample
+    /// was 0.3–0.7 m off at speed; the shipped (v3) TGM scores better without it
+    /// on `smg eval` (36 clips: FID 0.649 against 0.717, foot sliding 0.270 against
+    /// 0.283, skill accuracy 59 % against 56 %; docs/results.md, "The continuity
+    /// correction re-judged").
     pub continuity: bool,
     /// Smooth the planned motion over time ([`smooth_motion`]). Default true.
     pub smoothing: bool,
@@ -121,7 +126,7 @@ impl Default for PlannerOptions {
             guidance: GuidanceOptions::default(),
             use_tgm: true,
             hfte: HfteParams::default(),
-            continuity: true,
+            continuity: false,
             smoothing: true,
             anticipate: true,
             packed_cpu: true,
