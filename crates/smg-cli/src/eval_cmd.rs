@@ -117,7 +117,7 @@ pub struct EvalArgs {
     #[arg(long)]
     pub settle_ball: Option<bool>,
     /// Correct the trajectory model's first sample so its path continues the
-    /// played past, in every diffusion row (default: the runtime's, on).
+    /// played past, in every diffusion row (default: the runtime's, off).
     #[arg(long)]
     pub continuity: Option<bool>,
     /// How far from the root the model's ball stays the model's, m, in every
