@@ -6,7 +6,7 @@
 //! walks the panels (split over two threads when it is large enough) and,
 //! inside a panel, blocks of `MR` rows of A.
 
-use crate::kernels::{block, Kernel};
+use crate::kernels::{block, Kernel, Start};
 use std::cell::RefCell;
 
 thread_local! {
@@ -23,28 +23,63 @@ fn with_packed_a<R>(f: impl FnOnce(&mut Vec<f32>) -> R) -> R {
     })
 }
 
-/// Sets `v`'s length to `len`, keeping what it holds (zeros where it grows):
-/// for a buffer that is then written in full.
-fn set_len_keeping(v: &mut Vec<f32>, len: usize) {
-    if v.len() >= len {
-        v.truncate(len);
-    } else {
+/// Makes `v` at least `len` long, keeping what it holds (zeros where it
+/// grows) and never shrinking it: a buffer whose first `len` values are then
+/// written in full. Buffers shared by products of different sizes would
+/// otherwise be zero-filled again each time they grow back.
+fn ensure_len(v: &mut Vec<f32>, len: usize) {
+    if v.len() < len {
         v.resize(len, 0.0);
     }
 }
 
-/// Copies `cols` values, with a fixed-length copy for a whole panel row or
-/// block line (a call to `memcpy` per 6 or 16 values cost more than the copy).
+/// Copies `lines` runs of `N` values, the runs `src_stride` apart in `src`
+/// and `dst_stride` apart in `dst`: each run one fixed-length copy, which the
+/// compiler makes into vector moves (a `memcpy` call per run of 6 or 16
+/// values cost more than the copy).
 #[inline(always)]
-fn copy_panel_row(dst: &mut [f32], src: &[f32], cols: usize) {
+fn copy_fixed_runs<const N: usize>(
+    dst: &mut [f32],
+    dst_stride: usize,
+    src: &[f32],
+    src_stride: usize,
+    lines: usize,
+) {
+    for line in 0..lines {
+        let to: &mut [f32; N] = (&mut dst[line * dst_stride..line * dst_stride + N])
+            .try_into()
+            .expect("a run of N values");
+        let from: &[f32; N] = (&src[line * src_stride..line * src_stride + N])
+            .try_into()
+            .expect("a run of N values");
+        *to = *from;
+    }
+}
+
+/// [`copy_fixed_runs`] for runs of `cols` values, with a fixed-length loop
+/// for the widths of panels and blocks.
+#[inline(always)]
+fn copy_runs(
+    dst: &mut [f32],
+    dst_stride: usize,
+    src: &[f32],
+    src_stride: usize,
+    lines: usize,
+    cols: usize,
+) {
     match cols {
-        16 => dst[..16].copy_from_slice(&src[..16]),
-        32 => dst[..32].copy_from_slice(&src[..32]),
-        8 => dst[..8].copy_from_slice(&src[..8]),
-        6 => dst[..6].copy_from_slice(&src[..6]),
-        12 => dst[..12].copy_from_slice(&src[..12]),
-        4 => dst[..4].copy_from_slice(&src[..4]),
-        _ => dst[..cols].copy_from_slice(&src[..cols]),
+        16 => copy_fixed_runs::<16>(dst, dst_stride, src, src_stride, lines),
+        32 => copy_fixed_runs::<32>(dst, dst_stride, src, src_stride, lines),
+        8 => copy_fixed_runs::<8>(dst, dst_stride, src, src_stride, lines),
+        6 => copy_fixed_runs::<6>(dst, dst_stride, src, src_stride, lines),
+        12 => copy_fixed_runs::<12>(dst, dst_stride, src, src_stride, lines),
+        4 => copy_fixed_runs::<4>(dst, dst_stride, src, src_stride, lines),
+        _ => {
+            for line in 0..lines {
+                dst[line * dst_stride..line * dst_stride + cols]
+                    .copy_from_slice(&src[line * src_stride..line * src_stride + cols]);
+            }
+        }
     }
 }
 
@@ -107,7 +142,10 @@ impl PackedMatrix {
     pub fn pack_with(&mut self, k: usize, n: usize, value: impl Fn(usize, usize) -> f32) {
         self.reset(k, n);
         let nr = self.kernel.nr();
-        for (p, panel) in self.panels.chunks_exact_mut(k * nr).enumerate() {
+        for (p, panel) in self.panels[..n.div_ceil(nr) * k * nr]
+            .chunks_exact_mut(k * nr)
+            .enumerate()
+        {
             let (col, cols) = (p * nr, (n - p * nr).min(nr));
             for (row, dst) in panel.chunks_exact_mut(nr).enumerate() {
                 for (j, d) in dst[..cols].iter_mut().enumerate() {
@@ -122,11 +160,12 @@ impl PackedMatrix {
     pub fn pack_rows_of(&mut self, src: &[f32], ld: usize, k: usize, n: usize) {
         self.reset(k, n);
         let nr = self.kernel.nr();
-        for (p, panel) in self.panels.chunks_exact_mut(k * nr).enumerate() {
+        for (p, panel) in self.panels[..n.div_ceil(nr) * k * nr]
+            .chunks_exact_mut(k * nr)
+            .enumerate()
+        {
             let (col, cols) = (p * nr, (n - p * nr).min(nr));
-            for (row, dst) in panel.chunks_exact_mut(nr).enumerate() {
-                copy_panel_row(dst, &src[row * ld + col..], cols);
-            }
+            copy_runs(panel, nr, &src[col..], ld, k, cols);
         }
     }
 
@@ -135,7 +174,10 @@ impl PackedMatrix {
     pub fn pack_transposed_of(&mut self, src: &[f32], ld: usize, k: usize, n: usize) {
         self.reset(k, n);
         let nr = self.kernel.nr();
-        for (p, panel) in self.panels.chunks_exact_mut(k * nr).enumerate() {
+        for (p, panel) in self.panels[..n.div_ceil(nr) * k * nr]
+            .chunks_exact_mut(k * nr)
+            .enumerate()
+        {
             let (col, cols) = (p * nr, (n - p * nr).min(nr));
             for j in 0..cols {
                 let from = &src[(col + j) * ld..(col + j) * ld + k];
@@ -154,10 +196,10 @@ impl PackedMatrix {
         let panels = n.div_ceil(nr);
         self.k = k;
         self.n = n;
-        set_len_keeping(&mut self.panels, panels * k * nr);
+        ensure_len(&mut self.panels, panels * k * nr);
         let cols = n - (panels.max(1) - 1) * nr;
         if panels > 0 && cols < nr {
-            let last = &mut self.panels[(panels - 1) * k * nr..];
+            let last = &mut self.panels[(panels - 1) * k * nr..panels * k * nr];
             for row in last.chunks_exact_mut(nr) {
                 row[cols..].fill(0.0);
             }
@@ -179,6 +221,13 @@ impl PackedMatrix {
     /// The kernel it is packed for.
     pub fn kernel(&self) -> Kernel {
         self.kernel
+    }
+
+    /// The packed panels of this matrix (the buffer may be longer, left from
+    /// a larger matrix packed into it before).
+    #[cfg(test)]
+    fn packed(&self) -> &[f32] {
+        &self.panels[..self.panel_count() * self.k * self.kernel.nr()]
     }
 
     fn panel_count(&self) -> usize {
@@ -295,24 +344,34 @@ pub fn matmul_transposed(
 crate::ops::multiversion! {
     /// Rows `first..first + m` of A packed as [`pack_rows_into`] packs them,
     /// read from A's transpose `at` (`k × ·` at stride `ldat`): each block's
-    /// k-th line is a contiguous run of `at`'s row k.
+    /// k-th line is a contiguous run of `at`'s row k. The rows of `at` are
+    /// taken [`PACK_TILE_LINES`] at a time across every block, so the cache
+    /// lines a tile reads serve each block that shares them while in L1.
     pub fn pack_columns_into(out: &mut Vec<f32>, at: &[f32], ldat: usize, first: usize, m: usize, k: usize, kernel: Kernel) {
-    set_len_keeping(out, packed_len(m, k, kernel));
-    let (mut row, mut start) = (0, 0);
-    while row < m {
-        let w = kernel.block_rows(m - row);
-        let take = w.min(m - row);
-        let block = &mut out[start..start + w * k];
-        for (kk, line) in block.chunks_exact_mut(w).enumerate() {
-            let from = kk * ldat + first + row;
-            copy_panel_row(line, &at[from..], take);
-            line[take..].fill(0.0);
+    ensure_len(out, packed_len(m, k, kernel));
+    for k0 in (0..k).step_by(PACK_TILE_LINES) {
+        let lines = PACK_TILE_LINES.min(k - k0);
+        let (mut row, mut start) = (0, 0);
+        while row < m {
+            let w = kernel.block_rows(m - row);
+            let take = w.min(m - row);
+            let tile = &mut out[start + k0 * w..start + (k0 + lines) * w];
+            copy_runs(tile, w, &at[k0 * ldat + first + row..], ldat, lines, take);
+            if take < w {
+                for line in tile.chunks_exact_mut(w) {
+                    line[take..].fill(0.0);
+                }
+            }
+            row += w;
+            start += w * k;
         }
-        row += w;
-        start += w * k;
     }
 }
 }
+
+/// Rows of A's transpose per tile in [`pack_columns_into`] (64 rows of a
+/// 1 024-wide matrix are 256 kB; the lines one block column reads, 4 kB).
+const PACK_TILE_LINES: usize = 64;
 
 /// Values of A packed in blocks for `m` rows of `k` ([`pack_rows_into`]).
 fn packed_len(m: usize, k: usize, kernel: Kernel) -> usize {
@@ -362,7 +421,7 @@ crate::ops::multiversion! {
     /// ([`Kernel::block_rows`] wide), each block k-major (`block[kk · w + r]`),
     /// the last block zero-padded.
     pub fn pack_rows_into(out: &mut Vec<f32>, a: &[f32], lda: usize, m: usize, k: usize, kernel: Kernel) {
-    set_len_keeping(out, packed_len(m, k, kernel));
+    ensure_len(out, packed_len(m, k, kernel));
     let (mut row, mut start) = (0, 0);
     while row < m {
         let w = kernel.block_rows(m - row);
@@ -391,49 +450,109 @@ fn pack_partial_block(block: &mut [f32], a: &[f32], lda: usize, k: usize, w: usi
     }
 }
 
-/// The product over every panel for `m` rows of packed A.
+/// Values of k per slice of a product: one panel's slice of B
+/// (`KC_VALUES × NR`, 16 kB on AVX2) stays in the L1 cache while the row
+/// blocks of a slice of A stream past it.
+pub const KC_VALUES: usize = 256;
+
+/// Values of packed A per slice of rows (192 kB): the rows of A that every
+/// panel of B meets in turn stay in the L2 cache.
+const MC_VALUES: usize = 48 * 1024;
+
+/// Rows in a slice of A for slices of `kc` values of k: a multiple of every
+/// block height (4, 6 and 12), so a slice ends on a block boundary.
+fn slice_rows(kc: usize) -> usize {
+    (MC_VALUES / kc.max(1) / 12).max(1) * 12
+}
+
+/// The product over every panel for `m` rows of packed A, cache-blocked:
+/// k in slices of [`KC_VALUES`] (the first slice starts from the bias, the
+/// others from the sums so far, so the additions run in the same order as
+/// unblocked), and within a slice of k, rows in slices of [`slice_rows`].
 ///
 /// # Safety
 /// Shapes as checked by [`matmul`]; `c` must hold `m` rows at stride `ldc`.
 unsafe fn matmul_panels(packed_a: &[f32], m: usize, b: &PackedMatrix, c: *mut f32, ldc: usize) {
+    let k = b.k;
+    let mut k0 = 0;
+    loop {
+        let kc = KC_VALUES.min(k - k0);
+        let rows_per_slice = slice_rows(kc);
+        let (mut row, mut offset) = (0, 0);
+        while row < m {
+            let (mut end, mut end_offset) = (row, offset);
+            while end < m && end - row < rows_per_slice {
+                let w = b.kernel.block_rows(m - end);
+                end += w;
+                end_offset += w * k;
+            }
+            slice_panels(packed_a, m, (row, end.min(m), offset), (k0, kc), b, c, ldc);
+            (row, offset) = (end, end_offset);
+        }
+        k0 += kc;
+        if k0 >= k {
+            break;
+        }
+    }
+}
+
+/// Every panel of B against rows `first..end` of the `m` rows of packed A
+/// (whose first block starts at `offset`), for k in `k0..k0 + kc`.
+///
+/// # Safety
+/// As [`matmul_panels`].
+unsafe fn slice_panels(
+    packed_a: &[f32],
+    m: usize,
+    (first, end, offset): (usize, usize, usize),
+    (k0, kc): (usize, usize),
+    b: &PackedMatrix,
+    c: *mut f32,
+    ldc: usize,
+) {
     let (nr, k) = (b.kernel.nr(), b.k);
     let mut edge = [0.0f32; 12 * 32];
     for p in 0..b.panel_count() {
-        let panel = b.panels.as_ptr().add(p * k * nr);
-        let bias = b.bias.as_ptr().add(p * nr);
+        let panel = b.panels.as_ptr().add(p * k * nr + k0 * nr);
+        let start = if k0 == 0 {
+            Start::Bias(b.bias.as_ptr().add(p * nr))
+        } else {
+            Start::Output
+        };
         let col = p * nr;
         let cols = (b.n - col).min(nr);
-        let (mut row, mut offset) = (0, 0);
-        while row < m {
+        let (mut row, mut offset) = (first, offset);
+        while row < end {
             let w = b.kernel.block_rows(m - row);
-            let rows = (m - row).min(w);
-            let a_block = packed_a.as_ptr().add(offset);
+            let rows = (end - row).min(w);
+            let a_block = packed_a.as_ptr().add(offset + k0 * w);
+            let out = c.add(row * ldc + col);
             if cols == nr {
-                block(
-                    b.kernel,
-                    rows,
-                    k,
-                    a_block,
-                    panel,
-                    bias,
-                    c.add(row * ldc + col),
-                    ldc,
-                );
+                block(b.kernel, rows, kc, a_block, panel, start, out, ldc);
             } else {
+                if k0 > 0 {
+                    for r in 0..rows {
+                        std::ptr::copy_nonoverlapping(
+                            out.add(r * ldc),
+                            edge.as_mut_ptr().add(r * nr),
+                            cols,
+                        );
+                    }
+                }
                 block(
                     b.kernel,
                     rows,
-                    k,
+                    kc,
                     a_block,
                     panel,
-                    bias,
+                    start,
                     edge.as_mut_ptr(),
                     nr,
                 );
                 for r in 0..rows {
                     std::ptr::copy_nonoverlapping(
                         edge.as_ptr().add(r * nr),
-                        c.add((row + r) * ldc + col),
+                        out.add(r * ldc),
                         cols,
                     );
                 }
@@ -507,6 +626,42 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_product_cut_into_slices_of_k_and_rows_sums_in_the_unsliced_order() {
+        // k over three slices, rows over two slices on either thread of a
+        // split product, with a ragged last
+        // block, a ragged last panel: every sum must be bias then k ascending,
+        // one rounding per step (fused on the FMA kernels), as if uncut.
+        let (m, k, n) = (2 * slice_rows(KC_VALUES) + 29, 2 * KC_VALUES + 37, 45);
+        let a = data(m * k, 11);
+        let w = data(k * n, 12);
+        let bias = data(n, 13);
+        for kernel in Kernel::available() {
+            let fused = matches!(kernel, Kernel::Avx2 | Kernel::Avx512);
+            let b = PackedMatrix::from_rows(kernel, &w, k, n, Some(&bias));
+            let mut c = vec![f32::NAN; m * n];
+            matmul(&a, k, m, &b, &mut c, n);
+            for i in 0..m {
+                for j in 0..n {
+                    let mut s = bias[j];
+                    for l in 0..k {
+                        s = if fused {
+                            a[i * k + l].mul_add(w[l * n + j], s)
+                        } else {
+                            s + a[i * k + l] * w[l * n + j]
+                        };
+                    }
+                    assert_eq!(
+                        c[i * n + j].to_bits(),
+                        s.to_bits(),
+                        "{} ({i}, {j})",
+                        kernel.name()
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn strided_operands_leave_other_columns_alone() {
         let kernel = Kernel::detect();
         let (m, k, n) = (9, 16, 20);
@@ -540,11 +695,28 @@ pub(crate) mod tests {
         generic.pack_with(k, n, |r, c| src[r * 50 + 3 + c]);
         let mut direct = PackedMatrix::empty(kernel);
         direct.pack_rows_of(&src[3..], 50, k, n);
-        assert_eq!(generic.panels, direct.panels);
+        assert_eq!(generic.packed(), direct.packed());
         let (k, n) = (11, 19);
         generic.pack_with(k, n, |r, c| src[c * 50 + 5 + r]);
         direct.pack_transposed_of(&src[5..], 50, k, n);
-        assert_eq!(generic.panels, direct.panels);
+        assert_eq!(generic.packed(), direct.packed());
+    }
+
+    #[test]
+    fn a_buffer_packed_after_a_larger_matrix_gives_the_fresh_product() {
+        for kernel in Kernel::available() {
+            let (m, k, n) = (14, 9, 21);
+            let a = data(m * k, 14);
+            let w = data(k * n, 15);
+            let fresh = PackedMatrix::from_rows(kernel, &w, k, n, None);
+            let mut reused = PackedMatrix::empty(kernel);
+            reused.pack_with(40, 70, |r, c| (r * 70 + c) as f32);
+            reused.pack_rows_of(&w, n, k, n);
+            let (mut want, mut got) = (vec![0.0; m * n], vec![0.0; m * n]);
+            matmul(&a, k, m, &fresh, &mut want, n);
+            matmul(&a, k, m, &reused, &mut got, n);
+            assert_eq!(got, want, "{}", kernel.name());
+        }
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! AVX2 + FMA micro-kernel: 6 rows × 16 columns (12 ymm accumulators).
 
+use super::Start;
 use std::arch::x86_64::*;
 
 /// See [`super::block`]; `MR` = 6, `NR` = 16.
@@ -9,15 +10,28 @@ pub(super) unsafe fn block(
     k: usize,
     a: *const f32,
     b: *const f32,
-    bias: *const f32,
+    start: Start,
     c: *mut f32,
     ldc: usize,
 ) {
     const MR: usize = 6;
-    let z0 = _mm256_loadu_ps(bias);
-    let z1 = _mm256_loadu_ps(bias.add(8));
-    let mut lo = [z0; MR];
-    let mut hi = [z1; MR];
+    let mut lo = [_mm256_setzero_ps(); MR];
+    let mut hi = [_mm256_setzero_ps(); MR];
+    match start {
+        Start::Bias(bias) => {
+            let (z0, z1) = (_mm256_loadu_ps(bias), _mm256_loadu_ps(bias.add(8)));
+            for r in 0..MR {
+                lo[r] = z0;
+                hi[r] = z1;
+            }
+        }
+        Start::Output => {
+            for r in 0..rows.min(MR) {
+                lo[r] = _mm256_loadu_ps(c.add(r * ldc));
+                hi[r] = _mm256_loadu_ps(c.add(r * ldc + 8));
+            }
+        }
+    }
     let (mut ap, mut bp) = (a, b);
     for _ in 0..k {
         let b0 = _mm256_loadu_ps(bp);

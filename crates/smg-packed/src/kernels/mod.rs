@@ -99,14 +99,25 @@ impl Kernel {
     }
 }
 
-/// One block: `C[rows × NR] = bias[NR] + A[w × k] · B[k × NR]`, where A is
+/// Where a block's sums start.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Start {
+    /// From a bias of `NR` values: `C = bias + A·B`.
+    Bias(*const f32),
+    /// From what C holds (the sums of an earlier slice of k): `C += A·B`.
+    /// Each sum goes on in the same order as if k had not been cut, so a
+    /// product done in slices of k is bit for bit the product done whole.
+    Output,
+}
+
+/// One block: `C[rows × NR] = start + A[w × k] · B[k × NR]`, where A is
 /// packed w-interleaved (`a[kk · w + r]`, zero rows past the end), w is
 /// [`Kernel::block_rows`] of the rows left, and only the first `rows` rows
-/// of C are written.
+/// of C are read (for [`Start::Output`]) and written.
 ///
 /// # Safety
 /// `kernel` must be available on this CPU; `a` must hold `k × MR` values,
-/// `b` `k × NR` (one packed panel), `bias` `NR`; `c` must have room for
+/// `b` `k × NR` (one packed panel), a bias `NR`; `c` must have room for
 /// `rows ≤ MR` rows of `NR` values at stride `ldc`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) unsafe fn block(
@@ -115,17 +126,17 @@ pub(crate) unsafe fn block(
     k: usize,
     a: *const f32,
     b: *const f32,
-    bias: *const f32,
+    start: Start,
     c: *mut f32,
     ldc: usize,
 ) {
     match kernel {
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512 => avx512::block(rows, k, a, b, bias, c, ldc),
+        Kernel::Avx512 => avx512::block(rows, k, a, b, start, c, ldc),
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 => avx2::block(rows, k, a, b, bias, c, ldc),
+        Kernel::Avx2 => avx2::block(rows, k, a, b, start, c, ldc),
         #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-        Kernel::Simd128 => simd128::block(rows, k, a, b, bias, c, ldc),
-        _ => scalar::block(rows, k, a, b, bias, c, ldc),
+        Kernel::Simd128 => simd128::block(rows, k, a, b, start, c, ldc),
+        _ => scalar::block(rows, k, a, b, start, c, ldc),
     }
 }
