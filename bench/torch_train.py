@@ -1,6 +1,8 @@
 """PyTorch against the project's CPU trainer, side by side in one run.
 
     python3 bench/torch_train.py [--reps 5] [--threads 2] [--smg target/release/smg]
+    python3 bench/torch_train.py --no-bf16 --rounds 4   # alternate, best of each
+
 
 Times one training step of each paper-sized network — forward, backward of
 a mean-squared loss on the output, AdamW (per-tensor clipping is not in
@@ -15,10 +17,16 @@ over 102 tokens × 4 layers (MDM: timestep MLP, skill, 45 trajectory, 10
 past, 45 noisy frames; head 256 → 168 on the last 45) and 57 tokens × 8
 layers (TGM: skill, 10 past, goal, 45 noise; head 256 → 8). Needs
 `pip install torch`.
+
+`--rounds N` runs PyTorch's fp32 rows and the CPU trainer's f32 rows one after
+the other N times and ends with the best of each over the rounds and their
+ratio, best against best: on a shared machine whose speed drifts by tens of
+percent within minutes, one round each can compare a quiet minute with a busy one.
 """
 import argparse
 import math
 import os
+import re
 import subprocess
 import time
 
@@ -84,6 +92,35 @@ def samples_per_s(net, batch, bf16, reps):
     return batch / best
 
 
+def torch_rows(bf16_too, reps):
+    """PyTorch's rows: {(network, precision, batch): samples/s}, printed as they come."""
+    rows = {}
+    for bf16 in (False, True) if bf16_too else (False,):
+        for batch in (32, 64):
+            for name, make in (("MDM", mdm), ("TGM", tgm)):
+                rate = samples_per_s(make().train(), batch, bf16, reps)
+                prec = "bf16 autocast" if bf16 else "fp32"
+                rows[(name, prec, batch)] = rate
+                print(f"| {name} | network + AdamW (PyTorch) | {prec} | {batch} | {rate:.1f} |", flush=True)
+    return rows
+
+
+def smg_rows(a, precision=None):
+    """The CPU trainer's rows of `smg bench train`: {(network, step, batch): samples/s}."""
+    env = dict(os.environ, RAYON_NUM_THREADS=str(a.threads))
+    cmd = [a.smg, "bench", "train", "--data", a.data, "--reps", str(a.reps)]
+    if precision:
+        cmd += ["--precision", precision]
+    out = subprocess.run(cmd, env=env, check=False, capture_output=True, text=True).stdout
+    print(out, end="", flush=True)
+    rows = {}
+    for line in out.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) >= 5 and cells[0] in ("MDM", "TGM") and re.fullmatch(r"[0-9.]+", cells[4]):
+            rows[(cells[0], cells[1], int(cells[3]))] = float(cells[4])
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--reps", type=int, default=5)
@@ -92,22 +129,35 @@ def main():
     ap.add_argument("--data", default="data/synth.safetensors")
     ap.add_argument("--no-bf16", action="store_true",
                     help="skip bf16 autocast (minutes per row on a CPU without bf16 hardware, where it runs at ~1 sample/s)")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="alternate PyTorch and the CPU trainer this many times; end with the best of each")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     torch.manual_seed(0)
     print(f"PyTorch {torch.__version__}, {a.threads} threads\n")
-    print("| network | step | precision | batch | samples/s |")
-    print("|---|---|---|---|---|")
-    for bf16 in (False,) if a.no_bf16 else (False, True):
-        for batch in (32, 64):
-            for name, make in (("MDM", mdm), ("TGM", tgm)):
-                rate = samples_per_s(make().train(), batch, bf16, a.reps)
-                prec = "bf16 autocast" if bf16 else "fp32"
-                print(f"| {name} | network + AdamW (PyTorch) | {prec} | {batch} | {rate:.1f} |", flush=True)
-    if os.path.exists(a.smg):
-        print()
-        env = dict(os.environ, RAYON_NUM_THREADS=str(a.threads))
-        subprocess.run([a.smg, "bench", "train", "--data", a.data, "--reps", str(a.reps)], env=env, check=False)
+    best_torch, best_smg = {}, {}
+    for round_ in range(a.rounds):
+        if a.rounds > 1:
+            print(f"\nround {round_ + 1} of {a.rounds}\n")
+        print("| network | step | precision | batch | samples/s |")
+        print("|---|---|---|---|---|")
+        for key, rate in torch_rows(not a.no_bf16, a.reps).items():
+            best_torch[key] = max(rate, best_torch.get(key, 0.0))
+        if os.path.exists(a.smg):
+            print()
+            for key, rate in smg_rows(a, "f32" if a.rounds > 1 else None).items():
+                best_smg[key] = max(rate, best_smg.get(key, 0.0))
+    if a.rounds > 1 and best_smg:
+        print(f"\nbest of {a.rounds} rounds, network + AdamW, samples/s\n")
+        print("| network | PyTorch fp32, batch 32 / 64 | CPU trainer f32, batch 32 / 64 | best ÷ best | CPU trainer full step, 32 / 64 |")
+        print("|---|---|---|---|---|")
+        for name in ("MDM", "TGM"):
+            t = [best_torch.get((name, "fp32", b), 0.0) for b in (32, 64)]
+            c = [best_smg.get((name, "network + AdamW", b), 0.0) for b in (32, 64)]
+            f = [v for (n, step, b), v in sorted(best_smg.items()) if n == name and step.startswith("full")]
+            ratio = max(c) / max(t) if max(t) > 0 else float("nan")
+            full = " / ".join(f"{v:.1f}" for v in f) or "–"
+            print(f"| {name} | {t[0]:.1f} / {t[1]:.1f} | {c[0]:.1f} / {c[1]:.1f} | {ratio:.2f} × | {full} |")
 
 
 if __name__ == "__main__":
