@@ -1,7 +1,8 @@
 //! Times the CPU trainer's network step (forward, backward, AdamW) at the
 //! motion model's shape (102 tokens, d = 256, d_ff = 1024, 4 layers, 4
-//! heads) with random weights, for a profiler to look at:
-//! `cargo run --release -p smg-packed --example train_profile [steps] [batch]`.
+//! heads; `tgm`: the trajectory model's 57 tokens and 8 layers) with random
+//! weights, for a profiler to look at:
+//! `cargo run --release -p smg-packed --example train_profile [steps] [batch] [mdm|tgm]`.
 
 use smg_packed::train::{AdamWSettings, Dense, Embed, Group, Layer, Precision, TokenNet};
 use std::time::Instant;
@@ -32,7 +33,13 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let steps: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(20);
     let batch: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(32);
-    let (d, d_ff, features, tokens, out_tokens) = (256, 1024, 300, 102, 45);
+    let tgm = args.next().as_deref() == Some("tgm");
+    let (d, d_ff) = (256, 1024);
+    let (features, tokens, out_tokens, layers, out_features) = if tgm {
+        (8, 57, 45, 8, 8)
+    } else {
+        (300, 102, 45, 4, 300)
+    };
     let layer = |seed: u64| Layer {
         query: dense(d, d, seed),
         key: dense(d, d, seed + 2),
@@ -57,8 +64,8 @@ fn main() {
             },
         ],
         positions: values(tokens * d, 26),
-        layers: (0..4).map(|l| layer(30 + 20 * l)).collect(),
-        out: dense(d, features, 70),
+        layers: (0..layers).map(|l| layer(30 + 20 * l as u64)).collect(),
+        out: dense(d, out_features, 70),
         out_tokens,
         heads: 4,
         eps: 1e-5,
