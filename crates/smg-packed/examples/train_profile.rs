@@ -4,29 +4,17 @@
 //! weights, for a profiler to look at:
 //! `cargo run --release -p smg-packed --example train_profile [steps] [batch] [mdm|tgm]`.
 
-use smg_packed::train::{AdamWSettings, Dense, Embed, Group, Layer, Precision, TokenNet};
+use smg_packed::train::{
+    seeded_values, AdamWSettings, Dense, Embed, Group, Layer, Precision, TokenNet,
+};
 use std::time::Instant;
 
-/// Seeded values in [−0.05, 0.05).
 fn values(n: usize, seed: u64) -> Vec<f32> {
-    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    (0..n)
-        .map(|_| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((state >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 0.1
-        })
-        .collect()
+    seeded_values(n, seed, 0.1)
 }
 
 fn dense(d_in: usize, d_out: usize, seed: u64) -> Dense {
-    Dense {
-        d_in,
-        d_out,
-        weight: values(d_in * d_out, seed),
-        bias: values(d_out, seed + 1),
-    }
+    Dense::seeded(d_in, d_out, seed, 0.1)
 }
 
 fn main() {

@@ -15,6 +15,6 @@ pub mod optim;
 pub mod products;
 pub mod scratch;
 
-pub use network::{Dense, Embed, Group, Layer, Tape, TokenNet};
+pub use network::{seeded_values, Dense, Embed, Group, Layer, Tape, TokenNet};
 pub use optim::{ema_update, AdamW, AdamWSettings};
 pub use products::Precision;

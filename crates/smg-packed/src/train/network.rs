@@ -32,7 +32,31 @@ pub struct Dense {
     pub bias: Vec<f32>,
 }
 
+/// `n` seeded values in `[−scale/2, scale/2)` from a fixed LCG, the same on
+/// every machine (for tests, benchmarks and profiling).
+pub fn seeded_values(n: usize, seed: u64, scale: f32) -> Vec<f32> {
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    (0..n)
+        .map(|_| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * scale
+        })
+        .collect()
+}
+
 impl Dense {
+    /// A layer of [`seeded_values`] (the bias from `seed + 1`).
+    pub fn seeded(d_in: usize, d_out: usize, seed: u64, scale: f32) -> Dense {
+        Dense {
+            d_in,
+            d_out,
+            weight: seeded_values(d_in * d_out, seed, scale),
+            bias: seeded_values(d_out, seed + 1, scale),
+        }
+    }
+
     fn zeros_like(&self) -> Dense {
         Dense {
             d_in: self.d_in,
@@ -874,24 +898,11 @@ mod tests {
     use super::*;
 
     fn values(n: usize, seed: u64) -> Vec<f32> {
-        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-        (0..n)
-            .map(|_| {
-                state = state
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1_442_695_040_888_963_407);
-                (state >> 40) as f32 / (1u64 << 24) as f32 - 0.5
-            })
-            .collect()
+        seeded_values(n, seed, 1.0)
     }
 
     fn dense(d_in: usize, d_out: usize, seed: u64) -> Dense {
-        Dense {
-            d_in,
-            d_out,
-            weight: values(d_in * d_out, seed),
-            bias: values(d_out, seed + 1),
-        }
+        Dense::seeded(d_in, d_out, seed, 1.0)
     }
 
     /// A small network of both embedding kinds whose buffers are large
