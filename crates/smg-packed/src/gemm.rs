@@ -142,10 +142,7 @@ impl PackedMatrix {
     pub fn pack_with(&mut self, k: usize, n: usize, value: impl Fn(usize, usize) -> f32) {
         self.reset(k, n);
         let nr = self.kernel.nr();
-        for (p, panel) in self.panels[..n.div_ceil(nr) * k * nr]
-            .chunks_exact_mut(k * nr)
-            .enumerate()
-        {
+        for (p, panel) in self.packed_mut().chunks_exact_mut(k * nr).enumerate() {
             let (col, cols) = (p * nr, (n - p * nr).min(nr));
             for (row, dst) in panel.chunks_exact_mut(nr).enumerate() {
                 for (j, d) in dst[..cols].iter_mut().enumerate() {
@@ -160,10 +157,7 @@ impl PackedMatrix {
     pub fn pack_rows_of(&mut self, src: &[f32], ld: usize, k: usize, n: usize) {
         self.reset(k, n);
         let nr = self.kernel.nr();
-        for (p, panel) in self.panels[..n.div_ceil(nr) * k * nr]
-            .chunks_exact_mut(k * nr)
-            .enumerate()
-        {
+        for (p, panel) in self.packed_mut().chunks_exact_mut(k * nr).enumerate() {
             let (col, cols) = (p * nr, (n - p * nr).min(nr));
             copy_runs(panel, nr, &src[col..], ld, k, cols);
         }
@@ -174,10 +168,7 @@ impl PackedMatrix {
     pub fn pack_transposed_of(&mut self, src: &[f32], ld: usize, k: usize, n: usize) {
         self.reset(k, n);
         let nr = self.kernel.nr();
-        for (p, panel) in self.panels[..n.div_ceil(nr) * k * nr]
-            .chunks_exact_mut(k * nr)
-            .enumerate()
-        {
+        for (p, panel) in self.packed_mut().chunks_exact_mut(k * nr).enumerate() {
             let (col, cols) = (p * nr, (n - p * nr).min(nr));
             for j in 0..cols {
                 let from = &src[(col + j) * ld..(col + j) * ld + k];
@@ -199,7 +190,7 @@ impl PackedMatrix {
         ensure_len(&mut self.panels, panels * k * nr);
         let cols = n - (panels.max(1) - 1) * nr;
         if panels > 0 && cols < nr {
-            let last = &mut self.panels[(panels - 1) * k * nr..panels * k * nr];
+            let last = &mut self.packed_mut()[(panels - 1) * k * nr..];
             for row in last.chunks_exact_mut(nr) {
                 row[cols..].fill(0.0);
             }
@@ -227,7 +218,18 @@ impl PackedMatrix {
     /// a larger matrix packed into it before).
     #[cfg(test)]
     fn packed(&self) -> &[f32] {
-        &self.panels[..self.panel_count() * self.k * self.kernel.nr()]
+        &self.panels[..self.packed_len()]
+    }
+
+    /// The packed panels of this matrix, to write (the buffer may be longer).
+    fn packed_mut(&mut self) -> &mut [f32] {
+        let len = self.packed_len();
+        &mut self.panels[..len]
+    }
+
+    /// Values in the panels of this matrix.
+    fn packed_len(&self) -> usize {
+        self.panel_count() * self.k * self.kernel.nr()
     }
 
     fn panel_count(&self) -> usize {
@@ -453,7 +455,7 @@ fn pack_partial_block(block: &mut [f32], a: &[f32], lda: usize, k: usize, w: usi
 /// Values of k per slice of a product: one panel's slice of B
 /// (`KC_VALUES × NR`, 16 kB on AVX2) stays in the L1 cache while the row
 /// blocks of a slice of A stream past it.
-pub const KC_VALUES: usize = 256;
+const KC_VALUES: usize = 256;
 
 /// Values of packed A per slice of rows (192 kB): the rows of A that every
 /// panel of B meets in turn stay in the L2 cache.
@@ -628,9 +630,9 @@ pub(crate) mod tests {
     #[test]
     fn a_product_cut_into_slices_of_k_and_rows_sums_in_the_unsliced_order() {
         // k over three slices, rows over two slices on either thread of a
-        // split product, with a ragged last
-        // block, a ragged last panel: every sum must be bias then k ascending,
-        // one rounding per step (fused on the FMA kernels), as if uncut.
+        // split product, a ragged last block and a ragged last panel: every
+        // sum must be bias then k ascending, one rounding per step (fused on
+        // the FMA kernels), as if uncut.
         let (m, k, n) = (2 * slice_rows(KC_VALUES) + 29, 2 * KC_VALUES + 37, 45);
         let a = data(m * k, 11);
         let w = data(k * n, 12);
