@@ -106,7 +106,7 @@ def torch_rows(bf16_too, reps):
 
 
 def smg_rows(a, precision=None):
-    """The CPU trainer's rows of `smg bench train`: {(network, step, batch): samples/s}."""
+    """The CPU trainer's rows of `smg bench train`: {(network, step, precision, batch): samples/s}."""
     env = dict(os.environ, RAYON_NUM_THREADS=str(a.threads))
     cmd = [a.smg, "bench", "train", "--data", a.data, "--reps", str(a.reps)]
     if precision:
@@ -117,7 +117,7 @@ def smg_rows(a, precision=None):
     for line in out.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) >= 5 and cells[0] in ("MDM", "TGM") and re.fullmatch(r"[0-9.]+", cells[4]):
-            rows[(cells[0], cells[1], int(cells[3]))] = float(cells[4])
+            rows[(cells[0], cells[1], cells[2], int(cells[3]))] = float(cells[4])
     return rows
 
 
@@ -145,20 +145,22 @@ def main():
             best_torch[key] = max(rate, best_torch.get(key, 0.0))
         if os.path.exists(a.smg):
             print()
-            for key, rate in smg_rows(a, "f32" if a.rounds > 1 else None).items():
+            for key, rate in smg_rows(a, "f32" if a.no_bf16 else None).items():
                 best_smg[key] = max(rate, best_smg.get(key, 0.0))
-    if a.rounds > 1 and best_smg:
-        print(f"\nbest of {a.rounds} rounds, network + AdamW, samples/s\n")
-        print("| network | PyTorch fp32, batch 32 / 64 | CPU trainer f32, batch 32 / 64 | best ÷ best | CPU trainer full step, 32 / 64 |")
+    if best_smg:
+        title = f"best of {a.rounds} rounds" if a.rounds > 1 else "this run"
+        print(f"\n{title}, samples/s: each side's best configuration (precision, batch), best ÷ best\n")
+        print("| network | PyTorch's best | CPU trainer's best (network + AdamW) | × | CPU trainer full step, best |")
         print("|---|---|---|---|---|")
         for name in ("MDM", "TGM"):
-            t = [best_torch.get((name, "fp32", b), 0.0) for b in (32, 64)]
-            c = [best_smg.get((name, "network + AdamW", b), 0.0) for b in (32, 64)]
-            f = [v for (n, step, b), v in sorted(best_smg.items()) if n == name and step.startswith("full")]
-            ratio = max(c) / max(t) if max(t) > 0 else float("nan")
-            full = " / ".join(f"{v:.1f}" for v in f) or "–"
-            print(f"| {name} | {t[0]:.1f} / {t[1]:.1f} | {c[0]:.1f} / {c[1]:.1f} | {ratio:.2f} × | {full} |")
-
+            t = max(((v, f"{p}, batch {b}") for (n, p, b), v in best_torch.items() if n == name), default=(0.0, "–"))
+            c = max(((v, f"{p}, batch {b}") for (n, step, p, b), v in best_smg.items()
+                     if n == name and step.startswith("network")), default=(0.0, "–"))
+            f = max(((v, f"{p}, batch {b}") for (n, step, p, b), v in best_smg.items()
+                     if n == name and step.startswith("full")), default=(0.0, "–"))
+            ratio = c[0] / t[0] if t[0] > 0 else float("nan")
+            full = f"{f[0]:.1f} ({f[1]})" if f[0] > 0 else "–"
+            print(f"| {name} | {t[0]:.1f} ({t[1]}) | {c[0]:.1f} ({c[1]}) | {ratio:.2f} × | {full} |")
 
 if __name__ == "__main__":
     main()

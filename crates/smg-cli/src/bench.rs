@@ -220,7 +220,7 @@ fn gflops(flop: f64, reps: usize, f: &mut dyn FnMut()) -> f64 {
 }
 
 /// `smg bench gemm`: GFLOP/s of one MDM training step's matrix products (3264 rows:
-/// batch 32 × 102 tokens), AMX bf16 tiles beside the packed f32 kernels.
+/// batch 32 × 102 tokens), bf16 (AMX tiles, AVX512-BF16) beside the packed f32 kernels.
 pub fn gemm(reps: usize) -> anyhow::Result<()> {
     use smg_packed::amx::{self, PackedBf16};
     use smg_packed::{matmul, Kernel, PackedMatrix};
@@ -230,7 +230,9 @@ pub fn gemm(reps: usize) -> anyhow::Result<()> {
         (3264, 1024, 256),
         (3264, 256, 256),
     ];
-    println!("| m × k × n | AMX bf16 GFLOP/s (median) | packed f32 GFLOP/s per kernel (median) |");
+    println!(
+        "| m × k × n | bf16 GFLOP/s per unit (median) | packed f32 GFLOP/s per kernel (median) |"
+    );
     println!("|---|---|---|");
     let values = |len: usize, prime: usize| -> Vec<f32> {
         (0..len)
@@ -242,16 +244,19 @@ pub fn gemm(reps: usize) -> anyhow::Result<()> {
         let mut c = vec![0f32; m * n];
         let flop = 2.0 * (m * k * n) as f64;
         let time = |f: &mut dyn FnMut()| gflops(flop, reps, f);
-        let amx_cell = if amx::available() {
+        let mut bf16_cells = Vec::new();
+        for unit in amx::units() {
             let packed = PackedBf16::from_rows(&b, k, n);
             let mut ok = true;
-            let g = time(&mut || ok &= amx::matmul_bf16(&a, m, &packed, &mut c).is_ok());
-            match ok {
-                true => format!("{g:.0}"),
-                false => "failed".into(),
-            }
-        } else {
-            "not available".into()
+            let g = time(&mut || ok &= amx::matmul_bf16_on(unit, &a, m, &packed, &mut c).is_ok());
+            bf16_cells.push(match ok {
+                true => format!("{} {g:.0}", unit.name()),
+                false => format!("{} failed", unit.name()),
+            });
+        }
+        let amx_cell = match bf16_cells.is_empty() {
+            true => "not available".to_string(),
+            false => bf16_cells.join(", "),
         };
         let mut f32_cells = Vec::new();
         for kernel in Kernel::available() {

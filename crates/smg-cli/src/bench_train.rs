@@ -87,6 +87,7 @@ pub fn run(
             grad_clip: 1.0,
             event_lead_frames: None,
             onset_oversample: None,
+            skill_oversample: None,
             goal: Default::default(),
         },
         loss: MdmLossWeights::official(),
@@ -100,7 +101,7 @@ pub fn run(
         match name.as_str() {
             "f32" => chosen.push(Precision::F32),
             "bf16" if Precision::fastest() == Precision::Bf16 => chosen.push(Precision::Bf16),
-            "bf16" => eprintln!("no AMX bf16 on this CPU: skipping bf16"),
+            "bf16" => eprintln!("no bf16 products (AMX or AVX512-BF16) on this CPU: skipping bf16"),
             other => anyhow::bail!("unknown precision {other:?} (f32, bf16)"),
         }
     }

@@ -90,8 +90,8 @@ pub struct TrainArgs {
     /// the default, and the only choice, on GPU backends).
     #[arg(long, default_value = "auto")]
     pub trainer: String,
-    /// Products of the CPU trainer: `bf16` (AMX tiles, f32 sums; the
-    /// default where the CPU has AMX) or `f32`.
+    /// Products of the CPU trainer: `bf16` (AMX tiles or AVX512-BF16, f32
+    /// sums; the default where the CPU has either) or `f32`.
     #[arg(long, default_value = "auto")]
     pub precision: String,
 }

@@ -63,6 +63,38 @@ impl WindowIndex {
         self
     }
 
+    /// Each window of a clip labelled `o.skill` appears `o.copies` times in
+    /// all, so that a skill the model renders weakly (by the evaluation's
+    /// classifier) weighs more in the loss; unchanged when `oversample` is
+    /// `None` or the copies are 1.
+    pub fn oversample_skill(mut self, ds: &Dataset, oversample: Option<SkillOversample>) -> Self {
+        let Some(o) = oversample else { return self };
+        if o.copies <= 1 {
+            return self;
+        }
+        let extra: Vec<(usize, usize)> = self
+            .entries
+            .iter()
+            .filter(|&&(clip, _)| ds.clips[clip].skill == o.skill)
+            .copied()
+            .collect();
+        for _ in 1..o.copies {
+            self.entries.extend_from_slice(&extra);
+        }
+        self
+    }
+
+    /// The training windows a schedule asks for: `stride` apart, event clips
+    /// cut to their onsets ([`WindowIndex::near_events`]), onsets and one
+    /// skill repeated ([`WindowIndex::oversample_onsets`],
+    /// [`WindowIndex::oversample_skill`]).
+    pub fn training(ds: &Dataset, o: &crate::train::OptimSchedule) -> Self {
+        WindowIndex::new(ds, Split::Train, o.stride)
+            .near_events(ds, o.event_lead_frames)
+            .oversample_onsets(ds, o.onset_oversample)
+            .oversample_skill(ds, o.skill_oversample)
+    }
+
     /// Number of windows.
     pub fn len(&self) -> usize {
         self.entries.len()
@@ -97,6 +129,15 @@ pub struct OnsetOversample {
     /// How many frames before the onset a window's future may begin.
     #[serde(default = "default_onset_lead_frames")]
     pub lead_frames: usize,
+}
+
+/// How [`WindowIndex::oversample_skill`] repeats the windows of one skill.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct SkillOversample {
+    /// The skill whose clips' windows are repeated.
+    pub skill: Skill,
+    /// Copies of each of its windows in all (1 leaves the index as it is).
+    pub copies: usize,
 }
 
 fn default_onset_lead_frames() -> usize {
@@ -295,6 +336,31 @@ mod tests {
             count(&more, 2) > count(&all, 2),
             "the celebration's onset repeats"
         );
+    }
+
+    #[test]
+    fn skill_oversampling_repeats_every_window_of_that_skill_only() {
+        let ds = shot_dribble_celebration();
+        let all = WindowIndex::new(&ds, Split::Train, 1);
+        let celebrate = |copies| SkillOversample {
+            skill: Skill::Celebrate,
+            copies,
+        };
+        assert_eq!(all.clone().oversample_skill(&ds, None), all);
+        assert_eq!(all.clone().oversample_skill(&ds, Some(celebrate(1))), all);
+        let more = all.clone().oversample_skill(&ds, Some(celebrate(3)));
+        let count =
+            |idx: &WindowIndex, clip: usize| idx.entries.iter().filter(|e| e.0 == clip).count();
+        assert_eq!(count(&more, 0), count(&all, 0), "the shot is not repeated");
+        assert_eq!(
+            count(&more, 1),
+            count(&all, 1),
+            "the dribble is not repeated"
+        );
+        assert_eq!(count(&more, 2), 3 * count(&all, 2));
+        let parsed: SkillOversample =
+            serde_json::from_str(r#"{"skill": "Celebrate", "copies": 3}"#).expect("valid JSON");
+        assert_eq!(parsed, celebrate(3));
     }
 
     #[test]

@@ -447,9 +447,7 @@ impl PackedLoop<'_> {
         file_of: &dyn Fn(&TokenNet) -> Result<Vec<u8>, TrainError>,
     ) -> Result<(), TrainError> {
         let o = self.o;
-        let train_idx = WindowIndex::new(self.ds, Split::Train, o.stride)
-            .near_events(self.ds, o.event_lead_frames)
-            .oversample_onsets(self.ds, o.onset_oversample);
+        let train_idx = WindowIndex::training(self.ds, o);
         let test_idx = WindowIndex::new(self.ds, Split::Test, o.stride.max(5));
         if train_idx.is_empty() {
             return Err(TrainError::NoWindows("training"));

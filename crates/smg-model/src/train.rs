@@ -57,6 +57,11 @@ pub struct OptimSchedule {
     /// every window once. The held-out windows are never repeated.
     #[serde(default)]
     pub onset_oversample: Option<crate::batch::OnsetOversample>,
+    /// Repeat the training windows of one skill
+    /// ([`crate::batch::WindowIndex::oversample_skill`]); `None` keeps every
+    /// window once. The held-out windows are never repeated.
+    #[serde(default)]
+    pub skill_oversample: Option<crate::batch::SkillOversample>,
     /// The target point G the trajectory model is given (the motion model
     /// has none). Default the official code's, the window's last sample.
     #[serde(default)]
@@ -405,9 +410,7 @@ macro_rules! training_loop {
     ($model:ident, $ds:ident, $opt:expr, $device:ident, $observer:ident, $progress:ident, $ema:ident, $kind:expr, $meta:expr, $loss:expr, $eval:expr, $fresh:expr) => {{
         let o: &OptimSchedule = $opt;
         let ad = $device.clone().autodiff();
-        let train_idx = WindowIndex::new($ds, Split::Train, o.stride)
-            .near_events($ds, o.event_lead_frames)
-            .oversample_onsets($ds, o.onset_oversample);
+        let train_idx = WindowIndex::training($ds, o);
         let test_idx = WindowIndex::new($ds, Split::Test, o.stride.max(5));
         if train_idx.is_empty() {
             return Err(TrainError::NoWindows("training"));

@@ -113,6 +113,7 @@ fn schedule(steps: usize) -> OptimSchedule {
         grad_clip: 1.0,
         event_lead_frames: None,
         onset_oversample: None,
+        skill_oversample: None,
         goal: Default::default(),
     }
 }

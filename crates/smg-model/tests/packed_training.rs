@@ -67,6 +67,7 @@ fn mdm_train_config(model: MdmConfig, steps: usize) -> MdmTrainConfig {
             grad_clip: 1.0,
             event_lead_frames: None,
             onset_oversample: None,
+            skill_oversample: None,
             goal: Default::default(),
         },
         loss: MdmLossWeights::official(),

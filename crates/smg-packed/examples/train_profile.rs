@@ -2,7 +2,7 @@
 //! motion model's shape (102 tokens, d = 256, d_ff = 1024, 4 layers, 4
 //! heads; `tgm`: the trajectory model's 57 tokens and 8 layers) with random
 //! weights, for a profiler to look at:
-//! `cargo run --release -p smg-packed --example train_profile [steps] [batch] [mdm|tgm]`.
+//! `cargo run --release -p smg-packed --example train_profile [steps] [batch] [mdm|tgm] [f32|bf16]`.
 
 use smg_packed::train::{
     seeded_values, AdamWSettings, Dense, Embed, Group, Layer, Precision, TokenNet,
@@ -22,6 +22,10 @@ fn main() {
     let steps: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(20);
     let batch: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(32);
     let tgm = args.next().as_deref() == Some("tgm");
+    let precision = match args.next().as_deref() {
+        Some("bf16") => Precision::Bf16,
+        _ => Precision::F32,
+    };
     let (d, d_ff) = (256, 1024);
     let (features, tokens, out_tokens, layers, out_features) = if tgm {
         (8, 57, 45, 8, 8)
@@ -68,7 +72,7 @@ fn main() {
     let start = Instant::now();
     for step in 0..steps {
         let (out, tape) = net
-            .forward(Precision::F32, &refs, batch, true, step as u64)
+            .forward(precision, &refs, batch, true, step as u64)
             .expect("shapes");
         let d_out: Vec<f32> = out.iter().map(|v| 2.0 * v).collect();
         let mut grads = net.backward(&tape, &d_out).expect("shapes");
@@ -76,5 +80,9 @@ fn main() {
         grads.recycle();
     }
     let s = start.elapsed().as_secs_f64();
-    println!("{:.1} windows/s", (steps * batch) as f64 / s);
+    println!(
+        "{:.1} windows/s ({})",
+        (steps * batch) as f64 / s,
+        precision.name()
+    );
 }

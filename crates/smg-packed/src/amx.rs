@@ -1,19 +1,67 @@
-//! bf16 matrix products on Intel AMX tiles, with f32 accumulation: the
-//! product kernel of the CPU trainer's fast path (x86-64 with `amx_bf16`,
-//! Sapphire Rapids and later; Linux 5.16+).
+//! bf16 matrix products with f32 accumulation: the product kernel of the
+//! CPU trainer's fast path, on Intel AMX tiles (x86-64 with `amx_bf16`,
+//! Sapphire Rapids and later; Linux 5.16+) or, where there are none, on
+//! AVX512-BF16 dot products ([`dot`]: AMD Zen 4 and later).
 //!
 //! `C[m × n] = A[m × k] · B[k × n]`: A and B are rounded to bf16 (round to
-//! nearest even), every product is summed in f32 by `tdpbf16ps`. A is packed
-//! per call into 16-row tiles of 32 bf16; B is packed once into 16-column
-//! panels in the pair-interleaved ("VNNI") layout the instruction reads: one
-//! tile row holds `B[2i][j], B[2i+1][j]` for 16 columns `j`. Each step of the
-//! micro-kernel keeps a 32 × 32 block of C in four tile registers and feeds
-//! it two A tiles and two B tiles (32 values of k).
+//! nearest even), every product is summed in f32 (`tdpbf16ps` or
+//! `vdpbf16ps`). A is packed per call into 16-row tiles of 32 bf16; B is
+//! packed once into 16-column panels in the pair-interleaved ("VNNI") layout
+//! both instructions read: one tile row holds `B[2i][j], B[2i+1][j]` for 16
+//! columns `j`. Each step of the tile micro-kernel keeps a 32 × 32 block of C
+//! in four tile registers and feeds it two A tiles and two B tiles (32
+//! values of k).
 //!
 //! The process must ask Linux for the tile state once
 //! (`arch_prctl(ARCH_REQ_XCOMP_PERM, XFEATURE_XTILEDATA)`); [`available`]
-//! does that and answers false where the CPU or the kernel says no, so
-//! callers fall back to the f32 kernels in [`crate::gemm`].
+//! does that and answers false where neither unit runs, so callers fall
+//! back to the f32 kernels in [`crate::gemm`].
+
+#[cfg(target_arch = "x86_64")]
+pub mod dot;
+
+/// The hardware a bf16 product runs on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Bf16Unit {
+    /// Intel AMX tiles (`tdpbf16ps`, 16 × 16 × 32 per instruction).
+    Amx,
+    /// AVX512-BF16 (`vdpbf16ps`, 16 pairs per instruction).
+    Avx512Bf16,
+}
+
+impl Bf16Unit {
+    /// A short name for reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Bf16Unit::Amx => "amx",
+            Bf16Unit::Avx512Bf16 => "avx512-bf16",
+        }
+    }
+}
+
+/// Every unit this CPU and OS run bf16 products on, fastest first.
+pub fn units() -> Vec<Bf16Unit> {
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
+    let mut out = Vec::new();
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    {
+        static AMX: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        if *AMX.get_or_init(x86::request_tiles) {
+            out.push(Bf16Unit::Amx);
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    if dot::available() {
+        out.push(Bf16Unit::Avx512Bf16);
+    }
+    out
+}
+
+/// The fastest unit for bf16 products here, if any.
+pub fn unit() -> Option<Bf16Unit> {
+    static UNIT: std::sync::OnceLock<Option<Bf16Unit>> = std::sync::OnceLock::new();
+    *UNIT.get_or_init(|| units().first().copied())
+}
 
 /// Rounds an f32 to bf16 (nearest, ties to even; NaN stays NaN).
 #[inline]
@@ -81,6 +129,32 @@ pub fn round_transposed(dst: &mut [u16], at: &[f32], k: usize, k_pad: usize, m_t
 }
 }
 
+/// [`round_row`] by the CPU's conversion instruction where it has one.
+fn round_row_fastest(dst: &mut [u16], src: &[f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if dot::available() {
+        // SAFETY: the CPU runs AVX512-BF16.
+        return unsafe { dot::round_row(dst, src) };
+    }
+    round_row(dst, src)
+}
+
+/// [`interleave_pair`] by the CPU's conversion instruction where it has one.
+fn interleave_pair_fastest(
+    data: &mut [u16],
+    offset: usize,
+    panel_len: usize,
+    r0: &[f32],
+    r1: &[f32],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if dot::available() {
+        // SAFETY: the CPU runs AVX512-BF16.
+        return unsafe { dot::interleave_pair(data, offset, panel_len, r0, r1) };
+    }
+    interleave_pair(data, offset, panel_len, r0, r1)
+}
+
 /// Rows and k values of one A tile, columns of one B panel.
 const TILE_ROWS: usize = 16;
 /// bf16 values of k in one tile row (64 bytes).
@@ -116,6 +190,31 @@ impl PackedBf16 {
         PackedBf16::pack_transposed(src, k, n)
     }
 
+    /// An empty packing, for [`PackedBf16::repack_rows`] and
+    /// [`PackedBf16::repack_transposed`] to fill.
+    pub fn empty() -> PackedBf16 {
+        PackedBf16::zeroed(0, 0)
+    }
+
+    /// [`PackedBf16::from_rows`] into this packing's buffer (kept between
+    /// products, so a training step does not allocate one per product).
+    ///
+    /// Panics if `b` is shorter than `k * n`.
+    pub fn repack_rows(&mut self, b: &[f32], k: usize, n: usize) {
+        assert!(b.len() >= k * n, "B is not k × n");
+        self.reset(k, n);
+        self.fill_rows(b);
+    }
+
+    /// [`PackedBf16::from_transposed`] into this packing's buffer.
+    ///
+    /// Panics if `src` is shorter than `n * k`.
+    pub fn repack_transposed(&mut self, src: &[f32], k: usize, n: usize) {
+        assert!(src.len() >= k * n, "B is not n × k");
+        self.reset(k, n);
+        self.fill_transposed(src);
+    }
+
     /// Packs `k × n` values given by `value(row, col)`.
     pub fn pack_with(k: usize, n: usize, value: impl Fn(usize, usize) -> f32) -> PackedBf16 {
         let mut packed = PackedBf16::zeroed(k, n);
@@ -141,17 +240,7 @@ impl PackedBf16 {
     /// path of [`PackedBf16::from_rows`]).
     fn pack_rows(b: &[f32], k: usize, n: usize) -> PackedBf16 {
         let mut packed = PackedBf16::zeroed(k, n);
-        let panel_len = packed.panel_len();
-        let zeros = vec![0.0f32; n];
-        for pair in 0..k.div_ceil(2) {
-            let r0 = &b[2 * pair * n..(2 * pair + 1) * n];
-            let r1 = if 2 * pair + 1 < k {
-                &b[(2 * pair + 1) * n..(2 * pair + 2) * n]
-            } else {
-                &zeros[..]
-            };
-            interleave_pair(&mut packed.data, pair * 32, panel_len, r0, r1);
-        }
+        packed.fill_rows(b);
         packed
     }
 
@@ -159,27 +248,64 @@ impl PackedBf16 {
     /// a row of `src`, read in order).
     fn pack_transposed(src: &[f32], k: usize, n: usize) -> PackedBf16 {
         let mut packed = PackedBf16::zeroed(k, n);
-        let panel_len = packed.panel_len();
-        for j in 0..n {
-            let (p, col) = (j / TILE_ROWS, j % TILE_ROWS);
-            let panel = &mut packed.data[p * panel_len..(p + 1) * panel_len];
-            scatter_column(panel, col * 2, &src[j * k..(j + 1) * k]);
-        }
+        packed.fill_transposed(src);
         packed
     }
 
-    fn zeroed(k: usize, n: usize) -> PackedBf16 {
-        let k_pad = k.div_ceil(TILE_K) * TILE_K;
-        let n_pad = n.div_ceil(BLOCK) * BLOCK;
-        let panels = n_pad / TILE_ROWS;
-        let panel_len = (k_pad / 2) * TILE_ROWS * 2;
-        PackedBf16 {
-            k,
-            n,
-            k_pad,
-            n_pad,
-            data: vec![0u16; panels * panel_len],
+    /// Writes `b[k × n]` into the zeroed panels.
+    fn fill_rows(&mut self, b: &[f32]) {
+        let (k, n) = (self.k, self.n);
+        let panel_len = self.panel_len();
+        // A zero row pairs with the last row of an odd k.
+        let zeros = if k % 2 == 1 {
+            vec![0.0f32; n]
+        } else {
+            Vec::new()
+        };
+        for pair in 0..k.div_ceil(2) {
+            let r0 = &b[2 * pair * n..(2 * pair + 1) * n];
+            let r1 = if 2 * pair + 1 < k {
+                &b[(2 * pair + 1) * n..(2 * pair + 2) * n]
+            } else {
+                &zeros[..]
+            };
+            interleave_pair_fastest(&mut self.data, pair * 32, panel_len, r0, r1);
         }
+    }
+
+    /// Writes the transpose of `src[n × k]` into the zeroed panels.
+    fn fill_transposed(&mut self, src: &[f32]) {
+        let (k, n) = (self.k, self.n);
+        let panel_len = self.panel_len();
+        for j in 0..n {
+            let (p, col) = (j / TILE_ROWS, j % TILE_ROWS);
+            let panel = &mut self.data[p * panel_len..(p + 1) * panel_len];
+            scatter_column(panel, col * 2, &src[j * k..(j + 1) * k]);
+        }
+    }
+
+    fn zeroed(k: usize, n: usize) -> PackedBf16 {
+        let mut packed = PackedBf16 {
+            k: 0,
+            n: 0,
+            k_pad: 0,
+            n_pad: 0,
+            data: Vec::new(),
+        };
+        packed.reset(k, n);
+        packed
+    }
+
+    /// Sets the shape and zeroes the panels (the buffer keeps its capacity).
+    fn reset(&mut self, k: usize, n: usize) {
+        self.k = k;
+        self.n = n;
+        self.k_pad = k.div_ceil(TILE_K) * TILE_K;
+        self.n_pad = n.div_ceil(BLOCK) * BLOCK;
+        let panels = self.n_pad / TILE_ROWS;
+        let len = panels * self.panel_len();
+        self.data.clear();
+        self.data.resize(len, 0);
     }
 
     fn panel_len(&self) -> usize {
@@ -197,25 +323,18 @@ impl PackedBf16 {
     }
 }
 
-/// Whether this CPU and OS run AMX bf16 tiles; asks Linux for the tile
-/// state the first time (the permission holds for the whole process).
+/// Whether this CPU and OS run bf16 products (AMX tiles or AVX512-BF16);
+/// asks Linux for the tile state the first time (the permission holds for
+/// the whole process).
 pub fn available() -> bool {
-    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
-    {
-        static AVAILABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-        *AVAILABLE.get_or_init(x86::request_tiles)
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_os = "linux")))]
-    {
-        false
-    }
+    unit().is_some()
 }
 
-/// Errors of the AMX path.
+/// Errors of the bf16 path.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum AmxError {
-    /// The CPU or the OS does not run AMX bf16 tiles.
-    #[error("AMX bf16 tiles are not available on this machine")]
+    /// The CPU or the OS runs neither AMX bf16 tiles nor AVX512-BF16.
+    #[error("bf16 products (AMX tiles or AVX512-BF16) are not available on this machine")]
     Unavailable,
     /// Slices too short for the shapes.
     #[error("matrix product shapes: {0}")]
@@ -235,7 +354,20 @@ enum Left<'a> {
 /// with f32 sums; on two threads with the `parallel` feature (split by
 /// 32-row blocks, so the result does not depend on the split).
 pub fn matmul_bf16(a: &[f32], m: usize, b: &PackedBf16, c: &mut [f32]) -> Result<(), AmxError> {
-    product(Left::Rows(a), m, b, c)
+    product(unit(), Left::Rows(a), m, b, c)
+}
+
+/// [`matmul_bf16`] on the given unit ([`AmxError::Unavailable`] where it
+/// does not run): for tests and benchmarks that compare the units.
+pub fn matmul_bf16_on(
+    unit: Bf16Unit,
+    a: &[f32],
+    m: usize,
+    b: &PackedBf16,
+    c: &mut [f32],
+) -> Result<(), AmxError> {
+    let runs = units().contains(&unit);
+    product(runs.then_some(unit), Left::Rows(a), m, b, c)
 }
 
 /// `c[m × n] = atᵀ · b` where `at` is row-major `k × m` (a weight gradient
@@ -247,13 +379,19 @@ pub fn matmul_bf16_transposed(
     b: &PackedBf16,
     c: &mut [f32],
 ) -> Result<(), AmxError> {
-    product(Left::Transposed(at), m, b, c)
+    product(unit(), Left::Transposed(at), m, b, c)
 }
 
-fn product(a: Left, m: usize, b: &PackedBf16, c: &mut [f32]) -> Result<(), AmxError> {
-    if !available() {
+fn product(
+    unit: Option<Bf16Unit>,
+    a: Left,
+    m: usize,
+    b: &PackedBf16,
+    c: &mut [f32],
+) -> Result<(), AmxError> {
+    let Some(unit) = unit else {
         return Err(AmxError::Unavailable);
-    }
+    };
     let a_len = match a {
         Left::Rows(x) | Left::Transposed(x) => x.len(),
     };
@@ -277,7 +415,7 @@ fn product(a: Left, m: usize, b: &PackedBf16, c: &mut [f32]) -> Result<(), AmxEr
     let run = |first_block: usize, blocks: usize, c_rows: &mut [f32]| {
         let first = first_block * BLOCK;
         let rows = (blocks * BLOCK).min(m - first);
-        product_rows(a, m, first, rows, b, c_rows);
+        product_rows(unit, a, m, first, rows, b, c_rows);
     };
     #[cfg(feature = "parallel")]
     {
@@ -297,40 +435,117 @@ fn product(a: Left, m: usize, b: &PackedBf16, c: &mut [f32]) -> Result<(), AmxEr
 
 /// One thread's rows `first..first + m` of A (of `m_total`): round A to
 /// bf16 into tile rows, run the tiles, copy C out of its padding.
-fn product_rows(a: Left, m_total: usize, first: usize, m: usize, b: &PackedBf16, c: &mut [f32]) {
+fn product_rows(
+    unit: Bf16Unit,
+    a: Left,
+    m_total: usize,
+    first: usize,
+    m: usize,
+    b: &PackedBf16,
+    c: &mut [f32],
+) {
     let m_pad = m.div_ceil(BLOCK) * BLOCK;
-    let mut a16 = vec![0u16; m_pad * b.k_pad];
-    match a {
-        Left::Rows(a) => {
-            for i in 0..m {
-                round_row(
-                    &mut a16[i * b.k_pad..i * b.k_pad + b.k],
-                    &a[(first + i) * b.k..(first + i + 1) * b.k],
-                );
+    with_buffers(|a16, c_pad| {
+        let a16 = grown(a16, m_pad * b.k_pad);
+        match a {
+            Left::Rows(a) => {
+                for i in 0..m {
+                    round_row_fastest(
+                        &mut a16[i * b.k_pad..i * b.k_pad + b.k],
+                        &a[(first + i) * b.k..(first + i + 1) * b.k],
+                    );
+                }
             }
+            #[cfg(target_arch = "x86_64")]
+            Left::Transposed(at) if unit == Bf16Unit::Avx512Bf16 => {
+                // SAFETY: the unit runs here; a16 holds k_pad × m_pad values.
+                unsafe { dot::pair_rows(a16, at, b.k, b.k_pad, m_total, first, m, m_pad) };
+                run_tiles(unit, a16, dot_layout(true), m, m_pad, b, c, c_pad);
+                return;
+            }
+            Left::Transposed(at) => round_transposed(a16, at, b.k, b.k_pad, m_total, first, m),
         }
-        Left::Transposed(at) => round_transposed(&mut a16, at, b.k, b.k_pad, m_total, first, m),
+        // The buffer is reused: its padding of k and of rows is zeroed here.
+        for i in 0..m {
+            a16[i * b.k_pad + b.k..(i + 1) * b.k_pad].fill(0);
+        }
+        a16[m * b.k_pad..].fill(0);
+        run_tiles(unit, a16, dot_layout(false), m, m_pad, b, c, c_pad);
+    });
+}
+
+thread_local! {
+    /// This thread's bf16 copy of A and padded C, reused by the next product.
+    static BUFFERS: std::cell::RefCell<(Vec<u16>, Vec<f32>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+}
+
+/// Runs `f` with this thread's buffers (fresh ones while they are in use).
+fn with_buffers(f: impl FnOnce(&mut Vec<u16>, &mut Vec<f32>)) {
+    BUFFERS.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut pair) => {
+            let (a16, c_pad) = &mut *pair;
+            f(a16, c_pad)
+        }
+        Err(_) => f(&mut Vec::new(), &mut Vec::new()),
+    })
+}
+
+/// The first `len` values of `v`, grown (never shrunk) to hold them; what
+/// an earlier product left there stays.
+fn grown<T: Copy + Default>(v: &mut Vec<T>, len: usize) -> &mut [T] {
+    if v.len() < len {
+        v.resize(len, T::default());
     }
+    &mut v[..len]
+}
+
+/// The layout of A for the AVX512-BF16 unit: pair-major for a transposed A.
+#[cfg(target_arch = "x86_64")]
+fn dot_layout(pairs: bool) -> dot::ALayout {
+    match pairs {
+        true => dot::ALayout::Pairs,
+        false => dot::ALayout::Rows,
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn dot_layout(_pairs: bool) {}
+
+/// `c[m × n] = a16 · b` through the unit, via the padded `c_pad` where C's
+/// shape is not a whole number of blocks. The tiles read A row-major;
+/// `layout` is the AVX512-BF16 unit's.
+#[allow(clippy::too_many_arguments)]
+fn run_tiles(
+    unit: Bf16Unit,
+    a16: &[u16],
+    #[cfg(target_arch = "x86_64")] layout: dot::ALayout,
+    #[cfg(not(target_arch = "x86_64"))] layout: (),
+    m: usize,
+    m_pad: usize,
+    b: &PackedBf16,
+    c: &mut [f32],
+    c_pad: &mut Vec<f32>,
+) {
     // Tiles store straight into C when its shape needs no padding.
     let direct = m == m_pad && b.n == b.n_pad;
-    let mut c_pad = if direct {
-        Vec::new()
-    } else {
-        vec![0f32; m_pad * b.n_pad]
-    };
+    // Every block of the padded C is written by the unit, so it is not zeroed.
     let target: &mut [f32] = if direct {
         &mut c[..m * b.n]
     } else {
-        &mut c_pad
+        grown(c_pad, m_pad * b.n_pad)
     };
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: `available()` was true (checked by the caller), and the
+    // SAFETY: `unit` runs here (the caller took it from `units()`), and the
     // buffers hold m_pad × k_pad, the packed panels and m_pad × n_pad values.
     unsafe {
-        x86::tiles(&a16, m_pad, b, target)
+        match unit {
+            Bf16Unit::Amx => x86::tiles(a16, m_pad, b, target),
+            Bf16Unit::Avx512Bf16 => dot::blocks(a16, layout, m_pad, b, target),
+        }
     };
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = target;
+    let _ = (unit, a16, target, layout);
     if !direct {
         for i in 0..m {
             c[i * b.n..(i + 1) * b.n].copy_from_slice(&c_pad[i * b.n_pad..i * b.n_pad + b.n]);
@@ -491,32 +706,48 @@ mod tests {
 
     #[test]
     fn products_match_the_reference_on_odd_shapes() {
+        let one = PackedBf16::from_rows(&[0.0], 1, 1);
+        for missing in [Bf16Unit::Amx, Bf16Unit::Avx512Bf16] {
+            if !units().contains(&missing) {
+                eprintln!("{} not available here: it is not exercised", missing.name());
+                assert_eq!(
+                    matmul_bf16_on(missing, &[0.0], 1, &one, &mut [0.0]),
+                    Err(AmxError::Unavailable)
+                );
+            }
+        }
         if !available() {
-            eprintln!("AMX not available here: the AMX product is not exercised");
             assert_eq!(
-                matmul_bf16(&[0.0], 1, &PackedBf16::from_rows(&[0.0], 1, 1), &mut [0.0]),
+                matmul_bf16(&[0.0], 1, &one, &mut [0.0]),
                 Err(AmxError::Unavailable)
             );
-            return;
         }
+        for unit in units() {
+            products_match_the_reference_on(unit);
+        }
+    }
+
+    fn products_match_the_reference_on(unit: Bf16Unit) {
         for &(m, k, n) in &[
             (1, 1, 1),
             (17, 33, 15),
             (64, 256, 96),
             (135, 70, 257),
             (200, 512, 64),
+            (230, 1100, 40),
         ] {
             let a = data(m * k, (m * 7 + k) as u32);
             let b = data(k * n, (n * 3 + k) as u32);
             let packed = PackedBf16::from_rows(&b, k, n);
             let mut c = vec![f32::NAN; m * n];
-            matmul_bf16(&a, m, &packed, &mut c).expect("product");
+            matmul_bf16_on(unit, &a, m, &packed, &mut c).expect("product");
             let (want, mag) = reference(&a, &b, m, k, n);
             for idx in 0..m * n {
                 let err = (c[idx] as f64 - want[idx]).abs();
                 assert!(
                     err <= 1e-5 * mag[idx] + 1e-6,
-                    "{m}×{k}×{n} at {idx}: {} vs {} (err {err})",
+                    "{} {m}×{k}×{n} at {idx}: {} vs {} (err {err})",
+                    unit.name(),
                     c[idx],
                     want[idx]
                 );
@@ -562,6 +793,37 @@ mod tests {
             matmul_bf16_transposed(&at, m, &packed, &mut got).expect("product");
             assert_eq!(got, want, "{name} packing, transposed A");
         }
+    }
+
+    #[test]
+    fn reused_packings_and_buffers_give_the_fresh_product() {
+        if !available() {
+            return;
+        }
+        // A large product leaves non-zero values in every reused buffer…
+        let (big_m, big_k, big_n) = (96, 130, 70);
+        let mut reused = PackedBf16::empty();
+        reused.repack_rows(&data(big_k * big_n, 5), big_k, big_n);
+        let mut c = vec![0.0; big_m * big_n];
+        matmul_bf16(&data(big_m * big_k, 6), big_m, &reused, &mut c).expect("product");
+        // …that a smaller one with an odd k and ragged rows must not see.
+        let (m, k, n) = (37, 45, 19);
+        let (a, b) = (data(m * k, 7), data(k * n, 8));
+        let mut want = vec![0.0; m * n];
+        matmul_bf16(&a, m, &PackedBf16::from_rows(&b, k, n), &mut want).expect("product");
+        reused.repack_rows(&b, k, n);
+        let mut got = vec![f32::NAN; m * n];
+        matmul_bf16(&a, m, &reused, &mut got).expect("product");
+        assert_eq!(got, want, "rows packing reused");
+        let mut bt = vec![0.0; n * k];
+        for r in 0..k {
+            for col in 0..n {
+                bt[col * k + r] = b[r * n + col];
+            }
+        }
+        reused.repack_transposed(&bt, k, n);
+        matmul_bf16(&a, m, &reused, &mut got).expect("product");
+        assert_eq!(got, want, "transposed packing reused");
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The three matrix products of a dense layer's forward and backward pass,
-//! in f32 (the packed SIMD kernels) or in bf16 with f32 sums (AMX tiles):
+//! in f32 (the packed SIMD kernels) or in bf16 with f32 sums (AMX tiles or
+//! AVX512-BF16, [`crate::amx`]):
 //! `Y = X·W`, `dX = dY·Wᵀ` and `dW = Xᵀ·dY`.
 
 use crate::amx::{self, PackedBf16};
@@ -21,17 +22,33 @@ fn with_packed_b<R>(f: impl FnOnce(&mut PackedMatrix) -> R) -> R {
     })
 }
 
+thread_local! {
+    /// This thread's bf16 packing of B, reused by the next bf16 product.
+    static PACKED_BF16: RefCell<Option<PackedBf16>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` with this thread's bf16 packing buffer (a fresh one while it is
+/// in use).
+fn with_packed_bf16<R>(f: impl FnOnce(&mut PackedBf16) -> R) -> R {
+    PACKED_BF16.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut slot) => f(slot.get_or_insert_with(PackedBf16::empty)),
+        Err(_) => f(&mut PackedBf16::empty()),
+    })
+}
+
 /// The arithmetic of the products.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Precision {
     /// f32 products on the best SIMD kernel of the CPU (the reference path).
     F32,
-    /// bf16 products with f32 sums on AMX tiles; f32 everywhere else.
+    /// bf16 products with f32 sums on AMX tiles or AVX512-BF16; f32
+    /// everywhere else.
     Bf16,
 }
 
 impl Precision {
-    /// The fastest precision this CPU trains in: bf16 where AMX runs, else f32.
+    /// The fastest precision this CPU trains in: bf16 where AMX or
+    /// AVX512-BF16 runs, else f32.
     pub fn fastest() -> Precision {
         if amx::available() {
             Precision::Bf16
@@ -55,8 +72,11 @@ pub fn nn(p: Precision, a: &[f32], m: usize, k: usize, b: &[f32], n: usize, c: &
         return;
     }
     if p == Precision::Bf16 && amx::available() {
-        let packed = PackedBf16::from_rows(b, k, n);
-        if amx::matmul_bf16(a, m, &packed, c).is_ok() {
+        let done = with_packed_bf16(|packed| {
+            packed.repack_rows(b, k, n);
+            amx::matmul_bf16(a, m, packed, c).is_ok()
+        });
+        if done {
             return;
         }
     }
@@ -72,8 +92,11 @@ pub fn nt(p: Precision, a: &[f32], m: usize, k: usize, b: &[f32], n: usize, c: &
         return;
     }
     if p == Precision::Bf16 && amx::available() {
-        let packed = PackedBf16::from_transposed(b, k, n);
-        if amx::matmul_bf16(a, m, &packed, c).is_ok() {
+        let done = with_packed_bf16(|packed| {
+            packed.repack_transposed(b, k, n);
+            amx::matmul_bf16(a, m, packed, c).is_ok()
+        });
+        if done {
             return;
         }
     }
@@ -90,8 +113,11 @@ pub fn tn(p: Precision, a: &[f32], k: usize, m: usize, b: &[f32], n: usize, c: &
         return;
     }
     if p == Precision::Bf16 && amx::available() {
-        let packed = PackedBf16::from_rows(b, k, n);
-        if amx::matmul_bf16_transposed(a, m, &packed, c).is_ok() {
+        let done = with_packed_bf16(|packed| {
+            packed.repack_rows(b, k, n);
+            amx::matmul_bf16_transposed(a, m, packed, c).is_ok()
+        });
+        if done {
             return;
         }
     }
