@@ -129,6 +129,32 @@ pub fn round_transposed(dst: &mut [u16], at: &[f32], k: usize, k_pad: usize, m_t
 }
 }
 
+/// The row a pair starts with past an odd k's last row: `n` zeros (none
+/// for an even k).
+fn zero_row_for_odd(k: usize, n: usize) -> Vec<f32> {
+    vec![0.0; if k % 2 == 1 { n } else { 0 }]
+}
+
+/// Rows `2·pair` and `2·pair + 1` of `src` (`k` rows of stride `ld`),
+/// columns `first..first + n`; the second is `zeros` past the last row.
+fn row_pair<'a>(
+    src: &'a [f32],
+    k: usize,
+    ld: usize,
+    first: usize,
+    n: usize,
+    pair: usize,
+    zeros: &'a [f32],
+) -> (&'a [f32], &'a [f32]) {
+    let row = |r: usize| &src[r * ld + first..r * ld + first + n];
+    let second = if 2 * pair + 1 < k {
+        row(2 * pair + 1)
+    } else {
+        &zeros[..n]
+    };
+    (row(2 * pair), second)
+}
+
 /// [`round_row`] by the CPU's conversion instruction where it has one.
 fn round_row_fastest(dst: &mut [u16], src: &[f32]) {
     #[cfg(target_arch = "x86_64")]
@@ -177,8 +203,9 @@ impl PackedBf16 {
     ///
     /// Panics if `b` is shorter than `k * n`.
     pub fn from_rows(b: &[f32], k: usize, n: usize) -> PackedBf16 {
-        assert!(b.len() >= k * n, "B is not k × n");
-        PackedBf16::pack_rows(b, k, n)
+        let mut packed = PackedBf16::empty();
+        packed.repack_rows(b, k, n);
+        packed
     }
 
     /// Packs the transpose of a row-major `src[n × k]`: B = srcᵀ (`k × n`),
@@ -186,8 +213,9 @@ impl PackedBf16 {
     ///
     /// Panics if `src` is shorter than `n * k`.
     pub fn from_transposed(src: &[f32], k: usize, n: usize) -> PackedBf16 {
-        assert!(src.len() >= k * n, "B is not n × k");
-        PackedBf16::pack_transposed(src, k, n)
+        let mut packed = PackedBf16::empty();
+        packed.repack_transposed(src, k, n);
+        packed
     }
 
     /// An empty packing, for [`PackedBf16::repack_rows`] and
@@ -236,39 +264,13 @@ impl PackedBf16 {
         packed
     }
 
-    /// Packs a row-major `b[k × n]` (pairs of rows read in order; the fast
-    /// path of [`PackedBf16::from_rows`]).
-    fn pack_rows(b: &[f32], k: usize, n: usize) -> PackedBf16 {
-        let mut packed = PackedBf16::zeroed(k, n);
-        packed.fill_rows(b);
-        packed
-    }
-
-    /// Packs the transpose of a row-major `src[n × k]` (each column of B is
-    /// a row of `src`, read in order).
-    fn pack_transposed(src: &[f32], k: usize, n: usize) -> PackedBf16 {
-        let mut packed = PackedBf16::zeroed(k, n);
-        packed.fill_transposed(src);
-        packed
-    }
-
     /// Writes `b[k × n]` into the zeroed panels.
     fn fill_rows(&mut self, b: &[f32]) {
         let (k, n) = (self.k, self.n);
         let panel_len = self.panel_len();
-        // A zero row pairs with the last row of an odd k.
-        let zeros = if k % 2 == 1 {
-            vec![0.0f32; n]
-        } else {
-            Vec::new()
-        };
+        let zeros = zero_row_for_odd(k, n);
         for pair in 0..k.div_ceil(2) {
-            let r0 = &b[2 * pair * n..(2 * pair + 1) * n];
-            let r1 = if 2 * pair + 1 < k {
-                &b[(2 * pair + 1) * n..(2 * pair + 2) * n]
-            } else {
-                &zeros[..]
-            };
+            let (r0, r1) = row_pair(b, k, n, 0, n, pair, &zeros);
             interleave_pair_fastest(&mut self.data, pair * 32, panel_len, r0, r1);
         }
     }

@@ -161,19 +161,14 @@ pub unsafe fn pair_rows(
     m: usize,
     m_pad: usize,
 ) {
-    let zeros = vec![0.0f32; if k % 2 == 1 { m } else { 0 }];
+    let zeros = super::zero_row_for_odd(k, m);
     for p in 0..k_pad / 2 {
         let out = &mut dst[p * 2 * m_pad..(p + 1) * 2 * m_pad];
         if 2 * p >= k {
             out.fill(0);
             continue;
         }
-        let r0 = &at[2 * p * m_total + first..2 * p * m_total + first + m];
-        let r1 = if 2 * p + 1 < k {
-            &at[(2 * p + 1) * m_total + first..(2 * p + 1) * m_total + first + m]
-        } else {
-            &zeros[..]
-        };
+        let (r0, r1) = super::row_pair(at, k, m_total, first, m, p, &zeros);
         // Consecutive 16-column "panels" of 32 values: one contiguous row.
         // SAFETY: the caller's `available`.
         unsafe { interleave_pair(out, 0, 32, r0, r1) };
