@@ -47,6 +47,10 @@ grep -q juggle "$tmp/err"
 # The evaluation, small: every table, the baseline and the classifier on the smoke data.
 ./target/release/smg eval --quick --data "$tmp/smoke.safetensors" --out "$tmp/results.md" > /dev/null
 grep -q "Table 4" "$tmp/results.md"
+# Two weight folders clip by clip: the same weights on the same clips and seeds differ by nothing.
+./target/release/smg eval --quick --ours-only --against weights --data "$tmp/smoke.safetensors" --out "$tmp/same.md" > /dev/null
+grep -q "^| skill accuracy ↑ .*| +0.0 pt (+0.0 … +0.0) | neither |" "$tmp/same.md"
+grep -q "^| foot sliding ↓ .*| +0.000 (+0.000 … +0.000) | neither |" "$tmp/same.md"
 rm -rf "$tmp"
 # The browser: wasm build, wasm-bindgen tests in headless Chromium, the page and its end-to-end tests.
 if command -v wasm-bindgen >/dev/null && command -v chromedriver >/dev/null && command -v npm >/dev/null; then

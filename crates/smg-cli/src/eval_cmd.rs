@@ -6,7 +6,9 @@ use burn::tensor::Device;
 use smg_core::{Skill, PAST_FRAMES};
 use smg_data::clip::Clip;
 use smg_data::dataset::{Dataset, Split};
-use smg_eval::evaluate::{confusion_table, evaluate, table, window_features, Reference, Row};
+use smg_eval::evaluate::{
+    comparison_table, confusion_table, evaluate, table, window_features, Reference, Row,
+};
 use smg_eval::frechet::Gaussian;
 use smg_eval::mm::MotionMatcher;
 use smg_eval::runner::Method;
@@ -53,6 +55,16 @@ pub struct EvalArgs {
     /// Only Tables 1 and 2 (a quicker comparison).
     #[arg(long)]
     pub main_only: bool,
+    /// Only the ground truth and our row (the quickest comparison of two
+    /// weight folders: no baseline, no ablations, no page sessions).
+    #[arg(long, conflicts_with = "main_only")]
+    pub ours_only: bool,
+    /// With `--ours-only`: a second weights folder replayed on the same
+    /// clips and seeds (the classifier stays `--weights`'s), and a table of
+    /// each metric's difference clip by clip with its 90 % interval: which
+    /// of two checkpoints the clips really favour.
+    #[arg(long, requires = "ours_only")]
+    pub against: Option<PathBuf>,
     /// HFTE's position blend exponent for every diffusion row (default: the runtime's).
     #[arg(long)]
     pub hfte_position: Option<f32>,
@@ -321,6 +333,47 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     let row = |name: &str, o: PlannerOptions| row_with(name, o, rules);
     let gt = eval("ground truth (held-out)", None, 1);
     let ours = timed("SMGDiff (ours: TGM + MDM, end2 guidance)", &base_method);
+    if a.ours_only {
+        let mut rows = vec![gt.clone(), ours.clone()];
+        let mut compared = String::new();
+        if let Some(dir) = &a.against {
+            let other = crate::rollout_cmd::load_planner(dir, &device, base)?;
+            let theirs = timed(
+                &format!("SMGDiff with {}", dir.display()),
+                &Method::Diffusion(&other, rules),
+            );
+            let named = |r: &Row, w: &Path| Row {
+                name: w.display().to_string(),
+                ..r.clone()
+            };
+            compared = format!(
+                "## {} against {}, clip by clip\n\n{}\n",
+                a.weights.display(),
+                dir.display(),
+                comparison_table(&named(&ours, &a.weights), &named(&theirs, dir))
+            );
+            rows.push(theirs);
+        }
+        let against = a
+            .against
+            .as_ref()
+            .map(|d| format!(" --against {}", d.display()))
+            .unwrap_or_default();
+        let md = format!(
+            "# Evaluation (our row only)\n\nMade by `smg eval --data {data} --weights {w} --ours-only{against} --clips {c} --seconds {seconds} --seeds {seeds}` ({secs:.0} s).\n\n{t}\n{compared}{confusion}\n",
+            data = a.data.display(),
+            w = a.weights.display(),
+            c = clips.len(),
+            t = table(&rows),
+            confusion = rows.iter().map(confusion_table).collect::<Vec<_>>().join("\n"),
+            secs = t0.elapsed().as_secs_f32(),
+        );
+        println!("{md}");
+        if let Some(out) = &a.out {
+            std::fs::write(out, &md).with_context(|| out.display().to_string())?;
+        }
+        return Ok(());
+    }
     let mm = MotionMatcher::new(ds.clips_in(Split::Train).cloned().collect());
     eprintln!("  motion matching over {} frames", mm.len());
     let matching = Method::MotionMatching(&mm);

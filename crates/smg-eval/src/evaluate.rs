@@ -2,6 +2,7 @@
 
 use crate::classifier::{batch, window_input, SkillClassifier, WINDOW};
 use crate::frechet::{frechet_distance, Gaussian};
+use crate::interval::{bootstrap_ratio, paired_difference, paired_ratio_difference, Difference};
 use crate::metrics::{
     acceleration, diversity, foot_sliding, missed_contact_rate, orientation_error,
     trajectory_error, Joints,
@@ -42,6 +43,9 @@ pub struct Row {
     pub orientation_by_skill: [f32; Skill::COUNT],
     /// Skill accuracy of the classifier on the generated windows.
     pub skill_accuracy: f32,
+    /// The 90 % bootstrap interval of [`Row::skill_accuracy`] over clips
+    /// ([`crate::interval`]; None without windows).
+    pub skill_accuracy_90: Option<(f32, f32)>,
     /// Windows per (true skill, classified skill), in [`Skill::ALL`] order.
     pub confusion: [[u32; Skill::COUNT]; Skill::COUNT],
     /// Missed-contact rate.
@@ -51,6 +55,26 @@ pub struct Row {
     /// Median height of the ball while it is within 1 m (horizontally) of
     /// the pelvis, m (None without ball skills).
     pub ball_height_near_m: Option<f32>,
+    /// Each clip's own scores, in the order of the clips given to
+    /// [`evaluate`] (what [`comparison_table`] pairs).
+    #[serde(skip)]
+    pub per_clip: Vec<ClipScore>,
+}
+
+/// One clip's scores in a [`Row`]: the means over its seeds (None where the
+/// metric does not apply to the clip).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ClipScore {
+    /// Windows the classifier called right, and windows.
+    pub skill: (u32, u32),
+    /// Foot sliding (CAMDM's ratio).
+    pub foot_sliding: Option<f32>,
+    /// Trajectory error, degrees.
+    pub trajectory_error: Option<f32>,
+    /// Orientation error, degrees.
+    pub orientation_error: Option<f32>,
+    /// Missed-contact rate (ball skills only).
+    pub missed_contacts: Option<f32>,
 }
 
 /// Ball heights of the frames whose ball is within 1 m of the pelvis.
@@ -145,7 +169,12 @@ pub fn evaluate(
     let mut ball_heights = Vec::new();
     let mut te_skill: [Vec<f32>; Skill::COUNT] = Default::default();
     let mut oe_skill: [Vec<f32>; Skill::COUNT] = Default::default();
+    // Each clip's windows in `labels` and its own means (for the intervals over clips).
+    let mut clip_windows = Vec::with_capacity(clips.len());
+    let mut per_clip = Vec::with_capacity(clips.len());
     for clip in clips {
+        let first_window = labels.len();
+        let starts = (fs.len(), te.len(), oe.len(), missed.len());
         let (velocity, yaws) = controls(clip);
         let runs: Vec<Sequence> = match method {
             None => vec![ground_truth(clip, frames)],
@@ -188,6 +217,15 @@ pub fn evaluate(
             }
             window_features(classifier, seq, clip.skill, device, &mut feats, &mut labels);
         }
+        clip_windows.push(first_window..labels.len());
+        let mean_from = |v: &[f32], from: usize| (v.len() > from).then(|| mean(&v[from..]));
+        per_clip.push(ClipScore {
+            skill: (0, 0),
+            foot_sliding: mean_from(&fs, starts.0),
+            trajectory_error: mean_from(&te, starts.1),
+            orientation_error: mean_from(&oe, starts.2),
+            missed_contacts: mean_from(&missed, starts.3),
+        });
     }
     let mut fids = Vec::new();
     let mut fid_by_skill = [f64::NAN; Skill::COUNT];
@@ -207,6 +245,13 @@ pub fn evaluate(
         }
     }
     let right: u32 = (0..Skill::COUNT).map(|k| confusion[k][k]).sum();
+    let is_right = |(s, l): &(usize, Vec<f32>)| classified(l) == Some(*s);
+    for (score, w) in per_clip.iter_mut().zip(&clip_windows) {
+        let windows = &labels[w.clone()];
+        let hits = windows.iter().filter(|x| is_right(x)).count();
+        score.skill = (hits as u32, windows.len() as u32);
+    }
+    let skill_counts: Vec<(u32, u32)> = per_clip.iter().map(|c| c.skill).collect();
     ms.sort_by(|a, b| a.total_cmp(b));
     ball_heights.sort_by(|a, b| a.total_cmp(b));
     Row {
@@ -226,20 +271,144 @@ pub fn evaluate(
         trajectory_by_skill: te_skill.map(|v| mean_or_nan(&v)),
         orientation_by_skill: oe_skill.map(|v| mean_or_nan(&v)),
         skill_accuracy: right as f32 / labels.len().max(1) as f32,
+        skill_accuracy_90: bootstrap_ratio(&skill_counts, 0.9),
         confusion,
         missed_contacts: mean(&missed),
         ms_per_replan: ms.get(ms.len() / 2).copied(),
         ball_height_near_m: ball_heights.get(ball_heights.len() / 2).copied(),
+        per_clip,
     }
+}
+
+/// One metric of [`comparison_table`]: both rows' values as text and their
+/// difference clip by clip.
+struct ComparedMetric {
+    name: &'static str,
+    values: (String, String),
+    difference: Option<Difference>,
+    /// Multiplies the difference for display (100 for shares, in points).
+    scale: f32,
+    unit: &'static str,
+    lower_is_better: bool,
+}
+
+impl ComparedMetric {
+    /// A metric that is a per-clip mean (the clips where both rows have one).
+    fn mean(
+        name: &'static str,
+        (a, b): (&Row, &Row),
+        per_clip: fn(&ClipScore) -> Option<f32>,
+        text: impl Fn(&Row) -> String,
+        (scale, unit): (f32, &'static str),
+    ) -> Self {
+        let values = |r: &Row| r.per_clip.iter().map(per_clip).collect::<Vec<_>>();
+        ComparedMetric {
+            name,
+            values: (text(a), text(b)),
+            difference: paired_difference(&values(a), &values(b), 0.9),
+            scale,
+            unit,
+            lower_is_better: true,
+        }
+    }
+
+    /// The table line; `names` are the rows' names, for the one the clips favour.
+    fn line(&self, names: (&str, &str)) -> String {
+        let (diff, favour) = match self.difference {
+            None => ("–".to_string(), "–"),
+            Some(d) => {
+                let p = if self.scale >= 100.0 { 1 } else { 3 };
+                let (v, lo, hi) = (d.value, d.interval.0, d.interval.1);
+                let text = format!(
+                    "{:+.p$}{u} ({:+.p$} … {:+.p$})",
+                    v * self.scale,
+                    lo * self.scale,
+                    hi * self.scale,
+                    u = self.unit,
+                );
+                let favour = match (d.is_clear(), (v < 0.0) == self.lower_is_better) {
+                    (false, _) => "neither",
+                    (true, true) => names.0,
+                    (true, false) => names.1,
+                };
+                (text, favour)
+            }
+        };
+        let (va, vb) = &self.values;
+        format!("| {} | {va} | {vb} | {diff} | {favour} |\n", self.name)
+    }
+}
+
+/// Markdown table of two rows replayed on the same clips and seeds: each
+/// metric of both, their difference clip by clip with its 90 % interval
+/// ([`crate::interval`]), and which row the clips favour where the interval
+/// leaves out zero. FID is a property of all windows together, so it has no
+/// interval.
+pub fn comparison_table(a: &Row, b: &Row) -> String {
+    let skill = |r: &Row| r.per_clip.iter().map(|c| c.skill).collect::<Vec<_>>();
+    let share = |v: f32| format!("{:.1} %", v * 100.0);
+    let metrics = [
+        ComparedMetric {
+            name: "skill accuracy ↑",
+            values: (share(a.skill_accuracy), share(b.skill_accuracy)),
+            difference: paired_ratio_difference(&skill(a), &skill(b), 0.9),
+            scale: 100.0,
+            unit: " pt",
+            lower_is_better: false,
+        },
+        ComparedMetric::mean(
+            "foot sliding ↓",
+            (a, b),
+            |c| c.foot_sliding,
+            |r| format!("{:.3}", r.foot_sliding),
+            (1.0, ""),
+        ),
+        ComparedMetric::mean(
+            "trajectory error ° ↓",
+            (a, b),
+            |c| c.trajectory_error,
+            |r| format!("{:.2}", r.trajectory_error),
+            (1.0, "°"),
+        ),
+        ComparedMetric::mean(
+            "orientation error ° ↓",
+            (a, b),
+            |c| c.orientation_error,
+            |r| format!("{:.2}", r.orientation_error),
+            (1.0, "°"),
+        ),
+        ComparedMetric::mean(
+            "missed contacts ↓",
+            (a, b),
+            |c| c.missed_contacts,
+            |r| share(r.missed_contacts),
+            (100.0, " pt"),
+        ),
+    ];
+    let fid = |r: &Row| match r.fid.is_finite() {
+        true => format!("{:.3}", r.fid),
+        false => "–".into(),
+    };
+    let mut s = format!(
+        "| metric | {} | {} | difference (90 % over clips) | the clips favour |\n|---|---|---|---|---|\n| FID ↓ | {} | {} | – (no interval) | – |\n",
+        a.name,
+        b.name,
+        fid(a),
+        fid(b)
+    );
+    for m in &metrics {
+        s += &m.line((&a.name, &b.name));
+    }
+    s
 }
 
 /// Markdown table of rows.
 pub fn table(rows: &[Row]) -> String {
-    let mut s = String::from("| method | FID ↓ | foot sliding ↓ (toe cm/frame) | accel. m/s² | diversity m² ↑ | traj. err. ° ↓ | orient. err. ° ↓ | skill acc. ↑ | missed contacts ↓ | ball height m | ms / replan |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut s = String::from("| method | FID ↓ | foot sliding ↓ (toe cm/frame) | accel. m/s² | diversity m² ↑ | traj. err. ° ↓ | orient. err. ° ↓ | skill acc. ↑ (90 % over clips) | missed contacts ↓ | ball height m | ms / replan |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
         s +=
             &format!(
-            "| {} | {} | {:.3} ({:.2}) | {:.2} | {} | {:.1} | {:.1} | {:.0} % | {:.1} % | {} | {} |\n",
+            "| {} | {} | {:.3} ({:.2}) | {:.2} | {} | {:.1} | {:.1} | {:.0} %{} | {:.1} % | {} | {} |\n",
             r.name,
             if r.fid.is_finite() { format!("{:.3}", r.fid) } else { "– (too few windows)".into() },
             r.foot_sliding,
@@ -249,6 +418,9 @@ pub fn table(rows: &[Row]) -> String {
             r.trajectory_error,
             r.orientation_error,
             r.skill_accuracy * 100.0,
+            r.skill_accuracy_90
+                .map(|(lo, hi)| format!(" ({:.0}–{:.0})", lo * 100.0, hi * 100.0))
+                .unwrap_or_default(),
             r.missed_contacts * 100.0,
             r.ball_height_near_m.map(|h| format!("{h:.2}")).unwrap_or("–".into()),
             r.ms_per_replan.map(|m| format!("{m:.0}")).unwrap_or("–".into())
@@ -302,4 +474,54 @@ pub fn confusion_table(row: &Row) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row of 12 clips: sliding `slide + k / 100` on clip k, the skill
+    /// right in `hits` of each clip's 6 windows.
+    fn row(name: &str, slide: f32, hits: u32) -> Row {
+        let per_clip: Vec<ClipScore> = (0..12)
+            .map(|k| ClipScore {
+                skill: (hits, 6),
+                foot_sliding: Some(slide + k as f32 / 100.0),
+                trajectory_error: Some(4.0 + (k % 3) as f32),
+                orientation_error: None,
+                missed_contacts: Some(0.01),
+            })
+            .collect();
+        Row {
+            name: name.into(),
+            fid: 0.5,
+            foot_sliding: slide + 0.055,
+            skill_accuracy: hits as f32 / 6.0,
+            per_clip,
+            ..Row::default()
+        }
+    }
+
+    #[test]
+    fn the_comparison_names_the_row_the_clips_favour_and_only_where_they_do() {
+        let md = comparison_table(&row("new", 0.20, 3), &row("old", 0.25, 3));
+        let line = |metric: &str| {
+            md.lines()
+                .find(|l| l.starts_with(&format!("| {metric}")))
+                .unwrap_or_else(|| panic!("no {metric} line in\n{md}"))
+                .to_string()
+        };
+        assert!(line("foot sliding").ends_with("| new |"), "{md}");
+        assert!(line("foot sliding").contains("-0.050"), "{md}");
+        assert!(line("skill accuracy").ends_with("| neither |"), "{md}");
+        assert!(line("trajectory error").ends_with("| neither |"), "{md}");
+        assert!(line("orientation error").ends_with("| – | – |"), "{md}");
+        let md = comparison_table(&row("new", 0.20, 2), &row("old", 0.20, 4));
+        assert!(md.contains("-33.3 pt"), "{md}");
+        assert!(
+            md.lines()
+                .any(|l| l.starts_with("| skill accuracy") && l.ends_with("| old |")),
+            "{md}"
+        );
+    }
 }
