@@ -60,7 +60,8 @@ pub struct EvalArgs {
     #[arg(long, conflicts_with = "main_only")]
     pub ours_only: bool,
     /// With `--ours-only`: a second weights folder replayed on the same
-    /// clips and seeds (the classifier stays `--weights`'s), and a table of
+    /// clips and seeds (the classifier stays `--weights`'s, and so does the
+    /// TGM when the folder has only an MDM), and a table of
     /// each metric's difference clip by clip with its 90 % interval: which
     /// of two checkpoints the clips really favour.
     #[arg(long, requires = "ours_only")]
@@ -337,7 +338,12 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         let mut rows = vec![gt.clone(), ours.clone()];
         let mut compared = String::new();
         if let Some(dir) = &a.against {
-            let other = crate::rollout_cmd::load_planner(dir, &device, base)?;
+            // The TGM from the folder if it has one, else `--weights`'s (an MDM alone compares MDMs).
+            let tgm_dir = match dir.join("tgm.safetensors").exists() {
+                true => dir,
+                false => &a.weights,
+            };
+            let other = crate::rollout_cmd::load_planner_from(tgm_dir, dir, &device, base)?;
             let theirs = timed(
                 &format!("SMGDiff with {}", dir.display()),
                 &Method::Diffusion(&other, rules),
