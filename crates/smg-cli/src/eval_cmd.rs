@@ -224,6 +224,15 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         anyhow::bail!("the held-out split has no clip of {needed} frames");
     }
     let planner = |o: PlannerOptions| crate::rollout_cmd::load_planner(&a.weights, &device, o);
+    // Another folder's MDM, with its own TGM if it has one, else `--weights`'s
+    // (a folder with an MDM alone compares MDMs).
+    let planner_of_folder = |dir: &Path, o: PlannerOptions| {
+        let tgm_dir = match dir.join("tgm.safetensors").exists() {
+            true => dir,
+            false => a.weights.as_path(),
+        };
+        crate::rollout_cmd::load_planner_from(tgm_dir, dir, &device, o)
+    };
     let mut base = PlannerOptions::default();
     if let Some(p) = a.hfte_position {
         base.hfte.position = exponent("--hfte-position", p)?;
@@ -338,12 +347,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
         let mut rows = vec![gt.clone(), ours.clone()];
         let mut compared = String::new();
         if let Some(dir) = &a.against {
-            // The TGM from the folder if it has one, else `--weights`'s (an MDM alone compares MDMs).
-            let tgm_dir = match dir.join("tgm.safetensors").exists() {
-                true => dir,
-                false => &a.weights,
-            };
-            let other = crate::rollout_cmd::load_planner_from(tgm_dir, dir, &device, base)?;
+            let other = planner_of_folder(dir, base)?;
             let theirs = timed(
                 &format!("SMGDiff with {}", dir.display()),
                 &Method::Diffusion(&other, rules),
@@ -460,12 +464,7 @@ pub fn run(a: &EvalArgs) -> anyhow::Result<()> {
     steps_rows.push(renamed("8 steps (the trained schedule)"));
     let t16_note = match &a.t16_weights {
         Some(dir) => {
-            // The TGM from the folder if it has one, else the shipped one.
-            let tgm_dir = match dir.join("tgm.safetensors").exists() {
-                true => dir,
-                false => &a.weights,
-            };
-            let p16 = crate::rollout_cmd::load_planner_from(tgm_dir, dir, &device, base)?;
+            let p16 = planner_of_folder(dir, base)?;
             anyhow::ensure!(
                 p16.trained_steps() == 16,
                 "--t16-weights {}: its motion model has T = {}, not 16",

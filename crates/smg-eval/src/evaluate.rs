@@ -169,8 +169,8 @@ pub fn evaluate(
     let mut ball_heights = Vec::new();
     let mut te_skill: [Vec<f32>; Skill::COUNT] = Default::default();
     let mut oe_skill: [Vec<f32>; Skill::COUNT] = Default::default();
-    // Each clip's windows in `labels` and its own means (for the intervals over clips).
-    let mut clip_windows = Vec::with_capacity(clips.len());
+    // Each clip's own scores (for the intervals over clips).
+    let is_right = |(s, l): &(usize, Vec<f32>)| classified(l) == Some(*s);
     let mut per_clip = Vec::with_capacity(clips.len());
     for clip in clips {
         let first_window = labels.len();
@@ -217,10 +217,11 @@ pub fn evaluate(
             }
             window_features(classifier, seq, clip.skill, device, &mut feats, &mut labels);
         }
-        clip_windows.push(first_window..labels.len());
+        let windows = &labels[first_window..];
+        let hits = windows.iter().filter(|x| is_right(x)).count();
         let mean_from = |v: &[f32], from: usize| (v.len() > from).then(|| mean(&v[from..]));
         per_clip.push(ClipScore {
-            skill: (0, 0),
+            skill: (hits as u32, windows.len() as u32),
             foot_sliding: mean_from(&fs, starts.0),
             trajectory_error: mean_from(&te, starts.1),
             orientation_error: mean_from(&oe, starts.2),
@@ -245,12 +246,6 @@ pub fn evaluate(
         }
     }
     let right: u32 = (0..Skill::COUNT).map(|k| confusion[k][k]).sum();
-    let is_right = |(s, l): &(usize, Vec<f32>)| classified(l) == Some(*s);
-    for (score, w) in per_clip.iter_mut().zip(&clip_windows) {
-        let windows = &labels[w.clone()];
-        let hits = windows.iter().filter(|x| is_right(x)).count();
-        score.skill = (hits as u32, windows.len() as u32);
-    }
     let skill_counts: Vec<(u32, u32)> = per_clip.iter().map(|c| c.skill).collect();
     ms.sort_by(|a, b| a.total_cmp(b));
     ball_heights.sort_by(|a, b| a.total_cmp(b));
